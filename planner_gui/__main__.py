@@ -1,0 +1,8 @@
+"""``python -m planner_gui``: the same program as ``planner-gui``."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())

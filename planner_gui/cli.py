@@ -1,0 +1,208 @@
+"""Command line: ``planner-gui [PROJECT]`` opens the app; ``evaluate``, ``export`` and
+``reproduce`` work without a window (and without importing Qt)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from .core.cost import bid_cost
+from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
+from .core.plan_error import PlanError
+from .project import fileformat
+from .project.project import Project
+from .resources import example_project_path
+
+COMMANDS = ("evaluate", "export", "reproduce")
+MAX_RESOLUTION = 4096
+EXIT_BAD_INPUT = 1
+EXIT_USAGE = 2
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """Usage errors as one line, exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _resolution(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--resolution = {text!r}: must be a whole number") from None
+    if not 1 <= value <= MAX_RESOLUTION:
+        raise argparse.ArgumentTypeError(f"--resolution = {value}: must be from 1 to {MAX_RESOLUTION}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _OneLineParser(prog="planner-gui", description="Stereo Radar Flight Planner (Graham 1975).")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
+    ev = commands.add_parser("evaluate", help="print each scenario's predicted σz and cost")
+    ev.add_argument("project", type=Path, help="project file (.json)")
+    ev.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    ev.add_argument("--resolution", type=_resolution, default=DEFAULT_RESOLUTION,
+                    help=f"samples per axis of each region (default {DEFAULT_RESOLUTION})")
+    ex = commands.add_parser("export", help="write the Excel bid workbook")
+    ex.add_argument("project", type=Path, help="project file (.json)")
+    ex.add_argument("-o", "--output", type=Path, required=True, help="workbook to write (.xlsx)")
+    ex.add_argument("--resolution", type=_resolution, default=64,
+                    help="samples per axis of each σz grid in the workbook (default 64)")
+    commands.add_parser("reproduce", help="print Table 2 and Figure 4 beside the paper's values")
+    return parser
+
+
+def build_app_parser() -> argparse.ArgumentParser:
+    parser = _OneLineParser(
+        prog="planner-gui",
+        description="Stereo Radar Flight Planner (Graham 1975). Opens the desktop app; "
+        f"commands without a window: {', '.join(COMMANDS)} (planner-gui COMMAND --help).",
+    )
+    parser.add_argument("project", nargs="?", type=Path,
+                        help="project file to open (default: the bundled GEMS example)")
+    parser.add_argument("--screenshot", type=Path, metavar="PNG",
+                        help="render the main window offscreen to PNG and exit")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list and args_list[0] in COMMANDS:
+        args = build_parser().parse_args(args_list)
+        try:
+            return _run_command(args)
+        except PlanError as error:
+            print(f"planner-gui: {error.message}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    return _run_app(build_app_parser().parse_args(args_list))
+
+
+def _run_command(args: argparse.Namespace) -> int:
+    if args.command == "reproduce":
+        from .reproduce import reproduction_report
+
+        print(reproduction_report())
+        return 0
+    project = _load(args.project)
+    if args.command == "evaluate":
+        evaluations = [evaluate(s, args.resolution) for s in project.scenarios]
+        if args.json:
+            print(json.dumps(evaluation_json(project, evaluations, args.resolution), indent=2))
+        else:
+            print(evaluation_table(project, evaluations))
+        return 0
+    from .export.excel import export_workbook
+
+    try:
+        export_workbook(project, args.output, resolution=args.resolution)
+    except OSError as error:
+        raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _load(path: Path) -> Project:
+    try:
+        return fileformat.load(path)
+    except PlanError as error:
+        raise PlanError(f"{path}: {error.field}" if error.field else str(path),
+                        error.value, error.rule) from None
+
+
+def _run_app(args: argparse.Namespace) -> int:
+    try:
+        from .qt.app import run_app
+    except ImportError as error:
+        print(f"planner-gui: the desktop app cannot start ({error}); "
+              "the commands evaluate, export and reproduce still work", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return run_app(args.project or example_project_path(), screenshot=args.screenshot)
+
+
+def _number(value: float) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[str, Any]:
+    """One scenario's results under the SPEC's names (and a few more)."""
+    scenario = project.scenarios[index]
+    bid = bid_cost(scenario, project.bid)
+    return {
+        "name": scenario.name,
+        "mode": scenario.mode,
+        "look": scenario.look,
+        "mean_sigma_z_m": _number(evaluation.mean_sigma_z_m),
+        "min_sigma_z_m": _number(evaluation.min_sigma_z_m),
+        "max_sigma_z_m": _number(evaluation.max_sigma_z_m),
+        "share_within_requirement": evaluation.share_within_requirement,
+        "required_sigma_z_m": scenario.required_sigma_z_m,
+        "relative_cost": evaluation.relative_cost.total,
+        "relative_cost_collection": evaluation.relative_cost.collection,
+        "relative_cost_reduction": evaluation.relative_cost.reduction,
+        "contributions_m": {k: _number(v) for k, v in evaluation.mean_contributions_m.items()},
+        "le90_m": _number(evaluation.le90_m),
+        "le95_m": _number(evaluation.le95_m),
+        "no_geometry_points": evaluation.no_geometry_points,
+        "samples": int(evaluation.sigma_z_m.size),
+        "bid": {
+            "currency": project.bid.currency,
+            "lines": bid.lines,
+            "line_km": bid.line_km,
+            "flight_hours": bid.flight_hours,
+            "collection": bid.collection,
+            "reduction": bid.reduction,
+            "contingency": bid.contingency,
+            "total": bid.total,
+        },
+    }
+
+
+def evaluation_json(project: Project, evaluations: list[Evaluation], resolution: int) -> dict[str, Any]:
+    return {
+        "project": project.name,
+        "resolution": resolution,
+        "scenarios": [scenario_json(project, i, e) for i, e in enumerate(evaluations)],
+    }
+
+
+def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
+    """The evaluate command's table, one row a scenario."""
+    headers = ("Scenario", "Mean σz", "Min", "Max", "LE90", "≤ req.", "Rel. cost",
+               f"Total ({project.bid.currency})")
+    rows = []
+    for scenario, e in zip(project.scenarios, evaluations):
+        total = bid_cost(scenario, project.bid).total
+        rows.append((
+            scenario.name,
+            _metres(e.mean_sigma_z_m), _metres(e.min_sigma_z_m), _metres(e.max_sigma_z_m),
+            _metres(e.le90_m),
+            f"{100 * e.share_within_requirement:.0f} %",
+            f"{e.relative_cost.total:.2f}",
+            f"{total:,.0f}",
+        ))
+    lines = [f"{project.name}", "σz in metres, 1σ; '≤ req.' is the share of the region within the requirement", ""]
+    lines += format_table(headers, rows)
+    notes = [f"  {s.name}: {e.no_geometry_points} points with no stereo geometry"
+             for s, e in zip(project.scenarios, evaluations) if e.no_geometry_points]
+    return "\n".join(lines + notes)
+
+
+def _metres(value: float) -> str:
+    return "—" if not math.isfinite(value) else f"{value:.1f}"
+
+
+def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    """Rows as aligned text: the first column left, the others right-aligned."""
+    widths = [max(len(str(r[i])) for r in [headers, *rows]) for i in range(len(headers))]
+
+    def line(cells: Sequence[str]) -> str:
+        parts = [str(cells[0]).ljust(widths[0])]
+        parts += [str(c).rjust(w) for c, w in zip(cells[1:], widths[1:])]
+        return "  ".join(parts).rstrip()
+
+    return [line(headers), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]

@@ -1,0 +1,4 @@
+"""Pure numpy planning core: geometry, elevation error, redundancy, cost, standards.
+
+Nothing in this package imports Qt.
+"""

@@ -1,0 +1,151 @@
+"""Elevation error σz of one stereo measurement (Graham 1975, Eq. 1-3 and Eq. 11).
+
+All functions work on numpy arrays (any broadcastable shapes), lengths in metres,
+and return *variances* per error source so that a caller can both add them (the
+total σz²) and report each source's share.  Sources are named descriptively:
+``range`` (σR), ``across`` (horizontal navigation across the line, the paper's σa
+in the parallel section), ``vertical`` (altitude, the paper's σb there) and
+``orthogonality`` (σψ, right angle only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SOURCES: tuple[str, ...] = ("range", "across", "vertical", "orthogonality")
+
+# Rays closer to parallel than this (radians of convergence) have no usable intersection.
+MIN_CONVERGENCE_RAD = 1e-9
+
+
+@dataclass(frozen=True)
+class ErrorBudget:
+    """1σ error sizes of one scenario, metres (σψ in radians)."""
+
+    sigma_range_m: float
+    sigma_across_m: float
+    sigma_vertical_m: float
+    sigma_ortho_rad: float = 0.0
+
+    def scaled(self, factor: float) -> "ErrorBudget":
+        """Every σ multiplied by ``factor``."""
+        return ErrorBudget(
+            self.sigma_range_m * factor,
+            self.sigma_across_m * factor,
+            self.sigma_vertical_m * factor,
+            self.sigma_ortho_rad * factor,
+        )
+
+
+def parallel_pair_variances(
+    g1: np.ndarray,
+    v1: np.ndarray | float,
+    g2: np.ndarray,
+    v2: np.ndarray | float,
+    budget: ErrorBudget,
+) -> dict[str, np.ndarray]:
+    """Per-source σz² of one pair of parallel flight paths, any two altitudes.
+
+    Implicit differentiation of the two circles of Graham's Eq. 1,
+    ``Rᵢ² = (x − aᵢ)² + (z − bᵢ)²``, solved for dz with independent errors in
+    R₁, R₂ (range), a₁, a₂ (across) and b₁, b₂ (vertical)::
+
+        dz·(g1·v2 − g2·v1) = g2·R1·dR1 − g1·R2·dR2 − g1·g2·(da2 − da1)
+                             − g2·v1·db1 + g1·v2·db2
+
+    With v1 = v2 = h this is exactly Eq. 3 and its two companions.
+
+    Parameters
+    ----------
+    g1, g2 : array
+        Signed horizontal offset of the terrain point from each path, ``x − aᵢ``, m.
+    v1, v2 : array or float
+        Height of each path above the point, ``bᵢ − z``, m (positive).
+    budget : ErrorBudget
+        1σ range and navigation errors.
+
+    Returns
+    -------
+    dict
+        ``range``, ``across``, ``vertical`` σz² in m², broadcast shape of the
+        inputs; NaN where the rays do not converge (see `no_stereo_geometry`).
+    """
+    g1 = np.asarray(g1, dtype=float)
+    g2 = np.asarray(g2, dtype=float)
+    r1_sq = g1 * g1 + np.square(v1)
+    r2_sq = g2 * g2 + np.square(v2)
+    denominator = np.square(g1 * v2 - g2 * v1)
+    parallel_rays = no_stereo_geometry(g1, v1, g2, v2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse = np.where(parallel_rays, np.nan, 1.0 / np.where(parallel_rays, 1.0, denominator))
+    g1_sq, g2_sq = g1 * g1, g2 * g2
+    return {
+        "range": (g2_sq * r1_sq + g1_sq * r2_sq) * budget.sigma_range_m**2 * inverse,
+        "across": 2.0 * g1_sq * g2_sq * budget.sigma_across_m**2 * inverse,
+        "vertical": (g2_sq * np.square(v1) + g1_sq * np.square(v2))
+        * budget.sigma_vertical_m**2
+        * inverse,
+    }
+
+
+def no_stereo_geometry(g1, v1, g2, v2) -> np.ndarray:
+    """True where the two range circles meet at (almost) zero convergence angle.
+
+    The sine of the convergence angle is ``|g1·v2 − g2·v1| / (R1·R2)``; a point
+    whose rays are parallel to within `MIN_CONVERGENCE_RAD` has no elevation
+    solution and is reported, never divided by.
+    """
+    g1 = np.asarray(g1, dtype=float)
+    g2 = np.asarray(g2, dtype=float)
+    cross = np.abs(g1 * v2 - g2 * v1)
+    radii = np.sqrt((g1 * g1 + np.square(v1)) * (g2 * g2 + np.square(v2)))
+    return cross <= MIN_CONVERGENCE_RAD * radii
+
+
+def right_angle_variances(
+    x: np.ndarray, y: np.ndarray, h: float, budget: ErrorBudget
+) -> dict[str, np.ndarray]:
+    """Per-source σz² of the right-angle mode (Graham 1975, Eq. 11).
+
+    ``σz = (1/2h)·√[(x² + y² + 2h²)σR² + 2x²y²σψ² + 2h²σ_vertical² + (x² + y²)σ_across²]``
+
+    The paper's σa there is the vertical error and σb the across-track one; the
+    names here say which is which.
+
+    Parameters
+    ----------
+    x, y : array
+        Ground range from the nearest line of each of the two crossing sets, m;
+        broadcast against each other (a column and a row give the whole grid).
+    h : float
+        Height of both paths above the terrain, m.
+    budget : ErrorBudget
+        Includes σψ in radians.
+
+    Returns
+    -------
+    dict
+        ``range``, ``across``, ``vertical``, ``orthogonality`` σz² in m²
+        (``vertical`` is a 0-d array: it does not depend on position).
+    """
+    x_sq = np.square(np.asarray(x, dtype=float))
+    y_sq = np.square(np.asarray(y, dtype=float))
+    scale = 1.0 / (4.0 * h * h)
+    r_sq = x_sq + y_sq
+    return {
+        "range": (r_sq + 2.0 * h * h) * (budget.sigma_range_m**2 * scale),
+        "across": r_sq * (budget.sigma_across_m**2 * scale),
+        "vertical": np.asarray(2.0 * h * h * budget.sigma_vertical_m**2 * scale),
+        "orthogonality": x_sq * y_sq * (2.0 * budget.sigma_ortho_rad**2 * scale),
+    }
+
+
+def total_variance(variances: dict[str, np.ndarray]) -> np.ndarray:
+    """σz² as the sum of independent per-source variances."""
+    arrays = list(variances.values())
+    total = np.asarray(arrays[0], dtype=float)
+    for part in arrays[1:]:
+        total = total + part
+    return total

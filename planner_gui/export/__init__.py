@@ -1,0 +1,1 @@
+"""Writing bids out of the planner (no Qt)."""

@@ -1,0 +1,1 @@
+"""Scenarios, projects and the project file (no Qt)."""

@@ -1,0 +1,19 @@
+"""Where the files the program ships with are: the repository, or a PyInstaller bundle."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def resources_dir() -> Path:
+    """The ``resources`` folder (examples, icons)."""
+    bundle = getattr(sys, "_MEIPASS", None)
+    if bundle:
+        return Path(bundle) / "resources"
+    return Path(__file__).resolve().parent.parent / "resources"
+
+
+def example_project_path() -> Path:
+    """The bundled example project: the paper's GEMS cases."""
+    return resources_dir() / "examples" / "gems-1975.json"
