@@ -1,0 +1,251 @@
+"""Undoable edits of a project, as plain data (no Qt).
+
+Each command is a frozen dataclass.  `apply(project, command)` checks the
+whole command first, then changes the project in place and returns the
+command that undoes it; a command that would leave any scenario invalid is
+refused whole with a `RefusedEdit` (a `PlanError`) and nothing changes.  A
+paste, a fill-down or a preset is one `SetCells` and so one undo step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Union
+
+from ..core.plan_error import PlanError
+from . import fields as check
+from .project import BID_FIELDS, Project
+from .scenario import FIELD_NAMES, Scenario, validate
+
+
+@dataclass(frozen=True)
+class CellChange:
+    """One cell: ``field`` of the scenario at ``row`` goes from ``old`` to ``new``."""
+
+    row: int
+    field: str
+    old: Any
+    new: Any
+
+
+@dataclass(frozen=True)
+class SetCells:
+    """Change any number of cells at once (an edit, a paste, a fill, a preset)."""
+
+    changes: tuple[CellChange, ...]
+    label: str = "Edit"
+
+
+@dataclass(frozen=True)
+class InsertScenarios:
+    """Insert ``scenarios`` so that they end up at ``rows`` (ascending, final positions)."""
+
+    rows: tuple[int, ...]
+    scenarios: tuple[Scenario, ...]
+    label: str = "Add scenario"
+
+
+@dataclass(frozen=True)
+class RemoveScenarios:
+    """Remove the scenarios at ``rows`` (any order; distinct)."""
+
+    rows: tuple[int, ...]
+    label: str = "Delete scenario"
+
+
+@dataclass(frozen=True)
+class MoveScenario:
+    """Move one scenario from ``source`` to ``destination`` (its index afterwards)."""
+
+    source: int
+    destination: int
+    label: str = "Move scenario"
+
+
+@dataclass(frozen=True)
+class SetBid:
+    """Change one bid input (`BidInputs` field) from ``old`` to ``new``."""
+
+    field: str
+    old: Any
+    new: Any
+    label: str = "Edit bid"
+
+
+@dataclass(frozen=True)
+class SetProjectName:
+    old: str
+    new: str
+    label: str = "Rename project"
+
+
+Command = Union[SetCells, InsertScenarios, RemoveScenarios, MoveScenario, SetBid, SetProjectName]
+
+
+class RefusedEdit(PlanError):
+    """A command refused: the `PlanError` of the first bad value, with the row it is in.
+
+    ``row`` is None for edits outside the scenario table (bid inputs, name).
+    """
+
+    def __init__(self, field: str, value: Any, rule: str, row: int | None = None) -> None:
+        self.row = row
+        super().__init__(field, value, rule)
+
+    @property
+    def message(self) -> str:
+        text = super().message
+        return text if self.row is None else f"Scenario {self.row + 1}: {text}"
+
+    @classmethod
+    def of(cls, error: PlanError, row: int | None = None) -> "RefusedEdit":
+        return cls(error.field, error.value, error.rule, row)
+
+
+def apply(project: Project, command: Command) -> Command:
+    """Carry out ``command`` on ``project`` (in place) and return its inverse.
+
+    Raises
+    ------
+    RefusedEdit
+        The command would make a scenario (or the bid) invalid, or names a row
+        that does not exist.  The project is then unchanged.
+    """
+    if isinstance(command, SetCells):
+        return _set_cells(project, command)
+    if isinstance(command, InsertScenarios):
+        return _insert(project, command)
+    if isinstance(command, RemoveScenarios):
+        return _remove(project, command)
+    if isinstance(command, MoveScenario):
+        return _move(project, command)
+    if isinstance(command, SetBid):
+        return _set_bid(project, command)
+    if isinstance(command, SetProjectName):
+        try:
+            name = check.text("name", command.new)
+        except PlanError as error:
+            raise RefusedEdit.of(error) from None
+        project.name = name
+        return SetProjectName(old=name, new=command.old, label=command.label)
+    raise TypeError(f"not a project command: {command!r}")
+
+
+def set_cells(project: Project, cells: dict[tuple[int, str], Any], label: str = "Edit") -> SetCells:
+    """A `SetCells` for new values keyed by (row, field), old values read from ``project``.
+
+    Cells whose value would not change are left out.
+    """
+    changes = []
+    for (row, field), new in cells.items():
+        _check_row(project, row)
+        if field not in FIELD_NAMES:
+            raise RefusedEdit(field, new, "is not a scenario field", row)
+        old = getattr(project.scenarios[row], field)
+        if old != new or type(old) is not type(new):
+            changes.append(CellChange(row, field, old, new))
+    return SetCells(tuple(changes), label)
+
+
+def _check_row(project: Project, row: int, allow_end: bool = False) -> None:
+    count = len(project.scenarios) + (1 if allow_end else 0)
+    if isinstance(row, bool) or not isinstance(row, int) or not 0 <= row < count:
+        raise RefusedEdit("row", row, f"must be from 1 to {count}", None)
+
+
+def _set_cells(project: Project, command: SetCells) -> SetCells:
+    by_row: dict[int, dict[str, Any]] = {}
+    for change in command.changes:
+        _check_row(project, change.row)
+        if change.field in by_row.setdefault(change.row, {}):
+            raise RefusedEdit(change.field, change.new, "is changed twice by one edit", change.row)
+        by_row[change.row][change.field] = change.new
+    updated: dict[int, Scenario] = {}
+    for row, values in by_row.items():
+        try:
+            updated[row] = project.scenarios[row].with_changes(**values)
+        except PlanError as error:
+            raise RefusedEdit.of(error, row) from None
+    # The inverse restores what is there now (values as normalised by validation).
+    inverse = tuple(
+        CellChange(c.row, c.field, getattr(updated[c.row], c.field), getattr(project.scenarios[c.row], c.field))
+        for c in command.changes
+    )
+    for row, scenario in updated.items():
+        project.scenarios[row] = scenario
+    return SetCells(inverse, command.label)
+
+
+def _insert(project: Project, command: InsertScenarios) -> RemoveScenarios:
+    if len(command.rows) != len(command.scenarios):
+        raise ValueError("InsertScenarios needs one row per scenario")
+    if list(command.rows) != sorted(set(command.rows)):
+        raise RefusedEdit("row", command.rows, "insert positions must be distinct and ascending")
+    final_count = len(project.scenarios) + len(command.rows)
+    if command.rows and (command.rows[0] < 0 or command.rows[-1] >= final_count):
+        raise RefusedEdit("row", command.rows, f"must be from 1 to {final_count}")
+    checked = []
+    for row, scenario in zip(command.rows, command.scenarios):
+        if not isinstance(scenario, Scenario):
+            raise RefusedEdit("scenario", scenario, "must be a Scenario", row)
+        try:
+            checked.append(validate(scenario))
+        except PlanError as error:
+            raise RefusedEdit.of(error, row) from None
+    for row, scenario in zip(command.rows, checked):
+        project.scenarios.insert(row, scenario)
+    return RemoveScenarios(tuple(command.rows), command.label)
+
+
+def _remove(project: Project, command: RemoveScenarios) -> InsertScenarios:
+    if len(set(command.rows)) != len(command.rows):
+        raise RefusedEdit("row", command.rows, "rows to delete must be distinct")
+    for row in command.rows:
+        _check_row(project, row)
+    rows = tuple(sorted(command.rows))
+    removed = tuple(project.scenarios[row] for row in rows)
+    for row in reversed(rows):
+        del project.scenarios[row]
+    return InsertScenarios(rows, removed, command.label)
+
+
+def _move(project: Project, command: MoveScenario) -> MoveScenario:
+    _check_row(project, command.source)
+    _check_row(project, command.destination)
+    scenario = project.scenarios.pop(command.source)
+    project.scenarios.insert(command.destination, scenario)
+    return MoveScenario(command.destination, command.source, command.label)
+
+
+def _set_bid(project: Project, command: SetBid) -> SetBid:
+    if command.field not in BID_FIELDS:
+        raise RefusedEdit(command.field, command.new, "is not a bid input")
+    try:
+        bid = project.with_bid_changes(**{command.field: command.new})
+    except PlanError as error:
+        raise RefusedEdit.of(error) from None
+    old = getattr(project.bid, command.field)
+    project.bid = bid
+    return SetBid(command.field, getattr(bid, command.field), old, command.label)
+
+
+def contiguous_runs(rows: tuple[int, ...]) -> list[tuple[int, int]]:
+    """Sorted ``rows`` as (first, count) runs of consecutive indices."""
+    runs: list[tuple[int, int]] = []
+    for row in sorted(rows):
+        if runs and runs[-1][0] + runs[-1][1] == row:
+            runs[-1] = (runs[-1][0], runs[-1][1] + 1)
+        else:
+            runs.append((row, 1))
+    return runs
+
+
+def merged(first: SetCells, second: SetCells) -> SetCells | None:
+    """One `SetCells` doing ``first`` then ``second`` when both edit the same single cell."""
+    if len(first.changes) != 1 or len(second.changes) != 1:
+        return None
+    a, b = first.changes[0], second.changes[0]
+    if (a.row, a.field) != (b.row, b.field):
+        return None
+    return SetCells((dataclasses.replace(a, new=b.new),), first.label)

@@ -1,0 +1,227 @@
+"""The scenario table as a plain-Python document with change notifications.
+
+`ProjectDocument` owns a `Project`, carries out commands on it and tells
+listeners what is about to change and what changed (the Qt table model turns
+these into ``beginInsertRows``/``dataChanged``; it never holds the data
+itself).  `SummaryCache` gives the computed columns, cached by scenario value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from ..core.cost import BidInputs, bid_cost
+from ..core.evaluation import evaluate
+from ..core.geometry import RIGHT_ANGLE
+from . import commands as cmd
+from .project import Project
+from .scenario import Scenario
+
+PARALLEL_RESOLUTION = 256
+RIGHT_ANGLE_RESOLUTION = 128
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of the scenario table."""
+
+    key: str
+    header: str
+    unit: str
+    computed: bool = False
+    tip: str = ""
+
+    @property
+    def title(self) -> str:
+        return f"{self.header} ({self.unit})" if self.unit else self.header
+
+
+INPUT_COLUMNS: tuple[Column, ...] = (
+    Column("name", "Name", "", tip="What the scenario is"),
+    Column("mode", "Mode", "", tip="parallel or right-angle"),
+    Column("look", "Look", "", tip="same-side or opposite-side (parallel)"),
+    Column("altitude_m", "Altitude", "m", tip="Flight altitude; 12 km, 12000 or 12,000 m"),
+    Column("altitude2_m", "Altitude 2", "m", tip="The farther line's altitude (two-altitude mode); empty for one"),
+    Column("terrain_m", "Terrain", "m", tip="Terrain elevation"),
+    Column("near_range_m", "Near range", "m", tip="Ground range to the swath's near edge"),
+    Column("swath_m", "Swath", "m", tip="Ground swath width W"),
+    Column("spacing_m", "Spacing", "m", tip="Line spacing d"),
+    Column("coverage", "Coverage", "lines", tip="Lines n seeing each point (same side)"),
+    Column("reduction", "Reduction", "", tip="all pairs, or the best pair only"),
+    Column("sigma_range_m", "σ range", "m", tip="Slant range error σR, 1σ"),
+    Column("sigma_across_m", "σ across", "m", tip="Navigation error across track, 1σ"),
+    Column("sigma_vertical_m", "σ vertical", "m", tip="Altitude error, 1σ"),
+    Column("sigma_ortho_deg", "σ ortho", "°", tip="Orthogonality error σψ (right angle), 1σ"),
+    Column("required_sigma_z_m", "Required σz", "m", tip="The client's 1σ elevation accuracy"),
+)
+COMPUTED_COLUMNS: tuple[Column, ...] = (
+    Column("mean_sigma_z_m", "Mean σz", "m", True, "Mean σz over the evaluation region (computed)"),
+    Column("max_sigma_z_m", "Max σz", "m", True, "Largest σz over the region (computed)"),
+    Column("share_within_requirement", "Within req.", "%", True,
+           "Share of the region with σz ≤ the requirement (computed)"),
+    Column("relative_cost", "Rel. cost", "", True, "Cost relative to normal stereo = 1 (Table 1; computed)"),
+    Column("bid_total", "Bid total", "", True, "Bid in money with the project's bid inputs (computed)"),
+)
+COLUMNS: tuple[Column, ...] = INPUT_COLUMNS + COMPUTED_COLUMNS
+COLUMN_INDEX: dict[str, int] = {c.key: i for i, c in enumerate(COLUMNS)}
+
+
+@dataclass(frozen=True)
+class ScenarioSummary:
+    """The computed columns of one scenario (NaN where there is no stereo geometry)."""
+
+    mean_sigma_z_m: float
+    max_sigma_z_m: float
+    share_within_requirement: float
+    relative_cost: float
+    bid_total: float
+
+    def value(self, key: str) -> float:
+        return float(getattr(self, key))
+
+
+def summary_resolution(scenario: Scenario) -> int:
+    """Samples per axis used for the table's summaries (modest: the views go finer)."""
+    return RIGHT_ANGLE_RESOLUTION if scenario.mode == RIGHT_ANGLE else PARALLEL_RESOLUTION
+
+
+class SummaryCache:
+    """Computed columns per scenario, cached by scenario value (a bounded LRU)."""
+
+    def __init__(self, size: int = 512) -> None:
+        self._size = size
+        self._evaluations: OrderedDict[Scenario, tuple[float, float, float, float]] = OrderedDict()
+
+    def summary(self, scenario: Scenario, bid: BidInputs) -> ScenarioSummary:
+        key = scenario
+        found = self._evaluations.get(key)
+        if found is None:
+            result = evaluate(scenario, summary_resolution(scenario))
+            found = (result.mean_sigma_z_m, result.max_sigma_z_m,
+                     result.share_within_requirement, result.relative_cost.total)
+            self._evaluations[key] = found
+            if len(self._evaluations) > self._size:
+                self._evaluations.popitem(last=False)
+        else:
+            self._evaluations.move_to_end(key)
+        total = bid_cost(scenario, bid).total
+        return ScenarioSummary(*found, bid_total=total if math.isfinite(total) else math.nan)
+
+
+Listener = Callable[..., None]
+
+
+class Event:
+    """A tiny synchronous signal: ``connect(callback)``, ``emit(*args)``."""
+
+    def __init__(self) -> None:
+        self._listeners: list[Listener] = []
+
+    def connect(self, callback: Listener) -> None:
+        self._listeners.append(callback)
+
+    def disconnect(self, callback: Listener) -> None:
+        self._listeners.remove(callback)
+
+    def emit(self, *args: Any) -> None:
+        for callback in list(self._listeners):
+            callback(*args)
+
+
+class ProjectDocument:
+    """A project being edited: carries out commands and announces each change.
+
+    Events (arguments in brackets):
+
+    - ``inserting(first, last)`` / ``inserted(first, last)``: rows, inclusive;
+    - ``removing(first, last)`` / ``removed(first, last)``;
+    - ``moving(source, destination)`` / ``moved(source, destination)``;
+    - ``cells_changed(rows, fields)``: sorted rows and the set of fields;
+    - ``bid_changed()``, ``name_changed()``;
+    - ``reset()``: a whole new project (New, Open).
+    """
+
+    def __init__(self, project: Project | None = None) -> None:
+        self.project = project if project is not None else Project()
+        self.summaries = SummaryCache()
+        self.inserting, self.inserted = Event(), Event()
+        self.removing, self.removed = Event(), Event()
+        self.moving, self.moved = Event(), Event()
+        self.cells_changed = Event()
+        self.bid_changed = Event()
+        self.name_changed = Event()
+        self.about_to_reset, self.reset = Event(), Event()
+
+    @property
+    def scenarios(self) -> list[Scenario]:
+        return self.project.scenarios
+
+    def __len__(self) -> int:
+        return len(self.project.scenarios)
+
+    def replace_project(self, project: Project) -> None:
+        """Start editing another project (New, Open, Recover)."""
+        self.about_to_reset.emit()
+        self.project = project
+        self.reset.emit()
+
+    def summary(self, row: int) -> ScenarioSummary:
+        return self.summaries.summary(self.project.scenarios[row], self.project.bid)
+
+    def execute(self, command: cmd.Command) -> cmd.Command:
+        """Carry out ``command`` and return its inverse (see `commands.apply`).
+
+        Raises
+        ------
+        commands.RefusedEdit
+            Nothing changed, nothing was announced.
+        """
+        if isinstance(command, cmd.InsertScenarios):
+            return self._insert(command)
+        if isinstance(command, cmd.RemoveScenarios):
+            return self._remove(command)
+        if isinstance(command, cmd.MoveScenario):
+            return self._move(command)
+        inverse = cmd.apply(self.project, command)
+        if isinstance(command, cmd.SetCells):
+            rows = sorted({c.row for c in command.changes})
+            if rows:
+                self.cells_changed.emit(rows, {c.field for c in command.changes})
+        elif isinstance(command, cmd.SetBid):
+            self.bid_changed.emit()
+        else:
+            self.name_changed.emit()
+        return inverse
+
+    def _insert(self, command: cmd.InsertScenarios) -> cmd.RemoveScenarios:
+        # Check everything on a scratch copy first so that a refusal announces nothing.
+        cmd.apply(Project(scenarios=list(self.project.scenarios)), command)
+        by_row = dict(zip(command.rows, command.scenarios))
+        for first, count in cmd.contiguous_runs(command.rows):
+            rows = tuple(range(first, first + count))
+            self.inserting.emit(first, first + count - 1)
+            cmd.apply(self.project, cmd.InsertScenarios(rows, tuple(by_row[r] for r in rows), command.label))
+            self.inserted.emit(first, first + count - 1)
+        return cmd.RemoveScenarios(tuple(command.rows), command.label)
+
+    def _remove(self, command: cmd.RemoveScenarios) -> cmd.InsertScenarios:
+        inverse = cmd.apply(Project(scenarios=list(self.project.scenarios)), command)
+        for first, count in reversed(cmd.contiguous_runs(command.rows)):
+            self.removing.emit(first, first + count - 1)
+            cmd.apply(self.project, cmd.RemoveScenarios(tuple(range(first, first + count)), command.label))
+            self.removed.emit(first, first + count - 1)
+        assert isinstance(inverse, cmd.InsertScenarios)
+        return inverse
+
+    def _move(self, command: cmd.MoveScenario) -> cmd.MoveScenario:
+        cmd.apply(Project(scenarios=list(self.project.scenarios)), command)
+        if command.source == command.destination:
+            return command
+        self.moving.emit(command.source, command.destination)
+        inverse = cmd.apply(self.project, command)
+        self.moved.emit(command.source, command.destination)
+        assert isinstance(inverse, cmd.MoveScenario)
+        return inverse

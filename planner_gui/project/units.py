@@ -1,0 +1,221 @@
+"""What a person types into a cell, as a number in the field's unit, and back.
+
+Every scenario length is stored in metres and the orthogonality error in
+degrees (SPEC §2).  People type "12 km", "12,000 m", "37km", "0.1°" or paste a
+cell from LibreOffice with a decimal comma; `parse_field` turns each into the
+stored value or refuses it with a `PlanError` naming the field and the rule.
+`format_field` gives the display text and `edit_text` the text an editor
+starts from (plain, full precision, so copy → paste loses nothing).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+from ..core.plan_error import PlanError
+from . import fields as check
+from .scenario import CHOICE_FIELDS, NUMBER_FIELDS
+
+LENGTH_UNITS: dict[str, float] = {
+    "m": 1.0, "metre": 1.0, "metres": 1.0, "meter": 1.0, "meters": 1.0,
+    "km": 1000.0, "kilometre": 1000.0, "kilometres": 1000.0, "kilometer": 1000.0, "kilometers": 1000.0,
+    "ft": 0.3048, "foot": 0.3048, "feet": 0.3048,
+    "nmi": 1852.0,
+}
+ANGLE_UNITS: dict[str, float] = {
+    "°": 1.0, "deg": 1.0, "degree": 1.0, "degrees": 1.0,
+    "'": 1.0 / 60.0, "′": 1.0 / 60.0, "arcmin": 1.0 / 60.0,
+    '"': 1.0 / 3600.0, "″": 1.0 / 3600.0, "arcsec": 1.0 / 3600.0,
+    "rad": 180.0 / math.pi, "mrad": 0.18 / math.pi,
+}
+COUNT_UNITS: dict[str, float] = {"lines": 1.0, "line": 1.0}
+SPEED_UNITS: dict[str, float] = {"km/h": 1.0, "kmh": 1.0, "kph": 1.0, "m/s": 3.6,
+                                 "kn": 1.852, "kt": 1.852, "kts": 1.852, "knots": 1.852, "mph": 1.609344}
+MINUTE_UNITS: dict[str, float] = {"min": 1.0, "mins": 1.0, "minutes": 1.0, "s": 1 / 60.0, "h": 60.0}
+HOUR_UNITS: dict[str, float] = {"h": 1.0, "hr": 1.0, "hrs": 1.0, "hours": 1.0, "min": 1 / 60.0}
+MONEY_UNITS: dict[str, float] = {}
+PERCENT_UNITS: dict[str, float] = {"%": 1.0}
+
+# The unit each stored number is in, and what else a person may type for it.
+SCENARIO_UNITS: dict[str, tuple[str, dict[str, float]]] = {
+    **{name: ("m", LENGTH_UNITS) for name in NUMBER_FIELDS if name.endswith("_m")},
+    "altitude2_m": ("m", LENGTH_UNITS),
+    "sigma_ortho_deg": ("°", ANGLE_UNITS),
+    "coverage": ("lines", COUNT_UNITS),
+}
+BID_UNITS: dict[str, tuple[str, dict[str, float]]] = {
+    "block_length_m": ("m", LENGTH_UNITS),
+    "block_width_m": ("m", LENGTH_UNITS),
+    "run_in_m": ("m", LENGTH_UNITS),
+    "ground_speed_kmh": ("km/h", SPEED_UNITS),
+    "turn_time_min": ("min", MINUTE_UNITS),
+    "transit_time_h": ("h", HOUR_UNITS),
+    "hourly_rate": ("", MONEY_UNITS),
+    "mobilisation": ("", MONEY_UNITS),
+    "reduction_rate_per_km2": ("", MONEY_UNITS),
+    "contingency_pct": ("%", PERCENT_UNITS),
+}
+OPTIONAL_FIELDS = frozenset({"altitude2_m"})
+
+CHOICE_ALIASES: dict[str, str] = {
+    "parallel": "parallel", "right-angle": "right-angle", "rightangle": "right-angle",
+    "right": "right-angle", "crossing": "right-angle",
+    "same-side": "same-side", "same": "same-side", "opposite-side": "opposite-side", "opposite": "opposite-side",
+    "all": "all", "all-data": "all", "best-pair": "best-pair", "best": "best-pair",
+    "most-accurate": "best-pair", "most-accurate-only": "best-pair", "most-accurate-pair": "best-pair",
+}
+_CURRENCY_SIGNS = "$€£¥"
+_NUMBER_AND_UNIT = re.compile(r"^\s*([+-]?[0-9][0-9 ,._\u00a0\u202f]*(?:[eE][+-]?[0-9]+)?|[+-]?\.[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(.*?)\s*$")
+_THOUSANDS = re.compile(r"^[+-]?[0-9]{1,3}(,[0-9]{3})+(\.[0-9]*)?$")
+
+
+def parse_number(field: str, text: str, unit: str, units: dict[str, float]) -> float:
+    """A number with an optional unit, converted to ``unit``.
+
+    Accepts thousands separators ("12,000", "12 000"), a decimal comma
+    ("0,1", as LibreOffice pastes in many locales) and exponents ("1.2e4").
+
+    Raises
+    ------
+    PlanError
+        The text is not a number, or its unit is not one this field takes.
+    """
+    stripped = text.strip().strip(_CURRENCY_SIGNS).strip()
+    if not stripped:
+        raise PlanError(field, text, "must not be empty")
+    # "37km" or "0.1°": separate the unit from the digits before parsing.
+    match = _NUMBER_AND_UNIT.match(stripped.replace("\u2212", "-"))
+    if match is None:
+        raise PlanError(field, text, _expected(unit, units))
+    digits, suffix = match.group(1).strip(), match.group(2).strip()
+    number = _parse_digits(field, text, digits, unit, units)
+    suffix_key = suffix.lower()
+    if suffix_key and suffix_key != unit.lower():
+        if suffix_key not in {key.lower() for key in units}:
+            raise PlanError(field, text, f'unit "{suffix}" is not one this field takes: ' + _expected(unit, units))
+        factor = next(value for key, value in units.items() if key.lower() == suffix_key)
+        number *= factor
+    if not math.isfinite(number):
+        raise PlanError(field, text, "must be a finite number")
+    return number
+
+
+def _parse_digits(field: str, text: str, digits: str, unit: str, units: dict[str, float]) -> float:
+    cleaned = re.sub(r"[ _\u00a0\u202f]", "", digits)
+    if "," in cleaned:
+        if _THOUSANDS.match(cleaned):
+            cleaned = cleaned.replace(",", "")
+        elif cleaned.count(",") == 1 and "." not in cleaned:
+            cleaned = cleaned.replace(",", ".")
+        else:
+            raise PlanError(field, text, _expected(unit, units))
+    try:
+        return float(cleaned)
+    except ValueError:
+        raise PlanError(field, text, _expected(unit, units)) from None
+
+
+def _expected(unit: str, units: dict[str, float]) -> str:
+    if units is LENGTH_UNITS:
+        return "must be a length such as 12000, 12 km or 12,000 m"
+    if units is ANGLE_UNITS:
+        return "must be an angle such as 0.1, 0.1° or 0.1 deg"
+    if units is COUNT_UNITS:
+        return "must be a whole number of lines such as 3"
+    shown = ", ".join(sorted(units)) if units else "none"
+    return f"must be a number (in {unit or 'money'}; units taken: {shown})"
+
+
+def parse_field(field: str, text: Any) -> Any:
+    """The value to store in a scenario field for what a person typed.
+
+    Non-text values (numbers from a spin box, None) pass through to be
+    validated with the whole scenario.  The result is checked for its own
+    type only; the rules between fields are the scenario's (`Scenario.with_changes`).
+
+    Raises
+    ------
+    PlanError
+        Naming ``field``, the text and the rule.
+    """
+    if not isinstance(text, str):
+        return text
+    if field == "name":
+        return check.text("name", text)
+    if field in CHOICE_FIELDS:
+        return parse_choice(field, text)
+    if field in OPTIONAL_FIELDS and text.strip() in ("", "-", "—", "none", "None"):
+        return None
+    if field not in SCENARIO_UNITS:
+        raise PlanError(field, text, "is not a scenario field")
+    unit, units = SCENARIO_UNITS[field]
+    number = parse_number(field, text, unit, units)
+    if field == "coverage":
+        return check.whole_number(field, number)
+    return number
+
+
+def parse_choice(field: str, text: str) -> str:
+    """One of the field's words, forgiving case, spaces and a few of the paper's names."""
+    options = CHOICE_FIELDS[field]
+    key = re.sub(r"[\s_]+", "-", text.strip().lower())
+    value = CHOICE_ALIASES.get(key, key)
+    if value not in options:
+        raise PlanError(field, text, "must be one of " + ", ".join(f'"{o}"' for o in options))
+    return value
+
+
+def parse_bid_field(field: str, text: Any) -> Any:
+    """The value to store in a bid input for what a person typed (see `parse_field`)."""
+    if not isinstance(text, str):
+        return text
+    if field == "currency":
+        return check.text("currency", text, max_length=12)
+    if field not in BID_UNITS:
+        raise PlanError(field, text, "is not a bid input")
+    unit, units = BID_UNITS[field]
+    return parse_number(field, text, unit, units)
+
+
+def format_number(value: float) -> str:
+    """Display text: thousands separated, no trailing zeros ("12,333.333", "0.1")."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    if not math.isfinite(value):
+        return "—"
+    if value == int(value) and abs(value) < 1e15:
+        return f"{int(value):,}"
+    if abs(value) >= 1000:
+        return f"{value:,.3f}".rstrip("0").rstrip(".")
+    return f"{value:.6g}"
+
+
+def format_field(field: str, value: Any) -> str:
+    """How a scenario or bid value is shown in a cell (no unit: the header has it)."""
+    if value is None:
+        return "—" if field in OPTIONAL_FIELDS else ""
+    if isinstance(value, str):
+        return value
+    return format_number(value)
+
+
+def edit_text(value: Any) -> str:
+    """The text an editor starts from, and what Copy puts on the clipboard:
+    plain digits at full precision, which Excel and LibreOffice read back."""
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, int) or (isinstance(value, float) and value.is_integer() and abs(value) < 1e15):
+        return str(int(value))
+    return repr(float(value))
+
+
+__all__ = [
+    "parse_field", "parse_bid_field", "parse_choice",
+    "parse_number", "format_field", "format_number", "edit_text",
+]
