@@ -1,0 +1,134 @@
+"""The command line as a user runs it: a separate process, exit codes, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from planner_gui.resources import example_project_path
+
+SPEC_FIELDS = {"name", "mean_sigma_z_m", "min_sigma_z_m", "max_sigma_z_m", "share_within_requirement",
+               "relative_cost", "contributions_m"}
+
+# Make Qt unimportable in the child, so a test proves the command line never needs it.
+BLOCK_QT = textwrap.dedent("""
+    import sys
+    class _BlockQt:
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] in ("PySide6", "shiboken6", "pyqtgraph", "PyQt5", "PyQt6"):
+                raise ImportError("Qt is blocked in this test: " + name)
+    sys.meta_path.insert(0, _BlockQt())
+""")
+
+
+def run(*args: str, block_qt: bool = True) -> subprocess.CompletedProcess:
+    code = (BLOCK_QT if block_qt else "") + "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120)
+
+
+def test_evaluate_json_prints_every_scenario_in_project_order():
+    result = run("evaluate", str(example_project_path()), "--json", "--resolution", "64")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    project = json.loads(example_project_path().read_text(encoding="utf-8"))
+    assert [s["name"] for s in data["scenarios"]] == [s["name"] for s in project["scenarios"]]
+    for scenario in data["scenarios"]:
+        assert SPEC_FIELDS <= set(scenario)
+        assert set(scenario["contributions_m"]) == {"range", "across", "vertical", "orthogonality"}
+        assert 0.0 <= scenario["share_within_requirement"] <= 1.0
+    first = data["scenarios"][0]
+    assert first["mean_sigma_z_m"] == pytest.approx(216.0, rel=0.01)  # Figure 4, realistic
+    assert first["contributions_m"]["orthogonality"] == 0.0
+    assert first["relative_cost"] == pytest.approx(37 / 60 + 0.5)
+
+
+def test_evaluate_prints_a_readable_table():
+    result = run("evaluate", str(example_project_path()))
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert any(line.startswith("Scenario") and "Mean σz" in line for line in lines)
+    assert sum("Table 2" in line for line in lines) == 20
+
+
+def test_reproduce_prints_table2_beside_the_paper():
+    result = run("reproduce")
+    assert result.returncode == 0, result.stderr
+    rows = [line.split() for line in result.stdout.splitlines() if line.startswith(("realistic", "optimistic"))]
+    table2 = [r for r in rows if r[1] == "12" or r[1] == "6"]
+    assert len(table2) == 24
+    # realistic 12 km n=3 all data: paper 94, model 94.0
+    assert any(r[:5] == ["realistic", "12", "km", "3", "all"] and r[6] == "94" for r in table2)
+    assert "Figure 4" in result.stdout
+
+
+@pytest.mark.parametrize(
+    "content, words",
+    [
+        (b"", "empty"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00", "UTF-8"),
+        (b'{"format": "stereo-radar-plan", "version": 9}', "newer planner"),
+        (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": -3}]}',
+         "scenarios[0].swath_m = -3"),
+    ],
+)
+def test_bad_project_gives_one_line_and_a_nonzero_exit(tmp_path, content, words):
+    path = tmp_path / "bad.json"
+    path.write_bytes(content)
+    result = run("evaluate", str(path))
+    assert result.returncode == 1
+    assert result.stdout == ""
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert words in result.stderr and "Traceback" not in result.stderr
+    assert str(path) in result.stderr
+
+
+@pytest.mark.parametrize("args", [["evaluate"], ["evaluate", "x.json", "--resolution", "0"],
+                                  ["evaluate", "x.json", "--resolution", "many"], ["frobnicate", "x"]])
+def test_usage_errors_are_one_line_with_exit_2(args):
+    result = run(*args)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in result.stderr
+
+
+def test_missing_file(tmp_path):
+    result = run("evaluate", str(tmp_path / "missing.json"))
+    assert result.returncode == 1 and "cannot read" in result.stderr
+
+
+def test_core_project_and_cli_import_without_qt():
+    code = BLOCK_QT + textwrap.dedent("""
+        import planner_gui.core.evaluation, planner_gui.core.cost, planner_gui.core.standards
+        import planner_gui.project.fileformat, planner_gui.project.scenario, planner_gui.cli
+        import planner_gui.reproduce, planner_gui.paper
+        try:
+            import planner_gui.export.excel
+        except ModuleNotFoundError as error:
+            if error.name != "planner_gui.export.excel":
+                raise
+        import pkgutil, importlib, planner_gui.core, planner_gui.project
+        for package in (planner_gui.core, planner_gui.project):
+            for info in pkgutil.iter_modules(package.__path__):
+                importlib.import_module(package.__name__ + "." + info.name)
+        assert not any(m.split(".")[0] in ("PySide6", "shiboken6", "pyqtgraph") for m in sys.modules)
+        print("clean")
+    """)
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "clean"
+
+
+def test_the_qt_blocker_does_block():
+    result = subprocess.run([sys.executable, "-c", BLOCK_QT + "import PySide6"], capture_output=True, text=True)
+    assert result.returncode != 0 and "Qt is blocked" in result.stderr
+
+
+def test_python_dash_m_is_the_same_program():
+    result = subprocess.run([sys.executable, "-m", "planner_gui", "evaluate", "--help"],
+                            capture_output=True, text=True, cwd=Path(__file__).parent)
+    assert result.returncode == 0 and "--resolution" in result.stdout

@@ -1,0 +1,102 @@
+"""Accuracy standards and the bid cost against hand calculations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planner_gui.core.cost import BidInputs, bid_cost, flight_lines, relative_cost
+from planner_gui.core.evaluation import evaluate
+from planner_gui.core.standards import (
+    Z90,
+    Z95,
+    erf,
+    linear_error_of_region,
+    sigma_from_contour_interval,
+    sigma_from_le90,
+    sigma_from_le95,
+    sigma_from_requirement,
+)
+from planner_gui.project.scenario import Scenario
+
+
+def test_quantiles_are_the_normal_distributions():
+    assert math.erf(Z90 / math.sqrt(2)) == pytest.approx(0.90, abs=1e-12)
+    assert math.erf(Z95 / math.sqrt(2)) == pytest.approx(0.95, abs=1e-12)
+
+
+def test_erf_matches_the_standard_library():
+    xs = np.linspace(-4, 4, 81)
+    np.testing.assert_allclose(erf(xs), [math.erf(x) for x in xs], atol=2e-7)
+
+
+def test_requirement_conversions():
+    # NMAS: a 50 m contour interval needs 90 % within 25 m, σ = 25 / 1.6449 = 15.2 m.
+    assert sigma_from_contour_interval(50.0) == pytest.approx(15.198, abs=1e-3)
+    assert sigma_from_le90(164.49) == pytest.approx(100.0, rel=1e-4)
+    assert sigma_from_le95(196.0) == pytest.approx(100.0, rel=1e-3)
+    assert sigma_from_requirement("rmse", 42.0) == 42.0
+    assert sigma_from_requirement("contour-interval", 50.0) == sigma_from_contour_interval(50.0)
+
+
+def test_linear_error_of_a_constant_field_is_z_sigma():
+    assert linear_error_of_region(np.full(100, 10.0), 0.90) == pytest.approx(10 * Z90, rel=1e-6)
+    assert linear_error_of_region(np.full((7, 7), 3.0), 0.95) == pytest.approx(3 * Z95, rel=1e-6)
+
+
+def test_linear_error_of_a_varying_field_matches_sampling_the_errors():
+    sigma = np.linspace(20.0, 200.0, 50)
+    rng = np.random.default_rng(3)
+    errors = rng.normal(0.0, 1.0, (4000, sigma.size)) * sigma
+    sampled = float(np.quantile(np.abs(errors), 0.90))
+    assert linear_error_of_region(sigma, 0.90) == pytest.approx(sampled, rel=0.01)
+
+
+def test_share_within_requirement_counts_area():
+    scenario = Scenario.create(required_sigma_z_m=200.0)  # Figure 4 realistic
+    evaluation = evaluate(scenario, 2000)
+    expected = np.count_nonzero(evaluation.sigma_z_m <= 200.0) / 2000
+    assert evaluation.share_within_requirement == pytest.approx(expected)
+    assert 0.3 < evaluation.share_within_requirement < 0.7
+
+
+GEMS_BID = BidInputs(block_length_m=100_000, block_width_m=60_000, run_in_m=10_000, ground_speed_kmh=650,
+                     turn_time_min=6, transit_time_h=4, hourly_rate=6_000, mobilisation=40_000,
+                     reduction_rate_per_km2=10, contingency_pct=10)
+
+
+def test_bid_of_normal_stereo_by_hand():
+    cost = bid_cost(Scenario.create(), GEMS_BID)
+    # ⌈60/15⌉ + 1 = 5 lines of 100 km + 10 km run-in: 550 line-km.
+    assert cost.lines == 5
+    assert cost.line_km == pytest.approx(550.0)
+    hours = 550 / 650 + 5 * 6 / 60 + 4
+    assert cost.flight_hours == pytest.approx(hours)
+    assert cost.collection == pytest.approx(hours * 6_000 + 40_000)
+    # 6000 km² × one stereo model × 10 per km².
+    assert cost.reduction == pytest.approx(60_000.0)
+    assert cost.contingency == pytest.approx(0.1 * (hours * 6_000 + 40_000 + 60_000))
+    assert cost.total == pytest.approx(1.1 * (hours * 6_000 + 40_000 + 60_000))
+
+
+def test_bid_of_redundant_and_right_angle_lines_by_hand():
+    four = bid_cost(Scenario.create(coverage=4, spacing_m=9_250), GEMS_BID)
+    assert four.lines == math.ceil(60_000 / 9_250) + 3 == 10
+    assert four.reduction == pytest.approx(10 * 6_000 * 4 / 2)  # all 4 images: 2 models a km²
+    best = bid_cost(Scenario.create(coverage=4, spacing_m=9_250, reduction="best-pair"), GEMS_BID)
+    assert best.reduction == pytest.approx(60_000.0)
+    right = Scenario.create(mode="right-angle", spacing_m=37_000)
+    groups = flight_lines(right, GEMS_BID)
+    # ⌈60/37⌉ + 1 = 3 lines of 100 km and ⌈100/37⌉ + 1 = 4 lines of 60 km.
+    assert [(g.count, g.length_m) for g in groups] == [(3, 100_000), (4, 60_000)]
+    assert bid_cost(right, GEMS_BID).line_km == pytest.approx(3 * 110 + 4 * 70)
+
+
+def test_opposite_side_and_stacked_lines_come_in_pairs_per_strip():
+    opposite = Scenario.create(look="opposite-side", spacing_m=55_000)  # region 9–46 km, 37 km wide
+    assert flight_lines(opposite, GEMS_BID)[0].count == 2 * math.ceil(60 / 37)
+    stacked = Scenario.create(altitude2_m=6_000, spacing_m=0)
+    assert flight_lines(stacked, GEMS_BID)[0].count == 4
+    assert relative_cost(opposite).collection == pytest.approx(37 / (2 * 37))

@@ -1,0 +1,155 @@
+"""Project file v1: round trips, unknown keys, and every kind of bad file refused cleanly."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from planner_gui.core.plan_error import PlanError
+from planner_gui.project import fileformat
+from planner_gui.project.project import Project
+from planner_gui.project.scenario import Scenario
+from planner_gui.resources import example_project_path
+
+
+def minimal(**overrides) -> dict:
+    data = {"format": "stereo-radar-plan", "version": 1, "project": {"name": "Test"},
+            "scenarios": [{"name": "A"}]}
+    data.update(overrides)
+    return data
+
+
+def load_json(data) -> Project:
+    return fileformat.loads(json.dumps(data).encode())
+
+
+def test_the_bundled_example_loads_with_the_papers_cases():
+    project = fileformat.load(example_project_path())
+    names = [s.name for s in project.scenarios]
+    assert len(names) == 28
+    assert any("Fig. 4" in n and "realistic" in n for n in names)
+    assert sum(n.startswith("Table 2") for n in names) == 20
+    modes = {(s.mode, s.look, s.altitude2_m is not None) for s in project.scenarios}
+    assert {("parallel", "same-side", False), ("parallel", "opposite-side", False),
+            ("parallel", "same-side", True), ("right-angle", "same-side", False)} <= modes
+
+
+def test_missing_optional_keys_take_defaults():
+    project = load_json(minimal())
+    assert project.scenarios[0] == Scenario.create(name="A")
+    assert project.bid.hourly_rate > 0
+
+
+def test_round_trip_keeps_values_and_unknown_keys(tmp_path):
+    data = minimal(
+        future_top={"a": [1, 2, {"b": None}]},
+        project={"name": "Test", "hourly_rate": 5_500, "client_ref": "X-12"},
+        scenarios=[{"name": "A", "altitude_m": 9_000, "flight_crew": ["p", "n"], "colour": "#ff0000"}],
+    )
+    project = load_json(data)
+    path = tmp_path / "p.json"
+    fileformat.save(project, path)
+    again = json.loads(path.read_text(encoding="utf-8"))
+    assert again["future_top"] == {"a": [1, 2, {"b": None}]}
+    assert again["project"]["client_ref"] == "X-12"
+    assert again["project"]["hourly_rate"] == 5_500
+    assert again["scenarios"][0]["flight_crew"] == ["p", "n"]
+    assert again["scenarios"][0]["altitude_m"] == 9_000
+    assert fileformat.load(path).scenarios == project.scenarios
+
+
+def test_example_round_trip_is_stable(tmp_path):
+    project = fileformat.load(example_project_path())
+    first = tmp_path / "a.json"
+    fileformat.save(project, first)
+    second = tmp_path / "b.json"
+    fileformat.save(fileformat.load(first), second)
+    assert first.read_bytes() == second.read_bytes()
+    assert fileformat.load(second).scenarios == project.scenarios
+
+
+BAD_FILES = {
+    "empty": (b"", "empty"),
+    "only whitespace": (b"  \n ", "empty"),
+    "not utf-8": (b'{"format": "stereo-radar-plan", "name": "\xff\xfe"}', "UTF-8"),
+    "not json": (b"{format: 1}", "not valid JSON"),
+    "truncated": (b'{"format": "stereo-radar-plan", "version": 1, "scen', "not valid JSON"),
+    "NaN": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"altitude_m": NaN}]}', "NaN"),
+    "Infinity": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": -Infinity}]}',
+                 "NaN and Infinity"),
+    "huge number": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": 1e999}]}',
+                    "too large"),
+    "deeply nested": (b'{"format": "stereo-radar-plan", "version": 1, "x": ' + b"[" * 100_000
+                      + b"]" * 100_000 + b"}", "nested too deeply"),
+    "a list": (b"[1, 2]", "one JSON object"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_FILES))
+def test_bad_files_are_refused_with_one_message(name):
+    raw, words = BAD_FILES[name]
+    with pytest.raises(PlanError) as caught:
+        fileformat.loads(raw)
+    assert words in caught.value.message
+    assert "\n" not in caught.value.message
+
+
+@pytest.mark.parametrize(
+    "data, field, words",
+    [
+        (minimal(format="something-else"), "format", "not a planner project file"),
+        ({"version": 1}, "format", "not a planner project file"),
+        (minimal(version=2), "version", "newer planner"),
+        (minimal(version="1"), "version", "whole number"),
+        (minimal(version=True), "version", "whole number"),
+        (minimal(version=0), "version", "1 or more"),
+        (minimal(scenarios={"name": "A"}), "scenarios", "list"),
+        (minimal(scenarios=["A"]), "scenarios[0]", "JSON object"),
+        (minimal(scenarios=[{"name": "A"}, {"altitude_m": "12000"}]), "scenarios[1].altitude_m", "number"),
+        (minimal(scenarios=[{"coverage": False}]), "scenarios[0].coverage", "number"),
+        (minimal(project={"hourly_rate": -1}), "project.hourly_rate", "at least 0"),
+        (minimal(project={"ground_speed_kmh": "fast"}), "project.ground_speed_kmh", "number"),
+        (minimal(project={"contingency_pct": 150}), "project.contingency_pct", "at most 100"),
+        (minimal(project={"currency": ""}), "project.currency", "empty"),
+        (minimal(project=[1]), "project", "JSON object"),
+    ],
+)
+def test_bad_values_name_the_field(data, field, words):
+    with pytest.raises(PlanError) as caught:
+        load_json(data)
+    assert caught.value.field == field
+    assert words in caught.value.message
+
+
+def test_missing_and_unreadable_files(tmp_path):
+    with pytest.raises(PlanError, match="cannot read"):
+        fileformat.load(tmp_path / "nope.json")
+    with pytest.raises(PlanError, match="cannot read"):
+        fileformat.load(tmp_path)
+
+
+def test_saving_is_atomic_when_the_replace_fails(tmp_path, monkeypatch):
+    path = tmp_path / "plan.json"
+    fileformat.save(Project(name="Old", scenarios=[Scenario.create()]), path)
+    before = path.read_bytes()
+
+    def failing_replace(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", failing_replace)
+    with pytest.raises(OSError):
+        fileformat.save(Project(name="New", scenarios=[]), path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
+
+
+def test_saving_an_unserialisable_extra_leaves_the_old_file(tmp_path):
+    path = tmp_path / "plan.json"
+    fileformat.save(Project(name="Old"), path)
+    before = path.read_bytes()
+    with pytest.raises(ValueError):
+        fileformat.save(Project(name="New", extra={"bad": float("nan")}), path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]

@@ -1,0 +1,70 @@
+"""Every bad scenario value is refused with the field, the value and the rule."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from planner_gui.core.plan_error import PlanError
+from planner_gui.project.scenario import Scenario
+
+
+@pytest.mark.parametrize(
+    "changes, field, words",
+    [
+        ({"altitude_m": 0.0}, "altitude_m", "above terrain_m"),
+        ({"terrain_m": 12_000.0}, "altitude_m", "above terrain_m"),
+        ({"altitude2_m": -5.0}, "altitude2_m", "above terrain_m"),
+        ({"swath_m": 0.0}, "swath_m", "greater than 0"),
+        ({"near_range_m": -1.0}, "near_range_m", "at least 0"),
+        ({"spacing_m": 37_000.0}, "spacing_m", "less than the swath"),
+        ({"coverage": 3, "spacing_m": 18_500.0}, "spacing_m", "less than the swath"),
+        ({"spacing_m": 0.0}, "spacing_m", "different altitudes"),
+        ({"coverage": 1}, "coverage", "from 2 to"),
+        ({"coverage": 2.5}, "coverage", "whole number"),
+        ({"coverage": True}, "coverage", "number"),
+        ({"sigma_range_m": -1.0}, "sigma_range_m", "at least 0"),
+        ({"sigma_ortho_deg": 90.0}, "sigma_ortho_deg", "at most"),
+        ({"required_sigma_z_m": 0.0}, "required_sigma_z_m", "greater than 0"),
+        ({"altitude_m": math.nan}, "altitude_m", "finite"),
+        ({"altitude_m": math.inf}, "altitude_m", "finite"),
+        ({"altitude_m": "12 km"}, "altitude_m", "must be a number"),
+        ({"altitude_m": 1e12}, "altitude_m", "within"),
+        ({"mode": "diagonal"}, "mode", '"parallel"'),
+        ({"look": "left"}, "look", '"same-side"'),
+        ({"reduction": None}, "reduction", '"all"'),
+        ({"name": "   "}, "name", "empty"),
+        ({"name": 7}, "name", "text"),
+        ({"look": "opposite-side", "coverage": 3, "spacing_m": 55_000.0}, "coverage", "2 for opposite"),
+        ({"look": "opposite-side", "spacing_m": 15_000.0}, "spacing_m", "do not overlap"),
+        ({"look": "opposite-side", "spacing_m": 95_000.0}, "spacing_m", "do not overlap"),
+        ({"altitude2_m": 6_000.0, "coverage": 3, "spacing_m": 5_000.0}, "coverage", "two altitudes"),
+        ({"mode": "right-angle", "spacing_m": 40_000.0}, "spacing_m", "at most the swath"),
+        ({"mode": "right-angle", "spacing_m": 0.0}, "spacing_m", "greater than 0"),
+        ({"colour": "red"}, "colour", "not a scenario field"),
+    ],
+)
+def test_bad_value_is_refused_naming_field_value_and_rule(changes, field, words):
+    with pytest.raises(PlanError) as caught:
+        Scenario.create(**changes)
+    error = caught.value
+    assert error.field == field
+    assert words in error.rule
+    assert error.message.startswith(f"{field} = ")
+
+
+def test_with_changes_keeps_the_old_scenario():
+    scenario = Scenario.create()
+    with pytest.raises(PlanError):
+        scenario.with_changes(altitude_m=-1.0)
+    assert scenario.altitude_m == 12_000.0
+    assert scenario.with_changes(altitude_m=6_000).altitude_m == 6_000.0
+
+
+def test_valid_modes_are_accepted():
+    Scenario.create(look="opposite-side", spacing_m=55_000)
+    Scenario.create(altitude2_m=6_000, spacing_m=0)
+    Scenario.create(altitude2_m=8_000, spacing_m=10_000)
+    Scenario.create(mode="right-angle", spacing_m=37_000, coverage=4)  # coverage does not apply
+    assert Scenario.create(coverage=4.0, spacing_m=9_000).coverage == 4
