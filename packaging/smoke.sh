@@ -1,0 +1,167 @@
+#!/usr/bin/env bash
+# Smoke-test the built bundle: run its programs as a field office would, with an empty environment (no
+# venv, no Python on PATH, only /usr/bin:/bin) on the bundled example project.
+#
+#     bash packaging/smoke.sh [BUNDLE]        (default dist/planner-gui; after packaging/build.sh)
+#
+# The export and the window are required once their source (planner_gui/export/excel.py,
+# planner_gui/qt/app.py) is in the repository; before that they are reported as skipped.
+# Exits non-zero, naming the failed check, on any failure.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUNDLE="$(cd "${1:-$ROOT/dist/planner-gui}" 2>/dev/null && pwd)" \
+    || { echo "smoke.sh: FAIL: no bundle at ${1:-$ROOT/dist/planner-gui} (run packaging/build.sh)" >&2; exit 1; }
+CLI="$BUNDLE/planner-gui-cli"
+GUI="$BUNDLE/planner-gui"
+EXAMPLE="$BUNDLE/_internal/resources/examples/gems-1975.json"
+TIMEOUT="${SMOKE_TIMEOUT:-300}"
+
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+skipped=0
+
+pass() { echo "  ok    $*"; }
+skip() { echo "  skip  $*"; skipped=$((skipped + 1)); }
+fail() {
+    echo "  FAIL  $1" >&2
+    if [[ -n "${2:-}" && -s "$2" ]]; then sed 's/^/        | /' "$2" | tail -n 20 >&2; fi
+    failures=$((failures + 1))
+}
+
+# The bundle alone: no inherited variables, HOME a fresh folder (Qt and fontconfig write caches there).
+bare() {
+    env -i HOME="$tmp/home" PATH=/usr/bin:/bin LANG=C.UTF-8 QT_QPA_PLATFORM=offscreen \
+        timeout "$TIMEOUT" "$@"
+}
+mkdir -p "$tmp/home"
+
+# A system Python only reads the programs' output here (the bundle never uses it); grep when there is none.
+py=""
+for candidate in /usr/bin/python3 /bin/python3; do
+    if [[ -x "$candidate" ]]; then py="$candidate"; break; fi
+done
+
+echo "== smoke test of $BUNDLE"
+for program in "$CLI" "$GUI"; do
+    [[ -x "$program" ]] || { echo "smoke.sh: FAIL: $program is missing or not executable" >&2; exit 1; }
+done
+[[ -f "$EXAMPLE" ]] || { echo "smoke.sh: FAIL: the bundled example $EXAMPLE is missing" >&2; exit 1; }
+
+# 1. evaluate --json: parses, 28 scenarios, finite σz.
+if bare "$CLI" evaluate "$EXAMPLE" --json >"$tmp/evaluate.json" 2>"$tmp/evaluate.err"; then
+    if [[ -n "$py" ]]; then
+        if "$py" - "$tmp/evaluate.json" >"$tmp/check.out" 2>&1 <<'EOF'
+import json, math, sys
+result = json.load(open(sys.argv[1], encoding="utf-8"))
+scenarios = result["scenarios"]
+assert len(scenarios) == 28, f"{len(scenarios)} scenarios, expected 28"
+for s in scenarios:
+    assert isinstance(s["mean_sigma_z_m"], float) and math.isfinite(s["mean_sigma_z_m"]), s["name"]
+    assert 0 <= s["share_within_requirement"] <= 1, s["name"]
+    assert set(s["contributions_m"]) >= {"range", "across", "vertical", "orthogonality"}, s["name"]
+print(f"{len(scenarios)} scenarios, first {scenarios[0]['name']!r}: mean σz {scenarios[0]['mean_sigma_z_m']:.1f} m")
+EOF
+        then pass "evaluate --json: $(cat "$tmp/check.out")"
+        else fail "evaluate --json: output is not the expected JSON" "$tmp/check.out"; fi
+    else
+        count="$(grep -c '"mean_sigma_z_m"' "$tmp/evaluate.json" || true)"
+        if [[ "$count" == 28 ]]; then pass "evaluate --json: 28 scenarios (grep)"
+        else fail "evaluate --json: $count scenarios, expected 28" "$tmp/evaluate.json"; fi
+    fi
+else
+    fail "evaluate --json exited $?" "$tmp/evaluate.err"
+fi
+
+# 2. evaluate as a table.
+if bare "$CLI" evaluate "$EXAMPLE" >"$tmp/table.txt" 2>"$tmp/table.err" && grep -q "Mean σz" "$tmp/table.txt"; then
+    pass "evaluate (table): $(wc -l <"$tmp/table.txt") lines"
+else
+    fail "evaluate (table)" "$tmp/table.err"
+fi
+
+# 3. reproduce.
+if bare "$CLI" reproduce >"$tmp/reproduce.txt" 2>"$tmp/reproduce.err" && grep -q "Table 2" "$tmp/reproduce.txt"; then
+    pass "reproduce: $(wc -l <"$tmp/reproduce.txt") lines"
+else
+    fail "reproduce" "$tmp/reproduce.err"
+fi
+
+# 4. Bad input: non-zero, one line, no traceback.
+status=0
+bare "$CLI" evaluate "$tmp/no-such-project.json" >"$tmp/bad.out" 2>"$tmp/bad.err" || status=$?
+if [[ $status -ne 0 && $status -ne 124 && "$(wc -l <"$tmp/bad.err")" -eq 1 ]] && ! grep -q Traceback "$tmp/bad.err"; then
+    pass "bad input: exit $status, '$(cat "$tmp/bad.err")'"
+else
+    fail "bad input: exit $status, expected non-zero with a one-line message" "$tmp/bad.err"
+fi
+
+# 5. export: an .xlsx (a zip with a workbook part).
+if [[ -f "$ROOT/planner_gui/export/excel.py" ]]; then
+    xlsx="$tmp/bid.xlsx"
+    if bare "$CLI" export "$EXAMPLE" -o "$xlsx" >"$tmp/export.out" 2>"$tmp/export.err"; then
+        if [[ ! -s "$xlsx" ]]; then
+            fail "export: no workbook written" "$tmp/export.out"
+        elif [[ "$(head -c 2 "$xlsx")" != "PK" ]]; then
+            fail "export: $xlsx is not a zip (xlsx) file"
+        elif [[ -n "$py" ]] && ! "$py" -c 'import sys, zipfile; names = zipfile.ZipFile(sys.argv[1]).namelist(); sys.exit("xl/workbook.xml" not in names)' "$xlsx"; then
+            fail "export: $xlsx has no xl/workbook.xml"
+        else
+            pass "export: $(stat -c %s "$xlsx") bytes"
+        fi
+    else
+        fail "export exited non-zero" "$tmp/export.err"
+    fi
+else
+    skip "export (planner_gui/export/excel.py is not in the repository yet)"
+fi
+
+# A PNG of at least 320 x 200 pixels and 8 kB (an empty or black window compresses to far less).
+check_png() {
+    local png="$1" what="$2" log="$3"
+    if [[ ! -s "$png" ]]; then fail "$what: no PNG written" "$log"; return; fi
+    if [[ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" != "89504e470d0a1a0a" ]]; then
+        fail "$what: $png is not a PNG" "$log"; return
+    fi
+    local size width height
+    size="$(stat -c %s "$png")"
+    width=$((16#$(od -An -tx1 -j16 -N4 "$png" | tr -d ' \n')))
+    height=$((16#$(od -An -tx1 -j20 -N4 "$png" | tr -d ' \n')))
+    if (( size < 8000 || width < 320 || height < 200 )); then
+        fail "$what: $png is ${width}x${height}, $size bytes: too small to show the window" "$log"; return
+    fi
+    pass "$what: ${width}x${height} PNG, $size bytes"
+}
+
+# 6. The window, offscreen.
+if [[ -f "$ROOT/planner_gui/qt/app.py" ]]; then
+    png="$tmp/window.png"
+    if bare "$GUI" --screenshot "$png" >"$tmp/gui.out" 2>"$tmp/gui.err"; then
+        check_png "$png" "planner-gui --screenshot (offscreen)" "$tmp/gui.err"
+        [[ -z "${SMOKE_KEEP_SCREENSHOT:-}" ]] || cp "$png" "$SMOKE_KEEP_SCREENSHOT"
+    else
+        fail "planner-gui --screenshot (offscreen) exited non-zero" "$tmp/gui.err"
+    fi
+    # 7. The same on a real X server (Xvfb) through the bundled xcb platform plugin, when there is one.
+    if command -v xvfb-run >/dev/null 2>&1; then
+        png="$tmp/window-xcb.png"
+        if env -i HOME="$tmp/home" PATH=/usr/bin:/bin LANG=C.UTF-8 QT_QPA_PLATFORM=xcb \
+            timeout "$TIMEOUT" xvfb-run -a -s "-screen 0 1600x1000x24" "$GUI" --screenshot "$png" \
+            >"$tmp/xcb.out" 2>"$tmp/xcb.err"; then
+            check_png "$png" "planner-gui --screenshot (xcb on Xvfb)" "$tmp/xcb.err"
+        else
+            fail "planner-gui --screenshot (xcb on Xvfb) exited non-zero" "$tmp/xcb.err"
+        fi
+    else
+        skip "the window on Xvfb (no xvfb-run; apt-get install xvfb xauth)"
+    fi
+else
+    skip "planner-gui --screenshot (planner_gui/qt/app.py is not in the repository yet)"
+fi
+
+if (( failures )); then
+    echo "smoke.sh: $failures check(s) FAILED" >&2
+    exit 1
+fi
+echo "smoke.sh: all checks passed ($skipped skipped)"
