@@ -1,0 +1,858 @@
+"""The Excel bid workbook: bid inputs as defined names, money as live formulas.
+
+Sheets, in order:
+
+- **Scenarios**: one row per scenario in project order: the flight plan and
+  error budget (values from the planner), the computed accuracy (values), and
+  the bid in money as live formulas over the Inputs sheet's defined names and
+  the row's own cells; they reproduce `planner_gui.core.cost.bid_cost`.
+- **Inputs**: every bid input as a workbook defined name (``hourly_rate``, …,
+  the `BidInputs` field names), unlocked, validated, with its unit.
+- **Cost vs accuracy**: native scatter charts of total and relative cost
+  against mean σz.
+- **Model**: the model, its assumptions and the citation.
+- **Grid NN**: per scenario, σz over its evaluation region (2-D for right
+  angle, a profile for parallel modes) with a colour scale, the per-source
+  contributions and an embedded heatmap picture.
+
+User text (project and scenario names, the currency) is always written as a
+text cell, never as a formula.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from openpyxl import Workbook
+from openpyxl.cell.cell import ILLEGAL_CHARACTERS_RE, Cell
+from openpyxl.chart import Reference, ScatterChart, Series
+from openpyxl.chart.label import DataLabelList
+from openpyxl.chart.marker import Marker
+from openpyxl.chart.shapes import GraphicalProperties
+from openpyxl.drawing.image import Image as SheetImage
+from openpyxl.formatting.rule import ColorScaleRule
+from openpyxl.styles import Alignment, Border, Font, PatternFill, Protection, Side
+from openpyxl.utils import get_column_letter, quote_sheetname
+from openpyxl.workbook.defined_name import DefinedName
+from openpyxl.worksheet.datavalidation import DataValidation
+from openpyxl.worksheet.hyperlink import Hyperlink
+from openpyxl.worksheet.worksheet import Worksheet
+
+from ..core.elevation_error import SOURCES
+from ..core.evaluation import Evaluation, evaluate
+from ..core.geometry import OPPOSITE_SIDE, RIGHT_ANGLE, evaluation_region, is_two_altitude
+from ..project.project import BID_FIELD_INFO, MAX_CONTINGENCY_PCT, Project
+from ..project.scenario import Scenario
+from .heatmap import color_scale_hex, image_size, render_sigma_png
+
+Progress = Callable[[int, int], None]
+
+# openpyxl writes about 80 000 cells a second here, so a 256 × 256 grid per scenario would
+# take a second each: the sheets hold σz at no more than this many cell centres per axis
+# (evaluated exactly there, not resampled).  Statistics and pictures use the full resolution.
+GRID_CAP_2D = 64
+PROFILE_CAP = 1024
+
+SCENARIOS_SHEET = "Scenarios"
+INPUTS_SHEET = "Inputs"
+CHART_SHEET = "Cost vs accuracy"
+MODEL_SHEET = "Model"
+CURRENCY_NAME = "currency"
+FIRST_INPUT_ROW = 5
+FIRST_SCENARIO_ROW = 5
+APP_NAME = "Stereo Radar Flight Planner"
+CITATION = (
+    "L. C. Graham, \"Flight Planning for Stereo Radar Mapping\", Photogrammetric Engineering "
+    "and Remote Sensing 41(9), 1975, pp. 1131–1138."
+)
+
+SOURCE_LABELS = {
+    "range": "Range (σR)",
+    "across": "Across-track navigation (σ across)",
+    "vertical": "Vertical navigation (σ vertical)",
+    "orthogonality": "Orthogonality (σψ)",
+}
+
+# --- styles -----------------------------------------------------------------------------------
+
+INPUT_FILL = PatternFill("solid", fgColor="FFF2CC")
+FORMULA_FILL = PatternFill("solid", fgColor="E2EFDA")
+HEADER_FILL = PatternFill("solid", fgColor="D9E1F2")
+GROUP_FILLS = {
+    "plan": PatternFill("solid", fgColor="BDD7EE"),
+    "budget": PatternFill("solid", fgColor="BDD7EE"),
+    "accuracy": PatternFill("solid", fgColor="C9C9C9"),
+    "money": PatternFill("solid", fgColor="A9D08E"),
+}
+INPUT_FONT = Font(color="1F3FBF", bold=True)
+TITLE_FONT = Font(size=14, bold=True)
+BOLD = Font(bold=True)
+NOTE_FONT = Font(italic=True, color="595959")
+LINK_FONT = Font(color="0563C1", underline="single")
+THIN = Side(style="thin", color="BFBFBF")
+BOX = Border(left=THIN, right=THIN, top=THIN, bottom=THIN)
+WRAP_CENTER = Alignment(wrap_text=True, horizontal="center", vertical="center")
+WRAP_TOP = Alignment(wrap_text=True, vertical="top")
+UNLOCKED = Protection(locked=False)
+
+METRES = "#,##0"
+METRES_1 = "0.0"
+KM_1 = "0.0"
+MONEY = "#,##0"
+SHARE = "0%"
+_FORMULA_TRIGGERS = ("=", "+", "-", "@", "\t", "\r", "\n")
+
+
+def put_text(cell: Cell, text: str) -> Cell:
+    """Write user text as a text cell, never a formula (``=1+1`` stays the four characters).
+
+    openpyxl makes any string starting with ``=`` a formula; forcing the data
+    type writes a shared string, and the quote prefix keeps Excel and
+    LibreOffice from turning it into a formula when the cell is edited.
+    Characters XML cannot hold are replaced by U+FFFD.
+    """
+    text = ILLEGAL_CHARACTERS_RE.sub("\ufffd", str(text))
+    cell.value = text
+    cell.data_type = "s"
+    if text.startswith(_FORMULA_TRIGGERS):
+        cell.quotePrefix = True
+    return cell
+
+
+def _number(value: float | None) -> float | None:
+    """A finite float, or None (an empty cell) for NaN / missing."""
+    if value is None or not math.isfinite(value):
+        return None
+    return float(value)
+
+
+# --- the scenario table -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Column:
+    """One column of the Scenarios sheet."""
+
+    key: str
+    header: str
+    group: str
+    width: float
+    number_format: str = "General"
+    kind: str = "value"  # "value" (from the planner), "text" (user text) or "formula"
+
+
+COLUMNS: tuple[Column, ...] = (
+    Column("index", "#", "scenario", 4.5, "0"),
+    Column("name", "Scenario", "scenario", 38, kind="text"),
+    Column("mode", "Mode", "plan", 11),
+    Column("look", "Look", "plan", 12),
+    Column("altitude_m", "Altitude (m)", "plan", 9, METRES),
+    Column("altitude2_m", "Altitude 2 (m)", "plan", 9, METRES),
+    Column("terrain_m", "Terrain (m)", "plan", 8, METRES),
+    Column("near_range_m", "Near range (m)", "plan", 9, METRES),
+    Column("swath_m", "Swath W (m)", "plan", 9, METRES),
+    Column("spacing_m", "Line spacing d (m)", "plan", 9, METRES),
+    Column("coverage", "Lines per point n", "plan", 7, "0"),
+    Column("reduction", "Pairs reduced", "plan", 9),
+    Column("sigma_range_m", "σ range (m)", "budget", 7.5, METRES_1),
+    Column("sigma_across_m", "σ across (m)", "budget", 7.5, METRES_1),
+    Column("sigma_vertical_m", "σ vertical (m)", "budget", 7.5, METRES_1),
+    Column("sigma_ortho_deg", "σ orthogonality (°)", "budget", 9, "0.00"),
+    Column("required_sigma_z_m", "Required σz (m)", "budget", 9, METRES_1),
+    Column("mean", "Mean σz (m)", "accuracy", 8, METRES_1),
+    Column("min", "Min σz (m)", "accuracy", 8, METRES_1),
+    Column("max", "Max σz (m)", "accuracy", 8, METRES_1),
+    Column("le90", "LE90 (m)", "accuracy", 8, METRES_1),
+    Column("share", "Within requirement (share of region)", "accuracy", 11, SHARE),
+    Column("relative_cost", "Relative cost", "accuracy", 8, "0.00"),
+    Column("region_width", "Region width (m)", "money", 9, METRES, "formula"),
+    Column("images_reduced", "Images reduced k", "money", 8, "0", "formula"),
+    Column("lines_along_length", "Lines along the block", "money", 8, "0", "formula"),
+    Column("lines_across", "Lines across the block", "money", 8, "0", "formula"),
+    Column("lines", "Lines", "money", 7, "0", "formula"),
+    Column("line_km", "Line-km (km)", "money", 8, "#,##0", "formula"),
+    Column("flight_hours", "Flight hours (h)", "money", 8, "0.0", "formula"),
+    Column("collection", "Collection", "money", 11, MONEY, "formula"),
+    Column("reduction_cost", "Data reduction", "money", 11, MONEY, "formula"),
+    Column("contingency", "Contingency", "money", 11, MONEY, "formula"),
+    Column("total", "Total", "money", 12, MONEY, "formula"),
+    Column("grid", "σz grid", "scenario", 9, kind="text"),
+)
+COLUMN_LETTER: dict[str, str] = {c.key: get_column_letter(i) for i, c in enumerate(COLUMNS, 1)}
+GROUP_TITLES = {
+    "plan": "Flight plan (from the planner)",
+    "budget": "Error budget, 1σ",
+    "accuracy": "Accuracy (computed by the planner)",
+}
+
+
+def scenario_formulas(row: int) -> dict[str, str]:
+    """The live money formulas of one Scenarios row (reproduce `core.cost.bid_cost`).
+
+    Only functions every Excel since 2007 and LibreOffice know: IF, AND, OR,
+    MIN, MAX, ROUNDUP.
+    """
+    c = {key: f"{letter}{row}" for key, letter in COLUMN_LETTER.items()}
+    right_angle = f'{c["mode"]}="{RIGHT_ANGLE}"'
+    opposite = f'{c["look"]}="{OPPOSITE_SIDE}"'
+    near, swath, d, n = c["near_range_m"], c["swath_m"], c["spacing_m"], c["coverage"]
+    return {
+        "region_width": (
+            f"=IF({right_angle},{d},IF({opposite},"
+            f"MIN({near}+{swath},{d}-{near})-MAX({near},{d}-{near}-{swath}),"
+            f"{swath}-({n}-1)*{d}))"
+        ),
+        "images_reduced": f'=IF(AND({c["mode"]}="parallel",{c["look"]}="same-side",'
+                          f'{c["reduction"]}="all"),{n},2)',
+        # Same side: ⌈B/d⌉ + n − 1; opposite side or stacked (d = 0): 2·⌈B/w⌉; right angle ⌈B/d⌉ + 1.
+        "lines_along_length": (
+            f"=IF({right_angle},ROUNDUP(block_width_m/{d},0)+1,"
+            f"IF(OR({opposite},{d}=0),2*ROUNDUP(block_width_m/{c['region_width']},0),"
+            f"ROUNDUP(block_width_m/{d},0)+{n}-1))"
+        ),
+        "lines_across": f"=IF({right_angle},ROUNDUP(block_length_m/{d},0)+1,0)",
+        "lines": f"={c['lines_along_length']}+{c['lines_across']}",
+        "line_km": f"=({c['lines_along_length']}*(block_length_m+run_in_m)"
+                   f"+{c['lines_across']}*(block_width_m+run_in_m))/1000",
+        "flight_hours": f"={c['line_km']}/ground_speed_kmh+{c['lines']}*turn_time_min/60+transit_time_h",
+        "collection": f"={c['flight_hours']}*hourly_rate+mobilisation",
+        "reduction_cost": f"=reduction_rate_per_km2*(block_length_m*block_width_m/1000000)"
+                          f"*({c['images_reduced']}/2)",
+        "contingency": f"=contingency_pct/100*({c['collection']}+{c['reduction_cost']})",
+        "total": f"={c['collection']}+{c['reduction_cost']}+{c['contingency']}",
+    }
+
+
+def grid_sheet_title(index: int) -> str:
+    """Sheet name of scenario ``index`` (0-based)'s σz grid: ``Grid 01``, …"""
+    return f"Grid {index + 1:02d}"
+
+
+# --- entry point ----------------------------------------------------------------------------------
+
+def export_workbook(
+    project: Project,
+    path: str | os.PathLike[str],
+    resolution: int = 64,
+    progress: Progress | None = None,
+) -> None:
+    """Write the project's bid workbook (.xlsx), atomically.
+
+    Parameters
+    ----------
+    project : Project
+        The scenarios (in table order) and the bid inputs.
+    path : path-like
+        The workbook to write; replaced only once the new file is complete.
+    resolution : int
+        Samples per axis of each scenario's evaluation region for the
+        statistics and the pictures.  The σz numbers on the grid sheets use at
+        most `GRID_CAP_2D` (right angle) or `PROFILE_CAP` (parallel) samples.
+    progress : callable, optional
+        Called as ``progress(done, total)`` as scenarios are written (from the
+        calling thread; the GUI runs this in a worker).
+
+    Raises
+    ------
+    OSError
+        The file cannot be written.
+    """
+    if resolution < 1:
+        raise ValueError("resolution must be at least 1")
+    scenarios = list(project.scenarios)
+    total_steps = len(scenarios) + 1
+    report = progress or (lambda _done, _total: None)
+    report(0, total_steps)
+
+    workbook = Workbook()
+    scenarios_ws = workbook.active
+    scenarios_ws.title = SCENARIOS_SHEET
+    inputs_ws = workbook.create_sheet(INPUTS_SHEET)
+    chart_ws = workbook.create_sheet(CHART_SHEET)
+    model_ws = workbook.create_sheet(MODEL_SHEET)
+    _write_inputs(workbook, inputs_ws, project)
+
+    evaluations: list[Evaluation] = []
+    for index, scenario in enumerate(scenarios):
+        evaluation = evaluate(scenario, resolution)
+        evaluations.append(evaluation)
+        grid_ws = workbook.create_sheet(grid_sheet_title(index))
+        _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution)
+        report(index + 1, total_steps)
+
+    _write_scenarios(scenarios_ws, project, evaluations)
+    _write_chart_sheet(chart_ws, project)
+    _write_model_sheet(model_ws, project, resolution)
+    _set_properties(workbook, project)
+    workbook.active = 0
+    _save_atomically(workbook, Path(path))
+    report(total_steps, total_steps)
+
+
+def _save_atomically(workbook: Workbook, path: Path) -> None:
+    directory = path.parent if str(path.parent) else Path(".")
+    temporary = directory / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"
+    # os.open with 0o666 lets the umask decide the mode, as for any new file (mkstemp gives 0600).
+    os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    try:
+        workbook.save(temporary)
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except OSError:
+            pass
+        raise
+
+
+def _set_properties(workbook: Workbook, project: Project) -> None:
+    props = workbook.properties
+    props.title = f"Radar stereo mapping bid: {project.name}"
+    props.subject = "Radar stereo mapping flight plan and bid (Graham 1975 error model)"
+    props.creator = APP_NAME
+    props.lastModifiedBy = APP_NAME
+    props.keywords = "radar stereo, radargrammetry, flight planning, bid"
+    props.description = (
+        "Money figures on the Scenarios sheet are live formulas over the Inputs sheet's defined names."
+    )
+
+
+# --- Inputs -------------------------------------------------------------------------------------------
+
+def input_cell(name: str) -> str:
+    """Absolute reference (``Inputs!$B$5``) of a bid input, by its defined name."""
+    names = list(BID_FIELD_INFO) + [CURRENCY_NAME]
+    return f"{quote_sheetname(INPUTS_SHEET)}!$B${FIRST_INPUT_ROW + names.index(name)}"
+
+
+def _unit_formula(unit: str) -> str | None:
+    """Units that name money show the project's currency (``=currency&"/h"``)."""
+    if not unit.startswith("money"):
+        return None
+    rest = unit[len("money"):]
+    return f"={CURRENCY_NAME}" + (f'&"{rest}"' if rest else "")
+
+
+def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
+    put_text(ws["A1"], f"Bid inputs — {project.name}").font = TITLE_FONT
+    ws["A2"] = ("Edit the yellow cells: every money figure on the Scenarios sheet is a live formula "
+                "over these named cells. Defaults are placeholders, not quotes.")
+    ws["A2"].font = NOTE_FONT
+    for column, header in enumerate(("Bid input", "Value", "Unit", "Defined name", "Allowed"), 1):
+        cell = ws.cell(4, column, header)
+        cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
+
+    bid = project.bid
+    row = FIRST_INPUT_ROW
+    for name, (label, unit, least) in BID_FIELD_INFO.items():
+        ws.cell(row, 1, label).border = BOX
+        value = ws.cell(row, 2, float(getattr(bid, name)))
+        value.number_format = "#,##0.00" if name != "contingency_pct" else "0.0"
+        unit_formula = _unit_formula(unit)
+        unit_cell = ws.cell(row, 3, unit_formula or unit)
+        unit_cell.border = BOX
+        if unit_formula:
+            unit_cell.fill = FORMULA_FILL
+        ws.cell(row, 4, name).border = BOX
+        if name == "contingency_pct":
+            rule, operator, formula2 = f"{least:g} to {MAX_CONTINGENCY_PCT:g}", "between", MAX_CONTINGENCY_PCT
+        else:
+            rule, operator, formula2 = f"at least {least:g}", "greaterThanOrEqual", None
+        ws.cell(row, 5, rule).border = BOX
+        validation = DataValidation(
+            type="decimal", operator=operator, formula1=f"{least:g}",
+            formula2=None if formula2 is None else f"{formula2:g}",
+            allow_blank=False, showErrorMessage=True, showInputMessage=True,
+            errorTitle="Bid input", error=f"{label}: a number, {rule} {unit}",
+            promptTitle=label[:32], prompt=f"{rule} {unit}",
+        )
+        ws.add_data_validation(validation)
+        validation.add(value)
+        _style_input(value)
+        workbook.defined_names[name] = DefinedName(name, attr_text=input_cell(name))
+        row += 1
+
+    ws.cell(row, 1, "Currency (shown with every money figure)").border = BOX
+    currency = put_text(ws.cell(row, 2), bid.currency)
+    ws.cell(row, 3, "text").border = BOX
+    ws.cell(row, 4, CURRENCY_NAME).border = BOX
+    ws.cell(row, 5, "1 to 12 characters").border = BOX
+    text_rule = DataValidation(type="textLength", operator="between", formula1="1", formula2="12",
+                               showErrorMessage=True, errorTitle="Currency",
+                               error="Currency: 1 to 12 characters, e.g. USD")
+    ws.add_data_validation(text_rule)
+    text_rule.add(currency)
+    _style_input(currency)
+    workbook.defined_names[CURRENCY_NAME] = DefinedName(CURRENCY_NAME, attr_text=input_cell(CURRENCY_NAME))
+
+    row += 2
+    ws.cell(row, 1, "Block area").border = BOX
+    area = ws.cell(row, 2, "=block_length_m*block_width_m/1000000")
+    area.number_format, area.fill, area.border = "#,##0", FORMULA_FILL, BOX
+    ws.cell(row, 3, "km²").border = BOX
+    ws.cell(row, 5, "formula").border = BOX
+    row += 2
+    _legend(ws, row)
+
+    for letter, width in zip("ABCDE", (46, 14, 12, 24, 16)):
+        ws.column_dimensions[letter].width = width
+    ws.freeze_panes = "A5"
+    _protect(ws)
+    _page_setup(ws, landscape=False)
+    ws.print_title_rows = "4:4"
+
+
+def _style_input(cell: Cell) -> None:
+    cell.fill, cell.font, cell.border, cell.protection = INPUT_FILL, INPUT_FONT, BOX, UNLOCKED
+
+
+def _legend(ws: Worksheet, row: int) -> None:
+    entries = (
+        (INPUT_FILL, "Input: edit here (unlocked)"),
+        (FORMULA_FILL, "Live formula (locked)"),
+        (None, "Value from the planner (locked; change it in the planner and export again)"),
+    )
+    for offset, (fill, text) in enumerate(entries):
+        swatch = ws.cell(row + offset, 1, text)
+        swatch.border = BOX
+        if fill is not None:
+            swatch.fill = fill
+
+
+def _protect(ws: Worksheet) -> None:
+    """Sheet protection without a password: locked cells stay put, columns can still be resized."""
+    protection = ws.protection
+    protection.sheet = True
+    protection.formatColumns = False
+    protection.formatRows = False
+    protection.selectLockedCells = False
+    protection.selectUnlockedCells = False
+
+
+def _page_setup(ws: Worksheet, landscape: bool = True, pages_wide: int = 1) -> None:
+    ws.page_setup.orientation = "landscape" if landscape else "portrait"
+    ws.page_setup.paperSize = ws.PAPERSIZE_A4
+    ws.page_setup.fitToWidth = pages_wide
+    ws.page_setup.fitToHeight = 0
+    ws.sheet_properties.pageSetUpPr.fitToPage = True
+    ws.print_options.gridLines = False
+    ws.page_margins.left = ws.page_margins.right = 0.4
+    ws.page_margins.top = ws.page_margins.bottom = 0.5
+    ws.oddFooter.center.text = "&A — page &P of &N"
+    ws.oddFooter.center.size = 8
+
+
+# --- Scenarios -------------------------------------------------------------------------------------------
+
+def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> dict[str, Any]:
+    return {
+        "index": index + 1,
+        "mode": scenario.mode,
+        "look": scenario.look,
+        "altitude_m": scenario.altitude_m,
+        "altitude2_m": scenario.altitude2_m,
+        "terrain_m": scenario.terrain_m,
+        "near_range_m": scenario.near_range_m,
+        "swath_m": scenario.swath_m,
+        "spacing_m": scenario.spacing_m,
+        "coverage": scenario.coverage,
+        "reduction": scenario.reduction,
+        "sigma_range_m": scenario.sigma_range_m,
+        "sigma_across_m": scenario.sigma_across_m,
+        "sigma_vertical_m": scenario.sigma_vertical_m,
+        "sigma_ortho_deg": scenario.sigma_ortho_deg,
+        "required_sigma_z_m": scenario.required_sigma_z_m,
+        "mean": _number(evaluation.mean_sigma_z_m),
+        "min": _number(evaluation.min_sigma_z_m),
+        "max": _number(evaluation.max_sigma_z_m),
+        "le90": _number(evaluation.le90_m),
+        "share": _number(evaluation.share_within_requirement),
+        "relative_cost": _number(evaluation.relative_cost.total),
+    }
+
+
+def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation]) -> None:
+    currency = project.bid.currency
+    put_text(ws["A1"], project.name).font = TITLE_FONT
+    ws["A2"] = (
+        "σz: predicted 1σ elevation error (m) over each scenario's evaluation region. "
+        "Relative cost: Graham's Table 1 (normal stereo = 1). Green columns are live formulas over "
+        "the Inputs sheet: edit a rate there and every total follows."
+    )
+    ws["A2"].font = NOTE_FONT
+
+    groups: list[tuple[str, int, int]] = []
+    for column_index, column in enumerate(COLUMNS, 1):
+        if groups and groups[-1][0] == column.group:
+            groups[-1] = (column.group, groups[-1][1], column_index)
+        else:
+            groups.append((column.group, column_index, column_index))
+    for group, first, last in groups:
+        if group == "scenario":
+            continue
+        cell = ws.cell(3, first)
+        if group == "money":
+            cell.value = f'="Bid in money ("&{CURRENCY_NAME}&"), live formulas"'
+        else:
+            cell.value = GROUP_TITLES[group]
+        cell.font, cell.alignment, cell.fill = BOLD, WRAP_CENTER, GROUP_FILLS[group]
+        for c in range(first, last + 1):
+            ws.cell(3, c).fill = GROUP_FILLS[group]
+            ws.cell(3, c).border = BOX
+        if last > first:
+            ws.merge_cells(start_row=3, start_column=first, end_row=3, end_column=last)
+
+    header_row = FIRST_SCENARIO_ROW - 1
+    for column_index, column in enumerate(COLUMNS, 1):
+        cell = ws.cell(header_row, column_index, column.header)
+        cell.font, cell.alignment, cell.border = BOLD, WRAP_CENTER, BOX
+        cell.fill = FORMULA_FILL if column.kind == "formula" else HEADER_FILL
+        ws.column_dimensions[get_column_letter(column_index)].width = column.width
+    ws.row_dimensions[header_row].height = 58
+    ws.row_dimensions[3].height = 18
+
+    for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
+        row = FIRST_SCENARIO_ROW + index
+        values = _scenario_values(index, scenario, evaluation)
+        formulas = scenario_formulas(row)
+        for column_index, column in enumerate(COLUMNS, 1):
+            cell = ws.cell(row, column_index)
+            if column.key == "name":
+                put_text(cell, scenario.name)
+            elif column.key == "grid":
+                target = grid_sheet_title(index)
+                cell.value = target
+                cell.hyperlink = Hyperlink(ref=cell.coordinate, location=f"{quote_sheetname(target)}!A1",
+                                           tooltip=f"σz grid of scenario {index + 1}")
+                cell.font = LINK_FONT
+            elif column.kind == "formula":
+                cell.value = formulas[column.key]
+                cell.fill = FORMULA_FILL
+            else:
+                cell.value = values[column.key]
+            cell.number_format = column.number_format
+            cell.border = BOX
+        ws.cell(row, COLUMNS.index(_column("total")) + 1).font = BOLD
+
+    last_row = FIRST_SCENARIO_ROW + max(len(evaluations), 1) - 1
+    if evaluations:
+        _summary_rows(ws, last_row)
+    _legend(ws, last_row + 5)
+    ws.freeze_panes = f"C{FIRST_SCENARIO_ROW}"
+    _protect(ws)
+    _page_setup(ws, landscape=True, pages_wide=1)
+    ws.print_title_rows = f"3:{header_row}"
+    ws.print_title_cols = "A:B"
+    ws.sheet_view.zoomScale = 90
+
+
+def _column(key: str) -> Column:
+    return next(c for c in COLUMNS if c.key == key)
+
+
+def _summary_rows(ws: Worksheet, last_row: int) -> None:
+    """Lowest and highest totals and mean σz under the table (MIN/MAX over the column)."""
+    label_col = COLUMNS.index(_column("name")) + 1
+    for offset, (label, function) in enumerate((("Lowest", "MIN"), ("Highest", "MAX"))):
+        row = last_row + 2 + offset
+        ws.cell(row, label_col, label).font = BOLD
+        for key in ("mean", "relative_cost", "total"):
+            letter = COLUMN_LETTER[key]
+            cell = ws[f"{letter}{row}"]
+            cell.value = f"={function}({letter}{FIRST_SCENARIO_ROW}:{letter}{last_row})"
+            cell.number_format = _column(key).number_format
+            cell.fill, cell.border = FORMULA_FILL, BOX
+
+
+# --- charts ----------------------------------------------------------------------------------------------
+
+MODE_COLOURS = {
+    "same-side": ("2A788E", "Parallel, same side"),
+    "two-altitude": ("7AD151", "Parallel at two altitudes"),
+    "opposite-side": ("482576", "Parallel, opposite side"),
+    "right-angle": ("E8A33D", "Right angle"),
+}
+
+
+def _mode_key(scenario: Scenario) -> str:
+    if scenario.mode == RIGHT_ANGLE:
+        return "right-angle"
+    if scenario.look == OPPOSITE_SIDE:
+        return "opposite-side"
+    return "two-altitude" if is_two_altitude(scenario) else "same-side"
+
+
+def _scatter(ws: Worksheet, project: Project, y_key: str, title: str, y_title: str,
+             y_format: str) -> ScatterChart:
+    chart = ScatterChart()
+    chart.title = title
+    chart.style = 2
+    chart.legend = None
+    chart.height, chart.width = 11, 22
+    chart.x_axis.title = "Mean σz (m, 1σ)"
+    chart.y_axis.title = y_title
+    chart.x_axis.number_format = "0"
+    chart.y_axis.number_format = y_format
+    chart.x_axis.delete = False
+    chart.y_axis.delete = False
+    scenarios_ws = ws.parent[SCENARIOS_SHEET]
+    mean_col = COLUMNS.index(_column("mean")) + 1
+    y_col = COLUMNS.index(_column(y_key)) + 1
+    for index, scenario in enumerate(project.scenarios):
+        row = FIRST_SCENARIO_ROW + index
+        series = Series(Reference(scenarios_ws, min_col=y_col, min_row=row),
+                        Reference(scenarios_ws, min_col=mean_col, min_row=row),
+                        title=str(index + 1))
+        colour = MODE_COLOURS[_mode_key(scenario)][0]
+        series.marker = Marker(symbol="circle", size=7)
+        series.graphicalProperties.line.noFill = True
+        series.marker.graphicalProperties = GraphicalProperties(solidFill=colour)
+        series.marker.graphicalProperties.line.solidFill = colour
+        series.dLbls = DataLabelList(showSerName=True, showVal=False, showCatName=False,
+                                     showLegendKey=False, showPercent=False, showLeaderLines=False)
+        series.dLbls.position = "r"
+        chart.series.append(series)
+    return chart
+
+
+def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
+    ws["A1"] = "Cost against accuracy"
+    ws["A1"].font = TITLE_FONT
+    ws["A2"] = ("Each point is one scenario, labelled with its number (#) on the Scenarios sheet; "
+                "lower left is cheaper and more accurate. The money chart follows the Inputs sheet.")
+    ws["A2"].font = NOTE_FONT
+    if project.scenarios:
+        ws.add_chart(_scatter(ws, project, "total", "Total bid against mean σz",
+                              f"Total ({project.bid.currency})", "#,##0"), "A4")
+        ws.add_chart(_scatter(ws, project, "relative_cost", "Relative cost (Table 1) against mean σz",
+                              "Relative cost (normal stereo = 1)", "0.0"), "A27")
+    key_col = 14
+    ws.cell(4, key_col, "#").font = BOLD
+    ws.cell(4, key_col + 1, "Scenario").font = BOLD
+    ws.cell(4, key_col + 2, "Kind").font = BOLD
+    for index, scenario in enumerate(project.scenarios):
+        row = 5 + index
+        ws.cell(row, key_col, index + 1)
+        put_text(ws.cell(row, key_col + 1), scenario.name)
+        colour, label = MODE_COLOURS[_mode_key(scenario)]
+        kind = ws.cell(row, key_col + 2, label)
+        kind.font = Font(color=colour, bold=True)
+    ws.column_dimensions[get_column_letter(key_col)].width = 4.5
+    ws.column_dimensions[get_column_letter(key_col + 1)].width = 44
+    ws.column_dimensions[get_column_letter(key_col + 2)].width = 24
+    _page_setup(ws, landscape=True)
+
+
+# --- grids --------------------------------------------------------------------------------------------------
+
+def _capped(scenario: Scenario, evaluation: Evaluation, resolution: int) -> Evaluation:
+    cap = GRID_CAP_2D if evaluation.is_2d else PROFILE_CAP
+    return evaluation if resolution <= cap else evaluate(scenario, cap)
+
+
+def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation: Evaluation,
+                      resolution: int) -> None:
+    grid = _capped(scenario, evaluation, resolution)
+    region = evaluation_region(scenario)
+    x_km = (region.start_m / 1000.0, region.stop_m / 1000.0)
+    put_text(ws["A1"], f"σz of scenario {index + 1}: {scenario.name}").font = TITLE_FONT
+    samples = grid.sigma_z_m.shape[0]
+    if grid.is_2d:
+        where = (f"Right angle: x and y are ground ranges (km) from the nearest line of each set, "
+                 f"{x_km[0]:.1f}–{x_km[1]:.1f} km; σz at {samples} × {samples} cell centres.")
+    else:
+        where = (f"Parallel: x is the ground range (km) across track from line 1, "
+                 f"{x_km[0]:.1f}–{x_km[1]:.1f} km; σz at {samples} cell centres.")
+    ws["A2"] = f"{where} σz in metres, 1σ. Statistics and picture at {resolution} samples per axis."
+    ws["A2"].font = NOTE_FONT
+    back = ws["A3"]
+    back.value = "← Scenarios"
+    back.hyperlink = Hyperlink(ref="A3", location=f"{quote_sheetname(SCENARIOS_SHEET)}!A1")
+    back.font = LINK_FONT
+
+    summary = [
+        ("Mean σz (m)", evaluation.mean_sigma_z_m, METRES_1),
+        ("Min σz (m)", evaluation.min_sigma_z_m, METRES_1),
+        ("Max σz (m)", evaluation.max_sigma_z_m, METRES_1),
+        ("LE90 (m)", evaluation.le90_m, METRES_1),
+        ("Required σz (m)", evaluation.required_sigma_z_m, METRES_1),
+        ("Within requirement (share of region)", evaluation.share_within_requirement, SHARE),
+        ("Points with no stereo geometry", evaluation.no_geometry_points, "0"),
+    ]
+    row = 5
+    ws.cell(row - 1, 1, "Summary").font = BOLD
+    for label, value, number_format in summary:
+        ws.cell(row, 1, label).border = BOX
+        cell = ws.cell(row, 2, _number(value))
+        cell.number_format, cell.border = number_format, BOX
+        row += 1
+    row += 1
+    ws.cell(row, 1, "Mean σz each source alone gives (m)").font = BOLD
+    row += 1
+    for source in SOURCES:
+        ws.cell(row, 1, SOURCE_LABELS[source]).border = BOX
+        cell = ws.cell(row, 2, _number(evaluation.mean_contributions_m[source]))
+        cell.number_format, cell.border = METRES_1, BOX
+        row += 1
+
+    png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None)
+    picture = SheetImage(io.BytesIO(png))
+    picture.width, picture.height = image_size(png)
+    ws.add_image(picture, "D4")
+    picture_rows = math.ceil(picture.height / 20) + 4
+    top = max(row + 2, 4 + picture_rows)
+    ws.column_dimensions["A"].width = 36
+    ws.column_dimensions["B"].width = 10
+    if grid.is_2d:
+        _write_grid_2d(ws, top, grid)
+    else:
+        _write_profile(ws, top, grid)
+    _page_setup(ws, landscape=True)
+
+
+def _colour_scale(ws: Worksheet, cell_range: str) -> None:
+    start, middle, end = color_scale_hex()
+    ws.conditional_formatting.add(cell_range, ColorScaleRule(
+        start_type="min", start_color=start,
+        mid_type="percentile", mid_value=50, mid_color=middle,
+        end_type="max", end_color=end,
+    ))
+
+
+def _write_grid_2d(ws: Worksheet, top: int, grid: Evaluation) -> None:
+    assert grid.y_m is not None
+    corner = ws.cell(top, 1, "σz (m)   rows: y (km) ↓   columns: x (km) →")
+    corner.font, corner.fill, corner.border = BOLD, HEADER_FILL, BOX
+    for j, x in enumerate(grid.x_m, 2):
+        cell = ws.cell(top, j, float(x) / 1000.0)
+        cell.number_format, cell.font, cell.fill = KM_1, BOLD, HEADER_FILL
+    sigma = grid.sigma_z_m
+    for i, y in enumerate(grid.y_m):
+        row = top + 1 + i
+        label = ws.cell(row, 1, float(y) / 1000.0)
+        label.number_format, label.font, label.fill = KM_1, BOLD, HEADER_FILL
+        for j, value in enumerate(sigma[i].tolist(), 2):
+            ws.cell(row, j, value if math.isfinite(value) else None).number_format = "0"
+    last_col = get_column_letter(1 + len(grid.x_m))
+    _colour_scale(ws, f"B{top + 1}:{last_col}{top + len(grid.y_m)}")
+    for j in range(2, 2 + len(grid.x_m)):
+        letter = get_column_letter(j)
+        if letter != "B":
+            ws.column_dimensions[letter].width = 5.5
+    ws.freeze_panes = "B1"
+
+
+def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
+    headers = ["x (km)", "σz (m)"] + [f"{SOURCE_LABELS[s]} (m)" for s in SOURCES]
+    for j, header in enumerate(headers, 1):
+        cell = ws.cell(top, j, header)
+        cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
+    ws.row_dimensions[top].height = 45
+    contributions = grid.contribution_grids()
+    columns = [grid.x_m / 1000.0, grid.sigma_z_m] + [contributions[s] for s in SOURCES]
+    table = np.column_stack(columns).tolist()
+    for i, values in enumerate(table):
+        row = top + 1 + i
+        for j, value in enumerate(values, 1):
+            cell = ws.cell(row, j, value if math.isfinite(value) else None)
+            cell.number_format = KM_1 if j == 1 else METRES_1
+    last = top + len(table)
+    _colour_scale(ws, f"B{top + 1}:B{last}")
+    for letter in "CDEF":
+        ws.column_dimensions[letter].width = 14
+
+    chart = ScatterChart()
+    chart.title = "σz across the region"
+    chart.style = 2
+    chart.height, chart.width = 9, 16
+    chart.x_axis.title = "x (km) from line 1"
+    chart.y_axis.title = "σz (m)"
+    chart.x_axis.delete = False
+    chart.y_axis.delete = False
+    xs = Reference(ws, min_col=1, min_row=top + 1, max_row=last)
+    for j, colour in zip(range(2, 2 + 1 + len(SOURCES)), ("000000", "2A788E", "7AD151", "482576", "E8A33D")):
+        series = Series(Reference(ws, min_col=j, min_row=top, max_row=last), xs, title_from_data=True)
+        series.marker = Marker(symbol="none")
+        series.smooth = False
+        series.graphicalProperties.line.solidFill = colour
+        series.graphicalProperties.line.width = 28575 if j == 2 else 15875
+        chart.series.append(series)
+    ws.add_chart(chart, f"H{top}")
+    ws.freeze_panes = ws.cell(top + 1, 1).coordinate
+
+
+# --- Model ----------------------------------------------------------------------------------------------------
+
+def _write_model_sheet(ws: Worksheet, project: Project, resolution: int) -> None:
+    paragraphs: list[tuple[str, str]] = [
+        ("title", "The model behind this bid"),
+        ("heading", "Source"),
+        ("text", CITATION),
+        ("text", f"Written by the {APP_NAME}. Scenario geometry and accuracy are values computed by the "
+                 "planner: change a flight plan in the planner and export again. Money figures are live "
+                 "formulas: change the Inputs sheet here."),
+        ("heading", "Elevation error σz (1σ, metres)"),
+        ("text", "Parallel pairs: Graham's two-circle intersection (Eq. 1) differentiated exactly for paths at "
+                 "any two heights; with equal heights this is Eq. 3. Right angle: Eq. 11. The range error, the "
+                 "across-track and vertical navigation errors and (right angle) the orthogonality error are "
+                 "independent; the per-source contributions are the σz each source alone would give."),
+        ("text", "Evaluation region: the ground every line of the combination sees (same side, n lines every "
+                 "d: near range to near + W − (n−1)·d; opposite side: where the facing swaths overlap; right "
+                 "angle: x, y from near to near + d). Mean, min, max and share within the requirement are "
+                 "plain statistics over the region, uniform in ground area (Table 2's \"average accuracy\"). "
+                 "LE90 is the error that 90 % of the region's points stay within (a mixture of normals)."),
+        ("heading", "Assumptions and known limits"),
+        ("bullet", "Redundant pairs (n > 2, \"all\") are combined by inverse-variance weighting as if "
+                   "independent, although they share the nearest image: the combined σz is optimistic."),
+        ("bullet", "The same ground swath (near range and width W) at every altitude, as the paper assumes; "
+                   "this reproduces Table 2 at 6 km."),
+        ("bullet", "First-order (linearised) error propagation; it agrees with a Monte Carlo solution of the "
+                   "perturbed geometry to a few per cent while errors are small compared with the geometry."),
+        ("bullet", "Table 2, n = 4, \"all data\": the stated method gives about 12 % more than the paper prints "
+                   "(about 68, 119, 21 and 37 m against 60, 106, 19 and 33 m); the paper's arithmetic there "
+                   "cannot be recovered from its text. It is kept, not tuned away. Every other cell of "
+                   "Table 2 is reproduced within 3 %."),
+        ("bullet", "Flat terrain at the scenario's terrain height; no refraction, no image matching error."),
+        ("heading", "Relative cost (Graham 1975, Table 1, generalised)"),
+        ("text", "Normal stereo (n = 2 at d = W/2) costs 1: 0.5 to collect and 0.5 to reduce. Collection is "
+                 "proportional to the lines flown per unit of block width: W/(4d) for same-side lines every d, "
+                 "0.5 for two lines stacked over one track, W/(2·region width) for an opposite-side pair, "
+                 "W/(2d) for right angle. Reduction is k/4 with k = n images for \"all\" and 2 otherwise."),
+        ("heading", "Bid in money (beyond the paper; every figure a live formula)"),
+        ("bullet", "Lines: same side ⌈B/d⌉ + (n − 1) of length L; opposite side or two lines stacked over one "
+                   "track 2·⌈B/w⌉ (w = region width); right angle ⌈B/d⌉ + 1 of length L and ⌈L/d⌉ + 1 of "
+                   "length B. L = block length (along the lines), B = block width."),
+        ("bullet", "Line-km = Σ lines × (line length + run-in/run-out) / 1000."),
+        ("bullet", "Flight hours = line-km / ground speed + lines × turn time + transit time."),
+        ("bullet", "Collection = flight hours × aircraft hourly rate + mobilisation."),
+        ("bullet", "Data reduction = rate per km² per stereo model × block area (km²) × k/2 models per km²."),
+        ("bullet", "Contingency = contingency % × (collection + data reduction); Total = collection + data "
+                   "reduction + contingency."),
+        ("heading", "Grid sheets"),
+        ("text", f"Each Grid sheet lists σz at cell centres of the region: up to {GRID_CAP_2D} × {GRID_CAP_2D} "
+                 f"for right angle, up to {PROFILE_CAP} points across track for parallel modes (evaluated "
+                 f"exactly at those points). This export used {resolution} samples per axis for the "
+                 "statistics and the pictures. Grey in a picture (an empty cell in a grid) is ground with no "
+                 "stereo geometry."),
+    ]
+    row = 1
+    for kind, text in paragraphs:
+        cell = ws.cell(row, 1, ("•  " + text) if kind == "bullet" else text)
+        cell.alignment = WRAP_TOP
+        if kind == "title":
+            cell.font = TITLE_FONT
+        elif kind == "heading":
+            cell.font = BOLD
+            if row > 1:
+                ws.row_dimensions[row].height = 22
+        if kind in ("text", "bullet"):
+            ws.row_dimensions[row].height = 15 * max(1, math.ceil(len(text) / 115))
+        row += 1
+    ws.column_dimensions["A"].width = 120
+    _page_setup(ws, landscape=False)
