@@ -1,0 +1,1 @@
+"""Live views of the selected scenario and the cost–accuracy chart (pyqtgraph)."""

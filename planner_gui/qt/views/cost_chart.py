@@ -1,0 +1,130 @@
+"""Cost against accuracy of every scenario, with the Pareto front (Graham's Figure 6)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import QWidget, QVBoxLayout
+
+from .style import REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
+
+POINT_COLOR = "#0072B2"
+FRONT_COLOR = "#D55E00"
+SELECTED_COLOR = "#222222"
+
+
+def pareto_front(points: list[tuple[str, float, float]]) -> list[int]:
+    """Rows of the non-dominated points, cheapest first.
+
+    A point is dominated when another costs no more and is no less accurate,
+    and is strictly better in one of the two.  Points with a non-finite σz or
+    cost are ignored.
+
+    Parameters
+    ----------
+    points
+        (name, mean σz in m, relative cost) per scenario, in table order.
+    """
+    finite = [(cost, sigma, row) for row, (_, sigma, cost) in enumerate(points)
+              if math.isfinite(sigma) and math.isfinite(cost)]
+    front: list[int] = []
+    best_sigma = math.inf
+    # Cheapest first, most accurate first among equal costs: a point is on the
+    # front exactly when it beats every cheaper (or equal-cost, listed earlier) point's σz.
+    for cost, sigma, row in sorted(finite):
+        if sigma < best_sigma:
+            front.append(row)
+            best_sigma = sigma
+    return front
+
+
+class CostAccuracyChart(QWidget):
+    """Scatter of relative cost (x) against mean σz (y), Pareto front as a line.
+
+    Signals
+    -------
+    scenario_clicked(int)
+        The table row of a clicked point.
+    """
+
+    scenario_clicked = Signal(int)
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.plot_widget = pg.PlotWidget()
+        self.plot = paper_plot(self.plot_widget, "Cost vs accuracy (Fig. 6)")
+        self.plot.setMenuEnabled(False)
+        axis_label(self.plot, "bottom", "relative cost (normal stereo = 1)")
+        axis_label(self.plot, "left", "mean σz over the region (m)")
+        self.front_line = pg.PlotDataItem(pen=pg.mkPen(FRONT_COLOR, width=2, style=Qt.PenStyle.DashLine))
+        self.plot.addItem(self.front_line)
+        self.scatter = pg.ScatterPlotItem(size=11, hoverable=True, tip=self._tip,
+                                          hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
+        self.scatter.sigClicked.connect(self._on_clicked)
+        self.plot.addItem(self.scatter)
+        self.selected_marker = pg.ScatterPlotItem(size=22, symbol="o", brush=None,
+                                                  pen=pg.mkPen(SELECTED_COLOR, width=2.5))
+        self.plot.addItem(self.selected_marker)
+        self.requirement = pg.InfiniteLine(angle=0, pen=pg.mkPen(REQUIREMENT_COLOR, style=Qt.PenStyle.DotLine))
+        self.requirement.setVisible(False)
+        self.plot.addItem(self.requirement)
+        self.labels: list[pg.TextItem] = []
+        self.points: list[tuple[str, float, float]] = []
+        self.front_rows: list[int] = []
+        self.selected: int | None = None
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.plot_widget)
+
+    def set_points(self, points: list[tuple[str, float, float]], selected: int | None) -> None:
+        """Show (name, mean σz m, relative cost) per scenario in table order; highlight ``selected``."""
+        self.points = list(points)
+        self.selected = selected
+        self.front_rows = pareto_front(self.points)
+        front = set(self.front_rows)
+        spots = []
+        for label in self.labels:
+            self.plot.removeItem(label)
+        self.labels = []
+        for row, (name, sigma, cost) in enumerate(self.points):
+            if not (math.isfinite(sigma) and math.isfinite(cost)):
+                continue
+            color = FRONT_COLOR if row in front else POINT_COLOR
+            spots.append({"pos": (cost, sigma), "data": row, "brush": pg.mkBrush(color),
+                          "pen": pg.mkPen("w", width=1), "symbol": "o"})
+            label = pg.TextItem(str(row + 1), color=TEXT_COLOR, anchor=(-0.3, 1.1))
+            label.setPos(cost, sigma)
+            self.plot.addItem(label)
+            self.labels.append(label)
+        self.scatter.setData(spots)
+        front_xy = np.array([(self.points[r][2], self.points[r][1]) for r in self.front_rows], dtype=float)
+        if len(front_xy):
+            self.front_line.setData(front_xy[:, 0], front_xy[:, 1])
+        else:
+            self.front_line.setData([], [])
+        if selected is not None and 0 <= selected < len(self.points) and \
+                math.isfinite(self.points[selected][1]) and math.isfinite(self.points[selected][2]):
+            _, sigma, cost = self.points[selected]
+            self.selected_marker.setData([cost], [sigma])
+            set_title(self.plot, f"Cost vs accuracy (Fig. 6) · <b>{_escape(self.points[selected][0])}</b>")
+        else:
+            self.selected_marker.setData([], [])
+            set_title(self.plot, "Cost vs accuracy (Fig. 6)")
+        self.plot.autoRange(padding=0.12)
+
+    def _tip(self, x: float, y: float, data: object) -> str:
+        row = int(data)
+        name = self.points[row][0] if 0 <= row < len(self.points) else ""
+        front = " (Pareto front)" if row in self.front_rows else ""
+        return f"{row + 1}. {name}{front}\nrelative cost {x:.2f}, mean σz {y:.0f} m"
+
+    def _on_clicked(self, _item: pg.ScatterPlotItem, spots, _event) -> None:
+        if len(spots):
+            self.scenario_clicked.emit(int(spots[0].data()))
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")

@@ -1,0 +1,114 @@
+"""σz across the evaluation region in plan view (Graham's Figure 8; Figure 4 as a strip)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QPointF, QRectF, Signal
+
+from ..compute import ViewData
+from .style import COLOR_MAP, REQUIREMENT_COLOR, SOURCE_LABELS, TEXT_COLOR, axis_label, paper_plot, set_title
+
+
+class SigmaHeatmap(pg.PlotWidget):
+    """Heatmap of σz (m) over the region, km axes, fixed colour levels and the requirement contour.
+
+    Signals
+    -------
+    hovered(str)
+        The read-out under the mouse (position, σz and each source), or "" off the region.
+    """
+
+    hovered = Signal(str)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.plot = paper_plot(self, "σz")
+        self.plot.setAspectLocked(True)
+        self.plot.setMenuEnabled(False)
+        self.image_item = pg.ImageItem(axisOrder="row-major")
+        self.plot.addItem(self.image_item)
+        self.color_bar = pg.ColorBarItem(
+            values=(0.0, 1.0), colorMap=COLOR_MAP, interactive=False,
+            colorMapMenu=False,
+        )
+        self.color_bar.setImageItem(self.image_item, insert_in=self.plot)
+        self.color_bar.axis.setPen(pg.mkPen(TEXT_COLOR))
+        self.color_bar.axis.setTextPen(pg.mkPen(TEXT_COLOR))
+        self.color_bar.axis.setLabel("σz (m)", color=TEXT_COLOR)
+        self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
+        self.plot.addItem(self.contour)
+        self.data: ViewData | None = None
+        self.scene().sigMouseMoved.connect(self._on_mouse_moved)
+
+    def show_data(self, data: ViewData) -> None:
+        """Draw one scenario's prepared data."""
+        self.data = data
+        self.color_bar.setLevels(data.levels)
+        self.image_item.setImage(data.image, autoLevels=False, levels=data.levels)
+        self.image_item.setRect(QRectF(*data.rect_km))
+        self.contour.setData(*data.contour_km)
+        req = data.scenario.required_sigma_z_m
+        legend = f"<span style='color:{REQUIREMENT_COLOR}'>━ {req:g} m</span>"
+        if data.evaluation.is_2d:
+            set_title(self.plot, f"σz over one cell (Eq. 11, Fig. 8) {legend}")
+            axis_label(self.plot, "bottom", "x, from nearest set-A line (km)")
+            axis_label(self.plot, "left", "y, from nearest set-B line (km)")
+        else:
+            set_title(self.plot, f"σz over the overlap (strip) {legend}")
+            axis_label(self.plot, "bottom", "G, ground range from line 1 (km)")
+            axis_label(self.plot, "left", "along track (km)")
+        x0, y0, w, h = data.rect_km
+        self.plot.setRange(xRange=(x0, x0 + w), yRange=(y0, y0 + h), padding=0.02)
+
+    def clear_data(self) -> None:
+        """Show nothing (no scenario selected)."""
+        self.data = None
+        self.image_item.clear()
+        self.contour.setData([], [])
+        set_title(self.plot, "σz: no scenario")
+
+    def image_data(self) -> np.ndarray:
+        """The float32 array the image shows (rows y/along track, columns x); empty if none.
+
+        Parallel modes give one row (the strip is stretched along track).  Cells
+        with no stereo geometry hold the upper colour level.
+        """
+        image = self.image_item.image
+        return np.zeros((0, 0), dtype=np.float32) if image is None else image
+
+    def sigma_z_m(self) -> np.ndarray | None:
+        """The core's σz for the shown scenario, its own shape (NaN = no stereo geometry)."""
+        return None if self.data is None else self.data.evaluation.sigma_z_m
+
+    def readout_at(self, x_km: float, y_km: float) -> str:
+        """Position, σz and each source's contribution at a plan position, or "" off the region."""
+        data = self.data
+        if data is None:
+            return ""
+        x0, y0, w, h = data.rect_km
+        if not (x0 <= x_km <= x0 + w and y0 <= y_km <= y0 + h):
+            return ""
+        ev = data.evaluation
+        if ev.is_2d:
+            values = ev.contributions_at(x_km * 1000.0, y_km * 1000.0)
+            where = f"x {x_km:.2f} km, y {y_km:.2f} km"
+        else:
+            values = ev.contributions_at(x_km * 1000.0)
+            where = f"G {x_km:.2f} km (along track {y_km:.1f} km)"
+        if not math.isfinite(values["total"]):
+            return f"{where}: no stereo geometry"
+        parts = " · ".join(
+            f"{SOURCE_LABELS[s]} {v:.0f}" for s, v in values.items()
+            if s != "total" and (ev.is_2d or s != "orthogonality")
+        )
+        return f"{where}:  σz {values['total']:.1f} m  ({parts} m)"
+
+    def _on_mouse_moved(self, scene_pos: QPointF) -> None:
+        if not self.plot.sceneBoundingRect().contains(scene_pos):
+            self.hovered.emit("")
+            return
+        point = self.plot.getViewBox().mapSceneToView(scene_pos)
+        self.hovered.emit(self.readout_at(point.x(), point.y()))

@@ -1,0 +1,166 @@
+"""The live views of the selected scenario, kept in step with its edits."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QTimer, Signal, Qt
+from PySide6.QtWidgets import QLabel, QSplitter, QVBoxLayout, QWidget
+
+from ...project.scenario import Scenario
+from ..compute import DEFAULT_GRID, AsyncEvaluator, ViewData, resolution_for
+from .budget import ErrorBudgetBar
+from .heatmap import SigmaHeatmap
+from .plan import PlanView
+from .profile import SigmaProfile
+
+DEFAULT_DEBOUNCE_MS = 15
+
+
+class ScenarioViewsPanel(QWidget):
+    """σz heatmap, σz profile, plan view and error budget of one scenario.
+
+    `show_scenario` may be called on every keystroke: calls within the
+    debounce interval coalesce, the evaluation runs in a worker thread, and a
+    result for anything but the latest call is dropped.
+
+    Signals
+    -------
+    rendered()
+        After every redraw (also after clearing for ``None`` or showing an error).
+    failed(str)
+        The latest scenario could not be evaluated (the message is also shown).
+    """
+
+    rendered = Signal()
+    failed = Signal(str)
+
+    def __init__(self, parent: QWidget | None = None, *, grid: int = DEFAULT_GRID,
+                 debounce_ms: int = DEFAULT_DEBOUNCE_MS) -> None:
+        super().__init__(parent)
+        self._grid = int(grid)
+        self._scenario: Scenario | None = None
+        self.data: ViewData | None = None
+        """The data of the redraw last shown (None when cleared)."""
+        self.evaluator = AsyncEvaluator(self)
+        self.evaluator.ready.connect(self._on_ready)
+        self.evaluator.failed.connect(self._on_failed)
+        self._debounce = QTimer(self)
+        self._debounce.setSingleShot(True)
+        self._debounce.setInterval(debounce_ms)
+        self._debounce.timeout.connect(self._submit)
+
+        self.heatmap = SigmaHeatmap()
+        self.profile = SigmaProfile()
+        self.plan = PlanView()
+        self.budget = ErrorBudgetBar()
+        self.header = QLabel("No scenario selected")
+        self.header.setTextFormat(Qt.TextFormat.RichText)
+        self.readout = QLabel(" ")
+        self.readout.setToolTip("Hover over the σz heatmap: position, σz and the σz each source alone gives")
+        self.heatmap.hovered.connect(self._show_readout)
+
+        top = QSplitter(Qt.Orientation.Horizontal)
+        top.addWidget(self.heatmap)
+        top.addWidget(self.profile)
+        bottom = QSplitter(Qt.Orientation.Horizontal)
+        bottom.addWidget(self.plan)
+        bottom.addWidget(self.budget)
+        for splitter in (top, bottom):
+            splitter.setChildrenCollapsible(False)
+            splitter.setStretchFactor(0, 1)
+            splitter.setStretchFactor(1, 1)
+        grid_splitter = QSplitter(Qt.Orientation.Vertical)
+        grid_splitter.addWidget(top)
+        grid_splitter.addWidget(bottom)
+        grid_splitter.setStretchFactor(0, 3)
+        grid_splitter.setStretchFactor(1, 2)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addWidget(self.header)
+        layout.addWidget(grid_splitter, 1)
+        layout.addWidget(self.readout)
+        self._clear()
+
+    # -- public API -----------------------------------------------------------------
+
+    def show_scenario(self, scenario: Scenario | None) -> None:
+        """Show ``scenario`` (or nothing) after the debounce; the latest call wins."""
+        self._scenario = scenario
+        self._debounce.start()
+
+    def scenario(self) -> Scenario | None:
+        """The scenario last passed to `show_scenario`."""
+        return self._scenario
+
+    def set_resolution(self, grid: int) -> None:
+        """Samples per axis of a right-angle grid (parallel modes get twice as many across track)."""
+        if grid < 2:
+            raise ValueError("resolution must be at least 2")
+        self._grid = int(grid)
+        if self._scenario is not None:
+            self.show_scenario(self._scenario)
+
+    def resolution(self) -> int:
+        """Samples per axis of a right-angle grid."""
+        return self._grid
+
+    def resolution_for(self, scenario: Scenario) -> int:
+        """The ``evaluate(scenario, resolution)`` the views use for ``scenario``."""
+        return resolution_for(scenario, self._grid)
+
+    def set_debounce_ms(self, msecs: int) -> None:
+        self._debounce.setInterval(msecs)
+
+    def shutdown(self) -> None:
+        """Stop timers and wait for a running evaluation (call before the app quits)."""
+        self._debounce.stop()
+        self.evaluator.cancel()
+        self.evaluator.wait()
+
+    # -- internals -------------------------------------------------------------------
+
+    def _submit(self) -> None:
+        if self._scenario is None:
+            self.evaluator.cancel()
+            self._clear()
+            self.rendered.emit()
+            return
+        self.evaluator.request(self._scenario, self._grid)
+
+    def _on_ready(self, data: ViewData) -> None:
+        self.data = data
+        self.heatmap.show_data(data)
+        self.profile.show_data(data)
+        self.plan.show_data(data)
+        self.budget.show_data(data)
+        ev, s = data.evaluation, data.scenario
+        self.header.setText(
+            f"<b>{_escape(s.name)}</b> &nbsp; mean σz <b>{ev.mean_sigma_z_m:.0f} m</b> "
+            f"(min {ev.min_sigma_z_m:.0f}, max {ev.max_sigma_z_m:.0f}), LE90 {ev.le90_m:.0f} m, "
+            f"{ev.share_within_requirement:.0%} within {s.required_sigma_z_m:g} m · "
+            f"relative cost {ev.relative_cost.total:.2f}"
+            + (" · <i>redundant pairs treated as independent</i>"
+               if s.mode == "parallel" and s.look == "same-side" and s.coverage > 2
+               and s.reduction == "all" else "")
+        )
+        self.rendered.emit()
+
+    def _on_failed(self, generation: int, message: str) -> None:
+        self._clear()
+        self.header.setText(f"<span style='color:#D62728'>Cannot evaluate: {_escape(message)}</span>")
+        self.failed.emit(message)
+        self.rendered.emit()
+
+    def _clear(self) -> None:
+        self.data = None
+        self.heatmap.clear_data()
+        self.profile.clear_data()
+        self.plan.clear_data()
+        self.budget.clear_data()
+        self.header.setText("No scenario selected")
+
+    def _show_readout(self, text: str) -> None:
+        self.readout.setText(text or " ")
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")

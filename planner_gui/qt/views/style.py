@@ -1,0 +1,60 @@
+"""Shared look of the plots: white paper background, source colours, colour map."""
+
+from __future__ import annotations
+
+import pyqtgraph as pg
+
+from ...core.elevation_error import SOURCES
+
+COLOR_MAP = "viridis"
+"""Perceptually uniform, readable in grey and by most colour-blind viewers."""
+
+# Okabe–Ito colours, distinguishable with the common colour-vision deficiencies.
+SOURCE_COLORS: dict[str, str] = {
+    "range": "#0072B2",
+    "across": "#E69F00",
+    "vertical": "#009E73",
+    "orthogonality": "#CC79A7",
+    "total": "#222222",
+}
+SHORT_LABELS: dict[str, str] = {
+    "range": "range",
+    "across": "across",
+    "vertical": "vertical",
+    "orthogonality": "orthog.",
+    "total": "total σz",
+}
+SOURCE_LABELS: dict[str, str] = {
+    "range": "range σR",
+    "across": "across-track nav.",
+    "vertical": "vertical nav.",
+    "orthogonality": "orthogonality σψ",
+    "total": "total",
+}
+REQUIREMENT_COLOR = "#D62728"
+TEXT_COLOR = "#333333"
+REGION_COLOR = "#D62728"
+
+assert set(SOURCES) <= set(SOURCE_COLORS)
+
+
+def paper_plot(widget: pg.PlotWidget, title: str = "") -> pg.PlotItem:
+    """Give a plot a white background, dark axes and a small title; returns its PlotItem."""
+    widget.setBackground("w")
+    plot = widget.getPlotItem()
+    for name in ("left", "bottom", "right", "top"):
+        axis = plot.getAxis(name)
+        axis.setPen(pg.mkPen(TEXT_COLOR))
+        axis.setTextPen(pg.mkPen(TEXT_COLOR))
+    if title:
+        plot.setTitle(title, color=TEXT_COLOR, size="10pt")
+    plot.showGrid(x=True, y=True, alpha=0.15)
+    return plot
+
+
+def set_title(plot: pg.PlotItem, title: str) -> None:
+    plot.setTitle(title, color=TEXT_COLOR, size="10pt")
+
+
+def axis_label(plot: pg.PlotItem, side: str, text: str) -> None:
+    plot.setLabel(side, text, color=TEXT_COLOR)

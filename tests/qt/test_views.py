@@ -1,0 +1,223 @@
+"""Live views: the heatmap shows the core's σz, follows edits, drops stale results; the cost chart."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("PySide6")
+
+import planner_gui.qt  # noqa: E402,F401  (PySide6 before pyqtgraph)
+from PySide6.QtCore import QPointF, Qt  # noqa: E402
+
+from planner_gui.core.evaluation import evaluate  # noqa: E402
+from planner_gui.project.scenario import Scenario  # noqa: E402
+from planner_gui.qt.compute import AsyncEvaluator, nice_ceiling, prepare_view_data  # noqa: E402
+from planner_gui.qt.views.cost_chart import CostAccuracyChart, pareto_front  # noqa: E402
+from planner_gui.qt.views.panel import ScenarioViewsPanel  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+NORMAL = Scenario.create()  # GEMS normal stereo, realistic (Fig. 4)
+RIGHT_ANGLE = Scenario.create(name="right angle", mode="right-angle", spacing_m=37_000.0)
+
+
+@pytest.fixture
+def panel(qtbot):
+    widget = ScenarioViewsPanel(grid=64, debounce_ms=0)
+    qtbot.addWidget(widget)
+    yield widget
+    widget.shutdown()
+
+
+def show(qtbot, panel: ScenarioViewsPanel, scenario: Scenario | None) -> None:
+    with qtbot.waitSignal(panel.rendered, timeout=10_000):
+        panel.show_scenario(scenario)
+
+
+def core_image(scenario: Scenario, resolution: int) -> np.ndarray:
+    sigma = evaluate(scenario, resolution).sigma_z_m
+    return np.atleast_2d(sigma).astype(np.float32)
+
+
+def test_parallel_heatmap_is_the_core_strip(qtbot, panel):
+    show(qtbot, panel, NORMAL)
+    image = panel.heatmap.image_data()
+    resolution = panel.resolution_for(NORMAL)
+    assert resolution == 128
+    assert image.dtype == np.float32 and image.flags["C_CONTIGUOUS"]
+    np.testing.assert_array_equal(image, core_image(NORMAL, resolution))
+    np.testing.assert_array_equal(panel.heatmap.sigma_z_m(), evaluate(NORMAL, resolution).sigma_z_m)
+    assert not np.isnan(image).any()
+
+
+def test_right_angle_heatmap_is_eq_11(qtbot, panel):
+    show(qtbot, panel, RIGHT_ANGLE)
+    image = panel.heatmap.image_data()
+    assert image.shape == (64, 64)
+    np.testing.assert_array_equal(image, core_image(RIGHT_ANGLE, 64))
+    # Independent: Eq. 11 written out here at the corner cell centre nearest both lines.
+    h, s_r, s_across, s_vert = 12_000.0, 15.0, 30.0, 30.0
+    s_psi = math.radians(0.1)
+    x = y = 9_000.0 + 37_000.0 / 64 / 2
+    by_hand = math.sqrt((x * x + y * y + 2 * h * h) * s_r**2 + 2 * x * x * y * y * s_psi**2
+                        + 2 * h * h * s_vert**2 + (x * x + y * y) * s_across**2) / (2 * h)
+    assert image[0, 0] == pytest.approx(by_hand, rel=1e-6)  # float32 image: ~1e-7 relative
+    # The hover read-out at the region's corner, x = y = 9 km (Fig. 8, realistic): 30.79 m by hand.
+    assert "σz 30.8 m" in panel.heatmap.readout_at(9.0, 9.0)
+    # Rows follow y, columns x: the field is symmetric in x and y, so test the orientation
+    # on the profile instead: σz grows with x along the middle row.
+    assert np.all(np.diff(panel.data.profile.total_m) > 0)
+
+
+def test_an_edit_changes_the_heatmap_to_the_new_scenario(qtbot, panel):
+    show(qtbot, panel, NORMAL)
+    before = panel.heatmap.image_data().copy()
+    lower = NORMAL.with_changes(altitude_m=6_000.0)
+    show(qtbot, panel, lower)
+    after = panel.heatmap.image_data()
+    np.testing.assert_array_equal(after, core_image(lower, panel.resolution_for(lower)))
+    # Lower flight, weaker convergence: the paper's 6 km cases are worse everywhere.
+    assert np.all(after > before)
+    show(qtbot, panel, RIGHT_ANGLE)
+    assert panel.heatmap.image_data().shape == (64, 64)
+
+
+def test_two_quick_calls_show_only_the_last(qtbot, panel):
+    shown = []
+    panel.rendered.connect(lambda: shown.append(panel.data.scenario))
+    first, last = NORMAL, NORMAL.with_changes(sigma_range_m=3.0)
+    with qtbot.waitSignal(panel.rendered, timeout=10_000):
+        panel.show_scenario(first)
+        panel.show_scenario(last)
+    qtbot.wait(150)  # a late result for `first` would arrive here
+    assert shown == [last]
+    np.testing.assert_array_equal(panel.heatmap.image_data(), core_image(last, panel.resolution_for(last)))
+
+
+def test_evaluator_drops_a_result_overtaken_while_computing(qtbot):
+    evaluator = AsyncEvaluator()
+    results = []
+    evaluator.ready.connect(results.append)
+    first, last = RIGHT_ANGLE, RIGHT_ANGLE.with_changes(altitude_m=6_000.0)
+    evaluator.request(first, 512)  # starts at once in the worker
+    evaluator.request(last, 32)  # waits: the first is still running
+    qtbot.waitUntil(lambda: len(results) == 1 and evaluator.dropped == 1, timeout=10_000)
+    qtbot.wait(100)
+    evaluator.wait()
+    assert [r.scenario for r in results] == [last]
+    assert results[0].resolution == 32
+
+
+def test_resolution_setting(qtbot, panel):
+    panel.set_resolution(40)
+    show(qtbot, panel, RIGHT_ANGLE)
+    assert panel.heatmap.image_data().shape == (40, 40)
+    assert panel.resolution_for(NORMAL) == 80
+    with pytest.raises(ValueError):
+        panel.set_resolution(1)
+
+
+def test_hover_readout_gives_each_source(qtbot, panel):
+    show(qtbot, panel, RIGHT_ANGLE)
+    text = panel.heatmap.readout_at(20.0, 30.0)
+    values = evaluate(RIGHT_ANGLE, 64).contributions_at(20_000.0, 30_000.0)
+    assert f"σz {values['total']:.1f} m" in text
+    assert f"orthogonality σψ {values['orthogonality']:.0f}" in text
+    assert panel.heatmap.readout_at(100.0, 30.0) == ""  # off the region
+
+
+def test_none_clears_the_views(qtbot, panel):
+    show(qtbot, panel, NORMAL)
+    show(qtbot, panel, None)
+    assert panel.heatmap.image_data().size == 0
+    assert panel.data is None
+
+
+def test_budget_bars_are_the_core_means(qtbot, panel):
+    show(qtbot, panel, RIGHT_ANGLE)
+    ev = evaluate(RIGHT_ANGLE, 64)
+    assert panel.budget.heights["total"] == pytest.approx(ev.mean_sigma_z_m)
+    for source, value in ev.mean_contributions_m.items():
+        assert panel.budget.heights[source] == pytest.approx(value)
+
+
+@pytest.mark.parametrize("scenario, lines", [
+    (NORMAL, [0.0, -15.0]),
+    (NORMAL.with_changes(coverage=3, spacing_m=12_000.0), [0.0, -12.0, -24.0]),
+    (NORMAL.with_changes(look="opposite-side", spacing_m=55_000.0), [0.0, 55.0]),
+    (NORMAL.with_changes(altitude2_m=6_000.0, spacing_m=0.0), [0.0, 0.0]),
+])
+def test_plan_layout_puts_lines_to_scale(scenario, lines):
+    plan = prepare_view_data(scenario, 16).plan
+    assert [line.position_km for line in plan.lines] == pytest.approx(lines)
+    region = evaluate(scenario, 16)
+    # The region evaluated lies inside every line's swath (it is the stereo overlap).
+    for line in plan.lines:
+        lo, hi = sorted(line.swath_km)
+        assert lo - 1e-9 <= region.x_m[0] / 1000 and region.x_m[-1] / 1000 <= hi + 1e-9
+
+
+def test_requirement_contour_lies_on_the_requirement(qtbot, panel):
+    show(qtbot, panel, RIGHT_ANGLE)
+    xs, ys = panel.data.contour_km
+    ev = panel.data.evaluation
+    finite = np.isfinite(xs)
+    assert finite.sum() > 10
+    for x, y in zip(xs[finite][::7], ys[finite][::7]):
+        assert ev.contributions_at(x * 1000, y * 1000)["total"] == pytest.approx(100.0, rel=0.01)
+    show(qtbot, panel, NORMAL)
+    xs, _ = panel.data.contour_km
+    crossing = xs[np.isfinite(xs)][0]
+    assert panel.data.evaluation.contributions_at(crossing * 1000)["total"] == pytest.approx(100.0, rel=1e-3)
+
+
+def test_nice_ceiling():
+    assert [nice_ceiling(v) for v in (395.3, 236.0, 100.0, 100.7, 41.0, 0.0)] == [400, 250, 100, 150, 50, 1]
+
+
+HAND_MADE = [
+    ("A cheap", 100.0, 1.0),
+    ("B", 80.0, 1.5),
+    ("C dominated by A", 120.0, 1.2),
+    ("D accurate", 50.0, 2.0),
+    ("E no geometry", math.nan, 0.5),
+    ("F dominated by B", 80.0, 1.6),
+    ("G dearer and worse than D", 60.0, 2.5),
+]
+
+
+def test_pareto_front_of_hand_made_points():
+    assert pareto_front(HAND_MADE) == [0, 1, 3]
+
+
+def test_chart_marks_the_front_and_the_selection(qtbot):
+    chart = CostAccuracyChart()
+    qtbot.addWidget(chart)
+    chart.set_points(HAND_MADE, selected=2)
+    xs, ys = chart.front_line.getData()
+    assert list(xs) == [1.0, 1.5, 2.0] and list(ys) == [100.0, 80.0, 50.0]
+    assert len(chart.scatter.data) == 6  # the NaN point is skipped
+    sx, sy = chart.selected_marker.getData()
+    assert (list(sx), list(sy)) == ([1.2], [120.0])
+    chart.set_points(HAND_MADE, selected=4)  # NaN row: nothing to highlight
+    assert len(chart.selected_marker.getData()[0]) == 0
+
+
+# Showing a window makes the offscreen platform plugin warn that it cannot do this; harmless.
+@pytest.mark.qt_log_ignore("This plugin does not support propagateSizeHints")
+def test_clicking_a_point_emits_its_row(qtbot):
+    chart = CostAccuracyChart()
+    qtbot.addWidget(chart)
+    chart.resize(600, 450)
+    chart.set_points(HAND_MADE, selected=None)
+    chart.show()
+    qtbot.waitExposed(chart)
+    view = chart.plot_widget
+    scene_pos = chart.plot.getViewBox().mapViewToScene(QPointF(2.0, 50.0))  # point D, row 3
+    pixel = view.mapFromScene(scene_pos)
+    with qtbot.waitSignal(chart.scenario_clicked, timeout=2_000) as blocker:
+        qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton, pos=pixel)
+    assert blocker.args == [3]
