@@ -74,19 +74,41 @@ def parallel_pair_variances(
     """
     g1 = np.asarray(g1, dtype=float)
     g2 = np.asarray(g2, dtype=float)
-    r1_sq = g1 * g1 + np.square(v1)
-    r2_sq = g2 * g2 + np.square(v2)
-    denominator = np.square(g1 * v2 - g2 * v1)
-    parallel_rays = no_stereo_geometry(g1, v1, g2, v2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inverse = np.where(parallel_rays, np.nan, 1.0 / np.where(parallel_rays, 1.0, denominator))
+    if np.ndim(v1) == 0 and np.ndim(v2) == 0 and float(v1) == float(v2):
+        return _equal_altitude_pair_variances(g1, float(v1), g2, budget)
     g1_sq, g2_sq = g1 * g1, g2 * g2
+    v1_sq, v2_sq = np.square(v1), np.square(v2)
+    r1_sq, r2_sq = g1_sq + v1_sq, g2_sq + v2_sq
+    denominator = np.square(g1 * v2 - g2 * v1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse = 1.0 / denominator
+    # sin²(convergence) = denominator / (R1²·R2²); see `no_stereo_geometry`.
+    inverse = np.where(denominator <= MIN_CONVERGENCE_RAD**2 * r1_sq * r2_sq, np.nan, inverse)
     return {
-        "range": (g2_sq * r1_sq + g1_sq * r2_sq) * budget.sigma_range_m**2 * inverse,
-        "across": 2.0 * g1_sq * g2_sq * budget.sigma_across_m**2 * inverse,
-        "vertical": (g2_sq * np.square(v1) + g1_sq * np.square(v2))
-        * budget.sigma_vertical_m**2
-        * inverse,
+        "range": (g2_sq * r1_sq + g1_sq * r2_sq) * (budget.sigma_range_m**2 * inverse),
+        "across": g1_sq * g2_sq * (2.0 * budget.sigma_across_m**2 * inverse),
+        "vertical": (g2_sq * v1_sq + g1_sq * v2_sq) * (budget.sigma_vertical_m**2 * inverse),
+    }
+
+
+def _equal_altitude_pair_variances(
+    g1: np.ndarray, h: float, g2: np.ndarray, budget: ErrorBudget
+) -> dict[str, np.ndarray]:
+    """Eq. 3 and its companions, both paths at height h (S = |g1 − g2|)::
+
+        σz² = (G1²R2² + G2²R1²)σR²/(h²S²) + 2G1²G2²σa²/(h²S²) + (G1² + G2²)σb²/S²
+    """
+    g1_sq, g2_sq = g1 * g1, g2 * g2
+    h_sq = h * h
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse_s_sq = 1.0 / np.square(g1 - g2)
+    if not np.all(np.isfinite(inverse_s_sq)):  # S = 0: one path, no stereo
+        inverse_s_sq = np.where(np.isfinite(inverse_s_sq), inverse_s_sq, np.nan)
+    range_sum = (budget.sigma_range_m**2 / h_sq) * (g1_sq * (g2_sq + h_sq) + g2_sq * (g1_sq + h_sq))
+    return {
+        "range": range_sum * inverse_s_sq,
+        "across": g1_sq * g2_sq * ((2.0 * budget.sigma_across_m**2 / h_sq) * inverse_s_sq),
+        "vertical": (g1_sq + g2_sq) * (budget.sigma_vertical_m**2 * inverse_s_sq),
     }
 
 

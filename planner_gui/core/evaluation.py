@@ -30,6 +30,10 @@ from .redundancy import combine_inverse_variance
 from .standards import linear_error_of_region
 
 DEFAULT_RESOLUTION = 256
+# Region means of the per-source σz in 2-D use a midpoint grid of at most this many
+# samples per axis: the sources are smooth, and the mean is converged far below 0.1 %.
+CONTRIBUTION_MEAN_RESOLUTION = 256
+PARALLEL_CHUNK = 8192
 
 VarianceFunction = Callable[[np.ndarray, "np.ndarray | None"], dict[str, np.ndarray]]
 
@@ -124,7 +128,18 @@ def parallel_variances(spec: ScenarioSpec, ground_range_m: np.ndarray) -> dict[s
     Same side with n lines: the nearest line is paired with each farther one
     (spacings d … (n−1)d); "all" combines them by inverse variance,
     "best-pair" keeps the widest.  Other parallel modes have one pair.
+    ``orthogonality`` is a 0-d zero: it does not apply to parallel lines.
     """
+    ground_range_m = np.asarray(ground_range_m, dtype=float)
+    if ground_range_m.size > PARALLEL_CHUNK:
+        # Blocks that stay in the processor's cache are several times faster on long strips.
+        flat = ground_range_m.ravel()
+        blocks = [parallel_variances(spec, flat[i : i + PARALLEL_CHUNK])
+                  for i in range(0, flat.size, PARALLEL_CHUNK)]
+        joined = {s: np.concatenate([b[s] for b in blocks]).reshape(ground_range_m.shape)
+                  for s in ("range", "across", "vertical")}
+        joined["orthogonality"] = np.zeros(())
+        return joined
     budget = error_budget(spec)
     h1, h2 = height_above_terrain(spec)
     n = lines_per_measurement(spec)
@@ -134,7 +149,7 @@ def parallel_variances(spec: ScenarioSpec, ground_range_m: np.ndarray) -> dict[s
         g1, g2 = pair_offsets(spec, ground_range_m, k)
         pairs.append(parallel_pair_variances(g1, h1, g2, h2, budget))
     variances = combine_inverse_variance(pairs)
-    variances["orthogonality"] = np.zeros_like(variances["range"])
+    variances["orthogonality"] = np.zeros(())
     return variances
 
 
@@ -143,10 +158,14 @@ def _evaluate_parallel(spec: ScenarioSpec, resolution: int) -> Evaluation:
     variances = parallel_variances(spec, x)
     sigma = np.sqrt(total_variance(variances))
     finite = np.isfinite(sigma)
-    mean_contributions = {
-        s: float(np.mean(np.sqrt(variances[s][finite]))) if finite.any() else math.nan
-        for s in SOURCES
-    }
+    all_finite = bool(finite.all())
+
+    def region_mean(values: np.ndarray) -> float:
+        if np.ndim(values) == 0:
+            return float(values)
+        return float(np.mean(values if all_finite else values[finite])) if finite.any() else math.nan
+
+    mean_contributions = {s: region_mean(np.sqrt(variances[s])) for s in SOURCES}
     return _summarise(spec, x, None, sigma, mean_contributions,
                       lambda xs, _ys: parallel_variances(spec, xs))
 
@@ -154,28 +173,34 @@ def _evaluate_parallel(spec: ScenarioSpec, resolution: int) -> Evaluation:
 def _evaluate_right_angle(spec: ScenarioSpec, resolution: int) -> Evaluation:
     budget = error_budget(spec)
     h = height_above_terrain(spec)[0]
-    axis = sample_points(evaluation_region(spec), resolution)
+    region = evaluation_region(spec)
+    axis = sample_points(region, resolution)
     axis_sq = axis * axis
     scale = 1.0 / (4.0 * h * h)
-    # Eq. 11 assembled from broadcast outer sums/products: a few passes over the grid.
-    r_sq = np.add.outer(axis_sq, axis_sq)
-    variance = r_sq * ((budget.sigma_range_m**2 + budget.sigma_across_m**2) * scale)
-    variance += np.multiply.outer(axis_sq * (2.0 * budget.sigma_ortho_rad**2 * scale), axis_sq)
-    variance += 2.0 * h * h * (budget.sigma_range_m**2 + budget.sigma_vertical_m**2) * scale
-    sigma = np.sqrt(variance, out=variance)
+    # Eq. 11 regrouped by row: σz²[i, j] = α_i·x_j² + β_i, two passes over the grid.
+    radial = (budget.sigma_range_m**2 + budget.sigma_across_m**2) * scale
+    cross = 2.0 * budget.sigma_ortho_rad**2 * scale
+    constant = 2.0 * h * h * (budget.sigma_range_m**2 + budget.sigma_vertical_m**2) * scale
+    alpha = radial + cross * axis_sq
+    beta = radial * axis_sq + constant
+    sigma = np.multiply.outer(alpha, axis_sq)
+    sigma += beta[:, None]
+    np.sqrt(sigma, out=sigma)
+    # σz grows with x and y (x, y ≥ 0), so every row is sorted: extremes and the
+    # share within the requirement need no pass over the whole grid.
+    within = sum(int(np.searchsorted(row, spec.required_sigma_z_m, side="right")) for row in sigma)
     half_over_h = 0.5 / h
-    mean_radius = float(np.mean(np.sqrt(r_sq)))
-    r_sq += 2.0 * h * h
-    mean_slant = float(np.mean(np.sqrt(r_sq, out=r_sq)))
-    mean_axis = float(np.mean(axis))
+    coarse = sample_points(region, min(resolution, CONTRIBUTION_MEAN_RESOLUTION))
+    coarse_sq = np.add.outer(coarse * coarse, coarse * coarse)
     mean_contributions = {
-        "range": budget.sigma_range_m * half_over_h * mean_slant,
-        "across": budget.sigma_across_m * half_over_h * mean_radius,
+        "range": budget.sigma_range_m * half_over_h * float(np.mean(np.sqrt(coarse_sq + 2.0 * h * h))),
+        "across": budget.sigma_across_m * half_over_h * float(np.mean(np.sqrt(coarse_sq))),
         "vertical": budget.sigma_vertical_m / math.sqrt(2.0),
-        "orthogonality": math.sqrt(2.0) * budget.sigma_ortho_rad * half_over_h * mean_axis**2,
+        "orthogonality": math.sqrt(2.0) * budget.sigma_ortho_rad * half_over_h * float(np.mean(axis)) ** 2,
     }
     return _summarise(spec, axis, axis.copy(), sigma, mean_contributions,
-                      lambda xs, ys: right_angle_variances(xs, ys, h, budget))
+                      lambda xs, ys: right_angle_variances(xs, ys, h, budget),
+                      extremes=(float(sigma[0, 0]), float(sigma[-1, -1])), within=within)
 
 
 def _summarise(
@@ -185,6 +210,8 @@ def _summarise(
     sigma: np.ndarray,
     mean_contributions: dict[str, float],
     variances_at: VarianceFunction,
+    extremes: tuple[float, float] | None = None,
+    within: int | None = None,
 ) -> Evaluation:
     finite_count = int(np.count_nonzero(np.isfinite(sigma))) if y is None else sigma.size
     no_geometry = sigma.size - finite_count
@@ -193,8 +220,11 @@ def _summarise(
     elif no_geometry:
         mean, low, high = (float(f(sigma)) for f in (np.nanmean, np.nanmin, np.nanmax))
     else:
-        mean, low, high = float(np.mean(sigma)), float(sigma.min()), float(sigma.max())
-    share = float(np.count_nonzero(sigma <= spec.required_sigma_z_m)) / sigma.size
+        mean = float(np.mean(sigma))
+        low, high = extremes if extremes else (float(sigma.min()), float(sigma.max()))
+    if within is None:
+        within = int(np.count_nonzero(sigma <= spec.required_sigma_z_m))
+    share = within / sigma.size
     return Evaluation(
         x_m=x,
         y_m=y,

@@ -31,15 +31,28 @@ def combine_inverse_variance(
     """
     if len(pair_variances) == 1:
         return pair_variances[0]
-    information = [np.nan_to_num(1.0 / total_variance(v), nan=0.0) for v in pair_variances]
-    total_information = np.sum(information, axis=0)
+    totals = [total_variance(v) for v in pair_variances]
+    has_gaps = any(bool(np.isnan(t).any()) for t in totals)
     with np.errstate(divide="ignore", invalid="ignore"):
-        inverse_total = np.where(total_information > 0, 1.0 / total_information, np.nan)
+        information = [1.0 / t for t in totals]
+        if has_gaps:
+            for info in information:
+                info[np.isnan(info)] = 0.0
+        inverse_total = 1.0 / sum(information)
+        weights_sq = [np.square(info * inverse_total) for info in information]
+    # A zero-variance pair (a zero error budget) takes all the weight: NaN → 1 keeps it finite.
+    for weight_sq in weights_sq:
+        if not np.isfinite(weight_sq).all():
+            weight_sq[np.isnan(weight_sq)] = 1.0
     combined: dict[str, np.ndarray] = {}
     for source in pair_variances[0]:
-        acc = np.zeros_like(inverse_total)
-        for info, variances in zip(information, pair_variances):
-            weight = info * inverse_total
-            acc = acc + np.where(info > 0, weight * weight * np.nan_to_num(variances[source]), 0.0)
-        combined[source] = np.where(np.isnan(inverse_total), np.nan, acc)
+        value = np.zeros(np.shape(totals[0]))
+        for weight_sq, variances in zip(weights_sq, pair_variances):
+            part = weight_sq * variances[source]
+            if has_gaps:
+                part[np.isnan(part)] = 0.0
+            value += part
+        if has_gaps:
+            value[~np.isfinite(inverse_total)] = np.nan
+        combined[source] = value
     return combined

@@ -66,47 +66,64 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
     """Radius that contains ``probability`` of all vertical errors over a region.
 
     σz varies over the region, so the error of a random point is a mixture of
-    normals; this solves ``mean(erf(e / (σ√2))) = p`` for e by bisection.  With
-    a constant σ it is ``Z·σ`` (LE90 = 1.6449 σ).  NaN points are left out.
+    normals; this solves ``mean(erf(e / (σ√2))) = p`` for e (Newton's method,
+    kept inside a bisection bracket).  With a constant σ it is ``Z·σ``
+    (LE90 = 1.6449 σ).  NaN points are left out.  Large grids are read on an
+    evenly spread subgrid of at most 48 × 48 (or 2 304) samples: the field is
+    smooth, and this keeps every edit fast.
 
     Parameters
     ----------
-    sigma_z_m : array
-        σz at the region's sample points, any shape, metres.
+    sigma_z_m : array, shape (N,) or (N, M)
+        σz at the region's sample points, metres.
     probability : float
         Fraction in (0, 1), e.g. 0.9 for LE90.
     """
-    sigma = np.asarray(sigma_z_m, dtype=float).ravel()
+    sigma = _evenly_spread(np.asarray(sigma_z_m, dtype=float))
     sigma = sigma[np.isfinite(sigma)]
     if sigma.size == 0:
         return float("nan")
-    # A strided subsample is enough for a smooth field and keeps edits fast.
-    stride = max(1, sigma.size // 16384)
-    sigma = sigma[::stride]
-    lo_sigma, hi_sigma = float(sigma.min()), float(sigma.max())
-    if hi_sigma == 0.0:
+    positive = sigma[sigma > 0.0]
+    # A point with σ = 0 is always inside: the others need to reach a higher share.
+    target = (probability * sigma.size - (sigma.size - positive.size)) / max(positive.size, 1)
+    if positive.size == 0 or target <= 0.0:
         return 0.0
-    if lo_sigma == 0.0:
-        sigma = np.where(sigma == 0.0, np.finfo(float).tiny, sigma)
-    target_z = float(np.sqrt(2.0) * _inverse_erf_scalar(probability))
-    lo, hi = 0.99 * target_z * lo_sigma, 1.01 * target_z * hi_sigma
-    inv_scale = 1.0 / (np.sqrt(2.0) * sigma)
+    z = Z90 if probability == 0.90 else Z95 if probability == 0.95 else _normal_quantile(probability)
+    lo, hi = 0.0, 1.01 * _normal_quantile(target) * float(positive.max())
+    guess = min(z * float(np.sqrt(np.mean(positive * positive))), 0.5 * hi)
+    inv_scale = 1.0 / (np.sqrt(2.0) * positive)
+    density_scale = np.sqrt(2.0 / np.pi) / positive
     for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if float(np.mean(erf(mid * inv_scale))) < probability:
-            lo = mid
+        u = guess * inv_scale
+        miss = float(np.mean(erf(u))) - target
+        if miss > 0:
+            hi = guess
         else:
-            hi = mid
-        if hi - lo <= 1e-9 * hi:
+            lo = guess
+        if abs(miss) < 1e-12 or hi - lo <= 1e-12 * hi:
             break
-    return 0.5 * (lo + hi)
+        slope = float(np.mean(density_scale * np.exp(-u * u)))
+        step = guess - miss / slope if slope > 0 else 0.5 * (lo + hi)
+        guess = step if lo < step < hi else 0.5 * (lo + hi)
+    return guess
 
 
-def _inverse_erf_scalar(p: float) -> float:
-    lo, hi = 0.0, 10.0
-    for _ in range(100):
+def _evenly_spread(sigma: np.ndarray, per_axis: int = 48) -> np.ndarray:
+    if sigma.ndim == 2:
+        rows = max(1, -(-sigma.shape[0] // per_axis))
+        cols = max(1, -(-sigma.shape[1] // per_axis))
+        return sigma[rows // 2 :: rows, cols // 2 :: cols].ravel()
+    flat = sigma.ravel()
+    step = max(1, -(-flat.size // (per_axis * per_axis)))
+    return flat[step // 2 :: step]
+
+
+def _normal_quantile(p: float) -> float:
+    """Two-sided standard-normal quantile z with erf(z/√2) = p (bisection)."""
+    lo, hi = 0.0, 40.0
+    for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if float(erf(mid)) < p:
+        if float(erf(mid / np.sqrt(2.0))) < p:
             lo = mid
         else:
             hi = mid
