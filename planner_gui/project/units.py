@@ -180,7 +180,11 @@ def parse_bid_field(field: str, text: Any) -> Any:
 
 
 def format_number(value: float) -> str:
-    """Display text: thousands separated, no trailing zeros ("12,333.333", "0.1")."""
+    """Display text: thousands separated, no trailing zeros ("12,333.3", "0.1").
+
+    Four significant figures after the thousands are plenty to read; the
+    editor and the clipboard carry the full value (`edit_text`).
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return str(value)
     if not math.isfinite(value):
@@ -188,7 +192,7 @@ def format_number(value: float) -> str:
     if value == int(value) and abs(value) < 1e15:
         return f"{int(value):,}"
     if abs(value) >= 1000:
-        return f"{value:,.3f}".rstrip("0").rstrip(".")
+        return f"{value:,.1f}".rstrip("0").rstrip(".")
     return f"{value:.6g}"
 
 

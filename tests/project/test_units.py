@@ -81,7 +81,7 @@ def test_bid_inputs_take_their_own_units() -> None:
 
 
 def test_display_and_edit_text() -> None:
-    assert format_field("spacing_m", 12_333.333) == "12,333.333"
+    assert format_field("spacing_m", 12_333.333) == "12,333.3"
     assert format_field("altitude_m", 12_000.0) == "12,000"
     assert format_field("altitude2_m", None) == "—"
     assert edit_text(12_333.333) == "12333.333"

@@ -1,0 +1,292 @@
+"""Files like a desktop app: New, Open, Save, Save As, recent files, autosave, recovery.
+
+Every question to the user goes through a `Dialogs` object so that tests can
+answer them without a modal dialog (and without monkeypatching Qt).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from PySide6.QtCore import QObject, QSettings, QStandardPaths, QTimer, Signal
+from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
+
+from ..core.plan_error import PlanError
+from ..project import fileformat
+from ..project.project import Project
+from ..project.scenario import Scenario
+from .models.undo import ProjectEditor
+
+MAX_RECENT = 8
+AUTOSAVE_MS = 30_000
+AUTOSAVE_NAME = "autosave.json"
+AUTOSAVE_INFO = "autosave-info.json"
+STATE_DIR_VARIABLE = "PLANNER_GUI_STATE_DIR"
+FILE_FILTER = "Planner projects (*.json);;All files (*)"
+
+
+def state_dir() -> Path:
+    """Where autosaves go: ``$PLANNER_GUI_STATE_DIR`` or Qt's AppLocalDataLocation."""
+    override = os.environ.get(STATE_DIR_VARIABLE)
+    if override:
+        return Path(override)
+    return Path(QStandardPaths.writableLocation(QStandardPaths.StandardLocation.AppLocalDataLocation))
+
+
+class Dialogs:
+    """The questions the file commands ask, as modal Qt dialogs."""
+
+    SAVE, DISCARD, CANCEL = "save", "discard", "cancel"
+
+    def __init__(self, parent: QWidget) -> None:
+        self.parent = parent
+
+    def ask_save_changes(self, name: str) -> str:
+        answer = QMessageBox.warning(
+            self.parent, "Unsaved changes", f"Save the changes to “{name}” first?",
+            QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+            | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Save,
+        )
+        return {QMessageBox.StandardButton.Save: self.SAVE,
+                QMessageBox.StandardButton.Discard: self.DISCARD}.get(answer, self.CANCEL)
+
+    def open_path(self, folder: str) -> str | None:
+        path, _ = QFileDialog.getOpenFileName(self.parent, "Open project", folder, FILE_FILTER)
+        return path or None
+
+    def save_path(self, suggested: str) -> str | None:
+        path, _ = QFileDialog.getSaveFileName(self.parent, "Save project as", suggested, FILE_FILTER)
+        return path or None
+
+    def error(self, title: str, text: str) -> None:
+        QMessageBox.critical(self.parent, title, text)
+
+    def ask_recover(self, saved_at: str, original: str | None) -> bool:
+        where = f"“{original}”" if original else "an unsaved project"
+        answer = QMessageBox.question(
+            self.parent, "Recover unsaved work?",
+            f"The planner did not close normally. Changes to {where} were autosaved at {saved_at}.\n\n"
+            "Recover them? (No discards the autosave.)",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+            QMessageBox.StandardButton.Yes,
+        )
+        return answer == QMessageBox.StandardButton.Yes
+
+
+class ProjectFiles(QObject):
+    """The file commands of one window over a `ProjectEditor`.
+
+    Signals
+    -------
+    path_changed()
+        The project's file (or its name) changed: update the title.
+    status(str)
+        Something happened worth a status-bar line.
+    recent_changed()
+    """
+
+    path_changed = Signal()
+    status = Signal(str)
+    recent_changed = Signal()
+
+    def __init__(self, editor: ProjectEditor, settings: QSettings, dialogs: Dialogs,
+                 autosave_dir: Path | None = None, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.editor = editor
+        self.settings = settings
+        self.dialogs = dialogs
+        self.autosave_dir = Path(autosave_dir) if autosave_dir is not None else state_dir()
+        self.path: Path | None = None
+        self.is_example = False
+        self.autosave_timer = QTimer(self)
+        self.autosave_timer.setInterval(AUTOSAVE_MS)
+        self.autosave_timer.timeout.connect(self.autosave)
+        self.autosave_timer.start()
+
+    # Names --------------------------------------------------------------------------------
+
+    @property
+    def modified(self) -> bool:
+        return not self.editor.undo_stack.isClean()
+
+    def display_name(self) -> str:
+        if self.path is None:
+            return "Untitled"
+        return self.path.name + (" (example)" if self.is_example else "")
+
+    # New, Open, Save ---------------------------------------------------------------------
+
+    def maybe_save(self) -> bool:
+        """Before losing changes: ask, and save if asked to.  False means stop."""
+        if not self.modified:
+            return True
+        answer = self.dialogs.ask_save_changes(self.display_name())
+        if answer == Dialogs.SAVE:
+            return self.save()
+        return answer == Dialogs.DISCARD
+
+    def new(self) -> bool:
+        if not self.maybe_save():
+            return False
+        self._start(Project(name="Untitled project", scenarios=[Scenario.create(name="Normal stereo")]), None)
+        self.status.emit("New project")
+        return True
+
+    def open(self, path: str | os.PathLike[str] | None = None, ask: bool = True) -> bool:
+        """Open a project file; a bad file leaves the open project untouched."""
+        if ask and not self.maybe_save():
+            return False
+        if path is None:
+            folder = str(self.path.parent) if self.path and not self.is_example else str(Path.home())
+            chosen = self.dialogs.open_path(folder)
+            if chosen is None:
+                return False
+            path = chosen
+        path = Path(path)
+        try:
+            project = fileformat.load(path)
+        except PlanError as error:
+            self.dialogs.error("Cannot open the project", f"{path}\n\n{error.message}")
+            self.status.emit(f"Not opened: {path.name}")
+            return False
+        self._start(project, path)
+        self.add_recent(path)
+        self.status.emit(f"Opened {path.name}: {len(project.scenarios)} scenarios")
+        return True
+
+    def open_example(self, path: Path) -> bool:
+        """The bundled example: opened like a file, but Save asks where (it is not yours)."""
+        try:
+            project = fileformat.load(path)
+        except PlanError as error:
+            self.dialogs.error("Cannot open the example project", error.message)
+            return False
+        self._start(project, path)
+        self.is_example = True
+        self.path_changed.emit()
+        return True
+
+    def save(self) -> bool:
+        if self.path is None or self.is_example:
+            return self.save_as()
+        return self._write(self.path)
+
+    def save_as(self) -> bool:
+        suggested = str(self.path) if self.path and not self.is_example else str(
+            Path.home() / (self._safe_name() + fileformat.FILE_SUFFIX))
+        chosen = self.dialogs.save_path(suggested)
+        if chosen is None:
+            return False
+        path = Path(chosen)
+        if not path.suffix:
+            path = path.with_suffix(fileformat.FILE_SUFFIX)
+        return self._write(path)
+
+    def _write(self, path: Path) -> bool:
+        try:
+            fileformat.save(self.editor.document.project, path)
+        except (OSError, PlanError, ValueError) as error:
+            reason = getattr(error, "strerror", None) or str(error)
+            self.dialogs.error("Cannot save the project", f"{path}\n\n{reason}")
+            self.status.emit(f"Not saved: {path.name}")
+            return False
+        self.path = path
+        self.is_example = False
+        self.editor.undo_stack.setClean()
+        self.add_recent(path)
+        self.discard_autosave()
+        self.path_changed.emit()
+        self.status.emit(f"Saved {path}")
+        return True
+
+    def _start(self, project: Project, path: Path | None, modified: bool = False) -> None:
+        self.editor.reset(project, modified=modified)
+        self.path = path
+        self.is_example = False
+        self.path_changed.emit()
+
+    def _safe_name(self) -> str:
+        name = self.editor.document.project.name
+        cleaned = "".join(ch if ch.isalnum() or ch in " -_" else "_" for ch in name).strip()
+        return cleaned[:60] or "project"
+
+    # Recent files ------------------------------------------------------------------------
+
+    def recent_files(self) -> list[str]:
+        value = self.settings.value("files/recent", [])
+        if isinstance(value, str):
+            value = [value]
+        return [str(v) for v in (value or []) if isinstance(v, str) and v]
+
+    def add_recent(self, path: Path) -> None:
+        text = str(Path(path).resolve())
+        files = [text] + [f for f in self.recent_files() if f != text]
+        self.settings.setValue("files/recent", files[:MAX_RECENT])
+        self.recent_changed.emit()
+
+    def clear_recent(self) -> None:
+        self.settings.setValue("files/recent", [])
+        self.recent_changed.emit()
+
+    # Autosave and recovery --------------------------------------------------------------
+
+    @property
+    def autosave_path(self) -> Path:
+        return self.autosave_dir / AUTOSAVE_NAME
+
+    @property
+    def autosave_info_path(self) -> Path:
+        return self.autosave_dir / AUTOSAVE_INFO
+
+    def autosave(self) -> bool:
+        """Write unsaved changes to the state folder (never to the user's file)."""
+        if not self.modified:
+            return False
+        try:
+            self.autosave_dir.mkdir(parents=True, exist_ok=True)
+            fileformat.save(self.editor.document.project, self.autosave_path)
+            info = {"path": None if self.path is None or self.is_example else str(self.path),
+                    "saved_at": time.strftime("%Y-%m-%d %H:%M:%S")}
+            self.autosave_info_path.write_text(json.dumps(info), encoding="utf-8")
+        except (OSError, ValueError) as error:
+            self.status.emit(f"Autosave failed: {error}")
+            return False
+        return True
+
+    def discard_autosave(self) -> None:
+        for path in (self.autosave_path, self.autosave_info_path):
+            try:
+                path.unlink()
+            except FileNotFoundError:
+                pass
+            except OSError as error:
+                self.status.emit(f"Cannot remove the autosave: {error}")
+
+    def offer_recovery(self) -> bool:
+        """After a crash: offer the autosaved project; True when it was recovered."""
+        if not self.autosave_path.exists():
+            return False
+        try:
+            info = json.loads(self.autosave_info_path.read_text(encoding="utf-8"))
+            if not isinstance(info, dict):
+                info = {}
+        except (OSError, ValueError):
+            info = {}
+        original = info.get("path") if isinstance(info.get("path"), str) else None
+        saved_at = str(info.get("saved_at", "an unknown time"))
+        if not self.dialogs.ask_recover(saved_at, original):
+            self.discard_autosave()
+            return False
+        try:
+            project = fileformat.load(self.autosave_path)
+        except PlanError as error:
+            self.dialogs.error("Cannot recover the autosave", error.message)
+            self.discard_autosave()
+            return False
+        self._start(project, Path(original) if original else None, modified=True)
+        self.status.emit("Recovered the autosaved project: save it to keep it")
+        return True

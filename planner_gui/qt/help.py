@@ -1,0 +1,104 @@
+"""The About box and the Help page (the model's equations and assumptions)."""
+
+from __future__ import annotations
+
+from PySide6.QtWidgets import QDialog, QDialogButtonBox, QMessageBox, QTextBrowser, QVBoxLayout, QWidget
+
+
+CITATION = ("L. C. Graham, “Flight Planning for Stereo Radar Mapping”, "
+            "<i>Photogrammetric Engineering and Remote Sensing</i> 41(9), 1975, pp. 1131–1138")
+
+ABOUT_HTML = f"""
+<h3>Stereo Radar Flight Planner</h3>
+<p>Plan and bid radar stereo (radargrammetric) mapping flights: predicted elevation error σz across
+the stereo overlap, the share of the area within the client's requirement, and the cost of
+flying and reducing the block.</p>
+<p>The error and cost model follows {CITATION}.</p>
+<p>Bid costs in money go beyond the paper; every input is editable and the Excel export keeps
+them as live formulas.</p>
+"""
+
+HELP_HTML = f"""
+<h2>The model</h2>
+<p>After {CITATION}. Lengths in metres, angles in degrees, every σ is 1σ. G is the ground range
+from a line's ground track, h the height of the flight path above the terrain point.</p>
+
+<h3>One parallel pair (Equation 3)</h3>
+<p>Lines at ground ranges G<sub>1</sub>, G<sub>2</sub> from the point, both at height h,
+S = |G<sub>1</sub> − G<sub>2</sub>|, R<sub>i</sub> = √(G<sub>i</sub>² + h²):</p>
+<pre>σz² = [(G1²R2² + G2²R1²)·σR² + 2·G1²G2²·σ_across²] / (h²S²) + (G1² + G2²)·σ_vertical² / S²</pre>
+
+<h3>A pair at any two altitudes (the general pair)</h3>
+<p>Path i at ground offset g<sub>i</sub> and height v<sub>i</sub> above the point,
+R<sub>i</sub> = √(g<sub>i</sub>² + v<sub>i</sub>²); differentiating the two range circles exactly:</p>
+<pre>σz² = [ g2²·(R1²σR² + g1²σ_across² + v1²σ_vertical²) + g1²·(R2²σR² + g2²σ_across² + v2²σ_vertical²) ]
+      / (g1·v2 − g2·v1)²</pre>
+<p>Each bracketed product is one error source; a zero denominator means the rays do not
+intersect: “no stereo geometry”.</p>
+
+<h3>Redundant lines: inverse-variance combination</h3>
+<p>With n lines on the same side, the nearest line is paired with each farther line (spacings d, 2d, …,
+(n−1)d). Reduction “all” combines the pairs: 1/σz² = Σ 1/σ<sub>k</sub>²; “best-pair” keeps only the
+widest pair, (n−1)·d.</p>
+
+<h3>Right angle (Equation 11)</h3>
+<p>x, y: ground ranges from the nearest line of each set; σψ, the orthogonality error, in radians:</p>
+<pre>σz = (1/2h)·√[ (x² + y² + 2h²)·σR² + 2x²y²·σψ² + 2h²·σ_vertical² + (x² + y²)·σ_across² ]</pre>
+
+<h3>Cost</h3>
+<p><b>Relative cost</b> (Table 1, generalised): normal stereo (n = 2, d = W/2) costs 1, 0.5 to collect and
+0.5 to reduce. Collection = W/(4d) for same-side lines every d; 0.5 for two lines stacked at two
+altitudes over one track; W/(2·w<sub>region</sub>) for an opposite-side pair; W/(2d) for right angle.
+Reduction = k/4 with k = n for “all”, 2 for “best-pair” and every two-line mode.</p>
+<p><b>Bid in money</b>: lines for a block L × B are ⌈B/d⌉ + (n − 1) (parallel) or ⌈B/d⌉ + 1 of length L plus
+⌈L/d⌉ + 1 of length B (right angle); line-km include the run-in; flight hours = line-km / ground speed
++ lines × turn time + transit; collection = hours × hourly rate + mobilisation; reduction = rate per km²
+per model × area × k/2; contingency is a percentage of both.</p>
+
+<h3>Accuracy requirement</h3>
+<p>The share of the region with σz ≤ the requirement. Conversions: NMAS contour interval σz = CI / (2 × 1.6449);
+RMSEz = σz; LE90 = 1.6449 σz; LE95 = 1.96 σz.</p>
+
+<h2>Assumptions</h2>
+<ul>
+<li><b>Redundant pairs are treated as independent</b> although they share the nearest image (the paper's
+own treatment); the combined σz is therefore somewhat optimistic for n ≥ 3 with “all”.</li>
+<li>The same ground swath (near range and width) is assumed at every altitude; this reproduces the
+paper's Table 2 at 6 km.</li>
+<li>Errors are statistically independent, first order (small errors), flat terrain within a model.</li>
+<li>Averages are plain means over the evaluation region, uniform in ground area.</li>
+<li>Table 2, n = 4 “all data”: the stated method gives about 12 % more than the paper prints
+(≈ 68, 119, 21, 37 m against 60, 106, 19, 33 m); the paper's arithmetic there cannot be recovered from its
+text, and the planner keeps the stated method rather than tuning it away.</li>
+<li>Right angle: each point is measured by its nearest crossing pair; coverage and reduction do not apply.</li>
+</ul>
+
+<h2>Editing</h2>
+<ul>
+<li>Type values with units: “12 km”, “12,000 m”, “0.1°”. Enter commits and moves down; Escape cancels.</li>
+<li>Ctrl+C / Ctrl+V copy and paste ranges as tab-separated text (Excel, LibreOffice); Ctrl+D fills down.</li>
+<li>A refused value keeps the old one; the reason is shown at the cell and in the status bar.</li>
+<li>Grey italic columns are computed.</li>
+</ul>
+"""
+
+
+def show_about(parent: QWidget) -> None:
+    QMessageBox.about(parent, "About the Stereo Radar Flight Planner", ABOUT_HTML)
+
+
+class HelpDialog(QDialog):
+    """The model's equations and assumptions."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Stereo Radar Flight Planner — the model")
+        self.resize(820, 760)
+        self.browser = QTextBrowser()
+        self.browser.setOpenExternalLinks(False)
+        self.browser.setHtml(HELP_HTML)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
+        buttons.rejected.connect(self.reject)
+        layout = QVBoxLayout(self)
+        layout.addWidget(self.browser)
+        layout.addWidget(buttons)

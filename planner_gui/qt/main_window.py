@@ -1,0 +1,547 @@
+"""The main window: the scenario table, the live views, the bid, menus and files."""
+
+from __future__ import annotations
+
+import copy
+import threading
+from pathlib import Path
+from typing import Callable
+
+from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtWidgets import (
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMenu,
+    QMessageBox,
+    QProgressDialog,
+    QTabWidget,
+    QToolBar,
+    QWidget,
+)
+
+from .. import __version__
+from ..core.plan_error import PlanError
+from ..core.presets import PRESETS
+from ..project import commands as cmd
+from ..project.project import Project
+from ..project.scenario import Scenario
+from ..project.table import ProjectDocument
+from ..resources import example_project_path
+from .bid_editor import BidInputsEditor
+from .files import Dialogs, ProjectFiles
+from .help import ABOUT_HTML, HelpDialog
+from .models.scenario_table import ScenarioTableModel
+from .models.undo import ProjectEditor
+from .table_view import ScenarioTableView
+
+ORGANISATION = "StereoRadarPlanner"
+APPLICATION = "planner-gui"
+DEFAULT_SIZE = (1500, 950)
+MAX_NAME = 200
+
+
+def app_settings() -> QSettings:
+    """The user's settings (an INI file; tests redirect it with QSettings.setPath)."""
+    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANISATION, APPLICATION)
+
+
+def _placeholder(text: str) -> QLabel:
+    label = QLabel(text)
+    label.setAlignment(Qt.AlignmentFlag.AlignCenter)
+    label.setWordWrap(True)
+    label.setStyleSheet("color: #666")
+    return label
+
+
+class _ExportRelay(QObject):
+    progress = Signal(int, int)
+    finished = Signal(str)  # empty: success; else the reason
+
+
+class MainWindow(QMainWindow):
+    """One project in one window.
+
+    Parameters
+    ----------
+    project_path : path or None
+        The file to open; None opens the bundled example project.
+    settings : QSettings, optional
+        Where window layout and recent files are kept (default: the user's).
+    dialogs : Dialogs, optional
+        Who answers questions (tests pass a scripted one).
+    autosave_dir : path, optional
+        Where autosaves go (default: the user's state folder).
+    recover : bool
+        Offer to recover an autosave left by a crash before opening anything.
+    """
+
+    def __init__(self, project_path: str | Path | None = None, *, settings: QSettings | None = None,
+                 dialogs: Dialogs | None = None, autosave_dir: Path | None = None,
+                 recover: bool = True) -> None:
+        super().__init__()
+        self.setObjectName("MainWindow")
+        self.settings = settings if settings is not None else app_settings()
+        self.dialogs = dialogs if dialogs is not None else Dialogs(self)
+        self.document = ProjectDocument(Project())
+        self.editor = ProjectEditor(self.document, self)
+        self.undo_stack = self.editor.undo_stack
+        self.model = ScenarioTableModel(self.editor, self)
+        self.table = ScenarioTableView(self.model)
+        self.table.status = self.show_status
+        self.setCentralWidget(self.table)
+        self.files = ProjectFiles(self.editor, self.settings, self.dialogs, autosave_dir, self)
+        self.files.status.connect(self.show_status)
+        self.files.path_changed.connect(self._update_title)
+        self.undo_stack.cleanChanged.connect(lambda _clean: self._update_title())
+        self.editor.refused.connect(lambda message: self.show_status(f"Refused: {message}"))
+        self.document.name_changed.connect(self._update_title)
+        self._export_thread: threading.Thread | None = None
+        self._shown_scenario: Scenario | None = None
+
+        self._build_views()
+        self._build_actions()
+        self._build_menus()
+        self._build_toolbar()
+        self.statusBar().showMessage("Ready")
+
+        self._views_timer = QTimer(self)
+        self._views_timer.setSingleShot(True)
+        self._views_timer.setInterval(0)
+        self._views_timer.timeout.connect(self._refresh_views)
+        self._chart_timer = QTimer(self)
+        self._chart_timer.setSingleShot(True)
+        self._chart_timer.setInterval(30)
+        self._chart_timer.timeout.connect(self._refresh_chart)
+        for signal in (self.model.dataChanged, self.model.rowsInserted, self.model.rowsRemoved,
+                       self.model.rowsMoved, self.model.modelReset):
+            signal.connect(self._model_changed)
+        self.table.selectionModel().currentChanged.connect(lambda *_: self._views_timer.start())
+        self.table.selectionModel().selectionChanged.connect(lambda *_: self._update_actions())
+        self.document.bid_changed.connect(self._views_timer.start)
+
+        self.resize(*DEFAULT_SIZE)
+        self._restore_layout()
+        self._open_initial(project_path, recover)
+
+    # Building ------------------------------------------------------------------------
+
+    def _build_views(self) -> None:
+        try:
+            from .views.panel import ScenarioViewsPanel
+        except ImportError as error:
+            self.views_panel = None
+            views: QWidget = _placeholder(f"The scenario views are not available ({error}).")
+        else:
+            self.views_panel = ScenarioViewsPanel()
+            views = self.views_panel
+        try:
+            from .views.cost_chart import CostAccuracyChart
+        except ImportError as error:
+            self.cost_chart = None
+            chart: QWidget = _placeholder(f"The cost–accuracy chart is not available ({error}).")
+        else:
+            self.cost_chart = CostAccuracyChart()
+            self.cost_chart.scenario_clicked.connect(self.select_row)
+            chart = self.cost_chart
+        self.bid_editor = BidInputsEditor(self.editor)
+        self.bid_editor.status = self.show_status
+
+        self.views_dock = self._dock("Selected scenario", "ViewsDock", views, Qt.DockWidgetArea.BottomDockWidgetArea)
+        side = QTabWidget()
+        side.setObjectName("SideTabs")
+        side.addTab(chart, "Cost vs accuracy")
+        side.addTab(self.bid_editor, "Bid")
+        self.side_tabs = side
+        self.side_dock = self._dock("Cost and bid", "SideDock", side, Qt.DockWidgetArea.BottomDockWidgetArea)
+        self._default_dock_layout()
+
+    def _default_dock_layout(self) -> None:
+        # The table keeps the full width on top; the views and the cost chart share the bottom.
+        self.splitDockWidget(self.views_dock, self.side_dock, Qt.Orientation.Horizontal)
+        self.resizeDocks([self.views_dock, self.side_dock], [1080, 480], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.views_dock], [600], Qt.Orientation.Vertical)
+
+    def _dock(self, title: str, name: str, widget: QWidget, area: Qt.DockWidgetArea) -> QDockWidget:
+        dock = QDockWidget(title, self)
+        dock.setObjectName(name)
+        dock.setWidget(widget)
+        dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                         | QDockWidget.DockWidgetFeature.DockWidgetFloatable
+                         | QDockWidget.DockWidgetFeature.DockWidgetClosable)
+        self.addDockWidget(area, dock)
+        return dock
+
+    def _action(self, text: str, slot: Callable[[], object], shortcut=None, tip: str = "") -> QAction:
+        action = QAction(text, self)
+        if shortcut is not None:
+            action.setShortcut(QKeySequence(shortcut))
+        if tip:
+            action.setStatusTip(tip)
+            action.setToolTip(tip)
+        action.triggered.connect(lambda _checked=False: self._guarded(slot))
+        return action
+
+    def _build_actions(self) -> None:
+        keys = QKeySequence.StandardKey
+        self.new_action = self._action("&New", self.files.new, keys.New, "Start a new project")
+        self.open_action = self._action("&Open…", lambda: self.files.open(), keys.Open, "Open a project file")
+        self.save_action = self._action("&Save", self.files.save, keys.Save, "Save the project")
+        self.save_as_action = self._action("Save &As…", self.files.save_as, keys.SaveAs,
+                                           "Save the project under another name")
+        self.export_action = self._action("&Export Bid to Excel…", self.export_bid, "Ctrl+E",
+                                          "Write the bid workbook (live formulas) for all scenarios")
+        self.quit_action = self._action("&Quit", self.close, keys.Quit, "Close the planner")
+        self.undo_action = self.undo_stack.createUndoAction(self, "&Undo")
+        self.undo_action.setShortcut(QKeySequence(keys.Undo))
+        self.redo_action = self.undo_stack.createRedoAction(self, "&Redo")
+        self.redo_action.setShortcut(QKeySequence(keys.Redo))
+        self.add_action = self._action("&Add Scenario", self.add_scenario, "Ctrl+Shift+N",
+                                       "Add a scenario below the current one")
+        self.duplicate_action = self._action("D&uplicate Scenarios", self.duplicate_scenarios, "Ctrl+Shift+D",
+                                             "Copy the selected scenarios")
+        self.delete_action = self._action("De&lete Scenarios", self.delete_scenarios, "Ctrl+Shift+Del",
+                                          "Delete the selected scenarios")
+        self.move_up_action = self._action("Move &Up", lambda: self.move_current(-1), "Ctrl+Shift+Up",
+                                           "Move the current scenario up")
+        self.move_down_action = self._action("Move Do&wn", lambda: self.move_current(1), "Ctrl+Shift+Down",
+                                             "Move the current scenario down")
+        self.preset_actions = {
+            name: self._action(f"{name.capitalize()} budget", lambda n=name: self.apply_preset(n), None,
+                               f"Set σR, σ across, σ vertical and σψ of the selected rows to the paper's "
+                               f"{name} budget")
+            for name in ("realistic", "average", "optimistic")
+        }
+        self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
+                                        "The equations the planner uses")
+        self.about_action = self._action("&About", self.show_about)
+        self.reset_layout_action = self._action("Reset &Layout", self.reset_layout)
+
+    def _build_menus(self) -> None:
+        bar = self.menuBar()
+        file_menu = bar.addMenu("&File")
+        file_menu.addActions([self.new_action, self.open_action])
+        self.recent_menu = QMenu("Open &Recent", self)
+        file_menu.addMenu(self.recent_menu)
+        self.files.recent_changed.connect(self._fill_recent_menu)
+        self._fill_recent_menu()
+        file_menu.addActions([self.save_action, self.save_as_action])
+        file_menu.addSeparator()
+        file_menu.addAction(self.export_action)
+        file_menu.addSeparator()
+        file_menu.addAction(self.quit_action)
+
+        edit_menu = bar.addMenu("&Edit")
+        edit_menu.addActions([self.undo_action, self.redo_action])
+        edit_menu.addSeparator()
+        table = self.table
+        edit_menu.addActions([table.copy_action, table.paste_action, table.fill_down_action,
+                              table.clear_action, table.select_all_action])
+
+        scenario_menu = bar.addMenu("&Scenario")
+        scenario_menu.addActions([self.add_action, self.duplicate_action, self.delete_action])
+        scenario_menu.addSeparator()
+        scenario_menu.addActions([self.move_up_action, self.move_down_action])
+        scenario_menu.addSeparator()
+        presets = scenario_menu.addMenu("Error Budget &Preset")
+        presets.addActions(list(self.preset_actions.values()))
+
+        view_menu = bar.addMenu("&View")
+        view_menu.addAction(self.views_dock.toggleViewAction())
+        view_menu.addAction(self.side_dock.toggleViewAction())
+        view_menu.addSeparator()
+        view_menu.addAction(self.reset_layout_action)
+
+        help_menu = bar.addMenu("&Help")
+        help_menu.addActions([self.help_action, self.about_action])
+
+        self.table.setContextMenuPolicy(Qt.ContextMenuPolicy.ActionsContextMenu)
+        self.table.addActions([self.add_action, self.duplicate_action, self.delete_action,
+                               self.move_up_action, self.move_down_action])
+        for action in (self.undo_action, self.redo_action):
+            self.addAction(action)
+
+    def _build_toolbar(self) -> None:
+        toolbar = QToolBar("Main", self)
+        toolbar.setObjectName("MainToolbar")
+        toolbar.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        toolbar.addActions([self.new_action, self.open_action, self.save_action])
+        toolbar.addSeparator()
+        toolbar.addActions([self.undo_action, self.redo_action])
+        toolbar.addSeparator()
+        toolbar.addActions([self.add_action, self.duplicate_action, self.delete_action,
+                            self.move_up_action, self.move_down_action])
+        toolbar.addSeparator()
+        toolbar.addActions(list(self.preset_actions.values()))
+        toolbar.addSeparator()
+        toolbar.addAction(self.export_action)
+        self.addToolBar(toolbar)
+
+    def _fill_recent_menu(self) -> None:
+        self.recent_menu.clear()
+        files = self.files.recent_files()
+        for number, path in enumerate(files, start=1):
+            action = self.recent_menu.addAction(f"&{number} {Path(path).name}")
+            action.setStatusTip(path)
+            action.triggered.connect(lambda _c=False, p=path: self._guarded(lambda: self.files.open(p)))
+        if files:
+            self.recent_menu.addSeparator()
+            self.recent_menu.addAction("Clear List", self.files.clear_recent)
+        self.recent_menu.setEnabled(bool(files))
+
+    # Startup, title, layout ------------------------------------------------------------
+
+    def _open_initial(self, project_path: str | Path | None, recover: bool) -> None:
+        if recover and self.files.offer_recovery():
+            self._after_open()
+            return
+        if project_path is not None and Path(project_path).resolve() != example_project_path().resolve():
+            if self.files.open(project_path, ask=False):
+                self._after_open()
+                return
+        self.files.open_example(example_project_path())
+        self._after_open()
+
+    def _after_open(self) -> None:
+        self._update_title()
+        if self.model.rowCount():
+            self.table.setCurrentIndex(self.model.index(0, 0))
+        self._update_actions()
+        self._views_timer.start()
+        self._chart_timer.start()
+
+    def _update_title(self) -> None:
+        self.setWindowTitle(f"{self.files.display_name()}[*] — {self.document.project.name} — "
+                            "Stereo Radar Flight Planner")
+        self.setWindowModified(self.files.modified)
+
+    def _restore_layout(self) -> None:
+        geometry = self.settings.value("window/geometry")
+        state = self.settings.value("window/state")
+        if isinstance(geometry, QByteArray) and not geometry.isEmpty():
+            self.restoreGeometry(geometry)
+        if isinstance(state, QByteArray) and not state.isEmpty():
+            self.restoreState(state)
+
+    def save_layout(self) -> None:
+        self.settings.setValue("window/geometry", self.saveGeometry())
+        self.settings.setValue("window/state", self.saveState())
+        self.settings.sync()
+
+    def reset_layout(self) -> None:
+        for dock in (self.views_dock, self.side_dock):
+            dock.setFloating(False)
+            self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, dock)
+            dock.show()
+        self._default_dock_layout()
+
+    def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802
+        if self._export_thread is not None and self._export_thread.is_alive():
+            self.show_status("Wait for the Excel export to finish")
+            event.ignore()
+            return
+        if not self.files.maybe_save():
+            event.ignore()
+            return
+        self.files.discard_autosave()
+        self.files.autosave_timer.stop()
+        self.save_layout()
+        if self.views_panel is not None:
+            self.views_panel.shutdown()
+        event.accept()
+
+    def show_status(self, text: str) -> None:
+        self.statusBar().showMessage(text, 10_000)
+
+    def _guarded(self, slot: Callable[[], object]) -> None:
+        """Actions catch at their own boundary: bad input gives a dialog, not a crash."""
+        try:
+            slot()
+        except PlanError as error:
+            self.dialogs.error("Cannot do that", error.message)
+        except OSError as error:
+            self.dialogs.error("File error", str(error))
+
+    # Views -------------------------------------------------------------------------------
+
+    def current_row(self) -> int | None:
+        index = self.table.currentIndex()
+        if index.isValid() and index.row() < self.model.rowCount():
+            return index.row()
+        return None
+
+    def select_row(self, row: int) -> None:
+        if 0 <= row < self.model.rowCount():
+            self.table.select_rows(row)
+            self.table.scrollTo(self.model.index(row, 0))
+
+    def _model_changed(self, *args) -> None:
+        self._views_timer.start()
+        self._chart_timer.start()
+        self._update_actions()
+
+    def _refresh_views(self) -> None:
+        row = self.current_row()
+        scenario = None if row is None else self.document.scenarios[row]
+        self.bid_editor.show_scenario(scenario)
+        if scenario == self._shown_scenario and scenario is not None:
+            return
+        self._shown_scenario = scenario
+        if self.views_panel is not None:
+            self.views_panel.show_scenario(scenario)
+        if self.cost_chart is not None:
+            self._refresh_chart()
+
+    def _refresh_chart(self) -> None:
+        if self.cost_chart is None:
+            return
+        points = []
+        for row in range(self.model.rowCount()):
+            summary = self.document.summary(row)
+            points.append((self.document.scenarios[row].name, summary.mean_sigma_z_m, summary.relative_cost))
+        self.cost_chart.set_points(points, self.current_row())
+
+    def _update_actions(self) -> None:
+        rows = self.table.selected_rows()
+        count = self.model.rowCount()
+        current = self.current_row()
+        has = bool(rows) and count > 0
+        self.duplicate_action.setEnabled(has)
+        self.delete_action.setEnabled(has)
+        self.move_up_action.setEnabled(current is not None and current > 0)
+        self.move_down_action.setEnabled(current is not None and current < count - 1)
+        for action in self.preset_actions.values():
+            action.setEnabled(has)
+
+    # Scenario commands ---------------------------------------------------------------
+
+    def _unique_name(self, base: str) -> str:
+        taken = {s.name for s in self.document.scenarios}
+        base = base[:MAX_NAME - 6]
+        if base not in taken:
+            return base
+        number = 2
+        while f"{base} {number}" in taken:
+            number += 1
+        return f"{base} {number}"
+
+    def add_scenario(self) -> None:
+        current = self.current_row()
+        row = len(self.document) if current is None else current + 1
+        template = self.document.scenarios[current] if current is not None else Scenario.create()
+        scenario = template.with_changes(name=self._unique_name("New scenario"))
+        if self.editor.submit(cmd.InsertScenarios((row,), (scenario,), "Add scenario")) is None:
+            self.select_row(row)
+            self.show_status(f"Added scenario {row + 1}")
+
+    def duplicate_scenarios(self) -> None:
+        rows = self.table.selected_rows()
+        if not rows:
+            return
+        copies = tuple(self.document.scenarios[r].with_changes(
+            name=self._unique_name(self.document.scenarios[r].name[:MAX_NAME - 13] + " (copy)")) for r in rows)
+        first = rows[-1] + 1
+        targets = tuple(range(first, first + len(copies)))
+        if self.editor.submit(cmd.InsertScenarios(targets, copies, "Duplicate scenarios")) is None:
+            self.table.select_rows(targets[0], targets[-1])
+            self.show_status(f"Duplicated {len(copies)} scenario{'s' if len(copies) > 1 else ''}")
+
+    def delete_scenarios(self) -> None:
+        rows = self.table.selected_rows()
+        if not rows:
+            return
+        if self.editor.submit(cmd.RemoveScenarios(tuple(rows), "Delete scenarios")) is None:
+            self.show_status(f"Deleted {len(rows)} scenario{'s' if len(rows) > 1 else ''} (Undo brings them back)")
+            if self.model.rowCount():
+                self.select_row(min(rows[0], self.model.rowCount() - 1))
+
+    def move_current(self, step: int) -> None:
+        row = self.current_row()
+        if row is None or not 0 <= row + step < self.model.rowCount():
+            return
+        column = self.table.currentIndex().column()
+        if self.editor.submit(cmd.MoveScenario(row, row + step, "Move scenario")) is None:
+            self.table.setCurrentIndex(self.model.index(row + step, column))
+            self.table.selectionModel().select(self.model.index(row + step, column),
+                                               QItemSelectionModel.SelectionFlag.ClearAndSelect)
+
+    def apply_preset(self, name: str) -> None:
+        rows = self.table.selected_rows()
+        if not rows:
+            self.show_status("Select the scenarios to set the error budget of")
+            return
+        fields = PRESETS[name].as_fields()
+        cells = {(row, self.model.column_of(field)): value for row in rows for field, value in fields.items()}
+        if self.model.set_cells(cells, label=f"{name.capitalize()} error budget") is None:
+            self.show_status(f"{name.capitalize()} error budget set for {len(rows)} "
+                             f"scenario{'s' if len(rows) > 1 else ''}")
+
+    # Export, help ----------------------------------------------------------------------
+
+    def export_bid(self, path: str | None = None) -> bool:
+        """Write the bid workbook off the UI thread, with a progress dialog."""
+        try:
+            from ..export.excel import export_workbook
+        except ImportError as error:
+            self.dialogs.error("Excel export is not available",
+                               f"This build of the planner cannot write Excel files ({error}).")
+            return False
+        if self._export_thread is not None and self._export_thread.is_alive():
+            self.show_status("An export is already running")
+            return False
+        if path is None:
+            suggested = str((self.files.path.with_suffix(".xlsx") if self.files.path and not self.files.is_example
+                             else Path.home() / "bid.xlsx"))
+            path, _ = QFileDialog.getSaveFileName(self, "Export bid to Excel", suggested, "Excel workbook (*.xlsx)")
+            if not path:
+                return False
+        if not path.lower().endswith(".xlsx"):
+            path += ".xlsx"
+        project = copy.deepcopy(self.document.project)  # the worker reads a snapshot, never the live project
+        progress = QProgressDialog("Writing the bid workbook…", "", 0, max(1, len(project.scenarios)), self)
+        progress.setWindowTitle("Export bid to Excel")
+        progress.setCancelButton(None)
+        progress.setWindowModality(Qt.WindowModality.WindowModal)
+        progress.setMinimumDuration(300)
+        relay = _ExportRelay(self)
+        relay.progress.connect(lambda done, total: (progress.setMaximum(max(total, 1)), progress.setValue(done)))
+
+        def finished(reason: str) -> None:
+            progress.reset()
+            progress.deleteLater()
+            relay.deleteLater()
+            if reason:
+                self.dialogs.error("Cannot export the bid", f"{path}\n\n{reason}")
+                self.show_status("Export failed")
+            else:
+                self.show_status(f"Exported the bid to {path}")
+
+        relay.finished.connect(finished)
+
+        def work() -> None:
+            try:
+                export_workbook(project, path, resolution=64, progress=relay.progress.emit)
+            except PlanError as error:
+                relay.finished.emit(error.message)
+            except OSError as error:
+                relay.finished.emit(error.strerror or str(error))
+            except Exception as error:  # the worker must always report back
+                relay.finished.emit(f"{type(error).__name__}: {error}")
+            else:
+                relay.finished.emit("")
+
+        self._export_thread = threading.Thread(target=work, name="excel-export", daemon=True)
+        self._export_thread.start()
+        return True
+
+    def show_help(self) -> None:
+        dialog = HelpDialog(self)
+        dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        dialog.show()
+
+    def show_about(self) -> None:
+        QMessageBox.about(self, "About the Stereo Radar Flight Planner",
+                          ABOUT_HTML + f"<p>Version {__version__}</p>")
+

@@ -1,0 +1,283 @@
+"""The scenario table's QAbstractTableModel: a thin adapter over `ProjectDocument`.
+
+It reads the pure document, turns the document's change events into Qt's
+begin/end calls, and turns edits into pure commands submitted through the
+`ProjectEditor` (and so onto the undo stack).  It never opens a dialog: a
+refused edit returns False, emits `edit_refused` with the reason, and the
+cell shows the reason in its tooltip until the next accepted edit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from PySide6.QtCore import QAbstractTableModel, QModelIndex, QPersistentModelIndex, Qt, Signal
+from PySide6.QtGui import QBrush, QColor, QFont
+
+from ...core.plan_error import PlanError
+from ...project import commands as cmd
+from ...project.scenario import CHOICE_FIELDS, Scenario
+from ...project.table import COLUMNS, Column
+from ...project.units import edit_text, format_field, format_number, parse_field
+from .undo import ProjectEditor
+
+ModelIndex = QModelIndex | QPersistentModelIndex
+
+VALUE_ROLE = Qt.ItemDataRole.UserRole + 1
+COMPUTED_BACKGROUND = QColor(236, 236, 236)
+REFUSED_BACKGROUND = QColor(255, 220, 220)
+COMPUTED_FOREGROUND = QColor(70, 70, 70)
+
+
+class ScenarioTableModel(QAbstractTableModel):
+    """One row per scenario; input columns editable, computed columns read-only.
+
+    Signals
+    -------
+    edit_refused(int, int, str)
+        Row, column and the reason an edit was refused.
+    """
+
+    edit_refused = Signal(int, int, str)
+
+    def __init__(self, editor: ProjectEditor, parent=None) -> None:
+        super().__init__(parent)
+        self.editor = editor
+        self.document = editor.document
+        self.columns: tuple[Column, ...] = COLUMNS
+        self._refused: dict[tuple[int, int], str] = {}
+        self._italic = QFont()
+        self._italic.setItalic(True)
+        self._computed_brush = QBrush(COMPUTED_BACKGROUND)
+        self._refused_brush = QBrush(REFUSED_BACKGROUND)
+        self._computed_text = QBrush(COMPUTED_FOREGROUND)
+        document = self.document
+        document.inserting.connect(lambda first, last: self.beginInsertRows(QModelIndex(), first, last))
+        document.inserted.connect(lambda first, last: self._end(self.endInsertRows))
+        document.removing.connect(lambda first, last: self.beginRemoveRows(QModelIndex(), first, last))
+        document.removed.connect(lambda first, last: self._end(self.endRemoveRows))
+        document.moving.connect(self._begin_move)
+        document.moved.connect(lambda source, destination: self._end(self.endMoveRows))
+        document.cells_changed.connect(self._cells_changed)
+        document.bid_changed.connect(self._bid_changed)
+        document.about_to_reset.connect(self.beginResetModel)
+        document.reset.connect(lambda: self._end(self.endResetModel))
+
+    # Qt's model interface ------------------------------------------------------------
+
+    def rowCount(self, parent: ModelIndex = QModelIndex()) -> int:  # noqa: N802
+        return 0 if parent.isValid() else len(self.document)
+
+    def columnCount(self, parent: ModelIndex = QModelIndex()) -> int:  # noqa: N802
+        return 0 if parent.isValid() else len(self.columns)
+
+    def flags(self, index: ModelIndex) -> Qt.ItemFlag:
+        if not index.isValid():
+            return Qt.ItemFlag.NoItemFlags
+        flags = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemNeverHasChildren
+        if not self.columns[index.column()].computed:
+            flags |= Qt.ItemFlag.ItemIsEditable
+        return flags
+
+    def headerData(self, section: int, orientation: Qt.Orientation,  # noqa: N802
+                   role: int = Qt.ItemDataRole.DisplayRole) -> Any:
+        if orientation == Qt.Orientation.Horizontal:
+            if not 0 <= section < len(self.columns):
+                return None
+            column = self.columns[section]
+            if role == Qt.ItemDataRole.DisplayRole:
+                unit = self.document.project.bid.currency if column.key == "bid_total" else column.unit
+                return f"{column.header}\n({unit})" if unit else column.header
+            if role == Qt.ItemDataRole.ToolTipRole:
+                return column.tip
+            if role == Qt.ItemDataRole.FontRole and column.computed:
+                return self._italic
+            return None
+        if role == Qt.ItemDataRole.DisplayRole and 0 <= section < len(self.document):
+            return str(section + 1)
+        return None
+
+    def data(self, index: ModelIndex, role: int = Qt.ItemDataRole.DisplayRole) -> Any:
+        if not self.checkIndex(index, QAbstractTableModel.CheckIndexOption.IndexIsValid):
+            return None
+        row, column = index.row(), self.columns[index.column()]
+        if role in (Qt.ItemDataRole.DisplayRole, Qt.ItemDataRole.EditRole):
+            value = self.value(row, index.column())
+            if role == Qt.ItemDataRole.EditRole and not column.computed:
+                return edit_text(value)
+            return self._display(column, value)
+        if role == VALUE_ROLE:
+            return self.value(row, index.column())
+        if role == Qt.ItemDataRole.ToolTipRole:
+            refused = self._refused.get((row, index.column()))
+            if refused:
+                return f"Refused: {refused}"
+            if column.key == "name":
+                return self.document.scenarios[row].name
+            return column.tip or None
+        if role == Qt.ItemDataRole.TextAlignmentRole:
+            if column.key == "name" or column.key in CHOICE_FIELDS:
+                return int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
+            return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+        if role == Qt.ItemDataRole.BackgroundRole:
+            if (row, index.column()) in self._refused:
+                return self._refused_brush
+            return self._computed_brush if column.computed else None
+        if role == Qt.ItemDataRole.ForegroundRole and column.computed:
+            return self._computed_text
+        if role == Qt.ItemDataRole.FontRole and column.computed:
+            return self._italic
+        return None
+
+    def setData(self, index: ModelIndex, value: Any,  # noqa: N802
+                role: int = Qt.ItemDataRole.EditRole) -> bool:
+        if role != Qt.ItemDataRole.EditRole or not index.isValid():
+            return False
+        if self.columns[index.column()].computed:
+            return False
+        return self.set_cells({(index.row(), index.column()): value}, label="Edit") is None
+
+    # What the view and the window use ------------------------------------------------
+
+    def scenario(self, row: int) -> Scenario:
+        return self.document.scenarios[row]
+
+    def column_of(self, key: str) -> int:
+        return next(i for i, c in enumerate(self.columns) if c.key == key)
+
+    def value(self, row: int, column: int) -> Any:
+        """The stored value (inputs) or the computed number (NaN: no stereo geometry)."""
+        key = self.columns[column].key
+        if self.columns[column].computed:
+            return self.document.summary(row).value(key)
+        return getattr(self.document.scenarios[row], key)
+
+    def copy_text(self, row: int, column: int) -> str:
+        """A cell as plain text for the clipboard (full precision; computed values as shown)."""
+        column_info = self.columns[column]
+        value = self.value(row, column)
+        if column_info.computed:
+            return "" if not math.isfinite(value) else edit_text(round(self._shown(column_info, value), 6))
+        return edit_text(value)
+
+    def set_cells(self, cells: dict[tuple[int, int], Any], label: str = "Edit",
+                  new_scenarios: int = 0) -> cmd.RefusedEdit | None:
+        """Set many cells as one undo step; text is parsed with the field's units.
+
+        ``cells`` maps (row, column) to a value or typed text.  Rows at or past the
+        end are new scenarios, copies of the last one (``new_scenarios`` of them),
+        inserted in the same undo step.  Computed columns are skipped.  All or
+        nothing: the first bad value refuses the whole edit.
+
+        Returns
+        -------
+        RefusedEdit or None
+            Why the edit was refused (also emitted as `edit_refused`).
+        """
+        count = len(self.document)
+        values: dict[tuple[int, str], Any] = {}
+        first_cell = min(cells) if cells else (0, 0)
+        try:
+            for (row, column), value in cells.items():
+                key = self.columns[column].key
+                if self.columns[column].computed:
+                    continue
+                try:
+                    values[(row, key)] = parse_field(key, value)
+                except PlanError as error:
+                    raise cmd.RefusedEdit.of(error, row) from None
+            commands = self._commands_for(values, count, new_scenarios, label)
+        except cmd.RefusedEdit as error:
+            self._refuse(first_cell, error, cells)
+            return error
+        if not commands:
+            return None
+        error = self.editor.submit(*commands, label=label)
+        if error is not None:
+            self._refuse(first_cell, error, cells)
+            return error
+        self._clear_refusals()
+        return None
+
+    def _commands_for(self, values: dict[tuple[int, str], Any], count: int, new_scenarios: int,
+                      label: str) -> list[cmd.Command]:
+        commands: list[cmd.Command] = []
+        if new_scenarios:
+            if not self.document.scenarios:
+                template = Scenario.create()
+            else:
+                template = self.document.scenarios[-1]
+            added = []
+            for offset in range(new_scenarios):
+                row = count + offset
+                changes = {key: value for (r, key), value in values.items() if r == row}
+                try:
+                    added.append(template.with_changes(**changes))
+                except PlanError as error:
+                    raise cmd.RefusedEdit.of(error, row) from None
+            commands.append(cmd.InsertScenarios(tuple(range(count, count + new_scenarios)), tuple(added), label))
+        existing = {cell: value for cell, value in values.items() if cell[0] < count}
+        set_cells = cmd.set_cells(self.document.project, existing, label)
+        if set_cells.changes:
+            commands.append(set_cells)
+        return commands
+
+    def _refuse(self, cell: tuple[int, int], error: cmd.RefusedEdit, cells: dict) -> None:
+        row = error.row if error.row is not None else cell[0]
+        column = cell[1]
+        key = error.field.rsplit(".", 1)[-1]
+        for (r, c) in cells:
+            if r == row and self.columns[c].key == key:
+                column = c
+                break
+        self._clear_refusals()
+        if 0 <= row < len(self.document):
+            self._refused[(row, column)] = error.message
+            here = self.index(row, column)
+            self.dataChanged.emit(here, here, [Qt.ItemDataRole.ToolTipRole, Qt.ItemDataRole.BackgroundRole])
+        self.edit_refused.emit(row, column, error.message)
+
+    def _clear_refusals(self) -> None:
+        cells, self._refused = list(self._refused), {}
+        for row, column in cells:
+            if row < len(self.document):
+                here = self.index(row, column)
+                self.dataChanged.emit(here, here, [Qt.ItemDataRole.ToolTipRole, Qt.ItemDataRole.BackgroundRole])
+
+    def _display(self, column: Column, value: Any) -> str:
+        if column.computed:
+            if not isinstance(value, float) or not math.isfinite(value):
+                return "no stereo"
+            shown = self._shown(column, value)
+            if column.key == "share_within_requirement":
+                return f"{shown:.0f}"
+            if column.key == "relative_cost":
+                return f"{shown:.3f}"
+            return format_number(round(shown))
+        return format_field(column.key, value)
+
+    @staticmethod
+    def _shown(column: Column, value: float) -> float:
+        return value * 100.0 if column.key == "share_within_requirement" else value
+
+    # Document events -> Qt notifications -------------------------------------------------
+
+    def _end(self, end) -> None:
+        self._refused.clear()
+        end()
+
+    def _begin_move(self, source: int, destination: int) -> None:
+        # Qt counts the destination before the row is taken out.
+        qt_destination = destination + 1 if destination > source else destination
+        self.beginMoveRows(QModelIndex(), source, source, QModelIndex(), qt_destination)
+
+    def _cells_changed(self, rows: list[int], fields: set[str]) -> None:
+        last = len(self.columns) - 1
+        self.dataChanged.emit(self.index(rows[0], 0), self.index(rows[-1], last))
+
+    def _bid_changed(self) -> None:
+        column = self.column_of("bid_total")
+        self.headerDataChanged.emit(Qt.Orientation.Horizontal, column, column)
+        if len(self.document):
+            self.dataChanged.emit(self.index(0, column), self.index(len(self.document) - 1, column))
