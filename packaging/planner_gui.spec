@@ -8,7 +8,8 @@
 # venv has could be pulled in. pyqtgraph, openpyxl, numpy and PySide6 use PyInstaller's stock hooks.
 # -*- mode: python -*-
 
-import os
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -64,26 +65,94 @@ a = Analysis(
 )
 
 
+# Files the stock hooks collect that a desktop app on a laptop never loads: Qt plugins for embedded
+# screens (eglfs, linuxfb, vnc, evdev input), the GTK3 theme plugin (it needs GTK3 on the machine anyway,
+# and drags in cairo, pango and GTK's other libraries from the build machine), and Qt's translations (the
+# app's own text is English only). Unix shared-library names; on Windows and macOS the same folders differ
+# in their suffixes, and the list matches nothing there but the translations.
+UNUSED_PLUGINS = ("egldeviceintegrations", "generic", "networkinformation", "tls", "printsupport",
+                  "sqldrivers", "qmltooling", "designer")
+UNUSED_PLATFORMS = ("eglfs", "linuxfb", "vnc", "vkkhrdisplay", "minimalegl")
+UNUSED_THEMES = ("qgtk3",)
+
+
 def _unused(dest: str) -> bool:
-    """Files the stock hooks collect that a desktop app on a laptop never loads."""
     parts = Path(dest).parts
-    if "plugins" in parts:
-        plugin = parts[parts.index("plugins") + 1 :]
-        if plugin and plugin[0] in ("egldeviceintegrations", "generic", "networkinformation", "tls",
-                                   "printsupport", "sqldrivers", "qmltooling", "designer"):
-            return True
-        if plugin[:1] == ("platforms",) and len(plugin) > 1 and any(
-            key in plugin[1] for key in ("eglfs", "linuxfb", "vnc", "vkkhrdisplay", "minimalegl")
-        ):
-            return True
-    name = parts[-1]
-    return name.startswith(("libQt6EglFS", "libQt6EglFs"))
+    if "translations" in parts and parts[-1].endswith(".qm"):
+        return True
+    if "plugins" not in parts or parts.index("plugins") + 2 > len(parts):
+        return False
+    kind, name = parts[parts.index("plugins") + 1], parts[-1]
+    return (kind in UNUSED_PLUGINS
+            or (kind == "platforms" and any(key in name for key in UNUSED_PLATFORMS))
+            or (kind == "platformthemes" and any(key in name for key in UNUSED_THEMES)))
 
 
-a.binaries = [entry for entry in a.binaries if not _unused(entry[0])]
-a.datas = [entry for entry in a.datas if not _unused(entry[0])]
+def _prune(binaries, datas):
+    """Drop the unused files, and then the libraries that only they needed (say the GTK3 stack, or
+    libQt6Network for the tls plugins): a library goes only if a dropped file linked it and no file that
+    stays does. Link-time dependencies only; libraries Qt opens at run time (libGL, libEGL) are never
+    collected, they come from the system."""
+    from PyInstaller.depend.bindepend import get_imports
+
+    imports = {}
+
+    def needs(entries):
+        names = set()
+        for _dest, src, _kind in entries:
+            if src not in imports:
+                try:
+                    imports[src] = {Path(name).name for name, _path in get_imports(src)}
+                except Exception:  # not a binary PyInstaller can read
+                    imports[src] = set()
+            names |= imports[src]
+        return names
+
+    kept = [entry for entry in binaries if not _unused(entry[0])]
+    dropped = [entry for entry in binaries if _unused(entry[0])]
+    while True:
+        candidates = needs(dropped) - needs(kept)
+        orphans = [entry for entry in kept if entry[2] == "BINARY" and Path(entry[0]).name in candidates]
+        if not orphans:
+            break
+        kept = [entry for entry in kept if entry not in orphans]
+        dropped += orphans
+    print(f"planner_gui.spec: left out {len(dropped)} unused binaries: "
+          + ", ".join(sorted(Path(entry[0]).name for entry in dropped)))
+    return kept, [entry for entry in datas if not _unused(entry[0])]
+
+
+a.binaries, a.datas = _prune(a.binaries, a.datas)
+
+
+def _without_debug_info(binaries):
+    """On Linux, the Python's own libraries (libpython, lib-dynload) without their debug information: a
+    Python built from source (pyenv, as on CI) keeps it, 25 MB. Only those files: they are built by a
+    plain compiler run, unlike the wheels' libraries."""
+    strip = shutil.which("strip")
+    if not sys.platform.startswith("linux") or strip is None:
+        return binaries
+    python_home = Path(sys.base_prefix).resolve()
+    out_dir = Path(workpath) / "without-debug-info"  # noqa: F821 (set by PyInstaller)
+    result = []
+    for dest, src, kind in binaries:
+        source = Path(src).resolve()
+        if python_home in source.parents and "site-packages" not in source.parts:
+            target = out_dir / dest
+            target.parent.mkdir(parents=True, exist_ok=True)
+            subprocess.run([strip, "--strip-debug", "-o", str(target), str(source)], check=True)
+            src = str(target)
+        result.append((dest, src, kind))
+    return result
+
+
+a.binaries = _without_debug_info(a.binaries)
 
 pyz = PYZ(a.pure)
+
+# No strip=True: the wheels' vendored libraries (numpy's OpenBLAS, patched by auditwheel) do not load
+# once stripped, and on Windows and macOS stripping is advised against anyway.
+STRIP = False
 
 # Each program runs only its own entry script (after the runtime hooks); Analysis lists both.
 gui_scripts = [entry for entry in a.scripts if entry[0] != "entry_cli"]
@@ -103,7 +172,7 @@ exe_gui = EXE(
     exclude_binaries=True,
     name="planner-gui",
     debug=False,
-    strip=False,
+    strip=STRIP,
     upx=False,
     console=False,  # windowed: no console window on Windows, an app-style launch on macOS
     icon=_icon,
@@ -115,7 +184,7 @@ exe_cli = EXE(
     exclude_binaries=True,
     name="planner-gui-cli",
     debug=False,
-    strip=False,
+    strip=STRIP,
     upx=False,
     console=True,
     icon=_icon,
@@ -125,7 +194,7 @@ coll = COLLECT(
     exe_cli,
     a.binaries,
     a.datas,
-    strip=False,
+    strip=STRIP,
     upx=False,
     name="planner-gui",
 )

@@ -15,7 +15,7 @@ BUNDLE="$(cd "${1:-$ROOT/dist/planner-gui}" 2>/dev/null && pwd)" \
 CLI="$BUNDLE/planner-gui-cli"
 GUI="$BUNDLE/planner-gui"
 EXAMPLE="$BUNDLE/_internal/resources/examples/gems-1975.json"
-TIMEOUT="${SMOKE_TIMEOUT:-300}"
+TIMEOUT="${SMOKE_TIMEOUT:-120}"
 
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
