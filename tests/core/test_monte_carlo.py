@@ -1,12 +1,12 @@
-"""First-order σz against a Monte Carlo of the exact perturbed geometry (every parallel mode)."""
+"""First-order σz against a Monte Carlo of the exact perturbed geometry (every mode)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from exact_geometry import simulated_heights
-from planner_gui.core.evaluation import parallel_variances
+from exact_geometry import simulated_heights, simulated_right_angle_heights
+from planner_gui.core.evaluation import evaluate, parallel_variances
 from planner_gui.core.geometry import pair_offsets
 from planner_gui.core.elevation_error import total_variance
 from planner_gui.project.scenario import Scenario
@@ -79,3 +79,12 @@ def test_pairs_sharing_the_nearest_image_are_not_independent():
     shared = float(np.std(weights[0] * heights[0] + weights[1] * heights[1]))
     model = float(np.sqrt(total_variance(parallel_variances(scenario, np.array([ground_range])))[0]))
     assert 1.15 < shared / model < 1.40
+
+
+@pytest.mark.parametrize("x, y", [(9_000.0, 9_000.0), (20_000.0, 35_000.0), (46_000.0, 46_000.0)])
+def test_equation_11_agrees_with_exact_right_angle_geometry(x, y):
+    scenario = Scenario.create(mode="right-angle", spacing_m=37_000)
+    rng = np.random.default_rng(5)
+    heights = simulated_right_angle_heights(x, y, 12_000.0, 15.0, 30.0, 30.0, np.radians(0.1), TRIALS, rng)
+    model = evaluate(scenario, 4).contributions_at(x, y)["total"]
+    assert float(np.std(heights)) == pytest.approx(model, rel=TOLERANCE)

@@ -50,3 +50,28 @@ def simulated_heights(
     first, second = intersect_circles(a1 + da1, b1 + db1, true_r1 + dr1, a2 + da2, b2 + db2, true_r2 + dr2)
     use_first = np.hypot(*first) <= np.hypot(*second)
     return np.where(use_first, first[1], second[1])
+
+
+def simulated_right_angle_heights(
+    x: float, y: float, h: float,
+    sigma_range: float, sigma_across: float, sigma_vertical: float, sigma_ortho_rad: float,
+    trials: int, rng: np.random.Generator,
+) -> np.ndarray:
+    """Solved heights (truth 0) of a point seen from two crossing lines, metres.
+
+    Line 1 flies along y over the ground track x = 0, line 2 along x over
+    y = 0, both at height h.  Each image gives a slant range (from the line's
+    true, perturbed position) and the point's along-track position, shifted by
+    its ground range times the orthogonality error.  As in the paper, the
+    height is solved from the sum of the two range circles:
+    ``2(h − z)² = R1² + R2² − x² − y²`` with x read from image 2 and y from
+    image 1.  Nothing here is linearised.
+    """
+    across1, vertical1 = rng.normal(0, sigma_across, trials), rng.normal(0, sigma_vertical, trials)
+    across2, vertical2 = rng.normal(0, sigma_across, trials), rng.normal(0, sigma_vertical, trials)
+    r1 = np.hypot(x - across1, h + vertical1) + rng.normal(0, sigma_range, trials)
+    r2 = np.hypot(y - across2, h + vertical2) + rng.normal(0, sigma_range, trials)
+    y_from_image1 = y + x * np.tan(rng.normal(0, sigma_ortho_rad, trials))
+    x_from_image2 = x + y * np.tan(rng.normal(0, sigma_ortho_rad, trials))
+    height_sq = (r1 * r1 + r2 * r2 - x_from_image2**2 - y_from_image1**2) / 2.0
+    return h - np.sqrt(height_sq)
