@@ -45,9 +45,9 @@ else
 fi
 
 # PyInstaller aborts with several Qt bindings; make sure of what is in the venv before a long build.
-"$VENV/bin/python" - >>"$LOG" 2>&1 <<'EOF' || fail "the bundle venv is not clean (see above)"
+"$VENV/bin/python" -I - >>"$LOG" 2>&1 <<'EOF' || fail "the bundle venv is not clean (see above)"
 import importlib.util, sys
-extra = [m for m in ("PyQt5", "PyQt6", "PySide2", "pytest", "hypothesis", "planner_gui")
+extra = [m for m in ("PyQt5", "PyQt6", "PySide2", "pytest", "hypothesis")
          if importlib.util.find_spec(m) is not None]
 from importlib.metadata import distributions
 full_pyside = [d.metadata["Name"] for d in distributions() if d.metadata["Name"] in ("PySide6", "PySide6_Addons", "PySide6-Addons")]

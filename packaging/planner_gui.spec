@@ -46,6 +46,8 @@ OTHER_EXCLUDES = [
     "pytest", "_pytest", "hypothesis", "pytestqt", "IPython", "matplotlib", "scipy", "pandas",
     "setuptools", "pkg_resources", "pip", "distutils",
     "numpy.f2py", "numpy.tests", "PIL.ImageTk", "PIL.ImageQt",
+    # Pillow only writes the PNG heatmaps of the workbook: no AVIF or WebP codecs (6 MB of libraries).
+    "PIL._avif", "PIL._webp",
 ]
 
 a = Analysis(
