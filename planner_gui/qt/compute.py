@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pyqtgraph as pg
 from PySide6.QtCore import QObject, QThreadPool, Signal
 
 from ..core.elevation_error import SOURCES, total_variance
@@ -26,7 +25,6 @@ from ..core.geometry import (
     height_above_terrain,
     is_two_altitude,
     lines_per_measurement,
-    sample_points,
 )
 from ..project.scenario import Scenario
 
@@ -34,8 +32,8 @@ DEFAULT_GRID = 256
 """Samples per axis of a right-angle region."""
 PARALLEL_SAMPLES_PER_GRID = 2
 """Parallel modes are 1-D: they get this many times the grid's samples across track."""
-CONTOUR_GRID = 128
-"""Samples per axis the requirement contour is traced on (σz is smooth: plenty)."""
+CONTOUR_GRID = 257
+"""Samples per axis (edges included) the requirement contour is traced on; σz is smooth."""
 
 _NICE_STEPS = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 
@@ -166,27 +164,58 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
 
 
 def _contour_2d(evaluation: Evaluation, scenario: Scenario, region) -> tuple[np.ndarray, np.ndarray]:
-    n = len(evaluation.x_m)
-    if n <= CONTOUR_GRID:
-        axis_m, field_m = evaluation.x_m, evaluation.sigma_z_m
-    else:
-        axis_m = sample_points(region, CONTOUR_GRID)
-        field_m = np.sqrt(total_variance(evaluation.variances_at(axis_m, axis_m[:, None])))
-    pieces = pg.functions.isocurve(
-        np.nan_to_num(field_m, nan=np.inf), scenario.required_sigma_z_m,
-        connected=True, extendToEdge=True,
-    )
-    cell_km = region.width_m / 1000.0 / len(axis_m)
-    start_km = region.start_m / 1000.0
-    xs: list[float] = []
-    ys: list[float] = []
-    for piece in pieces:
-        for row, col in piece:  # isocurve: (axis 0, axis 1) in cell units, cell i spans [i, i+1]
-            xs.append(start_km + col * cell_km)
-            ys.append(start_km + row * cell_km)
-        xs.append(math.nan)
-        ys.append(math.nan)
-    return np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    # Traced on its own grid that includes the region's edges, so the line reaches them.
+    axis_m = np.linspace(region.start_m, region.stop_m, CONTOUR_GRID)
+    field_m = np.sqrt(total_variance(evaluation.variances_at(axis_m, axis_m[:, None])))
+    field_m = np.broadcast_to(field_m, (len(axis_m), len(axis_m)))
+    axis_km = axis_m / 1000.0
+    return contour_segments(field_m, scenario.required_sigma_z_m, axis_km, axis_km)
+
+
+def contour_segments(
+    field_values: np.ndarray, level: float, x: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Marching squares: the segments where ``field_values`` crosses ``level``.
+
+    Parameters
+    ----------
+    field_values : ndarray, shape (len(y), len(x))
+        Samples on the grid ``x`` (columns) by ``y`` (rows); NaN counts as above.
+    level : float
+        The value of the contour.
+
+    Returns
+    -------
+    x, y : ndarray
+        Segment end points in the units of ``x`` and ``y``, each segment followed
+        by a NaN (draw with ``connect="finite"``).  Saddle cells are split one fixed way.
+    """
+    f = np.nan_to_num(np.asarray(field_values, dtype=float) - level, nan=np.inf)
+    above = (f > 0).view(np.int8)
+    corners = above[:-1, :-1] + above[:-1, 1:] + above[1:, :-1] + above[1:, 1:]
+    rows, cols = np.nonzero((corners > 0) & (corners < 4))  # only the cells the line crosses
+    if rows.size == 0:
+        return np.zeros(0), np.zeros(0)
+    # Corners of each crossed cell, counter-clockwise from (row, col); edges bottom, right, top, left.
+    corner_rc = [(rows, cols), (rows, cols + 1), (rows + 1, cols + 1), (rows + 1, cols)]
+    values = np.stack([f[r, c] for r, c in corner_rc], axis=-1)
+    xs = np.stack([x[c] for _, c in corner_rc], axis=-1)
+    ys = np.stack([y[r] for r, _ in corner_rc], axis=-1)
+    ahead = [1, 2, 3, 0]
+    v0, v1 = values, values[:, ahead]
+    cross = (v0 > 0) != (v1 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.nan_to_num(np.clip(v0 / (v0 - v1), 0.0, 1.0))
+    px = xs + t * (xs[:, ahead] - xs)
+    py = ys + t * (ys[:, ahead] - ys)
+    order = np.argsort(~cross, axis=-1, kind="stable")  # crossed edges first
+    px = np.take_along_axis(px, order, -1)
+    py = np.take_along_axis(py, order, -1)
+    saddles = cross.sum(axis=-1) == 4
+    seg_x = np.concatenate([px[:, :2], px[saddles, 2:]])
+    seg_y = np.concatenate([py[:, :2], py[saddles, 2:]])
+    gap = np.full((len(seg_x), 1), np.nan)
+    return np.hstack([seg_x, gap]).ravel(), np.hstack([seg_y, gap]).ravel()
 
 
 def _contour_strip(evaluation: Evaluation, level: float, length_km: float) -> tuple[np.ndarray, np.ndarray]:

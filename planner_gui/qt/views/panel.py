@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 from PySide6.QtCore import QTimer, Signal, Qt
 from PySide6.QtWidgets import QLabel, QSplitter, QVBoxLayout, QWidget
 
@@ -12,7 +14,9 @@ from .heatmap import SigmaHeatmap
 from .plan import PlanView
 from .profile import SigmaProfile
 
-DEFAULT_DEBOUNCE_MS = 15
+DEFAULT_DEBOUNCE_MS = 0
+"""0 still coalesces the calls of one event-loop pass; bursts during a computation
+coalesce in the evaluator's single pending slot, so no fixed delay is added to latency."""
 
 
 class ScenarioViewsPanel(QWidget):
@@ -40,6 +44,8 @@ class ScenarioViewsPanel(QWidget):
         self._scenario: Scenario | None = None
         self.data: ViewData | None = None
         """The data of the redraw last shown (None when cleared)."""
+        self.last_redraw_s = 0.0
+        """UI-thread time the last redraw took, seconds (the benchmark reads it)."""
         self.evaluator = AsyncEvaluator(self)
         self.evaluator.ready.connect(self._on_ready)
         self.evaluator.failed.connect(self._on_failed)
@@ -127,6 +133,7 @@ class ScenarioViewsPanel(QWidget):
         self.evaluator.request(self._scenario, self._grid)
 
     def _on_ready(self, data: ViewData) -> None:
+        started = time.perf_counter()
         self.data = data
         self.heatmap.show_data(data)
         self.profile.show_data(data)
@@ -142,6 +149,7 @@ class ScenarioViewsPanel(QWidget):
                if s.mode == "parallel" and s.look == "same-side" and s.coverage > 2
                and s.reduction == "all" else "")
         )
+        self.last_redraw_s = time.perf_counter() - started
         self.rendered.emit()
 
     def _on_failed(self, generation: int, message: str) -> None:

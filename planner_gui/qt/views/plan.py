@@ -2,18 +2,54 @@
 
 from __future__ import annotations
 
+from typing import Callable, Generic, TypeVar
+
 import pyqtgraph as pg
 from PySide6.QtCore import QRectF, Qt
-from PySide6.QtWidgets import QGraphicsRectItem
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsRectItem
 
-from ..compute import FlightLine, PlanLayout, ViewData
-from .style import REGION_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
+from ..compute import PlanLayout, ViewData
+from .style import REGION_COLOR, TEXT_COLOR, axis_label, set_title
 
 LINE_COLORS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00")
+TERRAIN_COLOR = "#8C6D46"
+
+Item = TypeVar("Item", bound=QGraphicsItem)
+
+
+class _Pool(Generic[Item]):
+    """Graphics items of one kind, reused between redraws (creating them is the slow part)."""
+
+    def __init__(self, plot: pg.PlotItem, factory: Callable[[], Item]) -> None:
+        self.plot, self.factory = plot, factory
+        self.items: list[Item] = []
+        self.used = 0
+
+    def begin(self) -> None:
+        self.used = 0
+
+    def take(self) -> Item:
+        if self.used == len(self.items):
+            item = self.factory()
+            self.plot.addItem(item)
+            self.items.append(item)
+        item = self.items[self.used]
+        self.used += 1
+        item.setVisible(True)
+        return item
+
+    def end(self) -> None:
+        for item in self.items[self.used:]:
+            item.setVisible(False)
 
 
 class PlanView(pg.GraphicsLayoutWidget):
-    """Plan (top) and, for parallel modes, an across-track cross-section (bottom), both 1:1."""
+    """Plan (top) and, for parallel modes, an across-track cross-section (bottom), both 1:1.
+
+    Parallel: line 1 flies along track at across-track 0 and looks toward +x
+    (see `planner_gui.qt.compute.plan_layout`); swaths are shaded in each line's
+    colour and the region evaluated (the stereo overlap) is outlined in red.
+    """
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -26,10 +62,14 @@ class PlanView(pg.GraphicsLayoutWidget):
             plot.setMenuEnabled(False)
         self.ci.layout.setRowStretchFactor(0, 3)
         self.ci.layout.setRowStretchFactor(1, 1)
-        axis_label(self.plan, "left", "along track (km)")
-        axis_label(self.plan, "bottom", "across track (km)")
         axis_label(self.section, "bottom", "across track (km)")
         axis_label(self.section, "left", "altitude (km)")
+        self.rects = _Pool(self.plan, lambda: QGraphicsRectItem())
+        self.lines = _Pool(self.plan, pg.PlotDataItem)
+        self.arrows = _Pool(self.plan, lambda: pg.ArrowItem(angle=90, headLen=12))
+        self.texts = _Pool(self.plan, pg.TextItem)
+        self.rays = _Pool(self.section, pg.PlotDataItem)
+        self.pools = (self.rects, self.lines, self.arrows, self.texts, self.rays)
         self.layout_shown: PlanLayout | None = None
 
     def show_data(self, data: ViewData) -> None:
@@ -37,16 +77,26 @@ class PlanView(pg.GraphicsLayoutWidget):
         if layout == self.layout_shown:
             return
         self.layout_shown = layout
-        self.plan.clear()
-        self.section.clear()
+        for pool in self.pools:
+            pool.begin()
         self._show_section(not layout.right_angle)
         if layout.right_angle:
             self._draw_right_angle(layout)
         else:
             self._draw_parallel(layout)
+        for pool in self.pools:
+            pool.end()
         set_title(self.plan, f"Plan, to scale · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
         self.plan.autoRange(padding=0.04)
-        self.section.autoRange(padding=0.06)
+        if not layout.right_angle:
+            self.section.autoRange(padding=0.06)
+
+    def clear_data(self) -> None:
+        self.layout_shown = None
+        for pool in self.pools:
+            pool.begin()
+            pool.end()
+        set_title(self.plan, "Plan: no scenario")
 
     def _show_section(self, visible: bool) -> None:
         # Removed from the layout, not hidden, so that the plan gets the whole height.
@@ -57,71 +107,91 @@ class PlanView(pg.GraphicsLayoutWidget):
         elif not visible and present:
             self.ci.removeItem(self.section)
 
-    def clear_data(self) -> None:
-        self.layout_shown = None
-        self._show_section(True)
-        self.plan.clear()
-        self.section.clear()
-        set_title(self.plan, "Plan: no scenario")
+    # -- drawing ---------------------------------------------------------------------
+
+    def _rect(self, x: float, y: float, w: float, h: float, color: str, alpha: int,
+              outline: bool = False) -> None:
+        item = self.rects.take()
+        item.setRect(QRectF(x, y, w, h))
+        fill = pg.mkColor(color)
+        fill.setAlpha(alpha)
+        item.setBrush(pg.mkBrush(fill))
+        item.setPen(pg.mkPen(color, width=2) if outline else pg.mkPen(None))
+        item.setZValue(-10 if not outline else -5)
+
+    def _line(self, xs: list[float], ys: list[float], color: str, width: float = 2.5,
+              style: Qt.PenStyle = Qt.PenStyle.SolidLine) -> None:
+        item = self.lines.take()
+        item.setData(xs, ys)
+        item.setPen(pg.mkPen(color, width=width, style=style))
+
+    def _text(self, text: str, x: float, y: float, color: str, anchor: tuple[float, float]) -> None:
+        item = self.texts.take()
+        item.setText(text, color=color)
+        item.setAnchor(anchor)
+        item.setPos(x, y)
 
     def _draw_parallel(self, layout: PlanLayout) -> None:
         y0, y1 = layout.region_y_km
         margin = 0.15 * (y1 - y0)
         stacked = len({line.position_km for line in layout.lines}) < len(layout.lines)
+        rx0, rx1 = layout.region_x_km
+        terrain = layout.terrain_km
         for k, line in enumerate(layout.lines):
             color = LINE_COLORS[k % len(LINE_COLORS)]
             lo, hi = sorted(line.swath_km)
-            self.plan.addItem(_rect(lo, y0 - margin, hi - lo, y1 - y0 + 2 * margin, color, 40))
+            self._rect(lo, y0 - margin, hi - lo, y1 - y0 + 2 * margin, color, 40)
             dash = Qt.PenStyle.DashLine if stacked and k else Qt.PenStyle.SolidLine
-            self.plan.plot([line.position_km] * 2, [y0 - margin, y1 + margin],
-                           pen=pg.mkPen(color, width=2.5, style=dash))
-            self.plan.addItem(pg.ArrowItem(pos=(line.position_km, y1 + margin), angle=90, headLen=12,
-                                           brush=color, pen=pg.mkPen(color)))
+            self._line([line.position_km] * 2, [y0 - margin, y1 + margin], color, style=dash)
+            arrow = self.arrows.take()
+            arrow.setStyle(brush=pg.mkBrush(color), pen=pg.mkPen(color))
+            arrow.setPos(line.position_km, y1 + margin)
             # Stacked lines share a track: each label drops one text line below the previous.
-            self.plan.addItem(_text(f"{line.label} {'→' if line.look > 0 else '←'} {line.altitude_km:g} km",
-                                    line.position_km, y1 + margin, color,
-                                    anchor=(-0.05, -1.1 * k if stacked else 0.0)))
-            self._draw_section_line(layout, line, color)
-        rx0, rx1 = layout.region_x_km
-        self.plan.addItem(_rect(rx0, y0, rx1 - rx0, y1 - y0, REGION_COLOR, 55, outline=True))
-        self.section.plot([rx0, rx1], [layout.terrain_km] * 2, pen=pg.mkPen(REGION_COLOR, width=5))
-        lo = min(min(*l.swath_km, l.position_km) for l in layout.lines)
-        hi = max(max(l.swath_km) for l in layout.lines)
-        self.section.plot([lo, hi], [layout.terrain_km] * 2, pen=pg.mkPen("#8c6d46", width=1.5))
+            self._text(f"{line.label} {'→' if line.look > 0 else '←'} {line.altitude_km:g} km",
+                       line.position_km, y1 + margin, color,
+                       anchor=(-0.05, -1.1 * k if stacked else 0.0))
+            # Cross-section: the aircraft and its rays to the region's near and far edges.
+            ray = self.rays.take()
+            ray.setData([rx0, line.position_km, rx1], [terrain, line.altitude_km, terrain])
+            ray.setPen(pg.mkPen(color, width=1))
+            ray.setSymbol(None)
+            aircraft = self.rays.take()
+            aircraft.setData([line.position_km], [line.altitude_km], pen=None, symbol="o",
+                             symbolBrush=color, symbolPen=pg.mkPen("w"), symbolSize=9)
+        self._rect(rx0, y0, rx1 - rx0, y1 - y0, REGION_COLOR, 55, outline=True)
+        lo = min(min(*line.swath_km, line.position_km) for line in layout.lines)
+        hi = max(max(line.swath_km) for line in layout.lines)
+        ground = self.rays.take()
+        ground.setData([lo, hi], [terrain, terrain], pen=pg.mkPen(TERRAIN_COLOR, width=1.5), symbol=None)
+        overlap = self.rays.take()
+        overlap.setData([rx0, rx1], [terrain, terrain], pen=pg.mkPen(REGION_COLOR, width=5), symbol=None)
         set_title(self.section, "Cross-section, to scale: rays to the region's edges")
         axis_label(self.plan, "bottom", "across track (km)")
         axis_label(self.plan, "left", "along track (km)")
 
-    def _draw_section_line(self, layout: PlanLayout, line: FlightLine, color: str) -> None:
-        rx0, rx1 = layout.region_x_km
-        for edge in (rx0, rx1):
-            self.section.plot([line.position_km, edge], [line.altitude_km, layout.terrain_km],
-                              pen=pg.mkPen(color, width=1))
-        self.section.plot([line.position_km], [line.altitude_km], pen=None, symbol="o",
-                          symbolBrush=color, symbolPen=pg.mkPen("w"), symbolSize=9)
-
     def _draw_right_angle(self, layout: PlanLayout) -> None:
-        set_lines = [l for l in layout.lines if l.axis == "y"], [l for l in layout.lines if l.axis == "x"]
-        extent_lo = min(l.position_km for l in layout.lines)
-        extent_hi = max(max(l.swath_km) for l in layout.lines)
+        extent_lo = min(line.position_km for line in layout.lines)
+        extent_hi = max(max(line.swath_km) for line in layout.lines)
         margin = 0.05 * (extent_hi - extent_lo)
         lo, hi = extent_lo - margin, extent_hi + margin
-        for color, lines in zip(LINE_COLORS[:2], set_lines):
-            for line in lines:
-                s0, s1 = line.swath_km
-                if line.axis == "y":
-                    self.plan.addItem(_rect(s0, lo, s1 - s0, hi - lo, color, 18))
-                    self.plan.plot([line.position_km] * 2, [lo, hi], pen=pg.mkPen(color, width=2.5))
-                    self.plan.addItem(_text(line.label, line.position_km, hi, color, anchor=(-0.1, 0.0)))
-                else:
-                    self.plan.addItem(_rect(lo, s0, hi - lo, s1 - s0, color, 18))
-                    self.plan.plot([lo, hi], [line.position_km] * 2, pen=pg.mkPen(color, width=2.5))
-                    self.plan.addItem(_text(line.label, hi, line.position_km, color, anchor=(1.1, 1.0)))
+        for line in layout.lines:
+            color = LINE_COLORS[0] if line.axis == "y" else LINE_COLORS[1]
+            s0, s1 = line.swath_km
+            if line.axis == "y":
+                self._rect(s0, lo, s1 - s0, hi - lo, color, 18)
+                self._line([line.position_km] * 2, [lo, hi], color)
+                self._text(line.label, line.position_km, hi, color, anchor=(-0.1, 0.0))
+            else:
+                self._rect(lo, s0, hi - lo, s1 - s0, color, 18)
+                self._line([lo, hi], [line.position_km] * 2, color)
+                self._text(line.label, hi, line.position_km, color, anchor=(1.1, 1.0))
         rx0, rx1 = layout.region_x_km
         ry0, ry1 = layout.region_y_km
-        self.plan.addItem(_rect(rx0, ry0, rx1 - rx0, ry1 - ry0, REGION_COLOR, 70, outline=True))
-        axis_label(self.plan, "bottom", "x (km)   set A along y, looks +x · set B along x, looks +y")
+        self._rect(rx0, ry0, rx1 - rx0, ry1 - ry0, REGION_COLOR, 70, outline=True)
+        altitude = layout.lines[0].altitude_km
+        axis_label(self.plan, "bottom", f"x (km) · set A along y, looks +x · set B along x, looks +y · {altitude:g} km")
         axis_label(self.plan, "left", "y (km)")
+
 
 def _paper(plot: pg.PlotItem) -> None:
     for name in ("left", "bottom"):
@@ -129,20 +199,3 @@ def _paper(plot: pg.PlotItem) -> None:
         axis.setPen(pg.mkPen(TEXT_COLOR))
         axis.setTextPen(pg.mkPen(TEXT_COLOR))
     plot.showGrid(x=True, y=True, alpha=0.12)
-
-
-def _rect(x: float, y: float, w: float, h: float, color: str, alpha: int,
-          outline: bool = False) -> QGraphicsRectItem:
-    item = QGraphicsRectItem(QRectF(x, y, w, h))
-    fill = pg.mkColor(color)
-    fill.setAlpha(alpha)
-    item.setBrush(pg.mkBrush(fill))
-    item.setPen(pg.mkPen(color, width=2) if outline else pg.mkPen(None))
-    return item
-
-
-def _text(text: str, x: float, y: float, color: str,
-          anchor: tuple[float, float] = (0.5, 1.0)) -> pg.TextItem:
-    item = pg.TextItem(text, color=color, anchor=anchor)
-    item.setPos(x, y)
-    return item

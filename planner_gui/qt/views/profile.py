@@ -22,18 +22,19 @@ class SigmaProfile(pg.PlotWidget):
                                           brush=pg.mkBrush(255, 255, 255, 210))
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
-            width = 3 if source == "total" else 2
-            style = Qt.PenStyle.SolidLine if source == "total" else Qt.PenStyle.DashLine
+            # Solid pens: dashed antialiased curves cost several ms per paint.
             self.curves[source] = self.plot.plot(
-                [], [], pen=pg.mkPen(SOURCE_COLORS[source], width=width, style=style),
+                [], [], pen=pg.mkPen(SOURCE_COLORS[source], width=3 if source == "total" else 1.8),
                 name=SOURCE_LABELS[source],
             )
+            self.curves[source].setDownsampling(auto=True, method="peak")
         self.requirement = pg.InfiniteLine(
             angle=0, pen=pg.mkPen(REQUIREMENT_COLOR, width=1.5, style=Qt.PenStyle.DotLine),
             label="required {value:g} m", labelOpts={"color": REQUIREMENT_COLOR, "position": 0.8, "anchors": [(0.5, 1), (0.5, 1)]},
         )
         self.plot.addItem(self.requirement)
         axis_label(self.plot, "left", "σz (m)")
+        self._legend_2d: bool | None = None
 
     def show_data(self, data: ViewData) -> None:
         profile = data.profile
@@ -45,7 +46,9 @@ class SigmaProfile(pg.PlotWidget):
                 curve.setData(profile.distance_km, profile.sources_m[source])
             else:
                 curve.setData([], [])
-        self._fill_legend(is_2d)
+        if self._legend_2d is not is_2d:
+            self._fill_legend(is_2d)
+            self._legend_2d = is_2d
         self.curves["total"].setData(profile.distance_km, profile.total_m)
         self.requirement.setValue(data.scenario.required_sigma_z_m)
         axis_label(self.plot, "bottom", profile.axis_label)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import weakref
+
 import pyqtgraph as pg
 
 from ...core.elevation_error import SOURCES
@@ -47,14 +49,30 @@ def paper_plot(widget: pg.PlotWidget, title: str = "") -> pg.PlotItem:
         axis.setPen(pg.mkPen(TEXT_COLOR))
         axis.setTextPen(pg.mkPen(TEXT_COLOR))
     if title:
-        plot.setTitle(title, color=TEXT_COLOR, size="10pt")
+        set_title(plot, title)
     plot.showGrid(x=True, y=True, alpha=0.15)
     return plot
 
 
+# Setting a title or label re-lays out the whole plot: skip it when the text is unchanged.
+_shown_text: "weakref.WeakKeyDictionary[pg.PlotItem, dict[str, str]]" = weakref.WeakKeyDictionary()
+
+
+def _changed(plot: pg.PlotItem, key: str, text: str) -> bool:
+    shown = _shown_text.setdefault(plot, {})
+    if shown.get(key) == text:
+        return False
+    shown[key] = text
+    return True
+
+
 def set_title(plot: pg.PlotItem, title: str) -> None:
-    plot.setTitle(title, color=TEXT_COLOR, size="10pt")
+    """Set a plot's small dark title (no-op when unchanged)."""
+    if _changed(plot, "title", title):
+        plot.setTitle(title, color=TEXT_COLOR, size="10pt")
 
 
 def axis_label(plot: pg.PlotItem, side: str, text: str) -> None:
-    plot.setLabel(side, text, color=TEXT_COLOR)
+    """Set an axis label (no-op when unchanged)."""
+    if _changed(plot, side, text):
+        plot.setLabel(side, text, color=TEXT_COLOR)
