@@ -95,8 +95,8 @@ class MainWindow(QMainWindow):
         self.files = ProjectFiles(self.editor, self.settings, self.dialogs, autosave_dir, self)
         self.files.status.connect(self.show_status)
         self.files.path_changed.connect(self._update_title)
-        self.undo_stack.cleanChanged.connect(lambda _clean: self._update_title())
-        self.editor.refused.connect(lambda message: self.show_status(f"Refused: {message}"))
+        self.undo_stack.cleanChanged.connect(self._update_title)
+        self.editor.refused.connect(self._show_refused)
         self.document.name_changed.connect(self._update_title)
         self._export_thread: threading.Thread | None = None
         self._shown_scenario: Scenario | None = None
@@ -118,8 +118,8 @@ class MainWindow(QMainWindow):
         for signal in (self.model.dataChanged, self.model.rowsInserted, self.model.rowsRemoved,
                        self.model.rowsMoved, self.model.modelReset):
             signal.connect(self._model_changed)
-        self.table.selectionModel().currentChanged.connect(lambda *_: self._views_timer.start())
-        self.table.selectionModel().selectionChanged.connect(lambda *_: self._update_actions())
+        self.table.selectionModel().currentChanged.connect(self._current_changed)
+        self.table.selectionModel().selectionChanged.connect(self._update_actions)
         self.document.bid_changed.connect(self._views_timer.start)
 
         self.resize(*DEFAULT_SIZE)
@@ -312,7 +312,13 @@ class MainWindow(QMainWindow):
         self._views_timer.start()
         self._chart_timer.start()
 
-    def _update_title(self) -> None:
+    def _show_refused(self, message: str) -> None:
+        self.show_status(f"Refused: {message}")
+
+    def _current_changed(self, *_args) -> None:
+        self._views_timer.start()
+
+    def _update_title(self, *_args) -> None:
         self.setWindowTitle(f"{self.files.display_name()}[*] — {self.document.project.name} — "
                             "Stereo Radar Flight Planner")
         self.setWindowModified(self.files.modified)
@@ -403,7 +409,7 @@ class MainWindow(QMainWindow):
             points.append((self.document.scenarios[row].name, summary.mean_sigma_z_m, summary.relative_cost))
         self.cost_chart.set_points(points, self.current_row())
 
-    def _update_actions(self) -> None:
+    def _update_actions(self, *_args) -> None:
         rows = self.table.selected_rows()
         count = self.model.rowCount()
         current = self.current_row()

@@ -1,0 +1,133 @@
+"""The scenario table model: Qt's model contract, edits, refusals, computed columns."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+pytest.importorskip("PySide6")
+pytest.importorskip("pytestqt")
+
+from PySide6.QtCore import Qt  # noqa: E402
+
+from planner_gui.core.evaluation import evaluate  # noqa: E402
+from planner_gui.project.fileformat import load  # noqa: E402
+from planner_gui.project.scenario import Scenario  # noqa: E402
+from planner_gui.project.table import ProjectDocument, summary_resolution  # noqa: E402
+from planner_gui.qt.models.scenario_table import VALUE_ROLE, ScenarioTableModel  # noqa: E402
+from planner_gui.qt.models.undo import ProjectEditor  # noqa: E402
+from planner_gui.resources import example_project_path  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+
+@pytest.fixture
+def model(qtbot) -> ScenarioTableModel:
+    editor = ProjectEditor(ProjectDocument(load(example_project_path())))
+    return ScenarioTableModel(editor)
+
+
+def cell(model: ScenarioTableModel, row: int, key: str):
+    return model.index(row, model.column_of(key))
+
+
+def test_the_model_keeps_qts_contract(qtmodeltester, model: ScenarioTableModel) -> None:
+    qtmodeltester.check(model, force_py=True)
+    assert model.rowCount() == 28
+    # Structural changes keep it too.
+    model.set_cells({(0, model.column_of("altitude_m")): "11 km"})
+    model.set_cells({(28, 0): "Pasted below the end"}, new_scenarios=1)
+    assert model.rowCount() == 29
+    qtmodeltester.check(model, force_py=True)
+
+
+def test_the_first_row_reads_the_papers_figure_4(model: ScenarioTableModel) -> None:
+    # Graham 1975 Figure 4 (d = 15 km, h = 12 km, realistic): about 216 m over the overlap (SPEC §7).
+    assert cell(model, 0, "mean_sigma_z_m").data(VALUE_ROLE) == pytest.approx(216.0, rel=0.02)
+    assert cell(model, 0, "mean_sigma_z_m").data() == "216"
+    assert cell(model, 0, "altitude_m").data() == "12,000"
+    assert cell(model, 0, "altitude_m").data(Qt.ItemDataRole.EditRole) == "12000"
+
+
+def test_editing_a_cell_updates_the_computed_columns_to_the_core_values(qtbot, model: ScenarioTableModel) -> None:
+    with qtbot.waitSignal(model.dataChanged):
+        assert model.setData(cell(model, 0, "altitude_m"), "10 km")
+    expected = Scenario.create(
+        name="independent", altitude_m=10_000.0, near_range_m=9_000.0, swath_m=37_000.0, spacing_m=15_000.0,
+        coverage=2, sigma_range_m=15.0, sigma_across_m=30.0, sigma_vertical_m=30.0, sigma_ortho_deg=0.1,
+        required_sigma_z_m=100.0,
+    )
+    core = evaluate(expected, summary_resolution(expected))
+    assert model.scenario(0).altitude_m == 10_000.0
+    assert cell(model, 0, "mean_sigma_z_m").data(VALUE_ROLE) == pytest.approx(core.mean_sigma_z_m, rel=1e-12)
+    assert cell(model, 0, "max_sigma_z_m").data(VALUE_ROLE) == pytest.approx(core.max_sigma_z_m, rel=1e-12)
+    assert cell(model, 0, "share_within_requirement").data(VALUE_ROLE) == core.share_within_requirement
+    assert cell(model, 0, "relative_cost").data(VALUE_ROLE) == pytest.approx(core.relative_cost.total)
+    # Lower flight over the same swath is worse (the paper's 6 km rows).
+    assert core.mean_sigma_z_m > 216.0
+
+
+def test_an_invalid_edit_is_refused_with_the_reason_and_the_old_value_kept(qtbot, model: ScenarioTableModel) -> None:
+    index = cell(model, 3, "spacing_m")  # n = 3 at 12,333 m: (n − 1)·d must stay below 37 km
+    old = model.scenario(3)
+    with qtbot.waitSignal(model.edit_refused) as refused:
+        assert model.setData(index, "20 km") is False
+    row, column, message = refused.args
+    assert (row, column) == (3, model.column_of("spacing_m"))
+    assert "spacing_m" in message and "swath" in message
+    assert model.scenario(3) == old
+    assert index.data(Qt.ItemDataRole.EditRole) == "12333.333"
+    assert "Refused" in index.data(Qt.ItemDataRole.ToolTipRole)
+    assert index.data(Qt.ItemDataRole.BackgroundRole) is not None
+    assert not model.editor.undo_stack.canUndo()
+    # The next accepted edit clears the mark.
+    assert model.setData(index, "12 km")
+    assert "Refused" not in (index.data(Qt.ItemDataRole.ToolTipRole) or "")
+
+
+@pytest.mark.parametrize("text", ["twelve", "12 deg", "", "nan", "1e400"])
+def test_garbage_never_changes_anything(model: ScenarioTableModel, text: str) -> None:
+    before = list(model.document.scenarios)
+    assert model.setData(cell(model, 0, "altitude_m"), text) is False
+    assert model.document.scenarios == before
+
+
+def test_computed_columns_are_read_only_and_look_different(model: ScenarioTableModel) -> None:
+    computed = cell(model, 0, "mean_sigma_z_m")
+    typed = cell(model, 0, "altitude_m")
+    assert not computed.flags() & Qt.ItemFlag.ItemIsEditable
+    assert typed.flags() & Qt.ItemFlag.ItemIsEditable
+    assert model.setData(computed, "5") is False
+    assert computed.data(Qt.ItemDataRole.FontRole).italic()
+    assert computed.data(Qt.ItemDataRole.BackgroundRole) is not None
+    assert typed.data(Qt.ItemDataRole.BackgroundRole) is None
+
+
+def test_choices_units_and_the_optional_altitude(model: ScenarioTableModel) -> None:
+    assert model.setData(cell(model, 2, "reduction"), "best pair")
+    assert model.scenario(2).reduction == "best-pair"
+    assert model.setData(cell(model, 0, "sigma_ortho_deg"), "0.2°")
+    assert model.scenario(0).sigma_ortho_deg == 0.2
+    assert model.setData(cell(model, 0, "altitude2_m"), "8 km")
+    assert model.scenario(0).altitude2_m == 8_000.0
+    assert model.setData(cell(model, 0, "altitude2_m"), "")
+    assert model.scenario(0).altitude2_m is None
+    assert cell(model, 0, "altitude2_m").data() == "—"
+
+
+def test_no_stereo_geometry_is_shown_in_words_not_as_nan(model: ScenarioTableModel) -> None:
+    column = model.columns[model.column_of("mean_sigma_z_m")]
+    assert model._display(column, math.nan) == "no stereo"
+    assert model.copy_text(0, model.column_of("mean_sigma_z_m")) != ""
+
+
+def test_bid_edits_update_the_bid_column(qtbot, model: ScenarioTableModel) -> None:
+    from planner_gui.project import commands as cmd
+
+    before = cell(model, 0, "bid_total").data(VALUE_ROLE)
+    with qtbot.waitSignal(model.dataChanged):
+        model.editor.submit(cmd.SetBid("hourly_rate", 6_000.0, 12_000.0))
+    after = cell(model, 0, "bid_total").data(VALUE_ROLE)
+    assert after > before
+    assert model.headerData(model.column_of("bid_total"), Qt.Orientation.Horizontal) == "Bid total\n(USD)"

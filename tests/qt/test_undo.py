@@ -1,0 +1,243 @@
+"""Undo and redo through the QUndoStack: one step per edit, paste, fill or preset."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("PySide6")
+pytest.importorskip("pytestqt")
+
+from PySide6.QtCore import QItemSelection, QItemSelectionModel, Qt  # noqa: E402
+from PySide6.QtGui import QGuiApplication  # noqa: E402
+
+from planner_gui.core.presets import OPTIMISTIC  # noqa: E402
+from planner_gui.project import commands as cmd  # noqa: E402
+from planner_gui.qt.table_view import parse_tsv, to_tsv  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+
+def select(window, top: int, left: int, bottom: int, right: int) -> None:
+    model = window.model
+    window.table.setCurrentIndex(model.index(top, left))
+    window.table.selectionModel().select(
+        QItemSelection(model.index(top, left), model.index(bottom, right)),
+        QItemSelectionModel.SelectionFlag.ClearAndSelect,
+    )
+
+
+def test_undo_and_redo_of_a_cell_edit_and_the_modified_mark(window) -> None:
+    model, stack = window.model, window.undo_stack
+    column = model.column_of("altitude_m")
+    assert not window.isWindowModified()
+    assert model.setData(model.index(1, column), "10 km")
+    assert model.scenario(1).altitude_m == 10_000.0
+    assert window.isWindowModified()
+    stack.undo()
+    assert model.scenario(1).altitude_m == 12_000.0
+    assert not window.isWindowModified()  # back at the clean state
+    stack.redo()
+    assert model.scenario(1).altitude_m == 10_000.0
+    assert window.isWindowModified()
+
+
+def test_consecutive_edits_of_one_cell_merge_into_one_step(window) -> None:
+    model, stack = window.model, window.undo_stack
+    index = model.index(0, model.column_of("sigma_range_m"))
+    for text in ("10", "11", "12"):
+        assert model.setData(index, text)
+    assert stack.count() == 1
+    assert model.setData(model.index(0, model.column_of("sigma_across_m")), "20")
+    assert stack.count() == 2
+    stack.undo()
+    stack.undo()
+    assert model.scenario(0).sigma_range_m == 15.0
+    assert model.scenario(0).sigma_across_m == 30.0
+    stack.redo()
+    assert model.scenario(0).sigma_range_m == 12.0
+
+
+def test_editing_back_to_the_saved_value_is_not_a_change(window) -> None:
+    model, stack = window.model, window.undo_stack
+    index = model.index(0, model.column_of("sigma_range_m"))
+    model.setData(index, "10")
+    model.setData(index, "15")
+    assert stack.isClean()  # the merged step did nothing and was dropped
+    assert not window.isWindowModified()
+
+
+def test_a_tsv_paste_of_3_by_4_is_one_undo_step(window) -> None:
+    model, stack = window.model, window.undo_stack
+    first = model.column_of("sigma_across_m")  # across, vertical, ortho, required
+    before = [model.scenario(r) for r in range(2, 5)]
+    rows = [["1", "2", "3", "40"], ["4", "5", "6", "50"], ["7", "8", "9", "60"]]
+    select(window, 2, first, 2, first)
+    assert window.table.paste_text("\r\n".join("\t".join(r) for r in rows) + "\r\n")
+    assert stack.count() == 1
+    assert [model.scenario(r).sigma_across_m for r in range(2, 5)] == [1.0, 4.0, 7.0]
+    assert [model.scenario(r).required_sigma_z_m for r in range(2, 5)] == [40.0, 50.0, 60.0]
+    assert model.scenario(3).sigma_ortho_deg == 6.0
+    stack.undo()
+    assert [model.scenario(r) for r in range(2, 5)] == before
+    stack.redo()
+    assert model.scenario(4).sigma_vertical_m == 8.0
+
+
+def test_a_paste_with_one_bad_cell_changes_nothing(window, qtbot) -> None:
+    model = window.model
+    first = model.column_of("altitude_m")
+    before = list(window.document.scenarios)
+    select(window, 0, first, 0, first)
+    with qtbot.waitSignal(model.edit_refused) as refused:
+        assert not window.table.paste_text("11 km\t0\n12 km\tabc\n")
+    assert refused.args[2].startswith("Scenario 2: altitude2_m")
+    assert refused.args[:2] == [1, first + 1]
+    assert window.document.scenarios == before
+    assert window.undo_stack.count() == 0
+
+
+def test_pasting_past_the_last_row_adds_scenarios_in_the_same_step(window) -> None:
+    model, stack = window.model, window.undo_stack
+    count = model.rowCount()
+    select(window, count - 1, 0, count - 1, 0)
+    assert window.table.paste_text("Option A\nOption B\nOption C\n")
+    assert model.rowCount() == count + 2
+    assert [model.scenario(r).name for r in range(count - 1, count + 2)] == ["Option A", "Option B", "Option C"]
+    assert stack.count() == 1
+    stack.undo()
+    assert model.rowCount() == count
+
+
+def test_one_value_pasted_over_a_range_fills_it(window) -> None:
+    model = window.model
+    column = model.column_of("required_sigma_z_m")
+    select(window, 0, column, 5, column)
+    assert window.table.paste_text("50\n")
+    assert {model.scenario(r).required_sigma_z_m for r in range(6)} == {50.0}
+    assert window.undo_stack.count() == 1
+
+
+def test_copy_puts_the_range_on_the_clipboard_as_tsv(window) -> None:
+    model = window.model
+    left = model.column_of("altitude_m")
+    select(window, 3, left, 4, left + 1)
+    window.table.copy_selection()
+    text = QGuiApplication.clipboard().text()
+    assert parse_tsv(text) == [["12000", ""], ["12000", ""]]
+    assert text.endswith("\n")
+    # What Copy puts there, Paste reads back exactly (full precision).
+    spacing = model.column_of("spacing_m")
+    select(window, 3, spacing, 3, spacing)
+    window.table.copy_selection()
+    select(window, 0, spacing, 0, spacing)
+    window.table.paste()
+    assert model.scenario(0).spacing_m == model.scenario(3).spacing_m == 12_333.333
+
+
+def test_tsv_quoting_round_trip() -> None:
+    rows = [["a\tb", 'say "hi"', "two\nlines"], ["1", "", "3"]]
+    assert parse_tsv(to_tsv(rows)) == rows
+    assert parse_tsv("") == []
+    assert parse_tsv("1\t2\n3\n") == [["1", "2"], ["3", ""]]
+
+
+def test_fill_down_is_one_step(window) -> None:
+    model = window.model
+    column = model.column_of("altitude_m")
+    model.setData(model.index(0, column), "9 km")
+    select(window, 0, column, 4, column)
+    assert window.table.fill_down()
+    assert {model.scenario(r).altitude_m for r in range(5)} == {9_000.0}
+    assert model.scenario(5).altitude_m == 12_000.0
+    assert window.undo_stack.count() == 2
+    window.undo_stack.undo()
+    assert model.scenario(4).altitude_m == 12_000.0
+    assert model.scenario(0).altitude_m == 9_000.0
+
+
+def test_a_preset_for_the_selected_rows_is_one_step(window) -> None:
+    model = window.model
+    select(window, 0, 0, 2, 3)
+    window.apply_preset("optimistic")
+    for row in range(3):
+        scenario = model.scenario(row)
+        assert (scenario.sigma_range_m, scenario.sigma_across_m, scenario.sigma_vertical_m) == (
+            OPTIMISTIC.sigma_range_m, OPTIMISTIC.sigma_across_m, OPTIMISTIC.sigma_vertical_m)
+    assert model.scenario(3).sigma_range_m == 15.0
+    assert window.undo_stack.count() == 1
+    window.undo_stack.undo()
+    assert model.scenario(0).sigma_range_m == 15.0
+
+
+def test_add_duplicate_delete_move_are_undoable(window) -> None:
+    model, stack = window.model, window.undo_stack
+    names = lambda: [model.scenario(r).name for r in range(model.rowCount())]  # noqa: E731
+    original = names()
+    select(window, 1, 0, 2, 0)
+    window.duplicate_scenarios()
+    assert names()[3:5] == [original[1] + " (copy)", original[2] + " (copy)"]
+    window.delete_scenarios()  # the copies are selected after duplicating
+    assert names() == original
+    window.table.setCurrentIndex(model.index(0, 0))
+    window.move_current(1)
+    assert names()[:2] == [original[1], original[0]]
+    assert window.current_row() == 1
+    window.add_scenario()
+    assert model.rowCount() == len(original) + 1
+    assert model.scenario(2).name == "New scenario"
+    for _ in range(4):
+        stack.undo()
+    assert names() == original
+    for _ in range(4):
+        stack.redo()
+    assert model.rowCount() == len(original) + 1
+
+
+def test_undo_of_a_bid_edit(window) -> None:
+    editor = window.editor
+    assert editor.submit(cmd.SetBid("hourly_rate", 6_000.0, 8_000.0)) is None
+    assert window.document.project.bid.hourly_rate == 8_000.0
+    assert window.isWindowModified()
+    window.undo_stack.undo()
+    assert window.document.project.bid.hourly_rate == 6_000.0
+    assert not window.isWindowModified()
+
+
+def test_the_bid_form_edits_with_units_and_refuses_garbage(window, qtbot) -> None:
+    form = window.bid_editor
+    edit = form.fields["turn_time_min"]
+    edit.setText("0.2 h")
+    edit.editingFinished.emit()
+    assert window.document.project.bid.turn_time_min == pytest.approx(12.0)
+    edit.setText("soon")
+    edit.editingFinished.emit()
+    assert window.document.project.bid.turn_time_min == pytest.approx(12.0)
+    assert edit.text() == "12"
+    assert "Refused" in window.statusBar().currentMessage()
+    window.undo_stack.undo()
+    assert window.document.project.bid.turn_time_min == 6.0
+    assert form.fields["turn_time_min"].text() == "6"
+
+
+def test_keyboard_editing_like_a_spreadsheet(window, qtbot) -> None:
+    model, table = window.model, window.table
+    column = model.column_of("altitude_m")
+    window.show()
+    qtbot.waitExposed(window)
+    window.windowHandle().requestActivate()  # shortcuts only reach the active window
+    qtbot.waitUntil(window.isActiveWindow)
+    table.setFocus()
+    table.setCurrentIndex(model.index(0, column))
+    qtbot.keyClicks(table, "9")  # typing starts the editor with that text
+    editor = table.indexWidget(model.index(0, column))
+    assert editor.text() == "9"
+    qtbot.keyClicks(editor, " km")
+    qtbot.keyClick(editor, Qt.Key.Key_Return)
+    # The delegate commits on a queued call.
+    qtbot.waitUntil(lambda: model.scenario(0).altitude_m == 9_000.0)
+    assert table.currentIndex().row() == 1  # Enter commits and moves down
+    table.selectionModel().select(model.index(1, column), QItemSelectionModel.SelectionFlag.ClearAndSelect)
+    qtbot.keyClick(table, Qt.Key.Key_D, Qt.KeyboardModifier.ControlModifier)
+    assert model.scenario(1).altitude_m == 9_000.0  # Ctrl+D copied the cell above
+    qtbot.keyClick(table, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert model.scenario(1).altitude_m == 12_000.0
