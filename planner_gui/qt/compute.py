@@ -283,7 +283,10 @@ def plan_layout(scenario: Scenario) -> PlanLayout:
             altitude = h2 + terrain if (k == 1 and is_two_altitude(s)) else h1 + terrain
             lines.append(FlightLine(f"line {k + 1}", "y", -k * d, +1, altitude,
                                     (-k * d + near, -k * d + near + swath)))
-    return PlanLayout(tuple(lines), rx, (0.0, rx[1] - rx[0]), terrain, False)
+    lo = min(min(*line.swath_km, line.position_km) for line in lines)
+    hi = max(max(line.swath_km) for line in lines)
+    # The along-track length shown is arbitrary: short, so the plan fits a wide, low plot.
+    return PlanLayout(tuple(lines), rx, (0.0, 0.22 * (hi - lo)), terrain, False)
 
 
 class _Relay(QObject):

@@ -56,8 +56,8 @@ class ErrorBudgetBar(pg.PlotWidget):
         top = max(max(heights), data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(-0.6, len(BARS) - 0.4), yRange=(0, top * 1.18), padding=0)
         req = data.scenario.required_sigma_z_m
-        set_title(self.plot, f"Error budget, region means (m) "
-                             f"<span style='color:{REQUIREMENT_COLOR}'>┄ {req:g} m required</span>")
+        set_title(self.plot, f"Error budget (region means) "
+                             f"<span style='color:{REQUIREMENT_COLOR}'>┄ {req:g} m</span>")
 
     def clear_data(self) -> None:
         self.bars.setOpts(height=[0.0] * len(BARS))

@@ -9,7 +9,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QWidget, QVBoxLayout
 
-from .style import REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
+from .style import TEXT_COLOR, axis_label, paper_plot, set_title
 
 POINT_COLOR = "#0072B2"
 FRONT_COLOR = "#D55E00"
@@ -59,18 +59,20 @@ class CostAccuracyChart(QWidget):
         self.plot.setMenuEnabled(False)
         axis_label(self.plot, "bottom", "relative cost (normal stereo = 1)")
         axis_label(self.plot, "left", "mean σz over the region (m)")
+        legend = self.plot.addLegend(offset=(-8, 8), labelTextColor=TEXT_COLOR,
+                                     brush=pg.mkBrush(255, 255, 255, 210))
         self.front_line = pg.PlotDataItem(pen=pg.mkPen(FRONT_COLOR, width=2, style=Qt.PenStyle.DashLine))
         self.plot.addItem(self.front_line)
-        self.scatter = pg.ScatterPlotItem(size=11, hoverable=True, tip=self._tip,
+        self.scatter = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(POINT_COLOR), hoverable=True, tip=self._tip,
                                           hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
         self.scatter.sigClicked.connect(self._on_clicked)
         self.plot.addItem(self.scatter)
         self.selected_marker = pg.ScatterPlotItem(size=22, symbol="o", brush=None,
                                                   pen=pg.mkPen(SELECTED_COLOR, width=2.5))
         self.plot.addItem(self.selected_marker)
-        self.requirement = pg.InfiniteLine(angle=0, pen=pg.mkPen(REQUIREMENT_COLOR, style=Qt.PenStyle.DotLine))
-        self.requirement.setVisible(False)
-        self.plot.addItem(self.requirement)
+        legend.addItem(self.scatter, "scenario (table row)")
+        legend.addItem(self.front_line, "Pareto front (non-dominated)")
+        legend.addItem(self.selected_marker, "selected")
         self.labels: list[pg.TextItem] = []
         self.points: list[tuple[str, float, float]] = []
         self.front_rows: list[int] = []

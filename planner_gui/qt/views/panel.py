@@ -74,6 +74,8 @@ class ScenarioViewsPanel(QWidget):
             splitter.setChildrenCollapsible(False)
             splitter.setStretchFactor(0, 1)
             splitter.setStretchFactor(1, 1)
+        bottom.setStretchFactor(0, 3)  # the plan needs width more than the five bars do
+        bottom.setStretchFactor(1, 2)
         grid_splitter = QSplitter(Qt.Orientation.Vertical)
         grid_splitter.addWidget(top)
         grid_splitter.addWidget(bottom)

@@ -133,7 +133,7 @@ class PlanView(pg.GraphicsLayoutWidget):
 
     def _draw_parallel(self, layout: PlanLayout) -> None:
         y0, y1 = layout.region_y_km
-        margin = 0.15 * (y1 - y0)
+        margin = 0.1 * (y1 - y0)
         stacked = len({line.position_km for line in layout.lines}) < len(layout.lines)
         rx0, rx1 = layout.region_x_km
         terrain = layout.terrain_km
@@ -146,10 +146,9 @@ class PlanView(pg.GraphicsLayoutWidget):
             arrow = self.arrows.take()
             arrow.setStyle(brush=pg.mkBrush(color), pen=pg.mkPen(color))
             arrow.setPos(line.position_km, y1 + margin)
-            # Stacked lines share a track: each label drops one text line below the previous.
+            # Each label one text line below the previous: close or stacked lines never overlap.
             self._text(f"{line.label} {'→' if line.look > 0 else '←'} {line.altitude_km:g} km",
-                       line.position_km, y1 + margin, color,
-                       anchor=(-0.05, -1.1 * k if stacked else 0.0))
+                       line.position_km, y1 + margin, color, anchor=(-0.05, -1.1 * k))
             # Cross-section: the aircraft and its rays to the region's near and far edges.
             ray = self.rays.take()
             ray.setData([rx0, line.position_km, rx1], [terrain, line.altitude_km, terrain])
