@@ -43,6 +43,7 @@ from openpyxl.utils import get_column_letter, quote_sheetname
 from openpyxl.workbook.defined_name import DefinedName
 from openpyxl.worksheet.datavalidation import DataValidation
 from openpyxl.worksheet.hyperlink import Hyperlink
+from openpyxl.worksheet.pagebreak import Break
 from openpyxl.worksheet.worksheet import Worksheet
 
 from ..core.elevation_error import SOURCES
@@ -67,6 +68,7 @@ MODEL_SHEET = "Model"
 CURRENCY_NAME = "currency"
 FIRST_INPUT_ROW = 5
 FIRST_SCENARIO_ROW = 5
+SCENARIOS_PRINT_SCALE = 64  # per cent: the names and the money block (the widest) on landscape A4
 APP_NAME = "Stereo Radar Flight Planner"
 CITATION = (
     "L. C. Graham, \"Flight Planning for Stereo Radar Mapping\", Photogrammetric Engineering "
@@ -101,8 +103,10 @@ BOX = Border(left=THIN, right=THIN, top=THIN, bottom=THIN)
 WRAP_CENTER = Alignment(wrap_text=True, horizontal="center", vertical="center")
 WRAP_TOP = Alignment(wrap_text=True, vertical="top")
 UNLOCKED = Protection(locked=False)
+CENTRED = Alignment(horizontal="center")
 
 METRES = "#,##0"
+INPUT_FORMATS = {"m": "#,##0", "km/h": "#,##0", "min": "0.0", "h": "0.0", "%": "0.0"}
 METRES_1 = "0.0"
 KM_1 = "0.0"
 MONEY = "#,##0"
@@ -149,46 +153,47 @@ class Column:
 
 COLUMNS: tuple[Column, ...] = (
     Column("index", "#", "scenario", 4.5, "0"),
-    Column("name", "Scenario", "scenario", 38, kind="text"),
-    Column("mode", "Mode", "plan", 11),
-    Column("look", "Look", "plan", 12),
-    Column("altitude_m", "Altitude (m)", "plan", 9, METRES),
-    Column("altitude2_m", "Altitude 2 (m)", "plan", 9, METRES),
-    Column("terrain_m", "Terrain (m)", "plan", 8, METRES),
-    Column("near_range_m", "Near range (m)", "plan", 9, METRES),
-    Column("swath_m", "Swath W (m)", "plan", 9, METRES),
-    Column("spacing_m", "Line spacing d (m)", "plan", 9, METRES),
-    Column("coverage", "Lines per point n", "plan", 7, "0"),
-    Column("reduction", "Pairs reduced", "plan", 9),
-    Column("sigma_range_m", "σ range (m)", "budget", 7.5, METRES_1),
-    Column("sigma_across_m", "σ across (m)", "budget", 7.5, METRES_1),
-    Column("sigma_vertical_m", "σ vertical (m)", "budget", 7.5, METRES_1),
-    Column("sigma_ortho_deg", "σ orthogonality (°)", "budget", 9, "0.00"),
-    Column("required_sigma_z_m", "Required σz (m)", "budget", 9, METRES_1),
+    Column("name", "Scenario", "scenario", 50, kind="text"),
     Column("mean", "Mean σz (m)", "accuracy", 8, METRES_1),
     Column("min", "Min σz (m)", "accuracy", 8, METRES_1),
     Column("max", "Max σz (m)", "accuracy", 8, METRES_1),
     Column("le90", "LE90 (m)", "accuracy", 8, METRES_1),
-    Column("share", "Within requirement (share of region)", "accuracy", 11, SHARE),
+    Column("required_sigma_z_m", "Required σz (m)", "accuracy", 9, METRES_1),
+    Column("share", "Share within requirement", "accuracy", 13, SHARE),
     Column("relative_cost", "Relative cost", "accuracy", 8, "0.00"),
     Column("region_width", "Region width (m)", "money", 9, METRES, "formula"),
-    Column("images_reduced", "Images reduced k", "money", 8, "0", "formula"),
+    Column("images_reduced", "Images reduced k", "money", 8.5, "0", "formula"),
     Column("lines_along_length", "Lines along the block", "money", 8, "0", "formula"),
     Column("lines_across", "Lines across the block", "money", 8, "0", "formula"),
     Column("lines", "Lines", "money", 7, "0", "formula"),
     Column("line_km", "Line-km (km)", "money", 8, "#,##0", "formula"),
     Column("flight_hours", "Flight hours (h)", "money", 8, "0.0", "formula"),
-    Column("collection", "Collection", "money", 11, MONEY, "formula"),
-    Column("reduction_cost", "Data reduction", "money", 11, MONEY, "formula"),
-    Column("contingency", "Contingency", "money", 11, MONEY, "formula"),
-    Column("total", "Total", "money", 12, MONEY, "formula"),
+    Column("collection", "Collection", "money", 12, MONEY, "formula"),
+    Column("reduction_cost", "Data reduction", "money", 12, MONEY, "formula"),
+    Column("contingency", "Contingency", "money", 12, MONEY, "formula"),
+    Column("total", "Total", "money", 13, MONEY, "formula"),
+    Column("mode", "Mode", "plan", 11),
+    Column("look", "Look", "plan", 13),
+    Column("altitude_m", "Altitude (m)", "plan", 9, METRES),
+    Column("altitude2_m", "Altitude 2 (m)", "plan", 9, METRES),
+    Column("terrain_m", "Terrain (m)", "plan", 8.5, METRES),
+    Column("near_range_m", "Near range (m)", "plan", 9, METRES),
+    Column("swath_m", "Swath W (m)", "plan", 9, METRES),
+    Column("spacing_m", "Line spacing d (m)", "plan", 9, METRES),
+    Column("coverage", "Lines per point n", "plan", 8, "0"),
+    Column("reduction", "Pairs reduced", "plan", 10),
+    Column("sigma_range_m", "σ range (m)", "budget", 8, METRES_1),
+    Column("sigma_across_m", "σ across (m)", "budget", 8, METRES_1),
+    Column("sigma_vertical_m", "σ vertical (m)", "budget", 8.5, METRES_1),
+    Column("sigma_ortho_deg", "σ orthogonality (°)", "budget", 13, "0.00"),
     Column("grid", "σz grid", "scenario", 9, kind="text"),
 )
+CENTRED_COLUMNS = frozenset({"mode", "look", "coverage", "reduction", "grid"})
 COLUMN_LETTER: dict[str, str] = {c.key: get_column_letter(i) for i, c in enumerate(COLUMNS, 1)}
 GROUP_TITLES = {
     "plan": "Flight plan (from the planner)",
     "budget": "Error budget, 1σ",
-    "accuracy": "Accuracy (computed by the planner)",
+    "accuracy": "Accuracy (from the planner)",
 }
 
 
@@ -353,7 +358,7 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
     for name, (label, unit, least) in BID_FIELD_INFO.items():
         ws.cell(row, 1, label).border = BOX
         value = ws.cell(row, 2, float(getattr(bid, name)))
-        value.number_format = "#,##0.00" if name != "contingency_pct" else "0.0"
+        value.number_format = INPUT_FORMATS.get(unit, "#,##0.00")
         unit_formula = _unit_formula(unit)
         unit_cell = ws.cell(row, 3, unit_formula or unit)
         unit_cell.border = BOX
@@ -412,14 +417,14 @@ def _style_input(cell: Cell) -> None:
     cell.fill, cell.font, cell.border, cell.protection = INPUT_FILL, INPUT_FONT, BOX, UNLOCKED
 
 
-def _legend(ws: Worksheet, row: int) -> None:
+def _legend(ws: Worksheet, row: int, column: int = 1) -> None:
     entries = (
         (INPUT_FILL, "Input: edit here (unlocked)"),
         (FORMULA_FILL, "Live formula (locked)"),
         (None, "Value from the planner (locked; change it in the planner and export again)"),
     )
     for offset, (fill, text) in enumerate(entries):
-        swatch = ws.cell(row + offset, 1, text)
+        swatch = ws.cell(row + offset, column, text)
         swatch.border = BOX
         if fill is not None:
             swatch.fill = fill
@@ -538,15 +543,23 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
                 cell.value = values[column.key]
             cell.number_format = column.number_format
             cell.border = BOX
+            if column.key in CENTRED_COLUMNS:
+                cell.alignment = CENTRED
         ws.cell(row, COLUMNS.index(_column("total")) + 1).font = BOLD
 
     last_row = FIRST_SCENARIO_ROW + max(len(evaluations), 1) - 1
     if evaluations:
         _summary_rows(ws, last_row)
-    _legend(ws, last_row + 5)
+    _legend(ws, last_row + 5, column=COLUMNS.index(_column("name")) + 1)
     ws.freeze_panes = f"C{FIRST_SCENARIO_ROW}"
     _protect(ws)
-    _page_setup(ws, landscape=True, pages_wide=1)
+    _page_setup(ws, landscape=True)
+    # Pages across: accuracy, money, flight plan, error budget, each with the names repeated.
+    # A fixed scale, as fit-to-width would ignore the breaks and cut a block in two.
+    ws.sheet_properties.pageSetUpPr.fitToPage = False
+    ws.page_setup.scale = SCENARIOS_PRINT_SCALE
+    for last_key in ("relative_cost", "total", "reduction"):
+        ws.col_breaks.append(Break(id=COLUMNS.index(_column(last_key)) + 1))
     ws.print_title_rows = f"3:{header_row}"
     ws.print_title_cols = "A:B"
     ws.sheet_view.zoomScale = 90
@@ -644,7 +657,7 @@ def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
         kind = ws.cell(row, key_col + 2, label)
         kind.font = Font(color=colour, bold=True)
     ws.column_dimensions[get_column_letter(key_col)].width = 4.5
-    ws.column_dimensions[get_column_letter(key_col + 1)].width = 44
+    ws.column_dimensions[get_column_letter(key_col + 1)].width = 60
     ws.column_dimensions[get_column_letter(key_col + 2)].width = 24
     _page_setup(ws, landscape=True)
 
@@ -685,30 +698,34 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
         ("Within requirement (share of region)", evaluation.share_within_requirement, SHARE),
         ("Points with no stereo geometry", evaluation.no_geometry_points, "0"),
     ]
+    # Column A holds the grid's axis labels, so it is narrow: summary labels span merged cells.
+    label_end, value_end, picture_at = (6, 8, "J4") if grid.is_2d else (3, 4, "F4")
+    rows = summary + [(SOURCE_LABELS[s] + " (m)", evaluation.mean_contributions_m[s], METRES_1)
+                      for s in SOURCES]
+    ws.cell(4, 1, "Summary").font = BOLD
+    heading_row = 5 + len(summary)
+    ws.cell(heading_row, 1, "Mean σz each source alone gives").font = BOLD
     row = 5
-    ws.cell(row - 1, 1, "Summary").font = BOLD
-    for label, value, number_format in summary:
-        ws.cell(row, 1, label).border = BOX
-        cell = ws.cell(row, 2, _number(value))
-        cell.number_format, cell.border = number_format, BOX
-        row += 1
-    row += 1
-    ws.cell(row, 1, "Mean σz each source alone gives (m)").font = BOLD
-    row += 1
-    for source in SOURCES:
-        ws.cell(row, 1, SOURCE_LABELS[source]).border = BOX
-        cell = ws.cell(row, 2, _number(evaluation.mean_contributions_m[source]))
-        cell.number_format, cell.border = METRES_1, BOX
+    for offset, (label, value, number_format) in enumerate(rows):
+        if offset == len(summary):
+            row += 1  # below the heading of the contributions
+        label_cell = ws.cell(row, 1, label)
+        value_cell = ws.cell(row, label_end + 1, _number(value))
+        value_cell.number_format = number_format
+        for column in range(1, value_end + 1):
+            ws.cell(row, column).border = BOX
+        ws.merge_cells(start_row=row, start_column=1, end_row=row, end_column=label_end)
+        if value_end > label_end + 1:
+            ws.merge_cells(start_row=row, start_column=label_end + 1, end_row=row, end_column=value_end)
+        label_cell.alignment = Alignment(horizontal="left")
         row += 1
 
     png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None)
     picture = SheetImage(io.BytesIO(png))
     picture.width, picture.height = image_size(png)
-    ws.add_image(picture, "D4")
+    ws.add_image(picture, picture_at)
     picture_rows = math.ceil(picture.height / 20) + 4
     top = max(row + 2, 4 + picture_rows)
-    ws.column_dimensions["A"].width = 36
-    ws.column_dimensions["B"].width = 10
     if grid.is_2d:
         _write_grid_2d(ws, top, grid)
     else:
@@ -727,8 +744,9 @@ def _colour_scale(ws: Worksheet, cell_range: str) -> None:
 
 def _write_grid_2d(ws: Worksheet, top: int, grid: Evaluation) -> None:
     assert grid.y_m is not None
-    corner = ws.cell(top, 1, "σz (m)   rows: y (km) ↓   columns: x (km) →")
-    corner.font, corner.fill, corner.border = BOLD, HEADER_FILL, BOX
+    ws.cell(top - 1, 1, "σz (m): rows y (km) ↓, columns x (km) →").font = BOLD
+    corner = ws.cell(top, 1, "y \\ x")
+    corner.font, corner.fill, corner.border, corner.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
     for j, x in enumerate(grid.x_m, 2):
         cell = ws.cell(top, j, float(x) / 1000.0)
         cell.number_format, cell.font, cell.fill = KM_1, BOLD, HEADER_FILL
@@ -741,10 +759,9 @@ def _write_grid_2d(ws: Worksheet, top: int, grid: Evaluation) -> None:
             ws.cell(row, j, value if math.isfinite(value) else None).number_format = "0"
     last_col = get_column_letter(1 + len(grid.x_m))
     _colour_scale(ws, f"B{top + 1}:{last_col}{top + len(grid.y_m)}")
-    for j in range(2, 2 + len(grid.x_m)):
-        letter = get_column_letter(j)
-        if letter != "B":
-            ws.column_dimensions[letter].width = 5.5
+    ws.column_dimensions["A"].width = 8
+    for j in range(2, 2 + max(len(grid.x_m), 8)):
+        ws.column_dimensions[get_column_letter(j)].width = 5.5
     ws.freeze_panes = "B1"
 
 
@@ -764,6 +781,8 @@ def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
             cell.number_format = KM_1 if j == 1 else METRES_1
     last = top + len(table)
     _colour_scale(ws, f"B{top + 1}:B{last}")
+    ws.column_dimensions["A"].width = 8
+    ws.column_dimensions["B"].width = 9
     for letter in "CDEF":
         ws.column_dimensions[letter].width = 14
 
@@ -773,6 +792,8 @@ def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
     chart.height, chart.width = 9, 16
     chart.x_axis.title = "x (km) from line 1"
     chart.y_axis.title = "σz (m)"
+    chart.x_axis.number_format = "0"
+    chart.y_axis.number_format = "0"
     chart.x_axis.delete = False
     chart.y_axis.delete = False
     xs = Reference(ws, min_col=1, min_row=top + 1, max_row=last)
@@ -784,8 +805,10 @@ def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
         series.graphicalProperties.line.width = 28575 if j == 2 else 15875
         chart.series.append(series)
     ws.add_chart(chart, f"H{top}")
-    ws.freeze_panes = ws.cell(top + 1, 1).coordinate
 
+
+MODEL_COLUMN_WIDTH = 72
+MODEL_CHARS_PER_LINE = 80  # proportional text: a little more than one character per width unit
 
 # --- Model ----------------------------------------------------------------------------------------------------
 
@@ -852,7 +875,7 @@ def _write_model_sheet(ws: Worksheet, project: Project, resolution: int) -> None
             if row > 1:
                 ws.row_dimensions[row].height = 22
         if kind in ("text", "bullet"):
-            ws.row_dimensions[row].height = 15 * max(1, math.ceil(len(text) / 115))
+            ws.row_dimensions[row].height = 15 * max(1, math.ceil(len(text) / MODEL_CHARS_PER_LINE)) + 3
         row += 1
-    ws.column_dimensions["A"].width = 120
+    ws.column_dimensions["A"].width = MODEL_COLUMN_WIDTH
     _page_setup(ws, landscape=False)

@@ -43,9 +43,16 @@ def viridis(fraction: np.ndarray) -> np.ndarray:
     return np.round(rgb).astype(np.uint8)
 
 
-def color_scale_hex() -> tuple[str, str, str]:
-    """Start, middle and end colours of viridis for a 3-colour spreadsheet colour scale."""
-    return VIRIDIS_ANCHORS[0], VIRIDIS_ANCHORS[len(VIRIDIS_ANCHORS) // 2], VIRIDIS_ANCHORS[-1]
+def color_scale_hex(tint: float = 0.45) -> tuple[str, str, str]:
+    """Start, middle and end colours of viridis for a 3-colour spreadsheet colour scale.
+
+    Blended with white by ``tint`` so that black numbers stay readable on the
+    dark end; the order of lightness (and so the reading) is kept.
+    """
+    table = _anchor_table()
+    picks = table[[0, len(table) // 2, len(table) - 1]]
+    blended = np.round(picks + (255.0 - picks) * tint).astype(int)
+    return tuple("".join(f"{v:02X}" for v in rgb) for rgb in blended)  # type: ignore[return-value]
 
 
 def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:

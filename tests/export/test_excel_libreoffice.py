@@ -1,0 +1,216 @@
+"""The bid workbook recalculated by a real spreadsheet engine (LibreOffice, headless).
+
+The exported file holds formulas without cached results.  LibreOffice opens it
+with recalculation forced (a throwaway profile sets ``OOXMLRecalcMode`` to 0,
+"always") and saves it again as .xlsx, now with the computed values, which
+openpyxl reads with ``data_only=True``.  One LibreOffice run per module
+converts every workbook the tests need.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+import subprocess
+import warnings
+from pathlib import Path
+
+import openpyxl
+import pytest
+
+from planner_gui.core.cost import BidInputs, bid_cost
+from planner_gui.core.geometry import evaluation_region
+from planner_gui.core.cost import images_reduced
+from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook
+from planner_gui.project import fileformat
+from planner_gui.project.project import Project, validate_bid
+from planner_gui.resources import example_project_path
+
+from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME, TEST_BID, mixed_project
+
+pytestmark = pytest.mark.slow
+
+SOFFICE = shutil.which("soffice") or shutil.which("libreoffice")
+EDITED = {"hourly_rate": 7_250.0, "block_width_m": 90_000.0, "run_in_m": 0.0, "contingency_pct": 5.0,
+          "reduction_rate_per_km2": 20.0, "turn_time_min": 4.0}
+ERROR_VALUES = {"#NULL!", "#DIV/0!", "#VALUE!", "#REF!", "#NAME?", "#NUM!", "#N/A", "Err:502", "Err:504",
+                "Err:508", "Err:522"}
+RECALC_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
+<oor:items xmlns:oor="http://openoffice.org/2001/registry" xmlns:xs="http://www.w3.org/2001/XMLSchema"
+           xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <item oor:path="/org.openoffice.Office.Calc/Formula/Load">
+    <prop oor:name="OOXMLRecalcMode" oor:op="fuse"><value>0</value></prop>
+  </item>
+</oor:items>
+"""
+MONEY = ("lines", "line_km", "flight_hours", "collection", "reduction_cost", "contingency", "total")
+
+
+def recalculate(sources: list[Path], out_dir: Path, profile: Path) -> list[Path]:
+    """Open each workbook in LibreOffice with recalculation forced; save the results as .xlsx."""
+    (profile / "user").mkdir(parents=True, exist_ok=True)
+    (profile / "user" / "registrymodifications.xcu").write_text(RECALC_PROFILE, encoding="utf-8")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    command = [SOFFICE, "--headless", "--norestore", f"-env:UserInstallation={profile.as_uri()}",
+               "--convert-to", "xlsx", "--outdir", str(out_dir), *map(str, sources)]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    converted = [out_dir / s.name for s in sources]
+    missing = [p.name for p in converted if not p.exists()]
+    assert not missing, f"LibreOffice did not convert {missing}: {result.stdout} {result.stderr}"
+    return converted
+
+
+def load_values(path: Path) -> openpyxl.Workbook:
+    with warnings.catch_warnings():
+        # LibreOffice writes its own extension lists; openpyxl drops them (and says so) on read.
+        warnings.filterwarnings("ignore", message=".*extension is not supported.*", category=UserWarning)
+        return openpyxl.load_workbook(path, data_only=True)
+
+
+def edit_inputs(source: Path, target: Path, changes: dict[str, float]) -> None:
+    """Change bid inputs in a copy of the exported workbook, found through their defined names."""
+    wb = openpyxl.load_workbook(source)
+    for name, value in changes.items():
+        (sheet, coordinate), = list(wb.defined_names[name].destinations)
+        wb[sheet][coordinate.replace("$", "")].value = value
+    wb.save(target)
+
+
+@dataclasses.dataclass
+class Recalculated:
+    project: Project
+    original: openpyxl.Workbook
+    edited: openpyxl.Workbook
+    gems_project: Project
+    gems: openpyxl.Workbook
+
+
+@pytest.fixture(scope="module")
+def recalculated(tmp_path_factory: pytest.TempPathFactory) -> Recalculated:
+    if SOFFICE is None:
+        pytest.skip("LibreOffice (soffice) is not on PATH: the real-engine checks need it")
+    base = tmp_path_factory.mktemp("libreoffice")
+    sources = base / "src"
+    sources.mkdir()
+    project = mixed_project()
+    export_workbook(project, sources / "mixed.xlsx", resolution=8)
+    edit_inputs(sources / "mixed.xlsx", sources / "edited.xlsx", EDITED)
+    gems_project = fileformat.load(example_project_path())
+    export_workbook(gems_project, sources / "gems.xlsx", resolution=8)
+    mixed, edited, gems = recalculate([sources / "mixed.xlsx", sources / "edited.xlsx", sources / "gems.xlsx"],
+                                      base / "out", base / "profile")
+    return Recalculated(project, load_values(mixed), load_values(edited), gems_project, load_values(gems))
+
+
+def scenario_value(wb: openpyxl.Workbook, key: str, index: int):
+    return wb["Scenarios"][f"{COLUMN_LETTER[key]}{FIRST_SCENARIO_ROW + index}"].value
+
+
+def core_money(project: Project, bid: BidInputs, index: int) -> dict[str, float]:
+    cost = bid_cost(project.scenarios[index], bid)
+    return {"lines": cost.lines, "line_km": cost.line_km, "flight_hours": cost.flight_hours,
+            "collection": cost.collection, "reduction_cost": cost.reduction,
+            "contingency": cost.contingency, "total": cost.total}
+
+
+@pytest.mark.parametrize("which", ["original", "edited", "gems"])
+def test_no_cell_is_an_error_and_every_formula_has_a_value(recalculated, which):
+    wb = getattr(recalculated, which)
+    for ws in wb.worksheets:
+        for row in ws.iter_rows():
+            for cell in row:
+                assert cell.data_type != "e", (ws.title, cell.coordinate, cell.value)
+                assert cell.value not in ERROR_VALUES, (ws.title, cell.coordinate, cell.value)
+    for index in range(len(recalculated.project.scenarios if which != "gems" else recalculated.gems_project.scenarios)):
+        for key in MONEY:
+            assert isinstance(scenario_value(wb, key, index), (int, float)), (which, key, index)
+
+
+def test_every_money_figure_equals_the_core(recalculated):
+    project = recalculated.project
+    for index in range(len(project.scenarios)):
+        for key, expected in core_money(project, project.bid, index).items():
+            assert scenario_value(recalculated.original, key, index) == pytest.approx(expected, rel=1e-9), key
+
+
+def test_the_bundled_example_totals_equal_the_core(recalculated):
+    project = recalculated.gems_project
+    for index in range(len(project.scenarios)):
+        for key, expected in core_money(project, project.bid, index).items():
+            assert scenario_value(recalculated.gems, key, index) == pytest.approx(expected, rel=1e-9), key
+
+
+def test_gems_normal_stereo_by_hand(recalculated):
+    # 100 × 60 km block, d = 15 km: ⌈60/15⌉ + 1 = 5 lines of 100 km + 10 km run-in each.
+    wb = recalculated.gems
+    hours = 550.0 / 650.0 + 5 * 6.0 / 60.0 + 4.0
+    collection = hours * 6000.0 + 40_000.0
+    reduction = 10.0 * 6000.0 * 1.0  # 6000 km², two images = one stereo model
+    assert scenario_value(wb, "lines", 0) == 5
+    assert scenario_value(wb, "line_km", 0) == pytest.approx(550.0, rel=1e-12)
+    assert scenario_value(wb, "flight_hours", 0) == pytest.approx(hours, rel=1e-12)
+    assert scenario_value(wb, "total", 0) == pytest.approx(1.1 * (collection + reduction), rel=1e-12)
+
+
+def test_each_line_count_branch_by_hand(recalculated):
+    wb, B, L = recalculated.original, TEST_BID.block_width_m, TEST_BID.block_length_m
+    ceil = math.ceil
+    expected_lines = [
+        ceil(B / 15_000) + 1,          # same side, n = 2
+        ceil(B / 12_000) + 2,          # n = 3
+        ceil(B / 9_000) + 3,           # n = 4, best pair: still four lines flown
+        2 * ceil(B / 37_000),          # opposite side: a facing pair per 37 km strip
+        2 * ceil(B / 37_000),          # stacked at two altitudes over one track
+        ceil(B / 10_000) + 1,          # two altitudes offset by d
+        ceil(B / 37_000) + 1 + ceil(L / 37_000) + 1,   # right angle, single coverage
+        ceil(B / 18_500) + 1 + ceil(L / 18_500) + 1,   # right angle, double
+    ]
+    assert [scenario_value(wb, "lines", i) for i in range(8)] == expected_lines
+    run_in = TEST_BID.run_in_m
+    right_angle_km = ((ceil(B / 18_500) + 1) * (L + run_in) + (ceil(L / 18_500) + 1) * (B + run_in)) / 1000
+    assert scenario_value(wb, "line_km", 7) == pytest.approx(right_angle_km, rel=1e-12)
+    area_km2 = L * B / 1e6
+    assert scenario_value(wb, "reduction_cost", 1) == pytest.approx(12.75 * area_km2 * 3 / 2, rel=1e-12)
+    assert scenario_value(wb, "reduction_cost", 2) == pytest.approx(12.75 * area_km2, rel=1e-12)
+
+
+def test_region_width_and_images_reduced_match_the_core(recalculated):
+    for index, scenario in enumerate(recalculated.project.scenarios):
+        assert scenario_value(recalculated.original, "region_width", index) == pytest.approx(
+            evaluation_region(scenario).width_m, rel=1e-12)
+        assert scenario_value(recalculated.original, "images_reduced", index) == images_reduced(scenario)
+
+
+def test_edited_inputs_change_every_total_as_the_core_says(recalculated):
+    project = recalculated.project
+    edited_bid = validate_bid(dataclasses.replace(project.bid, **EDITED))
+    for index in range(len(project.scenarios)):
+        before = scenario_value(recalculated.original, "total", index)
+        for key, expected in core_money(project, edited_bid, index).items():
+            assert scenario_value(recalculated.edited, key, index) == pytest.approx(expected, rel=1e-9), key
+        assert scenario_value(recalculated.edited, "total", index) != pytest.approx(before, rel=1e-6)
+
+
+def test_lowest_and_highest_totals(recalculated):
+    ws = recalculated.original["Scenarios"]
+    project = recalculated.project
+    totals = [bid_cost(s, project.bid).total for s in project.scenarios]
+    last = FIRST_SCENARIO_ROW + len(totals) - 1
+    column = COLUMN_LETTER["total"]
+    assert ws[f"{column}{last + 2}"].value == pytest.approx(min(totals), rel=1e-9)
+    assert ws[f"{column}{last + 3}"].value == pytest.approx(max(totals), rel=1e-9)
+
+
+def test_injection_strings_come_back_as_text(recalculated):
+    ws = recalculated.original["Scenarios"]
+    assert (ws["A1"].value, ws["A1"].data_type) == (PROJECT_NAME, "s")
+    for index, name in enumerate(INJECTION_NAMES):
+        cell = ws[f"{COLUMN_LETTER['name']}{FIRST_SCENARIO_ROW + index}"]
+        assert (cell.value, cell.data_type) == (name, "s")
+    (sheet, coordinate), = list(recalculated.original.defined_names["currency"].destinations)
+    assert recalculated.original[sheet][coordinate.replace("$", "")].value == CURRENCY
+    # The unit next to the hourly rate is a formula over the currency's name: text in, text out.
+    (sheet, coordinate), = list(recalculated.original.defined_names["hourly_rate"].destinations)
+    rate = recalculated.original[sheet][coordinate.replace("$", "")]
+    assert recalculated.original[sheet].cell(rate.row, rate.column + 1).value == f"{CURRENCY}/h"
