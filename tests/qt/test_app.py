@@ -1,0 +1,154 @@
+"""The app end to end: views follow edits, the chart selects rows, export, help, screenshot."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("PySide6")
+pytest.importorskip("pytestqt")
+
+from PySide6.QtGui import QImage  # noqa: E402
+from PySide6.QtWidgets import QApplication  # noqa: E402
+
+from planner_gui.core.evaluation import evaluate  # noqa: E402
+from planner_gui.project.scenario import Scenario  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+
+def wait_for_scenario(qtbot, panel, scenario: Scenario) -> None:
+    qtbot.waitUntil(lambda: panel.data is not None and panel.data.scenario == scenario, timeout=10_000)
+
+
+def test_the_heatmap_follows_an_edit_with_the_cores_values(window, qtbot) -> None:
+    panel = window.views_panel
+    if panel is None:
+        pytest.skip("the views are not built in this checkout")
+    model = window.model
+    window.table.setCurrentIndex(model.index(0, 0))
+    wait_for_scenario(qtbot, panel, model.scenario(0))
+    # Graham 1975 Figure 4, realistic: about 216 m over the overlap (SPEC §7).
+    assert float(np.mean(panel.heatmap.image_data())) == pytest.approx(216.0, rel=0.02)
+
+    assert model.setData(model.index(0, model.column_of("altitude_m")), "9 km")
+    expected = Scenario.create(
+        name="GEMS normal stereo, realistic (Fig. 4)", altitude_m=9_000.0, spacing_m=15_000.0,
+        sigma_range_m=15.0, sigma_across_m=30.0, sigma_vertical_m=30.0,
+    )
+    wait_for_scenario(qtbot, panel, expected)
+    core = evaluate(expected, panel.resolution_for(expected)).sigma_z_m
+    shown = panel.heatmap.image_data()
+    assert shown.shape == (1, core.size)  # a parallel strip: one row across track
+    np.testing.assert_allclose(shown[0], core.astype(np.float32), rtol=1e-6)
+
+    # A right-angle row shows the 2-D field of Equation 11.
+    right_angle = next(r for r in range(model.rowCount()) if model.scenario(r).mode == "right-angle")
+    window.select_row(right_angle)
+    scenario = model.scenario(right_angle)
+    wait_for_scenario(qtbot, panel, scenario)
+    core = evaluate(scenario, panel.resolution_for(scenario)).sigma_z_m
+    np.testing.assert_allclose(panel.heatmap.image_data(), core.astype(np.float32), rtol=1e-6)
+
+
+def test_the_views_do_not_redraw_a_refused_edit(window, qtbot) -> None:
+    panel = window.views_panel
+    if panel is None:
+        pytest.skip("the views are not built in this checkout")
+    model = window.model
+    window.table.setCurrentIndex(model.index(0, 0))
+    wait_for_scenario(qtbot, panel, model.scenario(0))
+    before = panel.heatmap.image_data().copy()
+    assert not model.setData(model.index(0, model.column_of("altitude_m")), "-2 km")
+    qtbot.wait(50)
+    np.testing.assert_array_equal(panel.heatmap.image_data(), before)
+    assert "Refused" in window.statusBar().currentMessage()
+
+
+def test_clicking_a_point_of_the_cost_chart_selects_its_row(window, qtbot) -> None:
+    chart = window.cost_chart
+    if chart is None:
+        pytest.skip("the cost chart is not built in this checkout")
+    qtbot.waitUntil(lambda: len(chart.points) == window.model.rowCount())
+    first = window.document.summary(0)
+    assert chart.points[0] == (window.model.scenario(0).name, first.mean_sigma_z_m, first.relative_cost)
+    chart.scenario_clicked.emit(6)
+    assert window.current_row() == 6
+    qtbot.waitUntil(lambda: chart.selected == 6)
+
+
+def test_export_bid_writes_a_workbook_off_the_ui_thread(window, qtbot, dialogs, tmp_path: Path) -> None:
+    pytest.importorskip("planner_gui.export.excel")
+    target = tmp_path / "bid.xlsx"
+    assert window.export_bid(str(target))
+    qtbot.waitUntil(lambda: "Exported" in window.statusBar().currentMessage()
+                    or bool(dialogs.errors), timeout=60_000)
+    assert not dialogs.errors
+    assert target.stat().st_size > 0
+    from openpyxl import load_workbook
+
+    assert load_workbook(target).sheetnames
+
+
+def test_export_problems_are_reported_not_raised(window, qtbot, dialogs, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "planner_gui.export.excel", None)  # as if the module were missing
+    assert not window.export_bid(str(tmp_path / "bid.xlsx"))
+    assert dialogs.errors[-1][0] == "Excel export is not available"
+    monkeypatch.undo()
+    pytest.importorskip("planner_gui.export.excel")
+    assert window.export_bid(str(tmp_path / "no-such-folder" / "bid.xlsx"))
+    qtbot.waitUntil(lambda: len(dialogs.errors) == 2, timeout=60_000)
+    assert dialogs.errors[-1][0] == "Cannot export the bid"
+
+
+def test_help_lists_the_equations_and_assumptions(window) -> None:
+    from planner_gui.qt.help import ABOUT_HTML, HelpDialog
+
+    text = HelpDialog(window).browser.toPlainText()
+    for needle in ("Equation 3", "Equation 11", "1/σz² = Σ 1/σ", "independent", "same ground swath",
+                   "n = 4", "Relative cost", "Table 1"):
+        assert needle in text
+    assert "Graham" in ABOUT_HTML and "1975" in ABOUT_HTML and "41(9)" in ABOUT_HTML
+
+
+def test_standard_shortcuts_are_bound(window) -> None:
+    from PySide6.QtGui import QKeySequence
+
+    keys = QKeySequence.StandardKey
+    assert window.undo_action.shortcut() == QKeySequence(keys.Undo)
+    assert window.save_action.shortcut() == QKeySequence(keys.Save)
+    assert window.open_action.shortcut() == QKeySequence(keys.Open)
+    assert window.table.copy_action.shortcut() == QKeySequence(keys.Copy)
+    assert window.table.paste_action.shortcut() == QKeySequence(keys.Paste)
+
+
+def test_screenshot_from_run_app_uses_the_running_application(qapp, tmp_path: Path) -> None:
+    from planner_gui.qt.app import run_app
+    from planner_gui.resources import example_project_path
+
+    target = tmp_path / "shot.png"
+    assert run_app(example_project_path(), screenshot=target) == 0
+    assert QApplication.instance() is qapp
+    image = QImage(str(target))
+    assert image.width() >= 1400 and image.height() >= 900
+    # Not blank: many colours (the heatmap's colour map alone has dozens).
+    small = image.scaled(400, 250).convertToFormat(QImage.Format.Format_RGB32)
+    colours = {small.pixel(x, y) for x in range(small.width()) for y in range(small.height())}
+    assert len(colours) > 200
+
+
+@pytest.mark.slow
+def test_the_command_line_screenshot(tmp_path: Path) -> None:
+    target = tmp_path / "cli.png"
+    environment = dict(os.environ, QT_QPA_PLATFORM="offscreen", PLANNER_GUI_STATE_DIR=str(tmp_path / "state"))
+    result = subprocess.run([sys.executable, "-m", "planner_gui", "--screenshot", str(target)],
+                            capture_output=True, text=True, timeout=120, env=environment)
+    assert result.returncode == 0, result.stderr
+    image = QImage(str(target))
+    assert image.width() >= 1400 and image.height() >= 900

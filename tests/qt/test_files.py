@@ -1,0 +1,186 @@
+"""Files like a desktop app: save/open, bad files, recent files, prompts, autosave recovery."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("PySide6")
+pytest.importorskip("pytestqt")
+
+from planner_gui.project import commands as cmd  # noqa: E402
+from planner_gui.project.fileformat import load  # noqa: E402
+from planner_gui.resources import example_project_path  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+
+def edit(window, row: int, key: str, text: str) -> None:
+    assert window.model.setData(window.model.index(row, window.model.column_of(key)), text)
+
+
+def test_no_argument_opens_the_bundled_example_unmodified(window) -> None:
+    assert window.model.rowCount() == len(load(example_project_path()).scenarios)
+    assert window.files.is_example
+    assert not window.isWindowModified()
+    assert "(example)" in window.windowTitle()
+
+
+def test_save_then_open_round_trip(window, make_window, dialogs, tmp_path: Path) -> None:
+    edit(window, 0, "altitude_m", "10 km")
+    edit(window, 3, "name", "Option B")
+    window.editor.submit(cmd.SetBid("hourly_rate", 6_000.0, 7_250.0))
+    target = tmp_path / "bid"
+    dialogs.save_path_answer = str(target)
+    assert window.files.save()  # the example is never overwritten: Save asks where
+    saved = target.with_suffix(".json")
+    assert window.files.path == saved
+    assert not window.isWindowModified()
+    assert saved.name in window.windowTitle()
+
+    other = make_window(saved, recover=False)
+    assert other.document.project.scenarios == window.document.project.scenarios
+    assert other.document.project.bid.hourly_rate == 7_250.0
+    assert other.model.scenario(3).name == "Option B"
+    assert not other.isWindowModified()
+    # Save again after one more edit writes the same file without asking.
+    dialogs.save_path_answer = None
+    edit(other, 0, "terrain_m", "500 m")
+    assert other.files.save()
+    assert load(saved).scenarios[0].terrain_m == 500.0
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        (b"{not json", "not valid JSON"),
+        (json.dumps({"format": "stereo-radar-plan", "version": 99}).encode(), "newer planner"),
+        (json.dumps({"format": "stereo-radar-plan", "version": 1,
+                     "scenarios": [{"altitude_m": -3}]}).encode(), "scenarios[0].altitude_m"),
+        (b"", "empty"),
+    ],
+)
+def test_a_bad_or_newer_file_gives_a_clear_message_and_leaves_the_project_alone(
+        window, dialogs, tmp_path: Path, content: bytes, expected: str) -> None:
+    edit(window, 0, "altitude_m", "11 km")
+    before = list(window.document.scenarios)
+    path = tmp_path / "bad.json"
+    path.write_bytes(content)
+    assert not window.files.open(path, ask=False)
+    assert dialogs.errors and expected in dialogs.errors[-1][1]
+    assert window.document.scenarios == before
+    assert window.isWindowModified()
+    assert window.undo_stack.canUndo()
+
+
+def test_a_bad_file_on_the_command_line_falls_back_to_the_example(make_window, dialogs, tmp_path: Path) -> None:
+    path = tmp_path / "broken.json"
+    path.write_text("[]")
+    window = make_window(path)
+    assert "a project file must hold one JSON object" in dialogs.errors[0][1]
+    assert window.files.is_example
+
+
+def test_losing_changes_asks_first(window, dialogs, tmp_path: Path) -> None:
+    edit(window, 0, "altitude_m", "11 km")
+    dialogs.save_answer = "cancel"
+    assert not window.files.new()
+    assert window.model.scenario(0).altitude_m == 11_000.0
+    assert not window.close()
+    assert dialogs.asked_save == ["gems-1975.json (example)"] * 2
+
+    dialogs.save_answer = "discard"
+    assert window.files.new()
+    assert window.model.rowCount() == 1
+    assert not window.isWindowModified()
+    assert not window.undo_stack.canUndo()
+
+
+def test_save_answer_on_close_saves(window, dialogs, tmp_path: Path) -> None:
+    edit(window, 1, "altitude_m", "11 km")
+    dialogs.save_answer = "save"
+    dialogs.save_path_answer = str(tmp_path / "kept.json")
+    assert window.close()
+    assert load(tmp_path / "kept.json").scenarios[1].altitude_m == 11_000.0
+
+
+def test_recent_files(window, dialogs, tmp_path: Path) -> None:
+    paths = []
+    for number in range(3):
+        dialogs.save_path_answer = str(tmp_path / f"p{number}.json")
+        edit(window, 0, "sigma_range_m", str(10 + number))
+        assert window.files.save_as()
+        paths.append(str((tmp_path / f"p{number}.json").resolve()))
+    assert window.files.recent_files() == paths[::-1]
+    actions = [a for a in window.recent_menu.actions() if a.statusTip()]
+    assert [a.statusTip() for a in actions] == paths[::-1]
+    actions[-1].trigger()  # p0.json
+    assert window.files.path == Path(paths[0])
+    assert window.model.scenario(0).sigma_range_m == 10.0
+
+
+def test_autosave_and_recovery_after_a_crash(window, make_window, dialogs, state_dir: Path, tmp_path: Path) -> None:
+    saved = tmp_path / "mine.json"
+    dialogs.save_path_answer = str(saved)
+    window.files.save_as()
+    assert not window.files.autosave()  # nothing unsaved: nothing written
+    edit(window, 2, "altitude_m", "7 km")
+    assert window.files.autosave()
+    assert (state_dir / "autosave.json").exists()
+    crashed = list(window.document.scenarios)
+    # A crash: the window is never closed. The next start offers the autosave.
+    dialogs.recover_answer = True
+    recovered = make_window(None)
+    assert dialogs.asked_recover and dialogs.asked_recover[0][1] == str(saved)
+    assert recovered.document.scenarios == crashed
+    assert recovered.files.path == saved
+    assert recovered.isWindowModified()  # recovered work is not saved yet
+    assert recovered.files.save()
+    assert load(saved).scenarios[2].altitude_m == 7_000.0
+    assert not (state_dir / "autosave.json").exists()
+
+
+def test_declining_recovery_discards_the_autosave(window, make_window, dialogs, state_dir: Path) -> None:
+    edit(window, 0, "altitude_m", "7 km")
+    assert window.files.autosave()
+    dialogs.recover_answer = False
+    fresh = make_window(None)
+    assert fresh.model.scenario(0).altitude_m == 12_000.0
+    assert not (state_dir / "autosave.json").exists()
+
+
+def test_a_corrupt_autosave_is_reported_not_fatal(make_window, dialogs, state_dir: Path) -> None:
+    (state_dir / "autosave.json").write_text("{garbage")
+    window = make_window(None)
+    assert dialogs.errors and "Cannot recover" in dialogs.errors[0][0]
+    assert window.files.is_example
+
+
+def test_a_clean_close_removes_the_autosave(window, dialogs, state_dir: Path) -> None:
+    edit(window, 0, "altitude_m", "7 km")
+    window.files.autosave()
+    dialogs.save_answer = "discard"
+    assert window.close()
+    assert not (state_dir / "autosave.json").exists()
+
+
+def test_save_failure_keeps_the_work(window, dialogs, tmp_path: Path) -> None:
+    edit(window, 0, "altitude_m", "7 km")
+    dialogs.save_path_answer = str(tmp_path / "no-such-folder" / "x.json")
+    assert not window.files.save()
+    assert dialogs.errors and "Cannot save" in dialogs.errors[-1][0]
+    assert window.isWindowModified()
+    assert window.model.scenario(0).altitude_m == 7_000.0
+
+
+def test_window_layout_is_remembered(make_window, settings) -> None:
+    first = make_window(None)
+    # Within the offscreen platform's 800 × 600 screen: restoreGeometry keeps a window on screen.
+    first.resize(720, 540)
+    first.side_dock.hide()
+    first.save_layout()
+    second = make_window(None)
+    assert (second.size().width(), second.size().height()) == (720, 540)
+    assert second.side_dock.isHidden()
