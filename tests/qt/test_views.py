@@ -174,6 +174,32 @@ def test_requirement_contour_lies_on_the_requirement(qtbot, panel):
     assert panel.data.evaluation.contributions_at(crossing * 1000)["total"] == pytest.approx(100.0, rel=1e-3)
 
 
+def test_colour_levels_are_fixed_and_can_be_locked(qtbot, panel):
+    show(qtbot, panel, NORMAL)  # σz up to 395 m
+    assert panel.heatmap.image_item.getLevels() == pytest.approx((0.0, 400.0))
+    assert panel.heatmap.color_bar.levels() == pytest.approx((0.0, 400.0))
+    panel.heatmap.lock_levels((0.0, 150.0))
+    assert panel.heatmap.image_item.getLevels() == pytest.approx((0.0, 150.0))
+    show(qtbot, panel, RIGHT_ANGLE)  # the lock holds for the next scenario (its own scale: 0–250)
+    assert panel.heatmap.image_item.getLevels() == pytest.approx((0.0, 150.0))
+    panel.heatmap.lock_levels(None)
+    assert panel.heatmap.image_item.getLevels() == pytest.approx((0.0, 250.0))
+
+
+def test_a_failed_evaluation_is_shown_not_lost(qtbot, panel, monkeypatch):
+    import planner_gui.qt.compute as compute
+
+    def broken(*_args):
+        raise ArithmeticError("model blew up")
+
+    monkeypatch.setattr(compute, "prepare_view_data", broken)
+    with qtbot.waitSignal(panel.failed, timeout=10_000) as blocker:
+        panel.show_scenario(NORMAL)
+    assert "model blew up" in blocker.args[0]
+    assert "model blew up" in panel.header.text()
+    assert panel.heatmap.image_data().size == 0
+
+
 def test_nice_ceiling():
     assert [nice_ceiling(v) for v in (395.3, 236.0, 100.0, 100.7, 41.0, 0.0)] == [400, 250, 100, 150, 50, 1]
 

@@ -41,13 +41,15 @@ class SigmaHeatmap(pg.PlotWidget):
         self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
         self.plot.addItem(self.contour)
         self.data: ViewData | None = None
+        self.locked_levels: tuple[float, float] | None = None
         self.scene().sigMouseMoved.connect(self._on_mouse_moved)
 
     def show_data(self, data: ViewData) -> None:
         """Draw one scenario's prepared data."""
         self.data = data
-        self.color_bar.setLevels(data.levels)
-        self.image_item.setImage(data.image, autoLevels=False, levels=data.levels)
+        levels = self.levels()
+        self.color_bar.setLevels(levels)
+        self.image_item.setImage(data.image, autoLevels=False, levels=levels)
         self.image_item.setRect(QRectF(*data.rect_km))
         self.contour.setData(*data.contour_km)
         req = data.scenario.required_sigma_z_m
@@ -62,6 +64,20 @@ class SigmaHeatmap(pg.PlotWidget):
             axis_label(self.plot, "left", "along track (km)")
         x0, y0, w, h = data.rect_km
         self.plot.setRange(xRange=(x0, x0 + w), yRange=(y0, y0 + h), padding=0.02)
+
+    def levels(self) -> tuple[float, float]:
+        """The colour levels in use (m): locked ones, else 0 to a round number above max σz."""
+        if self.locked_levels is not None:
+            return self.locked_levels
+        return (0.0, 1.0) if self.data is None else self.data.levels
+
+    def lock_levels(self, levels: tuple[float, float] | None) -> None:
+        """Keep the colour scale at ``levels`` (m) for every scenario, to compare them; None unlocks."""
+        if levels is not None and not levels[1] > levels[0]:
+            raise ValueError("the upper level must be above the lower")
+        self.locked_levels = None if levels is None else (float(levels[0]), float(levels[1]))
+        if self.data is not None:
+            self.show_data(self.data)
 
     def clear_data(self) -> None:
         """Show nothing (no scenario selected)."""
