@@ -119,9 +119,16 @@ def _prune(binaries, datas):
             break
         kept = [entry for entry in kept if entry not in orphans]
         dropped += orphans
+    # And the links PyInstaller makes to them (libQt6Network.so.6 -> PySide6/Qt/lib/libQt6Network.so.6).
+    gone = {str(Path(entry[0])) for entry in dropped}
+
+    def dangling(entry):
+        return entry[2] == "SYMLINK" and str(Path(entry[0]).parent / entry[1]) in gone
+
     print(f"planner_gui.spec: left out {len(dropped)} unused binaries: "
           + ", ".join(sorted(Path(entry[0]).name for entry in dropped)))
-    return kept, [entry for entry in datas if not _unused(entry[0])]
+    return ([entry for entry in kept if not dangling(entry)],
+            [entry for entry in datas if not _unused(entry[0]) and not dangling(entry)])
 
 
 a.binaries, a.datas = _prune(a.binaries, a.datas)

@@ -49,6 +49,15 @@ for program in "$CLI" "$GUI"; do
 done
 [[ -f "$EXAMPLE" ]] || { echo "smoke.sh: FAIL: the bundled example $EXAMPLE is missing" >&2; exit 1; }
 
+# 0. The folder itself: no broken links (a library left out under a link), none of the Qt modules the
+#    spec leaves out (Network, QML/Quick, WebEngine, Designer, Test, Multimedia), no Qt translations.
+find "$BUNDLE" -xtype l >"$tmp/dangling.txt"
+if [[ -s "$tmp/dangling.txt" ]]; then fail "broken links in the bundle" "$tmp/dangling.txt"; else pass "no broken links"; fi
+find "$BUNDLE" \( -iname "*Qt6Network*" -o -iname "*Qt6Qml*" -o -iname "*Qt6Quick*" -o -iname "*Qt6WebEngine*" \
+    -o -iname "*Qt6Designer*" -o -iname "*Qt6Test*" -o -iname "*Qt6Multimedia*" -o -iname "*.qm" \) >"$tmp/fat.txt"
+if [[ -s "$tmp/fat.txt" ]]; then fail "left-out Qt parts are in the bundle" "$tmp/fat.txt"
+else pass "lean: $(du -sh "$BUNDLE" | cut -f1), no QtNetwork, QML/Quick, WebEngine, Designer, Test, translations"; fi
+
 # 1. evaluate --json: parses, 28 scenarios, finite σz.
 if bare "$CLI" evaluate "$EXAMPLE" --json >"$tmp/evaluate.json" 2>"$tmp/evaluate.err"; then
     if [[ -n "$py" ]]; then
@@ -158,6 +167,29 @@ if [[ -f "$ROOT/planner_gui/qt/app.py" ]]; then
     fi
 else
     skip "planner-gui --screenshot (planner_gui/qt/app.py is not in the repository yet)"
+fi
+
+# 8. No network: the bundled programs make no connect/sendto system call to an IPv4 or IPv6 address
+#    (tests/packaging/test_no_network.py proves the same for the source, and that the check can fail).
+if command -v strace >/dev/null 2>&1 && strace -qq -o /dev/null true 2>/dev/null; then
+    traced=("$CLI evaluate $EXAMPLE --json")
+    [[ -f "$ROOT/planner_gui/export/excel.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.xlsx")
+    [[ -f "$ROOT/planner_gui/qt/app.py" ]] && traced+=("$GUI --screenshot $tmp/traced.png")
+    for command in "${traced[@]}"; do
+        # shellcheck disable=SC2086  # the command is split into words on purpose (no spaces in the paths)
+        if bare strace -f -qq -e signal=none -e trace=connect,sendto,sendmsg -o "$tmp/strace.log" $command \
+            >/dev/null 2>"$tmp/strace.err"; then
+            if grep -E "sa_family=AF_INET6?\b" "$tmp/strace.log" >"$tmp/inet.txt"; then
+                fail "network: '${command#"$BUNDLE"/}' connected to the network" "$tmp/inet.txt"
+            else
+                pass "network: no IPv4/IPv6 connect or sendto in '${command#"$BUNDLE"/}'"
+            fi
+        else
+            fail "network: '${command#"$BUNDLE"/}' failed under strace" "$tmp/strace.err"
+        fi
+    done
+else
+    skip "network check of the bundle (no usable strace; apt-get install strace)"
 fi
 
 if (( failures )); then
