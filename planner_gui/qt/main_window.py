@@ -214,6 +214,9 @@ class MainWindow(QMainWindow):
                                f"{name} budget")
             for name in ("realistic", "average", "optimistic")
         }
+        self.requirement_action = self._action(
+            "Set &Requirement From a Standard…", self.ask_requirement, None,
+            "Set the required σz of the selected rows from a contour interval, RMSEz, LE90 or LE95")
         self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
@@ -247,6 +250,7 @@ class MainWindow(QMainWindow):
         scenario_menu.addSeparator()
         presets = scenario_menu.addMenu("Error Budget &Preset")
         presets.addActions(list(self.preset_actions.values()))
+        scenario_menu.addAction(self.requirement_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -418,7 +422,7 @@ class MainWindow(QMainWindow):
         self.delete_action.setEnabled(has)
         self.move_up_action.setEnabled(current is not None and current > 0)
         self.move_down_action.setEnabled(current is not None and current < count - 1)
-        for action in self.preset_actions.values():
+        for action in (*self.preset_actions.values(), self.requirement_action):
             action.setEnabled(has)
 
     # Scenario commands ---------------------------------------------------------------
@@ -483,6 +487,21 @@ class MainWindow(QMainWindow):
         if self.model.set_cells(cells, label=f"{name.capitalize()} error budget") is None:
             self.show_status(f"{name.capitalize()} error budget set for {len(rows)} "
                              f"scenario{'s' if len(rows) > 1 else ''}")
+
+    def ask_requirement(self) -> None:
+        from .requirement_dialog import RequirementDialog
+
+        dialog = RequirementDialog(self)
+        if dialog.exec() == RequirementDialog.DialogCode.Accepted and dialog.sigma_m() is not None:
+            self.apply_requirement(dialog.sigma_m())
+
+    def apply_requirement(self, sigma_m: float) -> None:
+        """Set the required σz of the selected rows (one undo step)."""
+        rows = self.table.selected_rows()
+        column = self.model.column_of("required_sigma_z_m")
+        if rows and self.model.set_cells({(row, column): sigma_m for row in rows},
+                                         label="Set requirement") is None:
+            self.show_status(f"Required σz {sigma_m:.2f} m for {len(rows)} scenario{'s' if len(rows) > 1 else ''}")
 
     # Export, help ----------------------------------------------------------------------
 

@@ -18,6 +18,8 @@ HAVE_QT = importlib.util.find_spec("PySide6") is not None and importlib.util.fin
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     # The offscreen platform plugin warns that it cannot propagate size hints or
     # raise a window whenever a top-level window or tooltip is shown: not the app's fault.
+    if not HAVE_QT:
+        return
     here = Path(__file__).parent
     for item in items:
         if here in Path(str(item.path)).parents:

@@ -241,3 +241,19 @@ def test_keyboard_editing_like_a_spreadsheet(window, qtbot) -> None:
     assert model.scenario(1).altitude_m == 9_000.0  # Ctrl+D copied the cell above
     qtbot.keyClick(table, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
     assert model.scenario(1).altitude_m == 12_000.0
+
+
+def test_requirement_from_a_contour_interval_for_the_selected_rows(window) -> None:
+    from planner_gui.qt.requirement_dialog import RequirementDialog, requirement_sigma_m
+
+    # NMAS: 90 % within half the interval, so σz = CI / (2 × 1.6449) (SPEC §6).
+    assert requirement_sigma_m("contour-interval", "100 m") == pytest.approx(100 / 3.2897, rel=1e-4)
+    assert requirement_sigma_m("le90", "164.49 ft") == pytest.approx(30.48, rel=1e-4)
+    dialog = RequirementDialog(window)
+    dialog.value.setText("-5 m")
+    assert dialog.sigma_m() is None
+    dialog.value.setText("50 m")
+    select(window, 0, 0, 1, 0)
+    window.apply_requirement(dialog.sigma_m())
+    assert window.model.scenario(1).required_sigma_z_m == pytest.approx(15.2, rel=1e-3)
+    assert window.undo_stack.count() == 1

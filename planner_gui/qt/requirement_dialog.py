@@ -1,0 +1,68 @@
+"""Set the accuracy requirement from the way a client states it (SPEC §6)."""
+
+from __future__ import annotations
+
+from PySide6.QtWidgets import QComboBox, QDialog, QDialogButtonBox, QFormLayout, QLabel, QLineEdit, QWidget
+
+from ..core.plan_error import PlanError
+from ..core.standards import sigma_from_requirement
+from ..project.units import LENGTH_UNITS, parse_number
+
+KINDS: dict[str, str] = {
+    "sigma": "1σ elevation error (σz)",
+    "rmse": "RMSEz (equal to σz without bias)",
+    "le90": "LE90, 90 % linear error (= 1.6449 σz)",
+    "le95": "LE95, 95 % linear error (= 1.96 σz)",
+    "contour-interval": "Contour interval, US National Map Accuracy Standard (σz = CI / 3.29)",
+}
+
+
+def requirement_sigma_m(kind: str, text: str) -> float:
+    """The 1σ requirement in metres for a value typed with units ("20 m", "50 ft").
+
+    Raises
+    ------
+    PlanError
+        The value is not a positive length.
+    """
+    value = parse_number("required_sigma_z_m", text, "m", LENGTH_UNITS)
+    if not value > 0:
+        raise PlanError("required_sigma_z_m", text, "must be greater than 0")
+    return sigma_from_requirement(kind, value)
+
+
+class RequirementDialog(QDialog):
+    """Pick how the requirement is stated and its value; shows the σz it means."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Set requirement from a standard")
+        self.kind = QComboBox()
+        for key, label in KINDS.items():
+            self.kind.addItem(label, key)
+        self.kind.setCurrentIndex(list(KINDS).index("contour-interval"))
+        self.value = QLineEdit("100 m")
+        self.result = QLabel()
+        self.buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
+        self.buttons.accepted.connect(self.accept)
+        self.buttons.rejected.connect(self.reject)
+        form = QFormLayout(self)
+        form.addRow("Stated as", self.kind)
+        form.addRow("Value", self.value)
+        form.addRow("Required σz", self.result)
+        form.addRow(self.buttons)
+        self.kind.currentIndexChanged.connect(self._update)
+        self.value.textChanged.connect(self._update)
+        self._update()
+
+    def sigma_m(self) -> float | None:
+        try:
+            return requirement_sigma_m(self.kind.currentData(), self.value.text())
+        except PlanError:
+            return None
+
+    def _update(self, *_args) -> None:
+        sigma = self.sigma_m()
+        ok = self.buttons.button(QDialogButtonBox.StandardButton.Ok)
+        ok.setEnabled(sigma is not None)
+        self.result.setText("—  (type a length such as 20 m or 50 ft)" if sigma is None else f"{sigma:.2f} m")
