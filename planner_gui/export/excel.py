@@ -100,6 +100,7 @@ NOTE_FONT = Font(italic=True, color="595959")
 LINK_FONT = Font(color="0563C1", underline="single")
 THIN = Side(style="thin", color="BFBFBF")
 BOX = Border(left=THIN, right=THIN, top=THIN, bottom=THIN)
+UNDERLINE = Border(bottom=THIN)
 WRAP_CENTER = Alignment(wrap_text=True, horizontal="center", vertical="center")
 WRAP_TOP = Alignment(wrap_text=True, vertical="top")
 UNLOCKED = Protection(locked=False)
@@ -587,9 +588,9 @@ def _summary_rows(ws: Worksheet, last_row: int) -> None:
 
 MODE_COLOURS = {
     "same-side": ("2A788E", "Parallel, same side"),
-    "two-altitude": ("7AD151", "Parallel at two altitudes"),
+    "two-altitude": ("3E9B36", "Parallel at two altitudes"),
     "opposite-side": ("482576", "Parallel, opposite side"),
-    "right-angle": ("E8A33D", "Right angle"),
+    "right-angle": ("D9822B", "Right angle"),
 }
 
 
@@ -698,26 +699,22 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
         ("Within requirement (share of region)", evaluation.share_within_requirement, SHARE),
         ("Points with no stereo geometry", evaluation.no_geometry_points, "0"),
     ]
-    # Column A holds the grid's axis labels, so it is narrow: summary labels span merged cells.
-    label_end, value_end, picture_at = (6, 8, "J4") if grid.is_2d else (3, 4, "F4")
+    # Column A holds the grid's axis labels, so it is narrow: a summary label runs on over the
+    # empty cells to its right (no merged cells: openpyxl merges slowly).
+    value_column, picture_at = (7, "J4") if grid.is_2d else (4, "F4")
     rows = summary + [(SOURCE_LABELS[s] + " (m)", evaluation.mean_contributions_m[s], METRES_1)
                       for s in SOURCES]
     ws.cell(4, 1, "Summary").font = BOLD
-    heading_row = 5 + len(summary)
-    ws.cell(heading_row, 1, "Mean σz each source alone gives").font = BOLD
+    ws.cell(5 + len(summary), 1, "Mean σz each source alone gives").font = BOLD
     row = 5
     for offset, (label, value, number_format) in enumerate(rows):
         if offset == len(summary):
             row += 1  # below the heading of the contributions
-        label_cell = ws.cell(row, 1, label)
-        value_cell = ws.cell(row, label_end + 1, _number(value))
-        value_cell.number_format = number_format
-        for column in range(1, value_end + 1):
-            ws.cell(row, column).border = BOX
-        ws.merge_cells(start_row=row, start_column=1, end_row=row, end_column=label_end)
-        if value_end > label_end + 1:
-            ws.merge_cells(start_row=row, start_column=label_end + 1, end_row=row, end_column=value_end)
-        label_cell.alignment = Alignment(horizontal="left")
+        ws.cell(row, 1, label)
+        for column in range(1, value_column):
+            ws.cell(row, column).border = UNDERLINE
+        value_cell = ws.cell(row, value_column, _number(value))
+        value_cell.number_format, value_cell.border = number_format, BOX
         row += 1
 
     png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -55,11 +57,37 @@ def color_scale_hex(tint: float = 0.45) -> tuple[str, str, str]:
     return tuple("".join(f"{v:02X}" for v in rgb) for rgb in blended)  # type: ignore[return-value]
 
 
-def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
+# Fonts with σ and arrows, found by Pillow in the usual system folders (Linux, Windows, macOS).
+UNICODE_FONTS = ("DejaVuSans.ttf", "LiberationSans-Regular.ttf", "arial.ttf", "Arial.ttf",
+                 "Arial Unicode.ttf", "segoeui.ttf")
+
+
+@dataclass(frozen=True)
+class _Labels:
+    font: ImageFont.ImageFont | ImageFont.FreeTypeFont
+    small: ImageFont.ImageFont | ImageFont.FreeTypeFont
+    title: str
+    x_axis_1d: str
+    x_axis_2d: str
+    y_axis: str
+
+
+@lru_cache(maxsize=1)
+def _labels() -> _Labels:
+    """Unicode labels in a system font that has σ; plain ASCII in Pillow's own font otherwise."""
+    for name in UNICODE_FONTS:
+        try:
+            font, small = ImageFont.truetype(name, 13), ImageFont.truetype(name, 11)
+        except OSError:
+            continue
+        return _Labels(font, small, "σz (m, 1σ) over the region", "x (km) across track from line 1",
+                       "x (km) →", "y (km) ↓")
     try:
-        return ImageFont.load_default(size=size)
+        font, small = ImageFont.load_default(size=13), ImageFont.load_default(size=11)
     except (OSError, ValueError, ImportError):  # Pillow built without FreeType: the bitmap font
-        return ImageFont.load_default()
+        font = small = ImageFont.load_default()
+    return _Labels(font, small, "sigma z (m, 1 sigma) over the region", "x (km) across track from line 1",
+                   "x (km)", "y (km)")
 
 
 def _levels(sigma_z_m: np.ndarray) -> tuple[float, float]:
@@ -99,8 +127,8 @@ def render_sigma_png(
     """
     sigma = np.asarray(sigma_z_m, dtype=float)
     low, high = _levels(sigma)
-    font = _font(13)
-    small = _font(11)
+    labels = _labels()
+    font, small = labels.font, labels.small
     rgb = viridis((sigma - low) / (high - low))
     plot_h = size_px if sigma.ndim == 2 else max(24, size_px // 8)
     plot = Image.fromarray(rgb if sigma.ndim == 2 else rgb[None, :, :], "RGB")
@@ -113,20 +141,20 @@ def render_sigma_png(
     image = Image.new("RGB", (width, height), BACKGROUND_RGB)
     image.paste(plot, (margin_l, margin_t))
     draw = ImageDraw.Draw(image)
-    draw.text((margin_l, 4), "σz (m, 1σ) over the region", fill=TEXT_RGB, font=font)
+    draw.text((margin_l, 4), labels.title, fill=TEXT_RGB, font=font)
 
     bottom = margin_t + plot_h
     draw.text((margin_l, bottom + 4), _label(x_km[0]), fill=TEXT_RGB, font=small)
     right_label = _label(x_km[1])
     draw.text((margin_l + size_px - draw.textlength(right_label, font=small), bottom + 4),
               right_label, fill=TEXT_RGB, font=small)
-    axis_title = "x (km) across track from line 1" if y_km is None else "x (km) →"
+    axis_title = labels.x_axis_1d if y_km is None else labels.x_axis_2d
     draw.text((margin_l + size_px / 2 - draw.textlength(axis_title, font=small) / 2, bottom + 20),
               axis_title, fill=TEXT_RGB, font=small)
     if y_km is not None:
         draw.text((4, margin_t), _label(y_km[0]), fill=TEXT_RGB, font=small)
         draw.text((4, bottom - 14), _label(y_km[1]), fill=TEXT_RGB, font=small)
-        draw.text((4, margin_t + plot_h / 2 - 7), "y (km) ↓", fill=TEXT_RGB, font=small)
+        draw.text((4, margin_t + plot_h / 2 - 7), labels.y_axis, fill=TEXT_RGB, font=small)
 
     bar_h = max(plot_h, 120)
     bar_x = margin_l + size_px + gap
@@ -139,7 +167,7 @@ def render_sigma_png(
         draw.text((margin_l + 14, bottom + 32), "no stereo geometry", fill=TEXT_RGB, font=small)
 
     buffer = io.BytesIO()
-    image.save(buffer, format="PNG", optimize=False)
+    image.save(buffer, format="PNG", compress_level=1)
     return buffer.getvalue()
 
 
