@@ -61,6 +61,7 @@ class BidInputsEditor(QWidget):
     def refresh(self) -> None:
         project = self.editor.document.project
         self.name_edit.setText(project.name)
+        self.name_edit.setCursorPosition(0)
         for field, edit in self.fields.items():
             edit.setText(edit_text(getattr(project.bid, field)))
             edit.setStyleSheet("")

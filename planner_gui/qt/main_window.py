@@ -10,6 +10,7 @@ from typing import Callable
 from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
+    QAbstractItemView,
     QDockWidget,
     QFileDialog,
     QLabel,
@@ -385,7 +386,7 @@ class MainWindow(QMainWindow):
     def select_row(self, row: int) -> None:
         if 0 <= row < self.model.rowCount():
             self.table.select_rows(row)
-            self.table.scrollTo(self.model.index(row, 0))
+            self.table.scrollTo(self.model.index(row, 0), QAbstractItemView.ScrollHint.PositionAtCenter)
 
     def _model_changed(self, *args) -> None:
         self._views_timer.start()

@@ -171,7 +171,7 @@ class ScenarioTableView(QTableView):
         return action
 
     def _size_columns(self) -> None:
-        widths = {"name": 215, "mode": 80, "look": 94, "reduction": 78}
+        widths = {"name": 195, "mode": 80, "look": 94, "reduction": 78}
         metrics = self.fontMetrics()
         for column, info in enumerate(self.table_model.columns):
             text = max(metrics.horizontalAdvance(info.header), metrics.horizontalAdvance(f"({info.unit})"))

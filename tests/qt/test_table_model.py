@@ -131,3 +131,12 @@ def test_bid_edits_update_the_bid_column(qtbot, model: ScenarioTableModel) -> No
     after = cell(model, 0, "bid_total").data(VALUE_ROLE)
     assert after > before
     assert model.headerData(model.column_of("bid_total"), Qt.Orientation.Horizontal) == "Bid total\n(USD)"
+
+
+def test_inputs_a_mode_ignores_are_dimmed(model: ScenarioTableModel) -> None:
+    right_angle = next(r for r in range(model.rowCount()) if model.scenario(r).mode == "right-angle")
+    dimmed = cell(model, right_angle, "coverage")
+    assert dimmed.data(Qt.ItemDataRole.ForegroundRole) is not None
+    assert "does not apply" in dimmed.data(Qt.ItemDataRole.ToolTipRole)
+    assert cell(model, right_angle, "spacing_m").data(Qt.ItemDataRole.ForegroundRole) is None
+    assert cell(model, 3, "coverage").data(Qt.ItemDataRole.ForegroundRole) is None  # n = 3 same side

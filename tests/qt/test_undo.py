@@ -257,3 +257,18 @@ def test_requirement_from_a_contour_interval_for_the_selected_rows(window) -> No
     window.apply_requirement(dialog.sigma_m())
     assert window.model.scenario(1).required_sigma_z_m == pytest.approx(15.2, rel=1e-3)
     assert window.undo_stack.count() == 1
+
+
+def test_delete_empties_the_optional_cells_only(window) -> None:
+    model = window.model
+    two_altitudes = next(r for r in range(model.rowCount()) if model.scenario(r).altitude2_m is not None
+                         and model.scenario(r).spacing_m > 0)
+    select(window, two_altitudes, model.column_of("altitude_m"), two_altitudes, model.column_of("altitude2_m"))
+    assert window.table.clear_cells()
+    assert model.scenario(two_altitudes).altitude2_m is None
+    assert model.scenario(two_altitudes).altitude_m == 12_000.0
+    select(window, 0, 0, 0, 0)
+    assert not window.table.clear_cells()
+    assert "Only optional cells" in window.statusBar().currentMessage()
+    window.undo_stack.undo()
+    assert model.scenario(two_altitudes).altitude2_m == 8_000.0

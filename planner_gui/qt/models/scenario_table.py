@@ -28,6 +28,9 @@ VALUE_ROLE = Qt.ItemDataRole.UserRole + 1
 COMPUTED_BACKGROUND = QColor(236, 236, 236)
 REFUSED_BACKGROUND = QColor(255, 220, 220)
 COMPUTED_FOREGROUND = QColor(70, 70, 70)
+NOT_APPLICABLE_FOREGROUND = QColor(160, 160, 160)
+# Inputs the model ignores for some modes (SPEC §3): shown dimmed, still editable.
+IGNORED_FOR_RIGHT_ANGLE = frozenset({"look", "altitude2_m", "coverage", "reduction"})
 
 
 class ScenarioTableModel(QAbstractTableModel):
@@ -52,6 +55,7 @@ class ScenarioTableModel(QAbstractTableModel):
         self._computed_brush = QBrush(COMPUTED_BACKGROUND)
         self._refused_brush = QBrush(REFUSED_BACKGROUND)
         self._computed_text = QBrush(COMPUTED_FOREGROUND)
+        self._ignored_text = QBrush(NOT_APPLICABLE_FOREGROUND)
         document = self.document
         document.inserting.connect(lambda first, last: self.beginInsertRows(QModelIndex(), first, last))
         document.inserted.connect(lambda first, last: self._end(self.endInsertRows))
@@ -115,6 +119,8 @@ class ScenarioTableModel(QAbstractTableModel):
                 return f"Refused: {refused}"
             if column.key == "name":
                 return self.document.scenarios[row].name
+            if self._ignored(row, column):
+                return f"{column.tip}: does not apply to {self.document.scenarios[row].mode}"
             return column.tip or None
         if role == Qt.ItemDataRole.TextAlignmentRole:
             if column.key == "name" or column.key in CHOICE_FIELDS:
@@ -124,8 +130,10 @@ class ScenarioTableModel(QAbstractTableModel):
             if (row, index.column()) in self._refused:
                 return self._refused_brush
             return self._computed_brush if column.computed else None
-        if role == Qt.ItemDataRole.ForegroundRole and column.computed:
-            return self._computed_text
+        if role == Qt.ItemDataRole.ForegroundRole:
+            if column.computed:
+                return self._computed_text
+            return self._ignored_text if self._ignored(row, column) else None
         if role == Qt.ItemDataRole.FontRole and column.computed:
             return self._italic
         return None
@@ -139,6 +147,12 @@ class ScenarioTableModel(QAbstractTableModel):
         return self.set_cells({(index.row(), index.column()): value}, label="Edit") is None
 
     # What the view and the window use ------------------------------------------------
+
+    def _ignored(self, row: int, column: Column) -> bool:
+        scenario = self.document.scenarios[row]
+        if scenario.mode == "right-angle":
+            return column.key in IGNORED_FOR_RIGHT_ANGLE
+        return column.key == "reduction" and (scenario.coverage == 2 or scenario.look != "same-side")
 
     def scenario(self, row: int) -> Scenario:
         return self.document.scenarios[row]
