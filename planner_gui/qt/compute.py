@@ -257,8 +257,8 @@ def plan_layout(scenario: Scenario) -> PlanLayout:
 
     Parallel: line 1 (nearest the region) flies along y at x = 0 and looks
     toward +x; same-side line k + 1 is k·d farther on the far side (x = −k·d);
-    an opposite-side line 2 is at x = d looking toward −x.  Right angle: three
-    lines of each set, every d, crossing at the origin, looking toward +x / +y.
+    an opposite-side line 2 is at x = d looking toward −x.  Right angle: two
+    lines of each set, d apart, crossing at the origin, looking toward +x / +y.
     """
     s = scenario
     km = 1 / 1000.0
@@ -269,9 +269,9 @@ def plan_layout(scenario: Scenario) -> PlanLayout:
     rx = (region.start_m * km, region.stop_m * km)
     lines: list[FlightLine] = []
     if s.mode == RIGHT_ANGLE:
-        for i in range(3):
+        for i in range(2):
             lines.append(FlightLine(f"A{i + 1}", "y", i * d, +1, h1 + terrain, (i * d + near, i * d + near + swath)))
-        for j in range(3):
+        for j in range(2):
             lines.append(FlightLine(f"B{j + 1}", "x", j * d, +1, h1 + terrain, (j * d + near, j * d + near + swath)))
         return PlanLayout(tuple(lines), rx, rx, terrain, True)
     if s.look == OPPOSITE_SIDE:

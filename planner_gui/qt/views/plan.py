@@ -58,19 +58,23 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.section = self.addPlot(row=1, col=0)
         for plot in (self.plan, self.section):
             _paper(plot)
-            plot.setAspectLocked(True)
             plot.setMenuEnabled(False)
-        self.ci.layout.setRowStretchFactor(0, 3)
+            plot.getAxis("left").setWidth(48)  # equal widths keep the shared x axis aligned
+        self.ci.layout.setRowStretchFactor(0, 1)
         self.ci.layout.setRowStretchFactor(1, 1)
+        self.ci.layout.setVerticalSpacing(0)
         axis_label(self.section, "bottom", "across track (km)")
-        axis_label(self.section, "left", "altitude (km)")
+        axis_label(self.section, "left", "alt. (km)")
         self.rects = _Pool(self.plan, lambda: QGraphicsRectItem())
         self.lines = _Pool(self.plan, pg.PlotDataItem)
         self.arrows = _Pool(self.plan, lambda: pg.ArrowItem(angle=90, headLen=12))
         self.texts = _Pool(self.plan, pg.TextItem)
         self.rays = _Pool(self.section, pg.PlotDataItem)
-        self.pools = (self.rects, self.lines, self.arrows, self.texts, self.rays)
+        self.section_texts = _Pool(self.section, pg.TextItem)
+        self.pools = (self.rects, self.lines, self.arrows, self.texts, self.rays, self.section_texts)
         self.layout_shown: PlanLayout | None = None
+        self.section.getViewBox().sigResized.connect(self._update_exaggeration)
+        self.section.getViewBox().sigRangeChanged.connect(self._update_exaggeration)
 
     def show_data(self, data: ViewData) -> None:
         layout = data.plan
@@ -79,17 +83,34 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.layout_shown = layout
         for pool in self.pools:
             pool.begin()
-        self._show_section(not layout.right_angle)
+        self._set_mode(layout.right_angle)
         if layout.right_angle:
             self._draw_right_angle(layout)
         else:
             self._draw_parallel(layout)
         for pool in self.pools:
             pool.end()
-        set_title(self.plan, f"Plan, to scale · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
-        self.plan.autoRange(padding=0.04)
-        if not layout.right_angle:
-            self.section.autoRange(padding=0.06)
+        if layout.right_angle:
+            self.plan.autoRange(padding=0.04)
+
+    def _set_mode(self, right_angle: bool) -> None:
+        """Right angle: one true-scale plan.  Parallel: plan over a cross-section, sharing
+        the across-track axis; along track is a symbolic strip, so the plan is not locked 1:1."""
+        self._show_section(not right_angle)
+        self.plan.setAspectLocked(right_angle)
+        self.section.setXLink(None if right_angle else self.plan)
+        self.plan.getAxis("left").setStyle(showValues=right_angle)
+        if right_angle:
+            self.plan.showAxis("bottom")
+        else:
+            self.plan.hideAxis("bottom")  # the cross-section below carries the shared axis
+
+    def _update_exaggeration(self) -> None:
+        if self.layout_shown is None or self.layout_shown.right_angle:
+            return
+        x_km_per_px, y_km_per_px = self.section.getViewBox().viewPixelSize()
+        if y_km_per_px > 0:
+            set_title(self.section, f"Cross-section: rays to the region's edges · vertical ×{x_km_per_px / y_km_per_px:.1f}")
 
     def clear_data(self) -> None:
         self.layout_shown = None
@@ -97,6 +118,7 @@ class PlanView(pg.GraphicsLayoutWidget):
             pool.begin()
             pool.end()
         set_title(self.plan, "Plan: no scenario")
+        set_title(self.section, "Cross-section")
 
     def _show_section(self, visible: bool) -> None:
         # Removed from the layout, not hidden, so that the plan gets the whole height.
@@ -146,9 +168,6 @@ class PlanView(pg.GraphicsLayoutWidget):
             arrow = self.arrows.take()
             arrow.setStyle(brush=pg.mkBrush(color), pen=pg.mkPen(color))
             arrow.setPos(line.position_km, y1 + margin)
-            # Each label one text line below the previous: close or stacked lines never overlap.
-            self._text(f"{line.label} {'→' if line.look > 0 else '←'} {line.altitude_km:g} km",
-                       line.position_km, y1 + margin, color, anchor=(-0.05, -1.1 * k))
             # Cross-section: the aircraft and its rays to the region's near and far edges.
             ray = self.rays.take()
             ray.setData([rx0, line.position_km, rx1], [terrain, line.altitude_km, terrain])
@@ -157,16 +176,33 @@ class PlanView(pg.GraphicsLayoutWidget):
             aircraft = self.rays.take()
             aircraft.setData([line.position_km], [line.altitude_km], pen=None, symbol="o",
                              symbolBrush=color, symbolPen=pg.mkPen("w"), symbolSize=9)
+            label = self.section_texts.take()
+            label.setText(f"{k + 1}: {line.altitude_km:g} km", color=color)
+            label.setAnchor((-0.1, 0.9) if line.look > 0 else (1.1, 0.9))  # above, toward its swath
+            label.setPos(line.position_km, line.altitude_km)
         self._rect(rx0, y0, rx1 - rx0, y1 - y0, REGION_COLOR, 55, outline=True)
+        # Short labels (line numbers and look direction), one per track: stacked lines share one.
+        tracks: dict[float, list[int]] = {}
+        for k, line in enumerate(layout.lines):
+            tracks.setdefault(line.position_km, []).append(k)
+        for position, members in tracks.items():
+            look = layout.lines[members[0]].look
+            text = ", ".join(str(k + 1) for k in members) + (" →" if look > 0 else " ←")
+            color = LINE_COLORS[members[0] % len(LINE_COLORS)]
+            self._text(text, position, y1 + margin, color, anchor=(-0.15 if look > 0 else 1.15, 0.0))
         lo = min(min(*line.swath_km, line.position_km) for line in layout.lines)
-        hi = max(max(line.swath_km) for line in layout.lines)
+        hi = max(max(*line.swath_km, line.position_km) for line in layout.lines)
         ground = self.rays.take()
         ground.setData([lo, hi], [terrain, terrain], pen=pg.mkPen(TERRAIN_COLOR, width=1.5), symbol=None)
         overlap = self.rays.take()
         overlap.setData([rx0, rx1], [terrain, terrain], pen=pg.mkPen(REGION_COLOR, width=5), symbol=None)
-        set_title(self.section, "Cross-section, to scale: rays to the region's edges")
-        axis_label(self.plan, "bottom", "across track (km)")
-        axis_label(self.plan, "left", "along track (km)")
+        set_title(self.plan, f"Plan: lines, swaths · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
+        axis_label(self.plan, "left", "")
+        top = max(line.altitude_km for line in layout.lines)
+        pad = 0.04 * (hi - lo)
+        self.plan.setRange(xRange=(lo - pad, hi + pad), yRange=(y0 - margin, y1 + 3 * margin), padding=0)
+        self.section.setRange(yRange=(terrain - 0.05 * (top - terrain), top + 0.6 * (top - terrain)), padding=0)
+        self._update_exaggeration()
 
     def _draw_right_angle(self, layout: PlanLayout) -> None:
         extent_lo = min(line.position_km for line in layout.lines)
@@ -188,6 +224,7 @@ class PlanView(pg.GraphicsLayoutWidget):
         ry0, ry1 = layout.region_y_km
         self._rect(rx0, ry0, rx1 - rx0, ry1 - ry0, REGION_COLOR, 70, outline=True)
         altitude = layout.lines[0].altitude_km
+        set_title(self.plan, f"Plan, to scale · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
         axis_label(self.plan, "bottom", f"x (km) · set A along y, looks +x · set B along x, looks +y · {altitude:g} km")
         axis_label(self.plan, "left", "y (km)")
 

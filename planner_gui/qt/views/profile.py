@@ -18,8 +18,9 @@ class SigmaProfile(pg.PlotWidget):
         super().__init__(parent)
         self.plot = paper_plot(self, "σz profile")
         self.plot.setMenuEnabled(False)
-        self.legend = self.plot.addLegend(offset=(8, 8), labelTextColor="#333333",
-                                          brush=pg.mkBrush(255, 255, 255, 210))
+        # Two rows across the top; show_data leaves head room above the curves for it.
+        self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=2,
+                                          brush=pg.mkBrush(255, 255, 255, 230), verSpacing=-6)
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
             # Solid pens: dashed antialiased curves cost several ms per paint.
@@ -30,7 +31,7 @@ class SigmaProfile(pg.PlotWidget):
             self.curves[source].setDownsampling(auto=True, method="peak")
         self.requirement = pg.InfiniteLine(
             angle=0, pen=pg.mkPen(REQUIREMENT_COLOR, width=1.5, style=Qt.PenStyle.DotLine),
-            label="required {value:g} m", labelOpts={"color": REQUIREMENT_COLOR, "position": 0.8, "anchors": [(0.5, 1), (0.5, 1)]},
+            label="required {value:g} m", labelOpts={"color": REQUIREMENT_COLOR, "position": 0.98, "anchors": [(1, 1), (1, 1)]},
         )
         self.plot.addItem(self.requirement)
         axis_label(self.plot, "left", "σz (m)")
@@ -57,7 +58,7 @@ class SigmaProfile(pg.PlotWidget):
         finite = profile.total_m[np.isfinite(profile.total_m)]
         top = max(float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
-                           yRange=(0.0, top * 1.08), padding=0.02)
+                           yRange=(0.0, top * 1.45), padding=0.02)
 
     def clear_data(self) -> None:
         for curve in self.curves.values():
