@@ -422,7 +422,7 @@ def _legend(ws: Worksheet, row: int, column: int = 1) -> None:
     entries = (
         (INPUT_FILL, "Input: edit here (unlocked)"),
         (FORMULA_FILL, "Live formula (locked)"),
-        (None, "Value from the planner (locked; change it in the planner and export again)"),
+        (None, "Planner value (locked; re-export to change)"),
     )
     for offset, (fill, text) in enumerate(entries):
         swatch = ws.cell(row + offset, column, text)
@@ -467,8 +467,9 @@ def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> 
         "near_range_m": scenario.near_range_m,
         "swath_m": scenario.swath_m,
         "spacing_m": scenario.spacing_m,
-        "coverage": scenario.coverage,
-        "reduction": scenario.reduction,
+        # Right angle: each point is measured by its nearest crossing pair; n and the reduction do not apply.
+        "coverage": None if scenario.mode == RIGHT_ANGLE else scenario.coverage,
+        "reduction": "n/a" if scenario.mode == RIGHT_ANGLE else scenario.reduction,
         "sigma_range_m": scenario.sigma_range_m,
         "sigma_across_m": scenario.sigma_across_m,
         "sigma_vertical_m": scenario.sigma_vertical_m,

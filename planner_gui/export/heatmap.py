@@ -127,6 +127,10 @@ def render_sigma_png(
     """
     sigma = np.asarray(sigma_z_m, dtype=float)
     low, high = _levels(sigma)
+    has_no_geometry = bool(np.isnan(sigma).any())
+    # More samples than pixels add nothing to the picture: keep about two per pixel.
+    stride = max(1, sigma.shape[-1] // (2 * size_px))
+    sigma = sigma[::stride, ::stride] if sigma.ndim == 2 else sigma[::stride]
     labels = _labels()
     font, small = labels.font, labels.small
     rgb = viridis((sigma - low) / (high - low))
@@ -162,7 +166,7 @@ def render_sigma_png(
     image.paste(Image.fromarray(np.ascontiguousarray(ramp), "RGB"), (bar_x, margin_t))
     draw.text((bar_x + bar_w + 4, margin_t - 2), _label(high), fill=TEXT_RGB, font=small)
     draw.text((bar_x + bar_w + 4, margin_t + bar_h - 12), _label(low), fill=TEXT_RGB, font=small)
-    if np.isnan(sigma).any():
+    if has_no_geometry:
         draw.rectangle((margin_l, bottom + 36, margin_l + 10, bottom + 44), fill=NO_GEOMETRY_RGB)
         draw.text((margin_l + 14, bottom + 32), "no stereo geometry", fill=TEXT_RGB, font=small)
 

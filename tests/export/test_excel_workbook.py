@@ -29,7 +29,7 @@ from planner_gui.project import fileformat
 from planner_gui.project.project import BID_FIELD_INFO, Project
 from planner_gui.resources import example_project_path
 
-from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME
+from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME, mixed_project
 
 MONEY_KEYS = ("region_width", "images_reduced", "lines_along_length", "lines_across", "lines", "line_km",
               "flight_hours", "collection", "reduction_cost", "contingency", "total")
@@ -37,14 +37,15 @@ MONEY_KEYS = ("region_width", "images_reduced", "lines_along_length", "lines_acr
 PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUNDUP", "SUM"}
 
 
-@pytest.fixture
-def workbook_path(tmp_path: Path, project: Project) -> Path:
-    path = tmp_path / "bid.xlsx"
-    export_workbook(project, path, resolution=16)
+@pytest.fixture(scope="module")
+def workbook_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The mixed project (the same as the ``project`` fixture) exported once for the module."""
+    path = tmp_path_factory.mktemp("workbook") / "bid.xlsx"
+    export_workbook(mixed_project(), path, resolution=16)
     return path
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def workbook(workbook_path: Path) -> openpyxl.Workbook:
     return openpyxl.load_workbook(workbook_path)
 
@@ -148,7 +149,7 @@ def test_user_text_is_never_a_formula(workbook_path, workbook, project):
     key = workbook["Cost vs accuracy"]
     key_names = [c.value for c in key["O"][4:4 + len(project.scenarios)]]
     assert key_names == [s.name for s in project.scenarios]
-    # And in the file itself: shared strings, no <f> element holding the user's text.
+    # And in the file itself: text cells (openpyxl writes inline strings), no <f> holding user text.
     with zipfile.ZipFile(workbook_path) as archive:
         xml = "".join(archive.read(n).decode("utf-8") for n in archive.namelist()
                       if n.startswith("xl/worksheets/sheet"))
