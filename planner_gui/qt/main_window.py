@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QProgressDialog,
     QTabWidget,
     QToolBar,
+    QUndoView,
     QWidget,
 )
 
@@ -100,7 +101,7 @@ class MainWindow(QMainWindow):
         self.editor.refused.connect(self._show_refused)
         self.document.name_changed.connect(self._update_title)
         self._export_thread: threading.Thread | None = None
-        self._shown_scenario: Scenario | None = None
+        self._shown: tuple[int | None, Scenario | None] | None = None
 
         self._build_views()
         self._build_actions()
@@ -155,6 +156,9 @@ class MainWindow(QMainWindow):
         side.setObjectName("SideTabs")
         side.addTab(chart, "Cost vs accuracy")
         side.addTab(self.bid_editor, "Bid")
+        self.history = QUndoView(self.undo_stack)
+        self.history.setEmptyLabel("Opened")
+        side.addTab(self.history, "History")
         self.side_tabs = side
         self.side_dock = self._dock("Cost and bid", "SideDock", side, Qt.DockWidgetArea.BottomDockWidgetArea)
         self._default_dock_layout()
@@ -397,9 +401,9 @@ class MainWindow(QMainWindow):
         row = self.current_row()
         scenario = None if row is None else self.document.scenarios[row]
         self.bid_editor.show_scenario(scenario)
-        if scenario == self._shown_scenario and scenario is not None:
+        if self._shown == (row, scenario):
             return
-        self._shown_scenario = scenario
+        self._shown = (row, scenario)
         if self.views_panel is not None:
             self.views_panel.show_scenario(scenario)
         if self.cost_chart is not None:

@@ -49,6 +49,7 @@ def test_consecutive_edits_of_one_cell_merge_into_one_step(window) -> None:
     assert stack.count() == 1
     assert model.setData(model.index(0, model.column_of("sigma_across_m")), "20")
     assert stack.count() == 2
+    assert window.history.model().rowCount() == 3  # "Opened" and the two steps
     stack.undo()
     stack.undo()
     assert model.scenario(0).sigma_range_m == 15.0

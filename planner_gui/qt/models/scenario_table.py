@@ -164,7 +164,10 @@ class ScenarioTableModel(QAbstractTableModel):
         """The stored value (inputs) or the computed number (NaN: no stereo geometry)."""
         key = self.columns[column].key
         if self.columns[column].computed:
-            return self.document.summary(row).value(key)
+            try:
+                return self.document.summary(row).value(key)
+            except (ArithmeticError, ValueError):  # a model a cell cannot show; never break painting
+                return math.nan
         return getattr(self.document.scenarios[row], key)
 
     def copy_text(self, row: int, column: int) -> str:
