@@ -10,9 +10,10 @@ altitude each time) and measures, per edit:
 - *to rendered*: `ScenarioViewsPanel.show_scenario` → its ``rendered`` signal,
   i.e. the worker evaluated the scenario and the UI thread gave every view its
   data (ImageItem.setImage done);
-- *to pixels*: the same plus a synchronous repaint of every plot of the panel
-  (heatmap, profile, plan, budget; the ImageItem maps σz through the colour
-  map while painting);
+- *heatmap painted* (the goal's measure): the same plus a synchronous repaint
+  of the heatmap, where the ImageItem maps σz through the colour map;
+- *all painted*: the same plus repainting every other plot of the panel too
+  (profile, plan, budget), i.e. the whole panel up to date;
 - *UI max gap*: a QTimer ticks every 5 ms on the UI thread all the while; the
   longest gap between ticks while the worker computes (before the redraw starts)
   shows whether the UI thread stays free to take keystrokes (compare the idle
@@ -116,17 +117,20 @@ def bench_grid(app: QApplication, grid: int, edits: int, ticker: Ticker) -> dict
     repaint_views(panel)
     run_events(app, 50)
 
-    to_rendered, to_pixels, gaps, redraws = [], [], [], []
+    to_rendered, to_heatmap, to_pixels, gaps, redraws = [], [], [], [], []
     for i in range(edits):
         scenario = base.with_changes(altitude_m=12_000.0 + 50.0 * (i + 1))
         start = time.perf_counter()
         panel.show_scenario(scenario)
         wait_rendered(app, panel)
         rendered = time.perf_counter()
+        panel.heatmap.viewport().repaint()
+        heatmap_painted = time.perf_counter()
         repaint_views(panel)
         painted = time.perf_counter()
         assert panel.data is not None and panel.data.scenario == scenario
         to_rendered.append(rendered - start)
+        to_heatmap.append(heatmap_painted - start)
         to_pixels.append(painted - start)
         redraws.append(panel.last_redraw_s)
         gaps.append(ticker.max_gap(start, rendered - panel.last_redraw_s))
@@ -159,8 +163,9 @@ def bench_grid(app: QApplication, grid: int, edits: int, ticker: Ticker) -> dict
     return {
         "grid": grid,
         "to_rendered": median_ms(to_rendered),
+        "to_heatmap": median_ms(to_heatmap),
+        "p90_heatmap": 1000.0 * float(np.percentile(to_heatmap, 90)),
         "to_pixels": median_ms(to_pixels),
-        "p90_pixels": 1000.0 * float(np.percentile(to_pixels, 90)),
         "redraw": median_ms(redraws),
         "max_gap": 1000.0 * max(gaps),
         "evaluate": median_ms(evaluate_times),
@@ -183,24 +188,27 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"\nLive-view latency, right-angle heatmap, median of {args.edits} edits "
           f"({os.cpu_count()} cores, Qt platform {app.platformName()})\n")
-    header = ("grid", "to rendered", "to pixels", "p90 pixels", "redraw (UI)", "UI max gap",
-              "evaluate()", "worker job", "bare setImage", "pixels/eval+img", "pixels/worker+img")
+    header = ("grid", "to rendered", "heatmap paint", "p90 heatmap", "all painted", "redraw (UI)",
+              "UI max gap", "evaluate()", "worker job", "bare setImage", "heat/eval+img", "heat/job+img")
     print(" | ".join(f"{h:>13}" for h in header))
     print("-+-".join("-" * 13 for _ in header))
     for r in rows:
         cells = (
             f"{r['grid']}²",
-            f"{r['to_rendered']:.1f} ms", f"{r['to_pixels']:.1f} ms", f"{r['p90_pixels']:.1f} ms",
-            f"{r['redraw']:.1f} ms", f"{r['max_gap']:.1f} ms",
+            f"{r['to_rendered']:.1f} ms", f"{r['to_heatmap']:.1f} ms", f"{r['p90_heatmap']:.1f} ms",
+            f"{r['to_pixels']:.1f} ms", f"{r['redraw']:.1f} ms", f"{r['max_gap']:.1f} ms",
             f"{r['evaluate']:.1f} ms", f"{r['prepare']:.1f} ms", f"{r['set_image']:.1f} ms",
-            f"{r['to_pixels'] / (r['evaluate'] + r['set_image']):.2f}×",
-            f"{r['to_pixels'] / (r['prepare'] + r['set_image']):.2f}×",
+            f"{r['to_heatmap'] / (r['evaluate'] + r['set_image']):.2f}×",
+            f"{r['to_heatmap'] / (r['prepare'] + r['set_image']):.2f}×",
         )
         print(" | ".join(f"{c:>13}" for c in cells))
     for r in rows:
         if r["grid"] == 512:
-            verdict = "meets" if r["to_pixels"] <= GOAL_MS else "MISSES"
-            print(f"\n512²: median {r['to_pixels']:.1f} ms to pixels — {verdict} the {GOAL_MS:g} ms goal.")
+            verdict = "meets" if r["to_heatmap"] <= GOAL_MS else "MISSES"
+            print(f"\n512²: median {r['to_heatmap']:.1f} ms from show_scenario to the heatmap painted — "
+                  f"{verdict} the {GOAL_MS:g} ms goal ({r['to_pixels']:.1f} ms with every view painted).")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"Load average during the run: {load:.2f} on {os.cpu_count()} cores (other work skews the numbers).")
     print("UI max gap: longest pause of a 5 ms UI-thread timer while the worker computes "
           f"(≈5 ms means the UI thread stays free); idle baseline in this run: {idle_gap_ms:.1f} ms.")
     return 0

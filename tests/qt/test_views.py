@@ -160,6 +160,22 @@ def test_plan_layout_puts_lines_to_scale(scenario, lines):
         assert lo - 1e-9 <= region.x_m[0] / 1000 and region.x_m[-1] / 1000 <= hi + 1e-9
 
 
+def visible(pool) -> int:
+    return sum(item.isVisible() for item in pool.items)
+
+
+def test_plan_view_draws_each_mode_and_hides_what_is_left_over(qtbot, panel):
+    show(qtbot, panel, NORMAL.with_changes(coverage=3, spacing_m=12_000.0))
+    assert visible(panel.plan.lines) == 3
+    assert panel.plan.section in panel.plan.ci.items
+    show(qtbot, panel, RIGHT_ANGLE)
+    assert visible(panel.plan.lines) == 4  # two lines of each set
+    assert panel.plan.section not in panel.plan.ci.items  # no cross-section for a grid
+    show(qtbot, panel, NORMAL)
+    assert visible(panel.plan.lines) == 2
+    assert panel.plan.section in panel.plan.ci.items
+
+
 def test_requirement_contour_lies_on_the_requirement(qtbot, panel):
     show(qtbot, panel, RIGHT_ANGLE)
     xs, ys = panel.data.contour_km

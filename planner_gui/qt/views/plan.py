@@ -1,4 +1,9 @@
-"""Plan view of the flight lines, their swaths and the stereo overlap, to scale (km)."""
+"""Plan view of the flight lines, their swaths and the stereo overlap, to scale (km).
+
+Parallel modes: the plan strip sits over a cross-section (across track against
+altitude) on one shared across-track axis in km; the cross-section states its
+vertical scale factor.  Right angle: one plan locked 1:1.
+"""
 
 from __future__ import annotations
 
@@ -44,7 +49,7 @@ class _Pool(Generic[Item]):
 
 
 class PlanView(pg.GraphicsLayoutWidget):
-    """Plan (top) and, for parallel modes, an across-track cross-section (bottom), both 1:1.
+    """Plan (top) and, for parallel modes, an across-track cross-section (bottom).
 
     Parallel: line 1 flies along track at across-track 0 and looks toward +x
     (see `planner_gui.qt.compute.plan_layout`); swaths are shaded in each line's
@@ -110,7 +115,8 @@ class PlanView(pg.GraphicsLayoutWidget):
             return
         x_km_per_px, y_km_per_px = self.section.getViewBox().viewPixelSize()
         if y_km_per_px > 0:
-            set_title(self.section, f"Cross-section: rays to the region's edges · vertical ×{x_km_per_px / y_km_per_px:.1f}")
+            set_title(self.section, f"Cross-section: rays to the region's edges · "
+                                    f"vertical scale ×{x_km_per_px / y_km_per_px:.1f}")
 
     def clear_data(self) -> None:
         self.layout_shown = None
