@@ -263,7 +263,11 @@ class ScenarioTableView(QTableView):
         over the whole range (as in Excel).  Rows past the end become new
         scenarios (copies of the last one); columns past the end are dropped.
         """
-        grid = parse_tsv(text)
+        try:
+            grid = parse_tsv(text)
+        except csv.Error as error:
+            self.status(f"Not pasted: the clipboard text is not a table ({error})")
+            return False
         if not grid:
             self.status("Nothing to paste: the clipboard holds no text")
             return False

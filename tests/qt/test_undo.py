@@ -10,7 +10,11 @@ pytest.importorskip("pytestqt")
 from PySide6.QtCore import QItemSelection, QItemSelectionModel, Qt  # noqa: E402
 from PySide6.QtGui import QGuiApplication  # noqa: E402
 
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
 from planner_gui.core.presets import OPTIMISTIC  # noqa: E402
+from planner_gui.project.scenario import validate  # noqa: E402
 from planner_gui.project import commands as cmd  # noqa: E402
 from planner_gui.qt.table_view import parse_tsv, to_tsv  # noqa: E402
 
@@ -273,3 +277,17 @@ def test_delete_empties_the_optional_cells_only(window) -> None:
     assert "Only optional cells" in window.statusBar().currentMessage()
     window.undo_stack.undo()
     assert model.scenario(two_altitudes).altitude2_m == 8_000.0
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=st.text(alphabet=st.sampled_from(list("0123456789.,-e kmft°'\"\t\n\r\x00abc")), max_size=60),
+       top=st.integers(0, 27), left=st.integers(0, 20))
+def test_pasting_anything_never_raises_and_never_leaves_a_bad_scenario(window, text: str, top: int,
+                                                                      left: int) -> None:
+    select(window, top, left, top, left)
+    count = window.undo_stack.count()
+    pasted = window.table.paste_text(text)
+    # At most one step (none when refused, or when every value was already there).
+    assert window.undo_stack.count() in ((count, count + 1) if pasted else (count,))
+    for scenario in window.document.scenarios:
+        assert validate(scenario) == scenario
