@@ -68,6 +68,7 @@ MODEL_SHEET = "Model"
 CURRENCY_NAME = "currency"
 FIRST_INPUT_ROW = 5
 FIRST_SCENARIO_ROW = 5
+MAX_ROW_INDEX = 1_048_575  # a column break runs down the whole sheet (0-based last row)
 SCENARIOS_PRINT_SCALE = 64  # per cent: the names and the money block (the widest) on landscape A4
 APP_NAME = "Stereo Radar Flight Planner"
 CITATION = (
@@ -561,7 +562,7 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
     ws.sheet_properties.pageSetUpPr.fitToPage = False
     ws.page_setup.scale = SCENARIOS_PRINT_SCALE
     for last_key in ("relative_cost", "total", "reduction"):
-        ws.col_breaks.append(Break(id=COLUMNS.index(_column(last_key)) + 1))
+        ws.col_breaks.append(Break(id=COLUMNS.index(_column(last_key)) + 1, max=MAX_ROW_INDEX, man=True))
     ws.print_title_rows = f"3:{header_row}"
     ws.print_title_cols = "A:B"
     ws.sheet_view.zoomScale = 90

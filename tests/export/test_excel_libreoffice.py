@@ -19,9 +19,8 @@ from pathlib import Path
 import openpyxl
 import pytest
 
-from planner_gui.core.cost import BidInputs, bid_cost
+from planner_gui.core.cost import BidInputs, bid_cost, images_reduced
 from planner_gui.core.geometry import evaluation_region
-from planner_gui.core.cost import images_reduced
 from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook
 from planner_gui.project import fileformat
 from planner_gui.project.project import Project, validate_bid
@@ -122,7 +121,8 @@ def test_no_cell_is_an_error_and_every_formula_has_a_value(recalculated, which):
             for cell in row:
                 assert cell.data_type != "e", (ws.title, cell.coordinate, cell.value)
                 assert cell.value not in ERROR_VALUES, (ws.title, cell.coordinate, cell.value)
-    for index in range(len(recalculated.project.scenarios if which != "gems" else recalculated.gems_project.scenarios)):
+    project = recalculated.gems_project if which == "gems" else recalculated.project
+    for index in range(len(project.scenarios)):
         for key in MONEY:
             assert isinstance(scenario_value(wb, key, index), (int, float)), (which, key, index)
 
