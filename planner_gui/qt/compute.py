@@ -269,10 +269,11 @@ def plan_layout(scenario: Scenario) -> PlanLayout:
     rx = (region.start_m * km, region.stop_m * km)
     lines: list[FlightLine] = []
     if s.mode == RIGHT_ANGLE:
-        for i in range(2):
-            lines.append(FlightLine(f"A{i + 1}", "y", i * d, +1, h1 + terrain, (i * d + near, i * d + near + swath)))
-        for j in range(2):
-            lines.append(FlightLine(f"B{j + 1}", "x", j * d, +1, h1 + terrain, (j * d + near, j * d + near + swath)))
+        altitude = h1 + terrain
+        for set_name, axis in (("A", "y"), ("B", "x")):
+            for i in range(2):
+                swath_km = (i * d + near, i * d + near + swath)
+                lines.append(FlightLine(f"{set_name}{i + 1}", axis, i * d, +1, altitude, swath_km))
         return PlanLayout(tuple(lines), rx, rx, terrain, True)
     if s.look == OPPOSITE_SIDE:
         lines.append(FlightLine("line 1", "y", 0.0, +1, h1 + terrain, (near, near + swath)))

@@ -231,7 +231,8 @@ class PlanView(pg.GraphicsLayoutWidget):
         self._rect(rx0, ry0, rx1 - rx0, ry1 - ry0, REGION_COLOR, 70, outline=True)
         altitude = layout.lines[0].altitude_km
         set_title(self.plan, f"Plan, to scale · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
-        axis_label(self.plan, "bottom", f"x (km) · set A along y, looks +x · set B along x, looks +y · {altitude:g} km")
+        axis_label(self.plan, "bottom",
+                   f"x (km) · set A along y, looks +x · set B along x, looks +y · {altitude:g} km")
         axis_label(self.plan, "left", "y (km)")
 
 

@@ -31,7 +31,8 @@ class SigmaProfile(pg.PlotWidget):
             self.curves[source].setDownsampling(auto=True, method="peak")
         self.requirement = pg.InfiniteLine(
             angle=0, pen=pg.mkPen(REQUIREMENT_COLOR, width=1.5, style=Qt.PenStyle.DotLine),
-            label="required {value:g} m", labelOpts={"color": REQUIREMENT_COLOR, "position": 0.98, "anchors": [(1, 1), (1, 1)]},
+            label="required {value:g} m",
+            labelOpts={"color": REQUIREMENT_COLOR, "position": 0.98, "anchors": [(1, 1), (1, 1)]},
         )
         self.plot.addItem(self.requirement)
         axis_label(self.plot, "left", "σz (m)")
