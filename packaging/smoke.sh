@@ -140,6 +140,10 @@ check_png() {
     if (( size < 8000 || width < 320 || height < 200 )); then
         fail "$what: $png is ${width}x${height}, $size bytes: too small to show the window" "$log"; return
     fi
+    # Without a font every letter is a box, and the PNG still looks big enough.
+    if grep -qE "Fontconfig error|Cannot find font directory|QFontDatabase" "$log"; then
+        fail "$what: no usable fonts (apt-get install fontconfig-config fonts-dejavu-core)" "$log"; return
+    fi
     pass "$what: ${width}x${height} PNG, $size bytes"
 }
 
