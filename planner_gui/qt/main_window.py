@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Callable
 
 from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QDockWidget,
@@ -261,6 +261,22 @@ class MainWindow(QMainWindow):
         view_menu.addAction(self.views_dock.toggleViewAction())
         view_menu.addAction(self.side_dock.toggleViewAction())
         view_menu.addSeparator()
+        if self.views_panel is not None:
+            resolution_menu = view_menu.addMenu("Heatmap &Resolution")
+            group = QActionGroup(self)
+            saved = self.settings.value("views/resolution", self.views_panel.resolution())
+            try:
+                chosen = int(saved)
+            except (TypeError, ValueError):
+                chosen = self.views_panel.resolution()
+            for grid in (128, 256, 512, 1024):
+                action = resolution_menu.addAction(f"{grid} × {grid}")
+                action.setCheckable(True)
+                action.setChecked(grid == chosen)
+                action.triggered.connect(lambda _c=False, g=grid: self.set_view_resolution(g))
+                group.addAction(action)
+            if chosen in (128, 256, 512, 1024):
+                self.views_panel.set_resolution(chosen)
         view_menu.addAction(self.reset_layout_action)
 
         help_menu = bar.addMenu("&Help")
@@ -344,6 +360,13 @@ class MainWindow(QMainWindow):
         self.settings.setValue("window/geometry", self.saveGeometry())
         self.settings.setValue("window/state", self.saveState())
         self.settings.sync()
+
+    def set_view_resolution(self, grid: int) -> None:
+        """Samples per axis of the views' grids (remembered between runs)."""
+        if self.views_panel is not None:
+            self.views_panel.set_resolution(grid)
+            self.settings.setValue("views/resolution", grid)
+            self.show_status(f"Heatmap resolution {grid} × {grid}")
 
     def reset_layout(self) -> None:
         for dock in (self.views_dock, self.side_dock):
