@@ -168,6 +168,7 @@ def bench_grid(app: QApplication, grid: int, edits: int, ticker: Ticker) -> dict
         "to_pixels": median_ms(to_pixels),
         "redraw": median_ms(redraws),
         "max_gap": 1000.0 * max(gaps),
+        "median_gap": median_ms(gaps),
         "evaluate": median_ms(evaluate_times),
         "prepare": median_ms(prepare_times),
         "set_image": median_ms(set_image_times),
@@ -189,14 +190,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nLive-view latency, right-angle heatmap, median of {args.edits} edits "
           f"({os.cpu_count()} cores, Qt platform {app.platformName()})\n")
     header = ("grid", "to rendered", "heatmap paint", "p90 heatmap", "all painted", "redraw (UI)",
-              "UI max gap", "evaluate()", "worker job", "bare setImage", "heat/eval+img", "heat/job+img")
+              "UI gap med/max", "evaluate()", "worker job", "bare setImage", "heat/eval+img", "heat/job+img")
     print(" | ".join(f"{h:>13}" for h in header))
     print("-+-".join("-" * 13 for _ in header))
     for r in rows:
         cells = (
             f"{r['grid']}²",
             f"{r['to_rendered']:.1f} ms", f"{r['to_heatmap']:.1f} ms", f"{r['p90_heatmap']:.1f} ms",
-            f"{r['to_pixels']:.1f} ms", f"{r['redraw']:.1f} ms", f"{r['max_gap']:.1f} ms",
+            f"{r['to_pixels']:.1f} ms", f"{r['redraw']:.1f} ms", f"{r['median_gap']:.0f}/{r['max_gap']:.0f} ms",
             f"{r['evaluate']:.1f} ms", f"{r['prepare']:.1f} ms", f"{r['set_image']:.1f} ms",
             f"{r['to_heatmap'] / (r['evaluate'] + r['set_image']):.2f}×",
             f"{r['to_heatmap'] / (r['prepare'] + r['set_image']):.2f}×",
@@ -209,8 +210,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"{verdict} the {GOAL_MS:g} ms goal ({r['to_pixels']:.1f} ms with every view painted).")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"Load average during the run: {load:.2f} on {os.cpu_count()} cores (other work skews the numbers).")
-    print("UI max gap: longest pause of a 5 ms UI-thread timer while the worker computes "
-          f"(≈5 ms means the UI thread stays free); idle baseline in this run: {idle_gap_ms:.1f} ms.")
+    print("UI gap: longest pause of a 5 ms UI-thread timer while the worker computes, median and max "
+          f"over the edits (≈5 ms: the UI thread stays free); idle, the longest pause in 1 s was "
+          f"{idle_gap_ms:.1f} ms in this run.")
     return 0
 
 

@@ -11,7 +11,7 @@ job whose generation is no longer the newest is dropped.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from PySide6.QtCore import QObject, QThreadPool, Signal
@@ -97,7 +97,8 @@ class ViewData:
     image : ndarray, shape (rows, N), float32, C-contiguous
         σz (m) as shown: rows follow y (right angle) or along-track (parallel:
         one row, stretched), columns follow the across-track ground range.
-        Cells with no stereo geometry hold ``levels[1]``; ``no_geometry`` marks them.
+        Cells with no stereo geometry (NaN in the core) hold ``levels[1]``, the
+        colour of the worst error; ``no_geometry`` marks them and the hover says so.
     rect_km : (x0, y0, width, height)
         Where the image lies in plan coordinates, km.
     contour_km : (x, y) arrays
@@ -115,7 +116,6 @@ class ViewData:
     contour_km: tuple[np.ndarray, np.ndarray]
     profile: ProfileData
     plan: PlanLayout
-    contributions_m: dict[str, float] = field(default_factory=dict)
 
 
 def resolution_for(scenario: Scenario, grid: int) -> int:
@@ -159,7 +159,6 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
         contour_km=contour,
         profile=_profile(evaluation),
         plan=plan_layout(scenario),
-        contributions_m=dict(evaluation.mean_contributions_m),
     )
 
 

@@ -216,6 +216,23 @@ def test_a_failed_evaluation_is_shown_not_lost(qtbot, panel, monkeypatch):
     assert panel.heatmap.image_data().size == 0
 
 
+def test_no_geometry_cells_are_filled_not_nan(monkeypatch):
+    import dataclasses
+
+    import planner_gui.qt.compute as compute
+
+    real = evaluate(NORMAL, 32)
+    sigma = real.sigma_z_m.copy()
+    sigma[5] = np.nan  # as the core marks a point whose rays do not intersect
+    monkeypatch.setattr(compute, "evaluate",
+                        lambda *_args: dataclasses.replace(real, sigma_z_m=sigma))
+    data = compute.prepare_view_data(NORMAL, 16)
+    assert not np.isnan(data.image).any()
+    assert data.no_geometry[0, 5] and data.no_geometry.sum() == 1
+    assert data.image[0, 5] == data.levels[1]
+    np.testing.assert_array_equal(np.delete(data.image[0], 5), np.delete(sigma, 5).astype(np.float32))
+
+
 def test_nice_ceiling():
     assert [nice_ceiling(v) for v in (395.3, 236.0, 100.0, 100.7, 41.0, 0.0)] == [400, 250, 100, 150, 50, 1]
 

@@ -26,7 +26,7 @@ class SigmaProfile(pg.PlotWidget):
             # Solid pens: dashed antialiased curves cost several ms per paint.
             self.curves[source] = self.plot.plot(
                 [], [], pen=pg.mkPen(SOURCE_COLORS[source], width=3 if source == "total" else 1.8),
-                name=SOURCE_LABELS[source],
+                name=SOURCE_LABELS[source], connect="finite",  # NaN: no stereo geometry, a gap
             )
             self.curves[source].setDownsampling(auto=True, method="peak")
         self.requirement = pg.InfiniteLine(
