@@ -168,6 +168,8 @@ class ProjectFiles(QObject):
         self._start(project, path)
         self.is_example = True
         self.path_changed.emit()
+        self.status.emit(f"The example project, {len(project.scenarios)} scenarios: "
+                         "Save As keeps your changes in a file of your own")
         return True
 
     def save(self) -> bool:

@@ -107,7 +107,6 @@ class MainWindow(QMainWindow):
         self._build_actions()
         self._build_menus()
         self._build_toolbar()
-        self.statusBar().showMessage("Ready")
 
         self._views_timer = QTimer(self)
         self._views_timer.setSingleShot(True)
@@ -537,7 +536,7 @@ class MainWindow(QMainWindow):
         """Write the bid workbook off the UI thread, with a progress dialog."""
         try:
             from ..export.excel import export_workbook
-        except ImportError as error:
+        except (ImportError, SyntaxError) as error:  # a build without it, or a broken install
             self.dialogs.error("Excel export is not available",
                                f"This build of the planner cannot write Excel files ({error}).")
             return False

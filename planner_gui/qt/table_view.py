@@ -322,6 +322,8 @@ class ScenarioTableView(QTableView):
 
         With one row selected, the cell above is copied down into it.
         """
+        if self.state() == QAbstractItemView.State.EditingState:
+            return False  # the key belongs to the cell being typed in
         cells = self.selected_cells()
         if not cells:
             return False
