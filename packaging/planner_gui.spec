@@ -70,8 +70,7 @@ a = Analysis(
 # Files the stock hooks collect that a desktop app on a laptop never loads: Qt plugins for embedded
 # screens (eglfs, linuxfb, vnc, evdev input), the GTK3 theme plugin (it needs GTK3 on the machine anyway,
 # and drags in cairo, pango and GTK's other libraries from the build machine), and Qt's translations (the
-# app's own text is English only). Unix shared-library names; on Windows and macOS the same folders differ
-# in their suffixes, and the list matches nothing there but the translations.
+# app's own text is English only). The plugin folders have the same names on every platform.
 UNUSED_PLUGINS = ("egldeviceintegrations", "generic", "networkinformation", "tls", "printsupport",
                   "sqldrivers", "qmltooling", "designer")
 UNUSED_PLATFORMS = ("eglfs", "linuxfb", "vnc", "vkkhrdisplay", "minimalegl")
@@ -112,7 +111,8 @@ def _prune(binaries, datas):
 
     kept = [entry for entry in binaries if not _unused(entry[0])]
     dropped = [entry for entry in binaries if _unused(entry[0])]
-    while True:
+    # Only on Linux, where the build machine's libraries come along (and where this is tested).
+    while sys.platform.startswith("linux"):
         candidates = needs(dropped) - needs(kept)
         orphans = [entry for entry in kept if entry[2] == "BINARY" and Path(entry[0]).name in candidates]
         if not orphans:
