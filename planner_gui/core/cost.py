@@ -118,6 +118,19 @@ class BidCost:
         return self.collection + self.reduction + self.contingency
 
 
+CEIL_DECIMALS = 9
+
+
+def lines_to_cover(extent_m: float, step_m: float) -> int:
+    """⌈extent / step⌉ of the quotient rounded to `CEIL_DECIMALS` places.
+
+    The rounding forgives float noise (4304.3 / 614.9 is 7.000000000000001,
+    not a reason to fly an eighth line) and is what the workbook's
+    ``ROUNDUP(ROUND(x, 9), 0)`` does, so the core and a spreadsheet agree.
+    """
+    return math.ceil(round(extent_m / step_m, CEIL_DECIMALS))
+
+
 def flight_lines(geometry: StereoGeometry, bid: BidInputs) -> list[LineGroup]:
     """Flight lines that cover a block of ``L × B`` (lines run along L).
 
@@ -130,14 +143,14 @@ def flight_lines(geometry: StereoGeometry, bid: BidInputs) -> list[LineGroup]:
     if geometry.mode == RIGHT_ANGLE:
         d = geometry.spacing_m
         return [
-            LineGroup(math.ceil(width / d) + 1, length),
-            LineGroup(math.ceil(length / d) + 1, width),
+            LineGroup(lines_to_cover(width, d) + 1, length),
+            LineGroup(lines_to_cover(length, d) + 1, width),
         ]
     if geometry.look == OPPOSITE_SIDE or is_stacked(geometry):
         strip = evaluation_region(geometry).width_m
-        return [LineGroup(2 * math.ceil(width / strip), length)]
+        return [LineGroup(2 * lines_to_cover(width, strip), length)]
     n = lines_per_measurement(geometry)
-    return [LineGroup(math.ceil(width / geometry.spacing_m) + (n - 1), length)]
+    return [LineGroup(lines_to_cover(width, geometry.spacing_m) + (n - 1), length)]
 
 
 def bid_cost(geometry: StereoGeometry, bid: BidInputs) -> BidCost:

@@ -46,6 +46,7 @@ from openpyxl.worksheet.hyperlink import Hyperlink
 from openpyxl.worksheet.pagebreak import Break
 from openpyxl.worksheet.worksheet import Worksheet
 
+from ..core.cost import CEIL_DECIMALS
 from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.geometry import OPPOSITE_SIDE, RIGHT_ANGLE, evaluation_region, is_two_altitude
@@ -199,16 +200,23 @@ GROUP_TITLES = {
 }
 
 
+def _ceil(quotient: str) -> str:
+    """`core.cost.lines_to_cover` as a formula: ceiling of the quotient rounded to 9 places."""
+    return f"ROUNDUP(ROUND({quotient},{CEIL_DECIMALS}),0)"
+
+
 def scenario_formulas(row: int) -> dict[str, str]:
     """The live money formulas of one Scenarios row (reproduce `core.cost.bid_cost`).
 
     Only functions every Excel since 2007 and LibreOffice know: IF, AND, OR,
-    MIN, MAX, ROUNDUP.
+    MIN, MAX, ROUND, ROUNDUP.
     """
     c = {key: f"{letter}{row}" for key, letter in COLUMN_LETTER.items()}
     right_angle = f'{c["mode"]}="{RIGHT_ANGLE}"'
     opposite = f'{c["look"]}="{OPPOSITE_SIDE}"'
     near, swath, d, n = c["near_range_m"], c["swath_m"], c["spacing_m"], c["coverage"]
+    strips_of_d = _ceil(f"block_width_m/{d}")
+    strips_of_region = _ceil(f"block_width_m/{c['region_width']}")
     return {
         "region_width": (
             f"=IF({right_angle},{d},IF({opposite},"
@@ -219,11 +227,11 @@ def scenario_formulas(row: int) -> dict[str, str]:
                           f'{c["reduction"]}="all"),{n},2)',
         # Same side: ⌈B/d⌉ + n − 1; opposite side or stacked (d = 0): 2·⌈B/w⌉; right angle ⌈B/d⌉ + 1.
         "lines_along_length": (
-            f"=IF({right_angle},ROUNDUP(block_width_m/{d},0)+1,"
-            f"IF(OR({opposite},{d}=0),2*ROUNDUP(block_width_m/{c['region_width']},0),"
-            f"ROUNDUP(block_width_m/{d},0)+{n}-1))"
+            f"=IF({right_angle},{strips_of_d}+1,"
+            f"IF(OR({opposite},{d}=0),2*{strips_of_region},"
+            f"{strips_of_d}+{n}-1))"
         ),
-        "lines_across": f"=IF({right_angle},ROUNDUP(block_length_m/{d},0)+1,0)",
+        "lines_across": f"=IF({right_angle},{_ceil('block_length_m/' + d)}+1,0)",
         "lines": f"={c['lines_along_length']}+{c['lines_across']}",
         "line_km": f"=({c['lines_along_length']}*(block_length_m+run_in_m)"
                    f"+{c['lines_across']}*(block_width_m+run_in_m))/1000",

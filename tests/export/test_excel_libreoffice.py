@@ -24,6 +24,7 @@ from planner_gui.core.geometry import evaluation_region
 from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook
 from planner_gui.project import fileformat
 from planner_gui.project.project import Project, validate_bid
+from planner_gui.project.scenario import Scenario
 from planner_gui.resources import example_project_path
 
 from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME, TEST_BID, mixed_project
@@ -76,6 +77,15 @@ def edit_inputs(source: Path, target: Path, changes: dict[str, float]) -> None:
     wb.save(target)
 
 
+# Decimal block sizes whose quotient by the spacing is a whole number, but not in floating point:
+# 3503.5 / 140.14 = 25.000000000000004 and 4304.3 / 614.9 = 7.000000000000001.
+NOISE_BID = dataclasses.replace(TEST_BID, block_length_m=3_503.5, block_width_m=4_304.3)
+NOISE_SCENARIOS = (
+    Scenario.create(name="d = 614.9 m", spacing_m=614.9),
+    Scenario.create(name="right angle, d = 140.14 m", mode="right-angle", spacing_m=140.14),
+)
+
+
 @dataclasses.dataclass
 class Recalculated:
     project: Project
@@ -83,6 +93,8 @@ class Recalculated:
     edited: openpyxl.Workbook
     gems_project: Project
     gems: openpyxl.Workbook
+    noise_project: Project
+    noise: openpyxl.Workbook
 
 
 @pytest.fixture(scope="module")
@@ -97,9 +109,12 @@ def recalculated(tmp_path_factory: pytest.TempPathFactory) -> Recalculated:
     edit_inputs(sources / "mixed.xlsx", sources / "edited.xlsx", EDITED)
     gems_project = fileformat.load(example_project_path())
     export_workbook(gems_project, sources / "gems.xlsx", resolution=8)
-    mixed, edited, gems = recalculate([sources / "mixed.xlsx", sources / "edited.xlsx", sources / "gems.xlsx"],
-                                      base / "out", base / "profile")
-    return Recalculated(project, load_values(mixed), load_values(edited), gems_project, load_values(gems))
+    noise_project = Project(name="noise", bid=validate_bid(NOISE_BID), scenarios=list(NOISE_SCENARIOS))
+    export_workbook(noise_project, sources / "noise.xlsx", resolution=4)
+    names = ("mixed.xlsx", "edited.xlsx", "gems.xlsx", "noise.xlsx")
+    mixed, edited, gems, noise = recalculate([sources / n for n in names], base / "out", base / "profile")
+    return Recalculated(project, load_values(mixed), load_values(edited), gems_project, load_values(gems),
+                        noise_project, load_values(noise))
 
 
 def scenario_value(wb: openpyxl.Workbook, key: str, index: int):
@@ -113,7 +128,7 @@ def core_money(project: Project, bid: BidInputs, index: int) -> dict[str, float]
             "contingency": cost.contingency, "total": cost.total}
 
 
-@pytest.mark.parametrize("which", ["original", "edited", "gems"])
+@pytest.mark.parametrize("which", ["original", "edited", "gems", "noise"])
 def test_no_cell_is_an_error_and_every_formula_has_a_value(recalculated, which):
     wb = getattr(recalculated, which)
     for ws in wb.worksheets:
@@ -121,7 +136,8 @@ def test_no_cell_is_an_error_and_every_formula_has_a_value(recalculated, which):
             for cell in row:
                 assert cell.data_type != "e", (ws.title, cell.coordinate, cell.value)
                 assert cell.value not in ERROR_VALUES, (ws.title, cell.coordinate, cell.value)
-    project = recalculated.gems_project if which == "gems" else recalculated.project
+    project = {"gems": recalculated.gems_project, "noise": recalculated.noise_project}.get(
+        which, recalculated.project)
     for index in range(len(project.scenarios)):
         for key in MONEY:
             assert isinstance(scenario_value(wb, key, index), (int, float)), (which, key, index)
@@ -214,3 +230,14 @@ def test_injection_strings_come_back_as_text(recalculated):
     (sheet, coordinate), = list(recalculated.original.defined_names["hourly_rate"].destinations)
     rate = recalculated.original[sheet][coordinate.replace("$", "")]
     assert recalculated.original[sheet].cell(rate.row, rate.column + 1).value == f"{CURRENCY}/h"
+
+
+def test_line_counts_forgive_float_noise_in_the_core_and_the_spreadsheet_alike(recalculated):
+    wb, project = recalculated.noise, recalculated.noise_project
+    same_side = 7 + 1                                 # 4304.3 / 614.9 = 7 strips, + (n − 1)
+    right_angle = (30 + 1) + 1 + (25 + 1)             # ⌈4304.3 / 140.14⌉ = 31, 3503.5 / 140.14 = 25
+    assert [scenario_value(wb, "lines", i) for i in range(2)] == [same_side, right_angle]
+    assert [bid_cost(s, project.bid).lines for s in project.scenarios] == [same_side, right_angle]
+    for index in range(2):
+        for key, expected in core_money(project, project.bid, index).items():
+            assert scenario_value(wb, key, index) == pytest.approx(expected, rel=1e-9), key

@@ -34,7 +34,7 @@ from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME, mixed_project
 MONEY_KEYS = ("region_width", "images_reduced", "lines_along_length", "lines_across", "lines", "line_km",
               "flight_hours", "collection", "reduction_cost", "contingency", "total")
 # Functions that Excel 2007 and every LibreOffice know; nothing newer (no IFS, CEILING.MATH, LET...).
-PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUNDUP", "SUM"}
+PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUND", "ROUNDUP", "SUM"}
 
 
 @pytest.fixture(scope="module")
