@@ -2,10 +2,10 @@
 
 Sheets, in order:
 
-- **Scenarios**: one row per scenario in project order: the flight plan and
-  error budget (values from the planner), the computed accuracy (values), and
-  the bid in money as live formulas over the Inputs sheet's defined names and
-  the row's own cells; they reproduce `planner_gui.core.cost.bid_cost`.
+- **Scenarios**: one row per scenario in project order: the computed accuracy
+  (values), the bid in money as live formulas over the Inputs sheet's defined
+  names and the row's own cells (they reproduce `planner_gui.core.cost.bid_cost`),
+  then the flight plan and error budget (values from the planner).
 - **Inputs**: every bid input as a workbook defined name (``hourly_rate``, …,
   the `BidInputs` field names), unlocked, validated, with its unit.
 - **Cost vs accuracy**: native scatter charts of total and relative cost
@@ -303,7 +303,7 @@ def export_workbook(
 
     _write_scenarios(scenarios_ws, project, evaluations)
     _write_chart_sheet(chart_ws, project)
-    _write_model_sheet(model_ws, project, resolution)
+    _write_model_sheet(model_ws, resolution)
     _set_properties(workbook, project)
     workbook.active = 0
     _save_atomically(workbook, Path(path))
@@ -494,7 +494,6 @@ def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> 
 
 
 def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation]) -> None:
-    currency = project.bid.currency
     put_text(ws["A1"], project.name).font = TITLE_FONT
     ws["A2"] = (
         "σz: predicted 1σ elevation error (m) over each scenario's evaluation region. "
@@ -819,7 +818,7 @@ MODEL_CHARS_PER_LINE = 80  # proportional text: a little more than one character
 
 # --- Model ----------------------------------------------------------------------------------------------------
 
-def _write_model_sheet(ws: Worksheet, project: Project, resolution: int) -> None:
+def _write_model_sheet(ws: Worksheet, resolution: int) -> None:
     paragraphs: list[tuple[str, str]] = [
         ("title", "The model behind this bid"),
         ("heading", "Source"),
