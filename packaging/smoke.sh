@@ -166,6 +166,16 @@ if [[ -f "$ROOT/planner_gui/qt/app.py" ]]; then
         else
             fail "planner-gui --screenshot (xcb on Xvfb) exited non-zero" "$tmp/xcb.err"
         fi
+        # The app as a user starts it (no --screenshot): still running after 8 s, nothing on stderr
+        # but Qt's notes. timeout's status 124 means it was still up.
+        status=0
+        env -i HOME="$tmp/home" PATH=/usr/bin:/bin LANG=C.UTF-8 QT_QPA_PLATFORM=xcb \
+            xvfb-run -a -s "-screen 0 1600x1000x24" timeout 8 "$GUI" >"$tmp/run.out" 2>"$tmp/run.err" || status=$?
+        if [[ $status -eq 124 ]] && ! grep -qE "Traceback|Error" "$tmp/run.err"; then
+            pass "planner-gui on Xvfb: the window stays up (stopped after 8 s)"
+        else
+            fail "planner-gui on Xvfb: exited with $status within 8 s, or printed an error" "$tmp/run.err"
+        fi
     else
         skip "the window on Xvfb (no xvfb-run; apt-get install xvfb xauth)"
     fi
