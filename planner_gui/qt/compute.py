@@ -19,6 +19,7 @@ from PySide6.QtCore import QObject, QThreadPool, Signal
 from ..core.elevation_error import SOURCES, total_variance
 from ..core.evaluation import Evaluation, evaluate
 from ..core.geometry import (
+    BEST_PAIR,
     OPPOSITE_SIDE,
     RIGHT_ANGLE,
     evaluation_region,
@@ -65,6 +66,8 @@ class FlightLine:
     look: int
     altitude_km: float
     swath_km: tuple[float, float]
+    reduced: bool = True
+    """False for a line flown but left out of the reduction ("best-pair" keeps lines 1 and n)."""
 
 
 @dataclass(frozen=True)
@@ -281,8 +284,9 @@ def plan_layout(scenario: Scenario) -> PlanLayout:
         n = lines_per_measurement(s)
         for k in range(n):
             altitude = h2 + terrain if (k == 1 and is_two_altitude(s)) else h1 + terrain
+            reduced = s.reduction != BEST_PAIR or k in (0, n - 1)
             lines.append(FlightLine(f"line {k + 1}", "y", -k * d, +1, altitude,
-                                    (-k * d + near, -k * d + near + swath)))
+                                    (-k * d + near, -k * d + near + swath), reduced))
     lo = min(min(*line.swath_km, line.position_km) for line in lines)
     hi = max(max(line.swath_km) for line in lines)
     # The along-track length shown is arbitrary: short, so the plan fits a wide, low plot.

@@ -176,6 +176,13 @@ def test_plan_view_draws_each_mode_and_hides_what_is_left_over(qtbot, panel):
     assert panel.plan.section in panel.plan.ci.items
 
 
+def test_best_pair_marks_the_lines_left_out_of_the_reduction():
+    plan = prepare_view_data(NORMAL.with_changes(coverage=4, spacing_m=9_250.0, reduction="best-pair"), 16).plan
+    assert [line.reduced for line in plan.lines] == [True, False, False, True]
+    plan = prepare_view_data(NORMAL.with_changes(coverage=4, spacing_m=9_250.0), 16).plan
+    assert all(line.reduced for line in plan.lines)
+
+
 def test_requirement_contour_lies_on_the_requirement(qtbot, panel):
     show(qtbot, panel, RIGHT_ANGLE)
     xs, ys = panel.data.contour_km

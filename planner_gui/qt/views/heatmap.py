@@ -56,8 +56,8 @@ class SigmaHeatmap(pg.PlotWidget):
         legend = f"<span style='color:{REQUIREMENT_COLOR}'>━ {req:g} m</span>"
         if data.evaluation.is_2d:
             set_title(self.plot, f"σz over one cell (Eq. 11, Fig. 8) {legend}")
-            axis_label(self.plot, "bottom", "x, from nearest set-A line (km)")
-            axis_label(self.plot, "left", "y, from nearest set-B line (km)")
+            axis_label(self.plot, "bottom", "x, from set-A line (km)")
+            axis_label(self.plot, "left", "y, from set-B line (km)")
         else:
             set_title(self.plot, f"σz over the overlap (strip) {legend}")
             axis_label(self.plot, "bottom", "G, ground range from line 1 (km)")

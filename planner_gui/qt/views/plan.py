@@ -111,12 +111,14 @@ class PlanView(pg.GraphicsLayoutWidget):
             self.plan.hideAxis("bottom")  # the cross-section below carries the shared axis
 
     def _update_exaggeration(self) -> None:
-        if self.layout_shown is None or self.layout_shown.right_angle:
+        layout = self.layout_shown
+        if layout is None or layout.right_angle:
             return
         x_km_per_px, y_km_per_px = self.section.getViewBox().viewPixelSize()
         if y_km_per_px > 0:
-            set_title(self.section, f"Cross-section: rays to the region's edges · "
-                                    f"vertical scale ×{x_km_per_px / y_km_per_px:.1f}")
+            unused = "" if all(line.reduced for line in layout.lines) else " · dotted: not reduced"
+            set_title(self.section, f"Cross-section, rays to the region{unused} · "
+                                    f"vertical ×{x_km_per_px / y_km_per_px:.1f}")
 
     def clear_data(self) -> None:
         self.layout_shown = None
@@ -177,7 +179,8 @@ class PlanView(pg.GraphicsLayoutWidget):
             # Cross-section: the aircraft and its rays to the region's near and far edges.
             ray = self.rays.take()
             ray.setData([rx0, line.position_km, rx1], [terrain, line.altitude_km, terrain])
-            ray.setPen(pg.mkPen(color, width=1))
+            ray.setPen(pg.mkPen(color, width=1, style=Qt.PenStyle.SolidLine if line.reduced
+                                else Qt.PenStyle.DotLine))
             ray.setSymbol(None)
             aircraft = self.rays.take()
             aircraft.setData([line.position_km], [line.altitude_km], pen=None, symbol="o",
