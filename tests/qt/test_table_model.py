@@ -140,3 +140,35 @@ def test_inputs_a_mode_ignores_are_dimmed(model: ScenarioTableModel) -> None:
     assert "does not apply" in dimmed.data(Qt.ItemDataRole.ToolTipRole)
     assert cell(model, right_angle, "spacing_m").data(Qt.ItemDataRole.ForegroundRole) is None
     assert cell(model, 3, "coverage").data(Qt.ItemDataRole.ForegroundRole) is None  # n = 3 same side
+
+
+def test_the_drop_down_and_text_editors_write_through_the_model(qtbot) -> None:
+    from PySide6.QtWidgets import QStyleOptionViewItem
+
+    from planner_gui.qt.table_view import ChoiceDelegate, ScenarioTableView, TextDelegate
+
+    editor = ProjectEditor(ProjectDocument(load(example_project_path())))
+    model = ScenarioTableModel(editor)
+    view = ScenarioTableView(model)
+    qtbot.addWidget(view)
+    mode = cell(model, 0, "mode")
+    delegate = view.itemDelegateForColumn(mode.column())
+    assert isinstance(delegate, ChoiceDelegate)
+    combo = delegate.createEditor(view.viewport(), QStyleOptionViewItem(), mode)
+    delegate.setEditorData(combo, mode)
+    assert combo.currentText() == "parallel"
+    assert [combo.itemText(i) for i in range(combo.count())] == ["parallel", "right-angle"]
+    combo.setCurrentIndex(1)
+    delegate.setModelData(combo, model, mode)
+    assert model.scenario(0).mode == "right-angle"
+
+    altitude = cell(model, 0, "altitude_m")
+    text = view.itemDelegateForColumn(altitude.column())
+    assert isinstance(text, TextDelegate)
+    line = text.createEditor(view.viewport(), QStyleOptionViewItem(), altitude)
+    text.setEditorData(line, altitude)
+    assert line.text() == "12000"
+    line.setText("11.5 km")
+    text.setModelData(line, model, altitude)
+    assert model.scenario(0).altitude_m == 11_500.0
+    assert editor.undo_stack.count() == 2
