@@ -92,7 +92,7 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.command == "evaluate":
         evaluations = [evaluate(s, args.resolution) for s in project.scenarios]
         if args.json:
-            print(json.dumps(evaluation_json(project, evaluations, args.resolution), indent=2))
+            print(json.dumps(evaluation_json(project, evaluations, args.resolution), indent=2, allow_nan=False))
         else:
             print(evaluation_table(project, evaluations))
         return 0
@@ -140,6 +140,7 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
         "min_sigma_z_m": _number(evaluation.min_sigma_z_m),
         "max_sigma_z_m": _number(evaluation.max_sigma_z_m),
         "share_within_requirement": evaluation.share_within_requirement,
+        "no_geometry_share": evaluation.no_geometry_share,
         "required_sigma_z_m": scenario.required_sigma_z_m,
         "relative_cost": evaluation.relative_cost.total,
         "relative_cost_collection": evaluation.relative_cost.collection,
@@ -152,12 +153,12 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
         "bid": {
             "currency": project.bid.currency,
             "lines": bid.lines,
-            "line_km": bid.line_km,
-            "flight_hours": bid.flight_hours,
-            "collection": bid.collection,
-            "reduction": bid.reduction,
-            "contingency": bid.contingency,
-            "total": bid.total,
+            "line_km": _number(bid.line_km),
+            "flight_hours": _number(bid.flight_hours),
+            "collection": _number(bid.collection),
+            "reduction": _number(bid.reduction),
+            "contingency": _number(bid.contingency),
+            "total": _number(bid.total),
         },
     }
 

@@ -10,14 +10,18 @@ in the parallel section), ``vertical`` (altitude, the paper's σb there) and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 SOURCES: tuple[str, ...] = ("range", "across", "vertical", "orthogonality")
 
-# Rays closer to parallel than this (radians of convergence) have no usable intersection.
-MIN_CONVERGENCE_RAD = 1e-9
+# Below this convergence angle two rays give no usable stereo: σz there is over ~50× the
+# range error and grows without bound (the region mean would depend on the sampling).
+# No case of the paper comes near it (GEMS pairs converge at 4.9° or more).
+MIN_CONVERGENCE_DEG = 1.0
+_MIN_SIN_SQ = math.sin(math.radians(MIN_CONVERGENCE_DEG)) ** 2
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ def parallel_pair_variances(
     -------
     dict
         ``range``, ``across``, ``vertical`` σz² in m², broadcast shape of the
-        inputs; NaN where the rays do not converge (see `no_stereo_geometry`).
+        inputs; NaN where the rays converge too weakly (see `no_stereo_geometry`).
     """
     g1 = np.asarray(g1, dtype=float)
     g2 = np.asarray(g2, dtype=float)
@@ -80,10 +84,7 @@ def parallel_pair_variances(
     v1_sq, v2_sq = np.square(v1), np.square(v2)
     r1_sq, r2_sq = g1_sq + v1_sq, g2_sq + v2_sq
     denominator = np.square(g1 * v2 - g2 * v1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inverse = 1.0 / denominator
-    # sin²(convergence) = denominator / (R1²·R2²); see `no_stereo_geometry`.
-    inverse = np.where(denominator <= MIN_CONVERGENCE_RAD**2 * r1_sq * r2_sq, np.nan, inverse)
+    inverse = _inverse_where_convergent(denominator, r1_sq * r2_sq)
     return {
         "range": (g2_sq * r1_sq + g1_sq * r2_sq) * (budget.sigma_range_m**2 * inverse),
         "across": g1_sq * g2_sq * (2.0 * budget.sigma_across_m**2 * inverse),
@@ -100,11 +101,10 @@ def _equal_altitude_pair_variances(
     """
     g1_sq, g2_sq = g1 * g1, g2 * g2
     h_sq = h * h
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inverse_s_sq = 1.0 / np.square(g1 - g2)
-    if not np.all(np.isfinite(inverse_s_sq)):  # S = 0: one path, no stereo
-        inverse_s_sq = np.where(np.isfinite(inverse_s_sq), inverse_s_sq, np.nan)
-    range_sum = (budget.sigma_range_m**2 / h_sq) * (g1_sq * (g2_sq + h_sq) + g2_sq * (g1_sq + h_sq))
+    r1_sq, r2_sq = g1_sq + h_sq, g2_sq + h_sq
+    # (g1·v2 − g2·v1)² = h²S², so 1/S² = h² / denominator.
+    inverse_s_sq = h_sq * _inverse_where_convergent(h_sq * np.square(g1 - g2), r1_sq * r2_sq)
+    range_sum = (budget.sigma_range_m**2 / h_sq) * (g1_sq * r2_sq + g2_sq * r1_sq)
     return {
         "range": range_sum * inverse_s_sq,
         "across": g1_sq * g2_sq * ((2.0 * budget.sigma_across_m**2 / h_sq) * inverse_s_sq),
@@ -112,18 +112,30 @@ def _equal_altitude_pair_variances(
     }
 
 
-def no_stereo_geometry(g1, v1, g2, v2) -> np.ndarray:
-    """True where the two range circles meet at (almost) zero convergence angle.
+def _inverse_where_convergent(denominator: np.ndarray, radii_sq_product: np.ndarray) -> np.ndarray:
+    """``1 / denominator``, NaN where sin²(convergence) = denominator / (R1²R2²) is too small."""
+    weak = denominator <= _MIN_SIN_SQ * radii_sq_product
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse = 1.0 / denominator
+    return np.where(weak, np.nan, inverse) if weak.any() else inverse
 
-    The sine of the convergence angle is ``|g1·v2 − g2·v1| / (R1·R2)``; a point
-    whose rays are parallel to within `MIN_CONVERGENCE_RAD` has no elevation
-    solution and is reported, never divided by.
-    """
+
+def convergence_angle_deg(g1, v1, g2, v2) -> np.ndarray:
+    """Angle between the two rays to the point, degrees: asin(|g1·v2 − g2·v1| / (R1·R2))."""
     g1 = np.asarray(g1, dtype=float)
     g2 = np.asarray(g2, dtype=float)
     cross = np.abs(g1 * v2 - g2 * v1)
     radii = np.sqrt((g1 * g1 + np.square(v1)) * (g2 * g2 + np.square(v2)))
-    return cross <= MIN_CONVERGENCE_RAD * radii
+    return np.degrees(np.arcsin(np.minimum(cross / radii, 1.0)))
+
+
+def no_stereo_geometry(g1, v1, g2, v2) -> np.ndarray:
+    """True where the two rays converge at less than `MIN_CONVERGENCE_DEG`.
+
+    There the elevation is ill-determined: such points are reported as having
+    no stereo geometry and left out of the region's averages, never divided by.
+    """
+    return convergence_angle_deg(g1, v1, g2, v2) < MIN_CONVERGENCE_DEG
 
 
 def right_angle_variances(

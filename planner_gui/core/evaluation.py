@@ -34,6 +34,9 @@ DEFAULT_RESOLUTION = 256
 # samples per axis: the sources are smooth, and the mean is converged far below 0.1 %.
 CONTRIBUTION_MEAN_RESOLUTION = 256
 PARALLEL_CHUNK = 8192
+# LE90/LE95 are quantiles of the error over the whole region, solved iteratively: on a
+# midpoint grid of their own (48 × 48, or 2 304 points across track), whatever the display grid.
+LINEAR_ERROR_SAMPLES_PER_AXIS = 48
 
 VarianceFunction = Callable[[np.ndarray, "np.ndarray | None"], dict[str, np.ndarray]]
 
@@ -71,7 +74,12 @@ class Evaluation:
         Right angle only: ground range from the nearest line of the other set.
     sigma_z_m : ndarray, shape (N,) or (N, N)
         σz at each sample, metres; rows follow ``y_m`` and columns ``x_m`` in
-        2-D.  NaN where the point has no stereo geometry.
+        2-D.  NaN where the point has no stereo geometry (the rays converge
+        at less than `MIN_CONVERGENCE_DEG`); such points are left out of the
+        mean, the extremes and LE90/LE95, and count as not meeting the
+        requirement in ``share_within_requirement``.
+    min_sigma_z_m, max_sigma_z_m : float
+        Extremes over the region, its edges included (not only the samples).
     """
 
     x_m: np.ndarray
@@ -92,6 +100,11 @@ class Evaluation:
     @property
     def is_2d(self) -> bool:
         return self.y_m is not None
+
+    @property
+    def no_geometry_share(self) -> float:
+        """Fraction of the region's samples with no usable stereo geometry."""
+        return self.no_geometry_points / self.sigma_z_m.size
 
     def contribution_grids(self) -> dict[str, np.ndarray]:
         """σz each source alone gives at every sample (m), the shape of `sigma_z_m`."""
@@ -166,8 +179,13 @@ def _evaluate_parallel(spec: ScenarioSpec, resolution: int) -> Evaluation:
         return float(np.mean(values if all_finite else values[finite])) if finite.any() else math.nan
 
     mean_contributions = {s: region_mean(np.sqrt(variances[s])) for s in SOURCES}
+    region = evaluation_region(spec)
+    edges = np.sqrt(total_variance(parallel_variances(spec, np.array([region.start_m, region.stop_m]))))
+    with_edges = np.concatenate([sigma, edges])
+    extremes = ((float(np.nanmin(with_edges)), float(np.nanmax(with_edges)))
+                if np.isfinite(with_edges).any() else None)
     return _summarise(spec, x, None, sigma, mean_contributions,
-                      lambda xs, _ys: parallel_variances(spec, xs))
+                      lambda xs, _ys: parallel_variances(spec, xs), extremes=extremes)
 
 
 def _evaluate_right_angle(spec: ScenarioSpec, resolution: int) -> Evaluation:
@@ -186,9 +204,11 @@ def _evaluate_right_angle(spec: ScenarioSpec, resolution: int) -> Evaluation:
     sigma = np.multiply.outer(alpha, axis_sq)
     sigma += beta[:, None]
     np.sqrt(sigma, out=sigma)
-    # σz grows with x and y (x, y ≥ 0), so every row is sorted: extremes and the
-    # share within the requirement need no pass over the whole grid.
+    # σz grows with x and y (x, y ≥ 0), so every row is sorted and the region's
+    # extremes are at its corners: no pass over the whole grid for either.
     within = sum(int(np.searchsorted(row, spec.required_sigma_z_m, side="right")) for row in sigma)
+    corners = np.array([region.start_m, region.stop_m])
+    corner_sigma = np.sqrt(total_variance(right_angle_variances(corners, corners, h, budget)))
     half_over_h = 0.5 / h
     coarse = sample_points(region, min(resolution, CONTRIBUTION_MEAN_RESOLUTION))
     coarse_sq = np.add.outer(coarse * coarse, coarse * coarse)
@@ -200,7 +220,7 @@ def _evaluate_right_angle(spec: ScenarioSpec, resolution: int) -> Evaluation:
     }
     return _summarise(spec, axis, axis.copy(), sigma, mean_contributions,
                       lambda xs, ys: right_angle_variances(xs, ys, h, budget),
-                      extremes=(float(sigma[0, 0]), float(sigma[-1, -1])), within=within)
+                      extremes=(float(corner_sigma[0]), float(corner_sigma[1])), within=within)
 
 
 def _summarise(
@@ -217,14 +237,19 @@ def _summarise(
     no_geometry = sigma.size - finite_count
     if finite_count == 0:
         mean = low = high = math.nan
-    elif no_geometry:
-        mean, low, high = (float(f(sigma)) for f in (np.nanmean, np.nanmin, np.nanmax))
     else:
-        mean = float(np.mean(sigma))
-        low, high = extremes if extremes else (float(sigma.min()), float(sigma.max()))
+        mean = float(np.nanmean(sigma) if no_geometry else np.mean(sigma))
+        low, high = extremes if extremes else (float(np.nanmin(sigma)), float(np.nanmax(sigma)))
     if within is None:
         within = int(np.count_nonzero(sigma <= spec.required_sigma_z_m))
     share = within / sigma.size
+    region = evaluation_region(spec)
+    if y is None:
+        le_x = sample_points(region, LINEAR_ERROR_SAMPLES_PER_AXIS**2)
+        le_sigma = np.sqrt(total_variance(variances_at(le_x, None)))
+    else:
+        le_axis = sample_points(region, LINEAR_ERROR_SAMPLES_PER_AXIS)
+        le_sigma = np.sqrt(total_variance(variances_at(le_axis, le_axis[:, None])))
     return Evaluation(
         x_m=x,
         y_m=y,
@@ -234,8 +259,8 @@ def _summarise(
         min_sigma_z_m=low,
         max_sigma_z_m=high,
         share_within_requirement=share,
-        le90_m=linear_error_of_region(sigma, 0.90),
-        le95_m=linear_error_of_region(sigma, 0.95),
+        le90_m=linear_error_of_region(le_sigma, 0.90),
+        le95_m=linear_error_of_region(le_sigma, 0.95),
         mean_contributions_m=mean_contributions,
         no_geometry_points=no_geometry,
         relative_cost=relative_cost(spec),

@@ -68,9 +68,8 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
     σz varies over the region, so the error of a random point is a mixture of
     normals; this solves ``mean(erf(e / (σ√2))) = p`` for e (Newton's method,
     kept inside a bisection bracket).  With a constant σ it is ``Z·σ``
-    (LE90 = 1.6449 σ).  NaN points are left out.  Large grids are read on an
-    evenly spread subgrid of at most 48 × 48 (or 2 304) samples: the field is
-    smooth, and this keeps every edit fast.
+    (LE90 = 1.6449 σ).  NaN points are left out.  Every sample counts: pass a
+    modest grid (the evaluation uses a 48 × 48 midpoint grid of the region).
 
     Parameters
     ----------
@@ -79,7 +78,7 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
     probability : float
         Fraction in (0, 1), e.g. 0.9 for LE90.
     """
-    sigma = _evenly_spread(np.asarray(sigma_z_m, dtype=float))
+    sigma = np.asarray(sigma_z_m, dtype=float).ravel()
     sigma = sigma[np.isfinite(sigma)]
     if sigma.size == 0:
         return float("nan")
@@ -106,16 +105,6 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
         step = guess - miss / slope if slope > 0 else 0.5 * (lo + hi)
         guess = step if lo < step < hi else 0.5 * (lo + hi)
     return guess
-
-
-def _evenly_spread(sigma: np.ndarray, per_axis: int = 48) -> np.ndarray:
-    if sigma.ndim == 2:
-        rows = max(1, -(-sigma.shape[0] // per_axis))
-        cols = max(1, -(-sigma.shape[1] // per_axis))
-        return sigma[rows // 2 :: rows, cols // 2 :: cols].ravel()
-    flat = sigma.ravel()
-    step = max(1, -(-flat.size // (per_axis * per_axis)))
-    return flat[step // 2 :: step]
 
 
 def _normal_quantile(p: float) -> float:

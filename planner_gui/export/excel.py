@@ -328,7 +328,7 @@ def _save_atomically(workbook: Workbook, path: Path) -> None:
 
 def _set_properties(workbook: Workbook, project: Project) -> None:
     props = workbook.properties
-    props.title = f"Radar stereo mapping bid: {project.name}"
+    props.title = ILLEGAL_CHARACTERS_RE.sub("\ufffd", f"Radar stereo mapping bid: {project.name}")
     props.subject = "Radar stereo mapping flight plan and bid (Graham 1975 error model)"
     props.creator = APP_NAME
     props.lastModifiedBy = APP_NAME

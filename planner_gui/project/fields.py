@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 from ..core.plan_error import PlanError
@@ -12,7 +13,10 @@ def finite_number(field: str, value: Any) -> float:
     """A real, finite number (an int or a float, never a bool or a string)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise PlanError(field, value, "must be a number")
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:
+        raise PlanError(field, value, "must be a finite number") from None
     if not math.isfinite(number):
         raise PlanError(field, value, "must be a finite number")
     return number
@@ -26,15 +30,18 @@ def whole_number(field: str, value: Any) -> int:
     return int(number)
 
 
+_CONTROL_CHARACTERS = re.compile("[\x00-\x1f\x7f]")
+
+
 def text(field: str, value: Any, max_length: int = 200) -> str:
-    """A non-empty line of text."""
+    """A non-empty line of printable text (no tabs, line breaks or control characters)."""
     if not isinstance(value, str):
         raise PlanError(field, value, "must be text")
     stripped = value.strip()
     if not stripped:
         raise PlanError(field, value, "must not be empty")
-    if len(stripped) > max_length or "\n" in stripped or "\r" in stripped:
-        raise PlanError(field, value, f"must be one line of at most {max_length} characters")
+    if len(stripped) > max_length or _CONTROL_CHARACTERS.search(stripped):
+        raise PlanError(field, value, f"must be one line of at most {max_length} printable characters")
     return stripped
 
 

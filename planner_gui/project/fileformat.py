@@ -74,6 +74,10 @@ def _parse_json(text: str) -> Any:
         return json.loads(text, parse_constant=refuse_constant, parse_float=finite_float)
     except json.JSONDecodeError as error:
         raise PlanError("", "", f"not valid JSON: line {error.lineno}, column {error.colno}: {error.msg}") from None
+    except PlanError:
+        raise
+    except ValueError:  # an integer of thousands of digits (Python's int-to-text limit)
+        raise PlanError("", "", "a number in the file has far too many digits") from None
     except RecursionError:
         raise PlanError("", "", "the JSON is nested too deeply to be a project file") from None
 

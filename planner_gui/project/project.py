@@ -27,6 +27,19 @@ BID_FIELD_INFO: dict[str, tuple[str, str, float]] = {
     "contingency_pct": ("Contingency", "%", 0.0),
 }
 MAX_CONTINGENCY_PCT = 100.0
+# Far beyond any real bid, and small enough that every total stays finite.
+BID_FIELD_MAX: dict[str, float] = {
+    "block_length_m": 10_000_000.0,
+    "block_width_m": 10_000_000.0,
+    "run_in_m": 1_000_000.0,
+    "ground_speed_kmh": 5_000.0,
+    "turn_time_min": 10_000.0,
+    "transit_time_h": 10_000.0,
+    "hourly_rate": 1e9,
+    "mobilisation": 1e12,
+    "reduction_rate_per_km2": 1e9,
+    "contingency_pct": MAX_CONTINGENCY_PCT,
+}
 
 
 def validate_bid(bid: BidInputs) -> BidInputs:
@@ -36,9 +49,9 @@ def validate_bid(bid: BidInputs) -> BidInputs:
         number = check.finite_number(name, getattr(bid, name))
         if number < least:
             raise PlanError(name, getattr(bid, name), f"must be at least {least:g} {unit}")
+        if number > BID_FIELD_MAX[name]:
+            raise PlanError(name, getattr(bid, name), f"must be at most {BID_FIELD_MAX[name]:,.0f} {unit}")
         values[name] = number
-    if values["contingency_pct"] > MAX_CONTINGENCY_PCT:
-        raise PlanError("contingency_pct", bid.contingency_pct, "must be at most 100 %")
     values["currency"] = check.text("currency", bid.currency, max_length=12)
     return BidInputs(**values)
 

@@ -22,6 +22,8 @@ from ..core.plan_error import PlanError
 from . import fields as check
 
 MAX_LENGTH_M = 10_000_000.0  # 10 000 km: larger is a typing slip, and overflows nothing
+MIN_SWATH_M = 100.0
+MIN_SPACING_M = 10.0  # a line spacing other than 0 (stacked lines)
 MAX_COVERAGE = 20
 MAX_SIGMA_ORTHO_DEG = 45.0
 
@@ -119,9 +121,11 @@ def validate(s: Scenario) -> Scenario:
         if abs(number) > MAX_LENGTH_M:
             raise PlanError(name, getattr(s, name), f"must be within ±{MAX_LENGTH_M:,.0f}")
         values[name] = number
-    values["altitude2_m"] = (
-        None if s.altitude2_m is None else check.finite_number("altitude2_m", s.altitude2_m)
-    )
+    values["altitude2_m"] = None
+    if s.altitude2_m is not None:
+        values["altitude2_m"] = check.finite_number("altitude2_m", s.altitude2_m)
+        if abs(values["altitude2_m"]) > MAX_LENGTH_M:
+            raise PlanError("altitude2_m", s.altitude2_m, f"must be within ±{MAX_LENGTH_M:,.0f}")
     values["coverage"] = check.whole_number("coverage", s.coverage)
     normal = dataclasses.replace(s, **values)
     _check_rules(normal)
@@ -134,8 +138,11 @@ def _check_rules(s: Scenario) -> None:
     if s.altitude2_m is not None and not s.altitude2_m > s.terrain_m:
         raise PlanError("altitude2_m", s.altitude2_m, f"must be above terrain_m ({s.terrain_m:g} m)")
     check.at_least("near_range_m", s.near_range_m, 0.0, " m")
-    check.positive("swath_m", s.swath_m)
+    check.at_least("swath_m", s.swath_m, MIN_SWATH_M, " m")
     check.at_least("spacing_m", s.spacing_m, 0.0, " m")
+    if 0 < s.spacing_m < MIN_SPACING_M:
+        raise PlanError("spacing_m", s.spacing_m,
+                        f"must be 0 (two lines stacked at two altitudes) or at least {MIN_SPACING_M:g} m")
     for name in ("sigma_range_m", "sigma_across_m", "sigma_vertical_m", "sigma_ortho_deg"):
         check.at_least(name, getattr(s, name), 0.0)
     if s.sigma_ortho_deg > MAX_SIGMA_ORTHO_DEG:
@@ -173,7 +180,7 @@ def _check_opposite_side(s: Scenario) -> None:
     if s.coverage != 2:
         raise PlanError("coverage", s.coverage, "must be 2 for opposite-side stereo")
     region = evaluation_region(s)
-    if region.is_empty:
+    if region.is_empty or region.width_m < MIN_SPACING_M:
         lo, hi = 2 * s.near_range_m, 2 * (s.near_range_m + s.swath_m)
         raise PlanError(
             "spacing_m", s.spacing_m,

@@ -102,7 +102,19 @@ def parse_number(field: str, text: str, unit: str, units: dict[str, float]) -> f
     return number
 
 
+_SPACE_GROUPED = re.compile(r"^[+-−]?\d{1,3}([ _\u00a0\u202f]\d{3})+([.,]\d+)?$")
+# "12.000" is twelve to some and twelve thousand to others (a point groups thousands
+# where a comma is the decimal sign): refused for lengths and money rather than guessed.
+_POINT_GROUPED = re.compile(r"^[+-−]?[1-9]\d{0,2}(\.\d{3})+$")
+
+
 def _parse_digits(field: str, text: str, digits: str, unit: str, units: dict[str, float]) -> float:
+    if re.search(r"[ _\u00a0\u202f]", digits) and not _SPACE_GROUPED.match(digits):
+        raise PlanError(field, text, "spaces may only group digits in threes, as in 12 000")
+    if units is not ANGLE_UNITS and _POINT_GROUPED.match(digits):
+        grouped = digits.replace(".", "")
+        decimal = f' or {digits.rstrip("0").rstrip(".")}.0' if digits.count(".") == 1 else ""
+        raise PlanError(field, text, f"is ambiguous: write {grouped}{decimal}")
     cleaned = re.sub(r"[ _\u00a0\u202f]", "", digits)
     if "," in cleaned:
         if _THOUSANDS.match(cleaned):

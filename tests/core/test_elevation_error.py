@@ -93,21 +93,37 @@ def test_right_angle_mean_contributions_are_region_means():
 
 def test_parallel_rays_have_no_stereo_geometry():
     assert bool(no_stereo_geometry(np.array(10e3), 6e3, np.array(20e3), 12e3))
-    variances = parallel_pair_variances(np.array([10e3, 11e3]), 6e3, np.array([20e3, 21e3]), 12e3, REALISTIC)
+    variances = parallel_pair_variances(np.array([10e3, 14e3]), 6e3, np.array([20e3, 24e3]), 12e3, REALISTIC)
     assert np.isnan(variances["range"][0]) and np.isfinite(variances["range"][1])
 
 
-def test_region_point_without_stereo_geometry_is_reported_not_divided_by():
-    # Line 1 at 6 km, line 2 10 km farther at 12 km: both rays to G1 = 10 km are at the same angle.
-    scenario = Scenario.create(altitude_m=6_000, altitude2_m=12_000, spacing_m=10_000,
-                               near_range_m=9_500, swath_m=37_000)
-    evaluation = evaluate(scenario, 27)  # cell centres every 1 km from 10 km: the first is singular
-    assert evaluation.x_m[0] == pytest.approx(10_000)
-    assert evaluation.no_geometry_points == 1
-    assert np.isnan(evaluation.sigma_z_m[0])
-    assert math.isfinite(evaluation.mean_sigma_z_m)
-    assert evaluation.mean_sigma_z_m == pytest.approx(float(np.mean(evaluation.sigma_z_m[1:])))
-    assert evaluation.share_within_requirement <= 26 / 27
+def _convergence_deg(g1, h1, g2, h2):
+    """Angle between the rays from two lines to a point, from the depression angles."""
+    return abs(math.degrees(math.atan2(h1, g1) - math.atan2(h2, g2)))
+
+
+LOW_NEAR_HIGH_FAR = dict(altitude_m=6_000, altitude2_m=12_000, spacing_m=10_000, near_range_m=9_000)
+
+
+def test_weakly_convergent_points_are_reported_not_divided_by():
+    # Line 1 at 6 km, line 2 10 km farther at 12 km: the rays to G1 = 10 km coincide.
+    scenario = Scenario.create(**LOW_NEAR_HIGH_FAR)
+    evaluation = evaluate(scenario, 270)  # cell centres every 100 m from 9.05 km
+    weak = [_convergence_deg(g, 6e3, g + 10e3, 12e3) < 1.0 for g in evaluation.x_m]
+    assert 0 < sum(weak) < 270
+    assert np.array_equal(np.isnan(evaluation.sigma_z_m), np.array(weak))
+    assert evaluation.no_geometry_points == sum(weak)
+    assert evaluation.no_geometry_share == pytest.approx(sum(weak) / 270)
+    finite = evaluation.sigma_z_m[~np.array(weak)]
+    assert evaluation.mean_sigma_z_m == pytest.approx(float(np.mean(finite)))
+    assert evaluation.max_sigma_z_m >= float(np.max(finite))
+    assert evaluation.share_within_requirement == pytest.approx(np.count_nonzero(finite <= 100) / 270)
+
+
+def test_region_mean_does_not_depend_on_the_sampling_near_a_singular_point():
+    scenario = Scenario.create(**LOW_NEAR_HIGH_FAR)
+    means = [evaluate(scenario, n).mean_sigma_z_m for n in (256, 512, 1024, 4096)]
+    assert max(means) / min(means) < 1.03
 
 
 def test_opposite_side_region_and_spacing():

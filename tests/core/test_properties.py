@@ -43,8 +43,9 @@ def any_scenarios(draw):
         lo, hi = 2 * base["near_range_m"], 2 * (base["near_range_m"] + base["swath_m"])
         return Scenario.create(look="opposite-side", spacing_m=lo + draw(st.floats(0.05, 0.95)) * (hi - lo), **base)
     if kind == "two-alt":
+        spacing = draw(st.one_of(st.just(0.0), st.floats(0.01, 0.9))) * base["swath_m"]
         return Scenario.create(altitude2_m=base["altitude_m"] * draw(st.floats(0.3, 0.8)),
-                               spacing_m=draw(st.floats(0.0, 0.9)) * base["swath_m"], **base)
+                               spacing_m=spacing, **base)
     return Scenario.create(mode="right-angle", spacing_m=draw(st.floats(0.1, 1.0)) * base["swath_m"], **base)
 
 
@@ -83,8 +84,9 @@ def test_adding_a_redundant_line_never_makes_all_data_worse(scenario, where):
     # A point seen by all n + 1 lines is seen by the first n too.
     region_width = scenario.swath_m - (more - 1) * scenario.spacing_m
     g = np.array([scenario.near_range_m + where * region_width])
-    before = total_variance(parallel_variances(scenario, g))
-    after = total_variance(parallel_variances(wider, g))
+    # No stereo geometry (NaN) is no information: an infinite variance.
+    before = np.nan_to_num(total_variance(parallel_variances(scenario, g)), nan=np.inf)
+    after = np.nan_to_num(total_variance(parallel_variances(wider, g)), nan=np.inf)
     assert float(after[0]) <= float(before[0]) * (1 + 1e-12)
 
 
@@ -111,7 +113,7 @@ def test_opposite_side_region_is_symmetric_about_the_midpoint(near, swath, where
 
 VALUES = st.one_of(
     st.none(), st.booleans(), st.text(max_size=5), st.floats(allow_nan=True, allow_infinity=True),
-    st.integers(-10**12, 10**12), st.lists(st.integers(), max_size=2),
+    st.integers(), st.integers(-10**400, 10**400), st.lists(st.integers(), max_size=2),
 )
 FIELDS = st.sampled_from([
     "name", "mode", "look", "altitude_m", "altitude2_m", "terrain_m", "near_range_m", "swath_m",

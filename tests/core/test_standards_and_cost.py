@@ -46,6 +46,21 @@ def test_linear_error_of_a_constant_field_is_z_sigma():
     assert linear_error_of_region(np.full((7, 7), 3.0), 0.95) == pytest.approx(3 * Z95, rel=1e-6)
 
 
+def test_points_with_zero_sigma_are_always_inside():
+    # Half the points exact: the others must hold 80 % of their errors for LE90 of all.
+    sigma = np.array([0.0, 0.0, 10.0, 10.0])
+    expected = 10 * math.sqrt(2) * _erfinv(0.8)
+    assert linear_error_of_region(sigma, 0.90) == pytest.approx(expected, rel=1e-6)
+
+
+def _erfinv(p: float) -> float:
+    lo, hi = 0.0, 6.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if math.erf(mid) < p else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def test_linear_error_of_a_varying_field_matches_sampling_the_errors():
     sigma = np.linspace(20.0, 200.0, 50)
     rng = np.random.default_rng(3)
@@ -100,3 +115,48 @@ def test_opposite_side_and_stacked_lines_come_in_pairs_per_strip():
     stacked = Scenario.create(altitude2_m=6_000, spacing_m=0)
     assert flight_lines(stacked, GEMS_BID)[0].count == 4
     assert relative_cost(opposite).collection == pytest.approx(37 / (2 * 37))
+
+
+def _mixture_quantile_by_bisection(sigma: np.ndarray, probability: float) -> float:
+    """The region's linear error over every sample, with the standard library's erf."""
+    sigma = sigma.ravel()
+    lo, hi = 0.0, 10.0 * float(sigma.max())
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        share = sum(math.erf(mid / (s * math.sqrt(2))) for s in sigma) / sigma.size
+        lo, hi = (mid, hi) if share < probability else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("resolution", [64, 97, 256])
+def test_right_angle_le90_matches_the_full_grid(resolution):
+    scenario = Scenario.create(mode="right-angle", spacing_m=37_000)
+    evaluation = evaluate(scenario, resolution)
+    full = _mixture_quantile_by_bisection(evaluate(scenario, 100).sigma_z_m, 0.90)
+    # 100² samples of a smooth field resolve the quantile far below the 0.3 % allowed.
+    assert evaluation.le90_m == pytest.approx(full, rel=0.003)
+
+
+def test_right_angle_share_and_extremes_by_brute_force():
+    scenario = Scenario.create(mode="right-angle", spacing_m=30_000, near_range_m=2_000, required_sigma_z_m=60)
+    evaluation = evaluate(scenario, 40)
+    h, psi = 12e3, math.radians(0.1)
+
+    def eq11(x, y):
+        return math.sqrt((x * x + y * y + 2 * h * h) * 15**2 + 2 * x * x * y * y * psi**2
+                         + 2 * h * h * 30**2 + (x * x + y * y) * 30**2) / (2 * h)
+
+    centres = [2_000 + (i + 0.5) * 750 for i in range(40)]
+    values = [eq11(x, y) for y in centres for x in centres]
+    assert evaluation.share_within_requirement == pytest.approx(sum(v <= 60 for v in values) / 1600)
+    assert 0.1 < evaluation.share_within_requirement < 0.9
+    # The extremes are the region's corners (2 km and 32 km), beyond the outermost cell centres.
+    assert evaluation.min_sigma_z_m == pytest.approx(eq11(2_000, 2_000))
+    assert evaluation.max_sigma_z_m == pytest.approx(eq11(32_000, 32_000))
+    assert evaluation.max_sigma_z_m > max(values)
+
+
+def test_parallel_extremes_include_the_region_edges():
+    evaluation = evaluate(Scenario.create(), 8)  # Figure 4: 9–31 km
+    assert evaluation.max_sigma_z_m == pytest.approx(395.7, abs=0.1)  # σz at G = 31 km
+    assert evaluation.min_sigma_z_m == pytest.approx(80.78, abs=0.01)  # at G = 9 km (hand, above)

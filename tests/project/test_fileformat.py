@@ -84,6 +84,10 @@ BAD_FILES = {
     "deeply nested": (b'{"format": "stereo-radar-plan", "version": 1, "x": ' + b"[" * 100_000
                       + b"]" * 100_000 + b"}", "nested too deeply"),
     "a list": (b"[1, 2]", "one JSON object"),
+    "400-digit integer": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": '
+                          + b"9" * 400 + b"}]}", "finite"),
+    "5000-digit integer": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": '
+                           + b"9" * 5000 + b"}]}", "too many digits"),
 }
 
 
@@ -112,6 +116,9 @@ def test_bad_files_are_refused_with_one_message(name):
         (minimal(project={"hourly_rate": -1}), "project.hourly_rate", "at least 0"),
         (minimal(project={"ground_speed_kmh": "fast"}), "project.ground_speed_kmh", "number"),
         (minimal(project={"contingency_pct": 150}), "project.contingency_pct", "at most 100"),
+        (minimal(project={"block_length_m": 1e300}), "project.block_length_m", "at most 10,000,000"),
+        (minimal(project={"hourly_rate": 1e300}), "project.hourly_rate", "at most"),
+        (minimal(project={"name": "a\x00b"}), "project.name", "printable"),
         (minimal(project={"currency": ""}), "project.currency", "empty"),
         (minimal(project=[1]), "project", "JSON object"),
     ],

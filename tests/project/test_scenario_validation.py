@@ -16,7 +16,12 @@ from planner_gui.project.scenario import Scenario
         ({"altitude_m": 0.0}, "altitude_m", "above terrain_m"),
         ({"terrain_m": 12_000.0}, "altitude_m", "above terrain_m"),
         ({"altitude2_m": -5.0}, "altitude2_m", "above terrain_m"),
-        ({"swath_m": 0.0}, "swath_m", "greater than 0"),
+        ({"swath_m": 0.0}, "swath_m", "at least 100"),
+        ({"spacing_m": 1.0}, "spacing_m", "at least 10 m"),
+        ({"altitude2_m": 1e300}, "altitude2_m", "within"),
+        ({"altitude_m": 10**400}, "altitude_m", "finite"),
+        ({"name": "bell\x07 project"}, "name", "printable"),
+        ({"name": "two\tcolumns"}, "name", "printable"),
         ({"near_range_m": -1.0}, "near_range_m", "at least 0"),
         ({"spacing_m": 37_000.0}, "spacing_m", "less than the swath"),
         ({"coverage": 3, "spacing_m": 18_500.0}, "spacing_m", "less than the swath"),
@@ -63,8 +68,9 @@ def test_with_changes_keeps_the_old_scenario():
 
 
 def test_valid_modes_are_accepted():
-    Scenario.create(look="opposite-side", spacing_m=55_000)
-    Scenario.create(altitude2_m=6_000, spacing_m=0)
-    Scenario.create(altitude2_m=8_000, spacing_m=10_000)
-    Scenario.create(mode="right-angle", spacing_m=37_000, coverage=4)  # coverage does not apply
+    assert Scenario.create(look="opposite-side", spacing_m=55_000).look == "opposite-side"
+    assert Scenario.create(altitude2_m=6_000, spacing_m=0).spacing_m == 0.0
+    assert Scenario.create(altitude2_m=8_000, spacing_m=10_000).altitude2_m == 8_000.0
+    # coverage does not apply to right angle: any valid count is kept as typed
+    assert Scenario.create(mode="right-angle", spacing_m=37_000, coverage=4).coverage == 4
     assert Scenario.create(coverage=4.0, spacing_m=9_000).coverage == 4

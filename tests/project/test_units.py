@@ -93,3 +93,20 @@ def test_edit_text_reads_back_exactly(value: float) -> None:
     """What Copy puts on the clipboard pastes back to the same number."""
     assert parse_field("terrain_m", edit_text(value)) == value
     assert math.isfinite(parse_field("terrain_m", format_field("terrain_m", value)))
+
+
+@pytest.mark.parametrize("text, words", [
+    ("12.000", "ambiguous: write 12000 or 12.0"),
+    ("1.234.567", "ambiguous: write 1234567"),
+    ("12 34", "groups digits in threes"),
+])
+def test_ambiguous_digit_groups_are_refused_not_guessed(text, words):
+    with pytest.raises(PlanError) as caught:
+        parse_field("altitude_m", text)
+    assert words in caught.value.rule.replace("group digits", "groups digits")
+
+
+def test_unambiguous_groups_and_decimals_still_read():
+    assert parse_field("altitude_m", "12 000") == 12_000.0
+    assert parse_field("altitude_m", "12.5 km") == 12_500.0
+    assert parse_field("sigma_ortho_deg", "0.100") == pytest.approx(0.1)
