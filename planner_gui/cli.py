@@ -51,8 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex = commands.add_parser("export", help="write the Excel bid workbook")
     ex.add_argument("project", type=Path, help="project file (.json)")
     ex.add_argument("-o", "--output", type=Path, required=True, help="workbook to write (.xlsx)")
-    ex.add_argument("--resolution", type=_resolution, default=64,
-                    help="samples per axis of each σz grid in the workbook (default 64)")
+    ex.add_argument("--resolution", type=_resolution, default=DEFAULT_RESOLUTION,
+                    help=f"samples per axis of each region for the statistics and pictures (default "
+                         f"{DEFAULT_RESOLUTION}); the grid tables hold at most 64 × 64")
     commands.add_parser("reproduce", help="print Table 2 and Figure 4 beside the paper's values")
     return parser
 

@@ -14,14 +14,11 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..core.cost import BidInputs, bid_cost
-from ..core.evaluation import evaluate
-from ..core.geometry import RIGHT_ANGLE
+from ..core.evaluation import DEFAULT_RESOLUTION, evaluate
 from . import commands as cmd
 from .project import Project
 from .scenario import Scenario
 
-PARALLEL_RESOLUTION = 256
-RIGHT_ANGLE_RESOLUTION = 128
 
 
 @dataclass(frozen=True)
@@ -84,8 +81,9 @@ class ScenarioSummary:
 
 
 def summary_resolution(scenario: Scenario) -> int:
-    """Samples per axis used for the table's summaries (modest: the views go finer)."""
-    return RIGHT_ANGLE_RESOLUTION if scenario.mode == RIGHT_ANGLE else PARALLEL_RESOLUTION
+    """Samples per axis of the table's statistics: the core's standard, so that the
+    table, the views' summary, ``evaluate`` and the bid workbook show the same numbers."""
+    return DEFAULT_RESOLUTION
 
 
 class SummaryCache:

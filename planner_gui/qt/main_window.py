@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
 )
 
 from .. import __version__
+from ..core.evaluation import DEFAULT_RESOLUTION
 from ..core.plan_error import PlanError
 from ..core.presets import PRESETS
 from ..project import commands as cmd
@@ -574,7 +575,7 @@ class MainWindow(QMainWindow):
 
         def work() -> None:
             try:
-                export_workbook(project, path, resolution=64, progress=relay.progress.emit)
+                export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=relay.progress.emit)
             except PlanError as error:
                 relay.finished.emit(error.message)
             except OSError as error:
