@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -80,7 +81,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         except PlanError as error:
             print(f"planner-gui: {error.message}", file=sys.stderr)
             return EXIT_BAD_INPUT
+        except BrokenPipeError:  # planner-gui evaluate … | head
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (keeps the exit at shutdown quiet)
+            return 0
+    if args_list and _looks_like_a_mistyped_command(args_list[0]):
+        print(f"planner-gui: error: unknown command {args_list[0]!r}: the commands are "
+              f"{', '.join(COMMANDS)}, or give a project file to open (see --help)", file=sys.stderr)
+        return EXIT_USAGE
     return _run_app(build_app_parser().parse_args(args_list))
+
+
+def _looks_like_a_mistyped_command(word: str) -> bool:
+    """A bare word that is no file: ``planner-gui evalute x.json``."""
+    return not word.startswith("-") and "." not in word and "/" not in word and "\\" not in word \
+        and not Path(word).exists()
 
 
 def _run_command(args: argparse.Namespace) -> int:
@@ -99,6 +113,8 @@ def _run_command(args: argparse.Namespace) -> int:
         return 0
     from .export.excel import export_workbook
 
+    if args.output.suffix.lower() != ".xlsx":
+        raise PlanError("--output", str(args.output), "the bid workbook's name must end in .xlsx")
     try:
         export_workbook(project, args.output, resolution=args.resolution)
     except OSError as error:
@@ -111,8 +127,9 @@ def _load(path: Path) -> Project:
     try:
         return fileformat.load(path)
     except PlanError as error:
-        raise PlanError(f"{path}: {error.field}" if error.field else str(path),
-                        error.value, error.rule) from None
+        if error.field:
+            raise PlanError(f"{path}: {error.field}", error.value, error.rule) from None
+        raise PlanError("", None, f"{path}: {error.rule}") from None
 
 
 def _run_app(args: argparse.Namespace) -> int:

@@ -27,7 +27,7 @@ def reproduction_report() -> str:
             note,
         ))
     lines = ["Table 2, average accuracy σz (m): GEMS swath 9-46 km, n lines every d = W/n", ""]
-    lines += format_table(("profile", "h", "n", "reduction", "paper", "model", "diff", ""), rows)
+    lines += format_table(("profile", "h", "n", "reduction", "paper", "model", "diff", "note"), rows)
     lines += ["", "Figure 4, normal stereo S = 15 km, h = 12 km: mean σz over the overlap 9-31 km", ""]
     fig_rows = []
     for curve in FIGURE4:

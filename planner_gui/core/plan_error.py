@@ -38,5 +38,7 @@ class PlanError(ValueError):
 
 
 def _show(value: Any) -> str:
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+        return str(int(value))  # -500, not -500.0
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

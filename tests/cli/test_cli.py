@@ -132,3 +132,39 @@ def test_python_dash_m_is_the_same_program():
     result = subprocess.run([sys.executable, "-m", "planner_gui", "evaluate", "--help"],
                             capture_output=True, text=True, cwd=Path(__file__).parent)
     assert result.returncode == 0 and "--resolution" in result.stdout
+
+
+def test_a_mistyped_command_is_named():
+    result = run("evalute", "x.json")
+    assert result.returncode == 2
+    assert "unknown command 'evalute'" in result.stderr and "evaluate" in result.stderr
+
+
+def test_export_refuses_a_name_that_is_not_xlsx(tmp_path):
+    result = run("export", str(example_project_path()), "-o", str(tmp_path / "bid.csv"))
+    assert result.returncode == 1 and "must end in .xlsx" in result.stderr
+    assert not (tmp_path / "bid.csv").exists()
+
+
+def test_a_closed_pipe_ends_quietly(tmp_path):
+    # Far more output than a pipe buffers, so that writing really fails once the reader is gone.
+    many = {"format": "stereo-radar-plan", "version": 1,
+            "scenarios": [{"name": f"Scenario {i}"} for i in range(2000)]}
+    path = tmp_path / "many.json"
+    path.write_text(json.dumps(many), encoding="utf-8")
+    code = BLOCK_QT + "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"
+    process = subprocess.Popen([sys.executable, "-c", code, "evaluate", str(path), "--resolution", "4"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.readline()
+    process.stdout.close()  # like `| head -1`
+    stderr = process.stderr.read().decode()
+    process.stderr.close()
+    assert process.wait(timeout=60) == 0
+    assert "Traceback" not in stderr and "BrokenPipe" not in stderr
+
+
+def test_file_errors_name_the_file_once(tmp_path):
+    path = tmp_path / "missing.json"
+    result = run("evaluate", str(path))
+    assert result.stderr.count(str(path)) == 1
+    assert result.stderr.startswith(f"planner-gui: {path}: cannot read")

@@ -74,3 +74,9 @@ def test_valid_modes_are_accepted():
     # coverage does not apply to right angle: any valid count is kept as typed
     assert Scenario.create(mode="right-angle", spacing_m=37_000, coverage=4).coverage == 4
     assert Scenario.create(coverage=4.0, spacing_m=9_000).coverage == 4
+
+
+def test_message_shows_whole_numbers_without_a_decimal_point():
+    with pytest.raises(PlanError) as caught:
+        Scenario.create(altitude_m=-500.0)
+    assert caught.value.message == "altitude_m = -500: must be above terrain_m (0 m)"
