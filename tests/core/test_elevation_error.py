@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from paper_equations import equation_3, equation_11
 from planner_gui.core.elevation_error import (
     ErrorBudget,
     no_stereo_geometry,
@@ -19,16 +20,6 @@ from planner_gui.project.scenario import Scenario
 
 REALISTIC = ErrorBudget(sigma_range_m=15.0, sigma_across_m=30.0, sigma_vertical_m=30.0,
                         sigma_ortho_rad=math.radians(0.1))
-
-
-def equation_3(g1, g2, h, sr, sa, sb):
-    """Graham's Eq. 3 and its two companions, typed from the paper."""
-    r1, r2, s = math.hypot(g1, h), math.hypot(g2, h), g2 - g1
-    return (
-        (g1**2 * r2**2 + g2**2 * r1**2) / (h**2 * s**2) * sr**2
-        + 2 * g1**2 * g2**2 / (h**2 * s**2) * sa**2
-        + (g1**2 + g2**2) / s**2 * sb**2
-    )
 
 
 @pytest.mark.parametrize("g1,g2,h", [(9e3, 24e3, 12e3), (31e3, 46e3, 12e3), (12e3, 30.5e3, 6e3)])
@@ -76,19 +67,25 @@ def test_right_angle_grid_matches_pointwise_equation_11():
     h = 12e3
     for i, j in [(0, 0), (3, 11), (16, 16), (16, 0)]:
         x, y = evaluation.x_m[j], evaluation.y_m[i]
-        direct = math.sqrt(
-            (x * x + y * y + 2 * h * h) * 15**2 + 2 * x * x * y * y * math.radians(0.1) ** 2
-            + 2 * h * h * 30**2 + (x * x + y * y) * 30**2
-        ) / (2 * h)
+        direct = equation_11(x, y, h, 15, math.radians(0.1), 30, 30)
         assert evaluation.sigma_z_m[i, j] == pytest.approx(direct, rel=1e-12)
 
 
 def test_right_angle_mean_contributions_are_region_means():
     scenario = Scenario.create(mode="right-angle", spacing_m=20_000)
-    evaluation = evaluate(scenario, 64)
-    grids = evaluation.contribution_grids()
+    evaluation = evaluate(scenario, 1024)  # above the 256-sample grid the means are taken on
+    h, psi = 12e3, math.radians(0.1)
+    axis = 9_000 + (np.arange(1024) + 0.5) * 20_000 / 1024
+    x, y = np.meshgrid(axis, axis)
+    # Each source alone in Eq. 11: σR√(x² + y² + 2h²)/2h, σa√(x² + y²)/2h, σv·h√2/2h, σψ√2·xy/2h.
+    expected = {
+        "range": 15 * np.sqrt(x * x + y * y + 2 * h * h) / (2 * h),
+        "across": 30 * np.sqrt(x * x + y * y) / (2 * h),
+        "vertical": np.full_like(x, 30 * math.sqrt(2) * h / (2 * h)),
+        "orthogonality": psi * math.sqrt(2) * x * y / (2 * h),
+    }
     for source, mean in evaluation.mean_contributions_m.items():
-        assert mean == pytest.approx(float(np.mean(grids[source])), rel=1e-10)
+        assert mean == pytest.approx(float(np.mean(expected[source])), rel=1e-5)
 
 
 def test_parallel_rays_have_no_stereo_geometry():

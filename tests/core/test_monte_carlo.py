@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from exact_geometry import simulated_heights, simulated_right_angle_heights
+from paper_equations import equation_3
 from planner_gui.core.evaluation import evaluate, parallel_variances
 from planner_gui.core.geometry import pair_offsets
 from planner_gui.core.elevation_error import total_variance
@@ -83,8 +84,27 @@ def test_pairs_sharing_the_nearest_image_are_not_independent():
 
 @pytest.mark.parametrize("x, y", [(9_000.0, 9_000.0), (20_000.0, 35_000.0), (46_000.0, 46_000.0)])
 def test_equation_11_agrees_with_exact_right_angle_geometry(x, y):
+    """Checks the linearisation of the paper's own solution (the two range circles
+    summed, errors projected as in its Figure 7), not the choice of that solution."""
     scenario = Scenario.create(mode="right-angle", spacing_m=37_000)
     rng = np.random.default_rng(5)
     heights = simulated_right_angle_heights(x, y, 12_000.0, 15.0, 30.0, 30.0, np.radians(0.1), TRIALS, rng)
     model = evaluate(scenario, 4).contributions_at(x, y)["total"]
     assert float(np.std(heights)) == pytest.approx(model, rel=TOLERANCE)
+
+
+@pytest.mark.parametrize("source", ["range", "across", "vertical"])
+def test_each_sources_share_of_a_redundant_combination(source):
+    """n = 3: the combined estimate Σ wk·zk (weights from the whole budget) with only
+    one source's errors switched on has the spread the model gives that source."""
+    scenario = Scenario.create(coverage=3, spacing_m=37_000 / 3)
+    ground_range, h = 12_000.0, 12_000.0
+    pair_var = [equation_3(ground_range, ground_range + k * scenario.spacing_m, h, 15, 30, 30) for k in (1, 2)]
+    weights = np.array([1 / v for v in pair_var]) / sum(1 / v for v in pair_var)
+    only = {"range": (15.0, 0.0, 0.0), "across": (0.0, 30.0, 0.0), "vertical": (0.0, 0.0, 30.0)}[source]
+    rng = np.random.default_rng(13)
+    heights = [simulated_heights(ground_range, h, ground_range + k * scenario.spacing_m, h, *only, TRIALS, rng)
+               for k in (1, 2)]
+    combined = weights[0] * heights[0] + weights[1] * heights[1]
+    model = evaluate(scenario, 4).contributions_at(ground_range)[source]
+    assert float(np.std(combined)) == pytest.approx(model, rel=TOLERANCE)

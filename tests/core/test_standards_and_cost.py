@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from paper_equations import equation_3, equation_11
 
 from planner_gui.core.cost import BidInputs, bid_cost, flight_lines, relative_cost
 from planner_gui.core.evaluation import evaluate
@@ -38,7 +39,8 @@ def test_requirement_conversions():
     assert sigma_from_le90(164.49) == pytest.approx(100.0, rel=1e-4)
     assert sigma_from_le95(196.0) == pytest.approx(100.0, rel=1e-3)
     assert sigma_from_requirement("rmse", 42.0) == 42.0
-    assert sigma_from_requirement("contour-interval", 50.0) == sigma_from_contour_interval(50.0)
+    assert sigma_from_requirement("contour-interval", 50.0) == pytest.approx(15.198, abs=1e-3)
+    assert sigma_from_requirement("le90", 164.49) == pytest.approx(100.0, rel=1e-4)
 
 
 def test_linear_error_of_a_constant_field_is_z_sigma():
@@ -72,7 +74,8 @@ def test_linear_error_of_a_varying_field_matches_sampling_the_errors():
 def test_share_within_requirement_counts_area():
     scenario = Scenario.create(required_sigma_z_m=200.0)  # Figure 4 realistic
     evaluation = evaluate(scenario, 2000)
-    expected = np.count_nonzero(evaluation.sigma_z_m <= 200.0) / 2000
+    centres = [9_000 + (i + 0.5) * 11 for i in range(2000)]  # 22 km in 2000 cells
+    expected = sum(math.sqrt(equation_3(g, g + 15_000, 12e3, 15, 30, 30)) <= 200.0 for g in centres) / 2000
     assert evaluation.share_within_requirement == pytest.approx(expected)
     assert 0.3 < evaluation.share_within_requirement < 0.7
 
@@ -140,11 +143,9 @@ def test_right_angle_le90_matches_the_full_grid(resolution):
 def test_right_angle_share_and_extremes_by_brute_force():
     scenario = Scenario.create(mode="right-angle", spacing_m=30_000, near_range_m=2_000, required_sigma_z_m=60)
     evaluation = evaluate(scenario, 40)
-    h, psi = 12e3, math.radians(0.1)
 
     def eq11(x, y):
-        return math.sqrt((x * x + y * y + 2 * h * h) * 15**2 + 2 * x * x * y * y * psi**2
-                         + 2 * h * h * 30**2 + (x * x + y * y) * 30**2) / (2 * h)
+        return equation_11(x, y, 12e3, 15, math.radians(0.1), 30, 30)
 
     centres = [2_000 + (i + 0.5) * 750 for i in range(40)]
     values = [eq11(x, y) for y in centres for x in centres]
