@@ -17,7 +17,7 @@ import numpy as np
 from PySide6.QtCore import QObject, QThreadPool, Signal
 
 from ..core.elevation_error import SOURCES, total_variance
-from ..core.evaluation import Evaluation, evaluate
+from ..core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from ..core.geometry import (
     BEST_PAIR,
     OPPOSITE_SIDE,
@@ -106,6 +106,10 @@ class ViewData:
         Where the image lies in plan coordinates, km.
     contour_km : (x, y) arrays
         The σz = requirement line, NaN-separated pieces, km.
+    statistics : Evaluation
+        The region's statistics (mean, extremes, LE90, shares, budget) at the
+        core's ``DEFAULT_RESOLUTION``, as the table, ``evaluate`` and the bid
+        workbook give them; the view resolution changes only the pictures.
     """
 
     generation: int
@@ -119,6 +123,7 @@ class ViewData:
     contour_km: tuple[np.ndarray, np.ndarray]
     profile: ProfileData
     plan: PlanLayout
+    statistics: Evaluation
 
 
 def resolution_for(scenario: Scenario, grid: int) -> int:
@@ -133,6 +138,7 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
     """
     resolution = resolution_for(scenario, grid)
     evaluation = evaluate(scenario, resolution)
+    statistics = evaluation if resolution == DEFAULT_RESOLUTION else evaluate(scenario, DEFAULT_RESOLUTION)
     region = evaluation_region(scenario)
     x0, width = region.start_m / 1000.0, region.width_m / 1000.0
     sigma = evaluation.sigma_z_m
@@ -162,6 +168,7 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
         contour_km=contour,
         profile=_profile(evaluation),
         plan=plan_layout(scenario),
+        statistics=statistics,
     )
 
 

@@ -12,7 +12,7 @@ pytest.importorskip("PySide6")
 import planner_gui.qt  # noqa: E402,F401  (PySide6 before pyqtgraph)
 from PySide6.QtCore import QPointF, Qt  # noqa: E402
 
-from planner_gui.core.evaluation import evaluate  # noqa: E402
+from planner_gui.core.evaluation import DEFAULT_RESOLUTION, evaluate  # noqa: E402
 from planner_gui.project.scenario import Scenario  # noqa: E402
 from planner_gui.qt.compute import AsyncEvaluator, nice_ceiling, prepare_view_data  # noqa: E402
 from planner_gui.qt.views.cost_chart import CostAccuracyChart, pareto_front  # noqa: E402
@@ -138,7 +138,7 @@ def test_none_clears_the_views(qtbot, panel):
 
 def test_budget_bars_are_the_core_means(qtbot, panel):
     show(qtbot, panel, RIGHT_ANGLE)
-    ev = evaluate(RIGHT_ANGLE, 64)
+    ev = evaluate(RIGHT_ANGLE, DEFAULT_RESOLUTION)  # the table's statistics, not the 64² picture's
     assert panel.budget.heights["total"] == pytest.approx(ev.mean_sigma_z_m)
     for source, value in ev.mean_contributions_m.items():
         assert panel.budget.heights[source] == pytest.approx(value)
@@ -287,3 +287,37 @@ def test_clicking_a_point_emits_its_row(qtbot):
     with qtbot.waitSignal(chart.scenario_clicked, timeout=2_000) as blocker:
         qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton, pos=pixel)
     assert blocker.args == [3]
+
+
+@pytest.mark.parametrize("scenario", [NORMAL, RIGHT_ANGLE])
+def test_the_header_shows_the_tables_statistics_whatever_the_heatmap_resolution(qtbot, panel, scenario):
+    from planner_gui.core.cost import BidInputs
+    from planner_gui.project.table import SummaryCache
+
+    show(qtbot, panel, scenario)  # a 64² (parallel: 128-sample) picture
+    table = SummaryCache().summary(scenario, BidInputs())
+    stats = evaluate(scenario, DEFAULT_RESOLUTION)
+    assert panel.data.statistics.mean_sigma_z_m == pytest.approx(table.mean_sigma_z_m, rel=1e-12)
+    assert panel.data.statistics.max_sigma_z_m == pytest.approx(table.max_sigma_z_m, rel=1e-12)
+    text = panel.header.text()
+    assert f"mean σz <b>{table.mean_sigma_z_m:,.0f} m</b>" in text
+    assert f"max {stats.max_sigma_z_m:,.0f})" in text and f"{stats.le90_m:,.0f} m" in text
+    assert f"{table.share_within_requirement:.0%} within" in text
+    assert "90 %" in panel.header.toolTip() and "1.6449" in panel.header.toolTip()
+
+
+def test_the_header_reuses_the_evaluation_when_the_resolutions_agree():
+    data = prepare_view_data(RIGHT_ANGLE, DEFAULT_RESOLUTION)
+    assert data.statistics is data.evaluation
+    assert prepare_view_data(NORMAL, DEFAULT_RESOLUTION).statistics is not None
+
+
+def test_the_header_says_no_stereo_geometry_in_words(qtbot, panel):
+    none_at_all = NORMAL.with_changes(spacing_m=300.0)  # rays meet at < 1° everywhere
+    show(qtbot, panel, none_at_all)
+    assert "no stereo geometry" in panel.header.text() and "nan" not in panel.header.text()
+    partly = NORMAL.with_changes(spacing_m=500.0)
+    show(qtbot, panel, partly)
+    share = evaluate(partly, DEFAULT_RESOLUTION).no_geometry_share
+    assert 0 < share < 1
+    assert f"{share:.0%} of the region without stereo geometry" in panel.header.text()

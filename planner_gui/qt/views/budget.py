@@ -40,7 +40,7 @@ class ErrorBudgetBar(pg.PlotWidget):
         self.heights: dict[str, float] = {}
 
     def show_data(self, data: ViewData) -> None:
-        ev = data.evaluation
+        ev = data.statistics  # the table's numbers, whatever the heatmap's resolution
         values = dict(ev.mean_contributions_m)
         values["total"] = ev.mean_sigma_z_m
         self.heights = {b: (v if math.isfinite(v) else 0.0) for b, v in values.items()}

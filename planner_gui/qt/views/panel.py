@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 from PySide6.QtCore import QTimer, Signal, Qt
-from PySide6.QtWidgets import QLabel, QSplitter, QVBoxLayout, QWidget
+from PySide6.QtGui import QCursor
+from PySide6.QtWidgets import QLabel, QSizePolicy, QSplitter, QToolTip, QVBoxLayout, QWidget
 
 from ...project.scenario import Scenario
 from ..compute import DEFAULT_GRID, AsyncEvaluator, ViewData, resolution_for
@@ -60,6 +62,10 @@ class ScenarioViewsPanel(QWidget):
         self.budget = ErrorBudgetBar()
         self.header = QLabel("No scenario selected")
         self.header.setTextFormat(Qt.TextFormat.RichText)
+        # A long scenario name wraps instead of widening the panel (and the window).
+        self.header.setWordWrap(True)
+        self.header.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.header.linkHovered.connect(self._explain_link)
         self.readout = QLabel(" ")
         self.readout.setToolTip("Hover over the σz heatmap: position, σz and the σz each source alone gives")
         self.heatmap.hovered.connect(self._show_readout)
@@ -141,16 +147,8 @@ class ScenarioViewsPanel(QWidget):
         self.profile.show_data(data)
         self.plan.show_data(data)
         self.budget.show_data(data)
-        ev, s = data.evaluation, data.scenario
-        self.header.setText(
-            f"<b>{_escape(s.name)}</b> &nbsp; mean σz <b>{ev.mean_sigma_z_m:.0f} m</b> "
-            f"(min {ev.min_sigma_z_m:.0f}, max {ev.max_sigma_z_m:.0f}), LE90 {ev.le90_m:.0f} m, "
-            f"{ev.share_within_requirement:.0%} within {s.required_sigma_z_m:g} m · "
-            f"relative cost {ev.relative_cost.total:.2f}"
-            + (" · <i>redundant pairs treated as independent</i>"
-               if s.mode == "parallel" and s.look == "same-side" and s.coverage > 2
-               and s.reduction == "all" else "")
-        )
+        self.header.setText(summary_html(data))
+        self.header.setToolTip(f"{data.scenario.name}\n\n{LE90_TIP}")
         self.last_redraw_s = time.perf_counter() - started
         self.rendered.emit()
 
@@ -168,8 +166,40 @@ class ScenarioViewsPanel(QWidget):
         self.budget.clear_data()
         self.header.setText("No scenario selected")
 
+    def _explain_link(self, link: str) -> None:
+        if link == "#le90":
+            QToolTip.showText(QCursor.pos(), LE90_TIP, self.header)
+        else:
+            QToolTip.hideText()
+
     def _show_readout(self, text: str) -> None:
         self.readout.setText(text or " ")
+
+
+LE90_TIP = ("LE90: the radius that holds 90 % of all elevation errors over the whole region "
+            "(the errors of every point pooled, a mixture of normal distributions), "
+            "not 1.6449 × the mean σz.")
+MAX_HEADER_NAME = 70
+
+
+def summary_html(data: ViewData) -> str:
+    """The panel's one-line summary, from the statistics the table shows too."""
+    ev, s = data.statistics, data.scenario
+    name = s.name if len(s.name) <= MAX_HEADER_NAME else s.name[:MAX_HEADER_NAME - 1] + "…"
+    parts = [f"<b>{_escape(name)}</b> &nbsp; "]
+    if math.isfinite(ev.mean_sigma_z_m):
+        parts.append(
+            f"mean σz <b>{ev.mean_sigma_z_m:,.0f} m</b> (min {ev.min_sigma_z_m:,.0f}, max {ev.max_sigma_z_m:,.0f}), "
+            f"<a href='#le90' style='color:inherit; text-decoration:none'>LE90</a> {ev.le90_m:,.0f} m, "
+            f"{ev.share_within_requirement:.0%} within {s.required_sigma_z_m:g} m")
+    else:
+        parts.append("<b>no stereo geometry</b> (the rays meet at less than 1°)")
+    if ev.no_geometry_share > 0 and math.isfinite(ev.mean_sigma_z_m):
+        parts.append(f" · {ev.no_geometry_share:.0%} of the region without stereo geometry")
+    parts.append(f" · relative cost {ev.relative_cost.total:.2f}")
+    if s.mode == "parallel" and s.look == "same-side" and s.coverage > 2 and s.reduction == "all":
+        parts.append(" · <i>redundant pairs treated as independent</i>")
+    return "".join(parts)
 
 
 def _escape(text: str) -> str:
