@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 import traceback
@@ -11,6 +12,7 @@ from types import TracebackType
 from PySide6.QtCore import QCoreApplication, QElapsedTimer, QEventLoop, QSettings, QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
 
+from .files import Dialogs
 from .main_window import APPLICATION, ORGANISATION, MainWindow
 
 SCREENSHOT_SIZE = (1600, 1000)
@@ -55,8 +57,13 @@ def run_app(project_path: str | Path | None, screenshot: str | Path | None = Non
 
     With ``screenshot``, the window is rendered offscreen once its views have
     drawn, saved as a PNG at ``SCREENSHOT_SIZE`` and the program exits (0 on
-    success).  Recovery of an autosave is not offered then.
+    success).  Recovery of an autosave is not offered then, no dialog is ever
+    shown (a file that cannot be opened is one line on stderr and exit 1), and
+    with no ``QT_QPA_PLATFORM`` set the offscreen platform is used, so it runs
+    with no display.
     """
+    if screenshot is not None and not os.environ.get("QT_QPA_PLATFORM") and QApplication.instance() is None:
+        os.environ["QT_QPA_PLATFORM"] = "offscreen"
     app = application()
     if screenshot is not None:
         return _screenshot(app, project_path, Path(screenshot))
@@ -70,11 +77,44 @@ def run_app(project_path: str | Path | None, screenshot: str | Path | None = Non
         sys.excepthook = hook.previous
 
 
+class NoDialogs(Dialogs):
+    """Answers for a run nobody watches: never a modal dialog; errors are collected."""
+
+    def __init__(self) -> None:
+        super().__init__(None)  # type: ignore[arg-type]
+        self.errors: list[str] = []
+
+    def ask_save_changes(self, name: str) -> str:
+        return self.DISCARD
+
+    def open_path(self, folder: str) -> str | None:
+        return None
+
+    def save_path(self, suggested: str) -> str | None:
+        return None
+
+    def error(self, title: str, text: str) -> None:
+        self.errors.append(f"{title}: " + " ".join(line.strip() for line in text.splitlines() if line.strip()))
+
+    def ask_recover(self, saved_at: str, original: str | None) -> bool:
+        return False
+
+
 def _screenshot(app: QApplication, project_path: str | Path | None, path: Path) -> int:
     # A fresh layout and no autosave: the picture must not depend on the user's last session.
     with tempfile.TemporaryDirectory() as scratch:
         settings = QSettings(str(Path(scratch) / "screenshot.ini"), QSettings.Format.IniFormat)
-        window = MainWindow(project_path, settings=settings, autosave_dir=Path(scratch), recover=False)
+        dialogs = NoDialogs()
+        window = MainWindow(project_path, settings=settings, dialogs=dialogs, autosave_dir=Path(scratch),
+                            recover=False)
+        if dialogs.errors:
+            window.files.autosave_timer.stop()
+            if window.views_panel is not None:
+                window.views_panel.shutdown()
+            window.deleteLater()
+            app.processEvents()
+            print(f"planner-gui: {dialogs.errors[0]}", file=sys.stderr)
+            return 1
         window.resize(*SCREENSHOT_SIZE)
         window.show()
         _wait_for_views(app, window)

@@ -152,3 +152,28 @@ def test_the_command_line_screenshot(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     image = QImage(str(target))
     assert image.width() >= 1400 and image.height() >= 900
+
+
+@pytest.mark.parametrize("content", [None, "{not json"])
+def test_screenshot_of_a_missing_or_broken_file_exits_1_without_a_dialog(tmp_path: Path, content) -> None:
+    project = tmp_path / "project.json"
+    if content is not None:
+        project.write_text(content)
+    environment = dict(os.environ, QT_QPA_PLATFORM="offscreen", PLANNER_GUI_STATE_DIR=str(tmp_path / "state"))
+    result = subprocess.run([sys.executable, "-m", "planner_gui", "--screenshot", str(tmp_path / "s.png"),
+                             str(project)], capture_output=True, text=True, timeout=60, env=environment)
+    assert result.returncode == 1
+    errors = [line for line in result.stderr.splitlines() if line.startswith("planner-gui:")]
+    assert len(errors) == 1 and "Cannot open the project" in errors[0] and str(project) in errors[0]
+    assert not (tmp_path / "s.png").exists()
+
+
+@pytest.mark.slow
+def test_screenshot_works_with_no_platform_set_and_no_display(tmp_path: Path) -> None:
+    environment = {k: v for k, v in os.environ.items() if k not in ("QT_QPA_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")}
+    environment["PLANNER_GUI_STATE_DIR"] = str(tmp_path / "state")
+    target = tmp_path / "s.png"
+    result = subprocess.run([sys.executable, "-m", "planner_gui", "--screenshot", str(target)],
+                            capture_output=True, text=True, timeout=120, env=environment)
+    assert result.returncode == 0, result.stderr
+    assert QImage(str(target)).width() >= 1400
