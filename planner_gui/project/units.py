@@ -205,7 +205,8 @@ def format_number(value: float) -> str:
         return f"{int(value):,}"
     if abs(value) >= 1000:
         return f"{value:,.1f}".rstrip("0").rstrip(".")
-    return f"{value:.6g}"
+    text = f"{value:.6g}"
+    return text + "0" if _POINT_GROUPED.match(text) else text  # "1.6250": never taken for 1,625
 
 
 def format_field(field: str, value: Any) -> str:
@@ -228,7 +229,9 @@ def edit_text(value: Any) -> str:
         return str(value)
     if isinstance(value, int) or (isinstance(value, float) and value.is_integer() and abs(value) < 1e15):
         return str(int(value))
-    return repr(float(value))
+    text = repr(float(value))
+    # "1.625" would read back as refused (it could be 1,625 written the German way): "1.6250" cannot.
+    return text + "0" if _POINT_GROUPED.match(text) else text
 
 
 __all__ = [

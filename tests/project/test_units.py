@@ -110,3 +110,12 @@ def test_unambiguous_groups_and_decimals_still_read():
     assert parse_field("altitude_m", "12 000") == 12_000.0
     assert parse_field("altitude_m", "12.5 km") == 12_500.0
     assert parse_field("sigma_ortho_deg", "0.100") == pytest.approx(0.1)
+
+
+def test_edit_text_of_three_decimals_is_not_taken_for_digit_groups() -> None:
+    # repr(1.625) looks like "1,625" written with point groups, which parse_field refuses.
+    assert edit_text(1.625) == "1.6250"
+    assert parse_field("terrain_m", edit_text(1.625)) == 1.625
+    assert parse_field("terrain_m", edit_text(-12.345)) == -12.345
+    assert format_field("terrain_m", 1.625) == "1.6250"
+    assert parse_field("terrain_m", format_field("terrain_m", 1.625)) == 1.625
