@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QLineEdit, QVBoxLayout, QWidget, QToolTip
 
 from ..core.cost import bid_cost
@@ -13,7 +14,23 @@ from ..project import commands as cmd
 from ..project.project import BID_FIELD_INFO
 from ..project.scenario import Scenario
 from ..project.units import edit_text, format_number, parse_bid_field
+from .messages import describe, field_title
 from .models.undo import ProjectEditor
+
+REFUSED_STYLE = "background: #FFDCDC"
+
+
+class BidLineEdit(QLineEdit):
+    """A bid field: Escape puts the stored value back (after a refused entry too)."""
+
+    escaped = Signal()
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:  # noqa: N802
+        if event.key() == Qt.Key.Key_Escape:
+            self.escaped.emit()
+            event.accept()
+            return
+        super().keyPressEvent(event)
 
 
 class BidInputsEditor(QWidget):
@@ -24,18 +41,20 @@ class BidInputsEditor(QWidget):
         self.editor = editor
         self.status = lambda text: None
         self.fields: dict[str, QLineEdit] = {}
+        self.labels: dict[str, QLabel] = {}
+        self._refused: set[QLineEdit] = set()
         self._scenario: Scenario | None = None
         inputs = QGroupBox("Bid inputs (project)")
         form = QFormLayout(inputs)
         form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
-        self.name_edit = QLineEdit()
+        self.name_edit = BidLineEdit()
         self.name_edit.editingFinished.connect(self._commit_name)
+        self.name_edit.escaped.connect(lambda: self._restore(self.name_edit))
         form.addRow("Project name", self.name_edit)
-        for field, (label, unit, _least) in BID_FIELD_INFO.items():
+        for field in (*BID_FIELD_INFO, "currency"):
             self.fields[field] = self._line_edit(field)
-            form.addRow(f"{label} ({unit})", self.fields[field])
-        self.fields["currency"] = self._line_edit("currency")
-        form.addRow("Currency", self.fields["currency"])
+            self.labels[field] = QLabel()
+            form.addRow(self.labels[field], self.fields[field])
 
         self.result_box = QGroupBox("Bid of the selected scenario")
         self.result = QLabel()
@@ -49,57 +68,92 @@ class BidInputsEditor(QWidget):
         document = editor.document
         document.bid_changed.connect(self.refresh)
         document.name_changed.connect(self.refresh)
-        document.reset.connect(self.refresh)
+        document.reset.connect(lambda: self.refresh(keep_refused=False))
         self.refresh()
 
     def _line_edit(self, field: str) -> QLineEdit:
-        edit = QLineEdit()
+        edit = BidLineEdit()
         edit.setAlignment(Qt.AlignmentFlag.AlignRight)
         edit.editingFinished.connect(lambda f=field: self._commit(f))
+        edit.escaped.connect(lambda e=edit: self._restore(e))
         return edit
 
-    def refresh(self) -> None:
+    def refresh(self, keep_refused: bool = True) -> None:
+        """Show the project's values; a field holding a refused entry keeps the typing."""
         project = self.editor.document.project
-        self.name_edit.setText(project.name)
-        self.name_edit.setCursorPosition(0)
+        currency = project.bid.currency
+        for field, label in self.labels.items():
+            label.setText(field_title(field, currency))
+        if not (keep_refused and self.name_edit in self._refused):
+            self._accept_mark(self.name_edit)
+            self.name_edit.setText(project.name)
+            self.name_edit.setCursorPosition(0)
         for field, edit in self.fields.items():
+            if keep_refused and edit in self._refused:
+                continue
+            self._accept_mark(edit)
             edit.setText(edit_text(getattr(project.bid, field)))
-            edit.setStyleSheet("")
         self.show_scenario(self._scenario)
+
+    def _restore(self, edit: QLineEdit) -> None:
+        """Escape: the stored value back, the mark gone."""
+        self._accept_mark(edit)
+        self.refresh()
+
+    def _accept_mark(self, edit: QLineEdit) -> None:
+        self._refused.discard(edit)
+        edit.setStyleSheet("")
+        edit.setToolTip("")
 
     def _commit(self, field: str) -> None:
         edit = self.fields[field]
         bid = self.editor.document.project.bid
         old = getattr(bid, field)
+        currency = self.editor.document.project.bid.currency
         try:
             new = parse_bid_field(field, edit.text())
         except PlanError as error:
-            self._refuse(edit, error.message)
+            self._refuse(edit, describe(error, currency))
             return
+        was_refused = edit in self._refused
+        self._accept_mark(edit)  # a valid value, even the old one, clears the red mark
         if new == old:
             edit.setText(edit_text(old))
+            if was_refused:
+                self.status(f"Bid: {field_title(field, currency)} kept at {self._shown(field, old)}")
             return
-        error = self.editor.submit(cmd.SetBid(field, old, new, label=f"Edit {BID_FIELD_INFO.get(field, (field,))[0]}"))
+        label = BID_FIELD_INFO[field][0] if field in BID_FIELD_INFO else "Currency"
+        error = self.editor.submit(cmd.SetBid(field, old, new, label=f"Edit {label}"))
         if error is not None:
-            self._refuse(edit, error.message)
+            self._refuse(edit, self.editor.describe(error))
         else:
-            self.status(f"Bid: {field} = {edit_text(new)}")
+            currency = self.editor.document.project.bid.currency
+            self.status(f"Bid: {field_title(field, currency)} set to {self._shown(field, new)}")
+
+    @staticmethod
+    def _shown(field: str, value: object) -> str:
+        return value if isinstance(value, str) else format_number(value)  # type: ignore[arg-type]
 
     def _commit_name(self) -> None:
         project = self.editor.document.project
         text = self.name_edit.text()
         if text.strip() == project.name:
             return
+        self._accept_mark(self.name_edit)
         error = self.editor.submit(cmd.SetProjectName(project.name, text))
         if error is not None:
-            self._refuse(self.name_edit, error.message)
+            self._refuse(self.name_edit, self.editor.describe(error).replace("Name", "Project name", 1))
+        else:
+            self.status(f"Project renamed “{self.editor.document.project.name}”")
 
     def _refuse(self, edit: QLineEdit, message: str) -> None:
+        """Keep what was typed, marked red with the reason (Escape puts the value back)."""
         self.status(f"Refused: {message}")
-        self.refresh()
-        edit.setStyleSheet("background: #FFDCDC")
-        edit.setToolTip(f"Refused: {message}")
-        QToolTip.showText(edit.mapToGlobal(edit.rect().bottomLeft()), message, edit)
+        self._refused.add(edit)
+        edit.setStyleSheet(REFUSED_STYLE)
+        edit.setToolTip(f"Refused: {message} (Escape restores the value)")
+        if edit.isVisible():
+            QToolTip.showText(edit.mapToGlobal(edit.rect().bottomLeft()), message, edit)
 
     def show_scenario(self, scenario: Scenario | None) -> None:
         """The bid in money for ``scenario`` with the project's inputs."""

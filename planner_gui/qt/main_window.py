@@ -100,6 +100,7 @@ class MainWindow(QMainWindow):
         self.files.path_changed.connect(self._update_title)
         self.undo_stack.cleanChanged.connect(self._update_title)
         self.editor.refused.connect(self._show_refused)
+        self.model.edit_accepted.connect(lambda _row, _column, text: self.show_status(text))
         self.document.name_changed.connect(self._update_title)
         self._export_thread: threading.Thread | None = None
         self._shown: tuple[int | None, Scenario | None] | None = None
@@ -512,7 +513,8 @@ class MainWindow(QMainWindow):
             return
         fields = PRESETS[name].as_fields()
         cells = {(row, self.model.column_of(field)): value for row in rows for field, value in fields.items()}
-        if self.model.set_cells(cells, label=f"{name.capitalize()} error budget") is None:
+        plural = "s" if len(rows) > 1 else ""
+        if self.model.set_cells(cells, label=f"{name.capitalize()} budget ({len(rows)} scenario{plural})") is None:
             self.show_status(f"{name.capitalize()} error budget set for {len(rows)} "
                              f"scenario{'s' if len(rows) > 1 else ''}")
 
@@ -527,8 +529,9 @@ class MainWindow(QMainWindow):
         """Set the required σz of the selected rows (one undo step)."""
         rows = self.table.selected_rows()
         column = self.model.column_of("required_sigma_z_m")
+        plural = "s" if len(rows) > 1 else ""
         if rows and self.model.set_cells({(row, column): sigma_m for row in rows},
-                                         label="Set requirement") is None:
+                                         label=f"Set requirement ({len(rows)} scenario{plural})") is None:
             self.show_status(f"Required σz {sigma_m:.2f} m for {len(rows)} scenario{'s' if len(rows) > 1 else ''}")
 
     # Export, help ----------------------------------------------------------------------

@@ -298,7 +298,7 @@ class ScenarioTableView(QTableView):
                     continue
                 values[(top + r, column)] = grid[r % len(grid)][c % len(grid[0])]
         new_rows = max(0, top + height - model.rowCount())
-        label = f"Paste {height} × {width}"
+        label = f"Paste {height} × {width} cells"
         error = model.set_cells(values, label=label, new_scenarios=new_rows)
         if error is not None:
             return False

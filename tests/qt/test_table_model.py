@@ -75,10 +75,12 @@ def test_an_invalid_edit_is_refused_with_the_reason_and_the_old_value_kept(qtbot
         assert model.setData(index, "20 km") is False
     row, column, message = refused.args
     assert (row, column) == (3, model.column_of("spacing_m"))
-    assert "spacing_m" in message and "swath" in message
+    # The column's title and a tidy number, not the file's field name and a raw float.
+    assert message.startswith("Scenario 4: Spacing (m) = 20,000: ") and "swath" in message
+    assert "spacing_m" not in message and "20000.0" not in message
     assert model.scenario(3) == old
     assert index.data(Qt.ItemDataRole.EditRole) == "12333.333"
-    assert "Refused" in index.data(Qt.ItemDataRole.ToolTipRole)
+    assert index.data(Qt.ItemDataRole.ToolTipRole) == f"Refused: {message}"
     assert index.data(Qt.ItemDataRole.BackgroundRole) is not None
     assert not model.editor.undo_stack.canUndo()
     # The next accepted edit clears the mark.
@@ -172,3 +174,26 @@ def test_the_drop_down_and_text_editors_write_through_the_model(qtbot) -> None:
     text.setModelData(line, model, altitude)
     assert model.scenario(0).altitude_m == 11_500.0
     assert editor.undo_stack.count() == 2
+
+
+def test_refusals_name_the_column_and_show_tidy_numbers(qtbot, model: ScenarioTableModel) -> None:
+    with qtbot.waitSignal(model.edit_refused) as refused:
+        assert not model.setData(cell(model, 0, "altitude_m"), "-500")
+    assert refused.args[2] == "Scenario 1: Altitude (m) = −500: must be above the terrain (0 m)"
+    with qtbot.waitSignal(model.edit_refused) as refused:
+        assert not model.setData(cell(model, 0, "sigma_ortho_deg"), "abc")
+    assert refused.args[2].startswith("Scenario 1: σ ortho (°) = “abc”: ")
+
+
+def test_messages_map_fields_and_currency() -> None:
+    from planner_gui.core.plan_error import PlanError
+    from planner_gui.qt.messages import describe, field_title
+
+    assert field_title("scenarios[2].altitude2_m") == "Altitude 2 (m)"
+    assert field_title("hourly_rate", "USD") == "Aircraft hourly rate (USD/h)"
+    error = PlanError("hourly_rate", -5.0, "must be at least 0 money/h")
+    assert describe(error, "EUR") == "Aircraft hourly rate (EUR/h) = −5: must be at least 0 EUR/h"
+    assert describe(PlanError("swath_m", 12345.678, "must be at least 100 m")) == \
+        "Swath (m) = 12,345.7: must be at least 100 m"
+    # The core's own message is unchanged (the command line and file errors use it).
+    assert error.message.startswith("hourly_rate = -5") and error.message.endswith("at least 0 money/h")

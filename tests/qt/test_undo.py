@@ -45,30 +45,45 @@ def test_undo_and_redo_of_a_cell_edit_and_the_modified_mark(window) -> None:
     assert window.isWindowModified()
 
 
-def test_consecutive_edits_of_one_cell_merge_into_one_step(window) -> None:
+def test_each_committed_edit_of_one_cell_is_its_own_step(window) -> None:
     model, stack = window.model, window.undo_stack
-    index = model.index(0, model.column_of("sigma_range_m"))
-    for text in ("10", "11", "12"):
-        assert model.setData(index, text)
-    assert stack.count() == 1
-    assert model.setData(model.index(0, model.column_of("sigma_across_m")), "20")
+    index = model.index(2, model.column_of("altitude_m"))
+    assert model.setData(index, "6 km")
+    assert model.setData(index, "8 km")
     assert stack.count() == 2
+    assert stack.text(0) == stack.text(1) == "Edit Altitude (scenario 3)"
     assert window.history.model().rowCount() == 3  # "Opened" and the two steps
     stack.undo()
+    assert model.scenario(2).altitude_m == 6_000.0  # Ctrl+Z goes back to 6 km, not to the start
     stack.undo()
-    assert model.scenario(0).sigma_range_m == 15.0
-    assert model.scenario(0).sigma_across_m == 30.0
-    stack.redo()
-    assert model.scenario(0).sigma_range_m == 12.0
-
-
-def test_editing_back_to_the_saved_value_is_not_a_change(window) -> None:
-    model, stack = window.model, window.undo_stack
-    index = model.index(0, model.column_of("sigma_range_m"))
-    model.setData(index, "10")
-    model.setData(index, "15")
-    assert stack.isClean()  # the merged step did nothing and was dropped
+    assert model.scenario(2).altitude_m == 12_000.0
     assert not window.isWindowModified()
+    stack.redo()
+    assert model.scenario(2).altitude_m == 6_000.0
+
+
+def test_undo_labels_name_what_changed(window) -> None:
+    stack = window.undo_stack
+    select(window, 0, 5, 2, 8)
+    assert window.table.paste_text("\n".join(["0\t9000\t37000\t15000"] * 3))
+    assert stack.text(stack.count() - 1) == "Paste 3 × 4 cells"
+    select(window, 0, 11, 3, 11)
+    assert window.table.fill_down()
+    assert stack.text(stack.count() - 1) == "Fill down"
+    window.table.select_rows(0, 1)
+    window.apply_preset("realistic")
+    window.apply_preset("optimistic")
+    assert stack.text(stack.count() - 1) == "Optimistic budget (2 scenarios)"
+    assert window.undo_action.text() == "&Undo Optimistic budget (2 scenarios)"
+
+
+def test_an_accepted_edit_replaces_an_old_refusal_in_the_status_bar(window) -> None:
+    model = window.model
+    index = model.index(2, model.column_of("altitude_m"))
+    assert not model.setData(index, "abc")
+    assert window.statusBar().currentMessage().startswith("Refused: Scenario 3: Altitude (m)")
+    assert model.setData(index, "6 km")
+    assert window.statusBar().currentMessage() == "Scenario 3: Altitude set to 6,000 m"
 
 
 def test_a_tsv_paste_of_3_by_4_is_one_undo_step(window) -> None:
@@ -95,7 +110,7 @@ def test_a_paste_with_one_bad_cell_changes_nothing(window, qtbot) -> None:
     select(window, 0, first, 0, first)
     with qtbot.waitSignal(model.edit_refused) as refused:
         assert not window.table.paste_text("11 km\t0\n12 km\tabc\n")
-    assert refused.args[2].startswith("Scenario 2: altitude2_m")
+    assert refused.args[2].startswith("Scenario 2: Altitude 2 (m) = “abc”")
     assert refused.args[:2] == [1, first + 1]
     assert window.document.scenarios == before
     assert window.undo_stack.count() == 0
@@ -217,11 +232,44 @@ def test_the_bid_form_edits_with_units_and_refuses_garbage(window, qtbot) -> Non
     edit.setText("soon")
     edit.editingFinished.emit()
     assert window.document.project.bid.turn_time_min == pytest.approx(12.0)
-    assert edit.text() == "12"
-    assert "Refused" in window.statusBar().currentMessage()
+    # The typing stays, marked red with the reason, in the window's words.
+    assert edit.text() == "soon"
+    assert edit.styleSheet() and "Turn time per line (min) = “soon”" in edit.toolTip()
+    assert window.statusBar().currentMessage().startswith("Refused: Turn time per line (min)")
+    # Another field's accepted edit leaves the refused typing alone.
+    form.fields["mobilisation"].setText("1000")
+    form.fields["mobilisation"].editingFinished.emit()
+    assert edit.text() == "soon" and edit.styleSheet()
+    # Escape puts the stored value back and clears the mark.
+    qtbot.keyClick(edit, Qt.Key.Key_Escape)
+    assert edit.text() == "12" and not edit.styleSheet()
+    window.undo_stack.undo()
     window.undo_stack.undo()
     assert window.document.project.bid.turn_time_min == 6.0
     assert form.fields["turn_time_min"].text() == "6"
+
+
+def test_the_bid_form_clears_the_red_mark_on_a_valid_value_even_the_old_one(window) -> None:
+    form = window.bid_editor
+    edit = form.fields["hourly_rate"]
+    old = edit.text()
+    edit.setText("lots")
+    edit.editingFinished.emit()
+    assert edit.styleSheet()
+    edit.setText(old)  # the same value as stored: nothing to undo, but the mark goes
+    edit.editingFinished.emit()
+    assert not edit.styleSheet() and not edit.toolTip()
+    assert not window.statusBar().currentMessage().startswith("Refused")
+
+
+def test_bid_labels_show_the_currency(window) -> None:
+    form = window.bid_editor
+    currency = window.document.project.bid.currency
+    assert form.labels["hourly_rate"].text() == f"Aircraft hourly rate ({currency}/h)"
+    form.fields["currency"].setText("EUR")
+    form.fields["currency"].editingFinished.emit()
+    assert form.labels["hourly_rate"].text() == "Aircraft hourly rate (EUR/h)"
+    assert "money" not in " ".join(label.text() for label in form.labels.values())
 
 
 def test_keyboard_editing_like_a_spreadsheet(window, qtbot) -> None:

@@ -40,9 +40,12 @@ class ScenarioTableModel(QAbstractTableModel):
     -------
     edit_refused(int, int, str)
         Row, column and the reason an edit was refused.
+    edit_accepted(int, int, str)
+        Row, column and a one-line account of an accepted single-cell edit.
     """
 
     edit_refused = Signal(int, int, str)
+    edit_accepted = Signal(int, int, str)
 
     def __init__(self, editor: ProjectEditor, parent=None) -> None:
         super().__init__(parent)
@@ -142,9 +145,17 @@ class ScenarioTableModel(QAbstractTableModel):
                 role: int = Qt.ItemDataRole.EditRole) -> bool:
         if role != Qt.ItemDataRole.EditRole or not index.isValid():
             return False
-        if self.columns[index.column()].computed:
+        column = self.columns[index.column()]
+        if column.computed:
             return False
-        return self.set_cells({(index.row(), index.column()): value}, label="Edit") is None
+        row = index.row()
+        label = f"Edit {column.header} (scenario {row + 1})"
+        if self.set_cells({(row, index.column()): value}, label=label) is not None:
+            return False
+        shown = format_field(column.key, getattr(self.document.scenarios[row], column.key))
+        unit = f" {column.unit}" if column.unit and shown not in ("", "—") else ""
+        self.edit_accepted.emit(row, index.column(), f"Scenario {row + 1}: {column.header} set to {shown}{unit}")
+        return True
 
     # What the view and the window use ------------------------------------------------
 
@@ -249,11 +260,16 @@ class ScenarioTableModel(QAbstractTableModel):
                 column = c
                 break
         self._clear_refusals()
+        message = self.editor.describe(error)
         if 0 <= row < len(self.document):
-            self._refused[(row, column)] = error.message
+            self._refused[(row, column)] = message
             here = self.index(row, column)
             self.dataChanged.emit(here, here, [Qt.ItemDataRole.ToolTipRole, Qt.ItemDataRole.BackgroundRole])
-        self.edit_refused.emit(row, column, error.message)
+        self.edit_refused.emit(row, column, message)
+
+    def clear_refusals(self) -> None:
+        """Forget the refused marks (Escape in a refused cell's editor)."""
+        self._clear_refusals()
 
     def _clear_refusals(self) -> None:
         cells, self._refused = list(self._refused), {}

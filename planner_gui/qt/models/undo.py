@@ -2,8 +2,9 @@
 
 The pure command is carried out *before* it is pushed, so that a refused
 edit never reaches the stack; the wrapper's first ``redo`` (which
-``QUndoStack.push`` calls) therefore does nothing.  Consecutive edits of one
-cell merge into one step (Orange3's paint-data widget does the same).
+``QUndoStack.push`` calls) therefore does nothing.  Every committed edit is
+its own step, even of the same cell twice: Ctrl+Z goes back one entry, as in
+a spreadsheet (a paste or a fill is one step because it is one command).
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ from PySide6.QtGui import QUndoCommand, QUndoStack
 
 from ...project import commands as cmd
 from ...project.table import ProjectDocument
-
-SINGLE_CELL_ID = 0x5E7
+from ...core.plan_error import PlanError
+from ..messages import describe
 
 
 class ProjectUndoCommand(QUndoCommand):
@@ -35,26 +36,6 @@ class ProjectUndoCommand(QUndoCommand):
 
     def undo(self) -> None:
         self.command = self.document.execute(self.inverse)
-
-    def id(self) -> int:  # noqa: A003 (Qt's name)
-        if isinstance(self.command, cmd.SetCells) and len(self.command.changes) == 1:
-            return SINGLE_CELL_ID
-        return -1
-
-    def mergeWith(self, other: QUndoCommand) -> bool:  # noqa: N802 (Qt override)
-        if not isinstance(other, ProjectUndoCommand) or other.id() != self.id():
-            return False
-        assert isinstance(self.command, cmd.SetCells) and isinstance(other.command, cmd.SetCells)
-        assert isinstance(self.inverse, cmd.SetCells) and isinstance(other.inverse, cmd.SetCells)
-        command = cmd.merged(self.command, other.command)
-        inverse = cmd.merged(other.inverse, self.inverse)
-        if command is None or inverse is None:
-            return False
-        self.command, self.inverse = command, inverse
-        change = command.changes[0]
-        if change.old == change.new and type(change.old) is type(change.new):
-            self.setObsolete(True)
-        return True
 
 
 class ProjectEditor(QObject):
@@ -89,7 +70,7 @@ class ProjectEditor(QObject):
         except cmd.RefusedEdit as error:
             for _command, inverse in reversed(done):
                 self.document.execute(inverse)
-            self.refused.emit(error.message)
+            self.refused.emit(self.describe(error))
             return error
         if not done:
             return None
@@ -102,6 +83,10 @@ class ProjectEditor(QObject):
             self.undo_stack.endMacro()
         self.submitted.emit(label or commands[0].label)
         return None
+
+    def describe(self, error: PlanError) -> str:
+        """``error`` in the window's words (column labels, tidy numbers, the currency)."""
+        return describe(error, self.document.project.bid.currency)
 
     def reset(self, project, modified: bool = False) -> None:
         """Edit another project: the stack is emptied; ``modified`` for a recovered one."""
