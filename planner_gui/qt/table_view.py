@@ -83,6 +83,8 @@ class TextDelegate(QStyledItemDelegate):
 
     def setEditorData(self, editor: QWidget, index: ModelIndex) -> None:  # noqa: N802
         assert isinstance(editor, QLineEdit)
+        if editor.isModified():
+            return  # the person's typing (a refused entry kept for correction) is never overwritten
         editor.setText(str(index.data(Qt.ItemDataRole.EditRole) or ""))
 
     def setModelData(self, editor: QWidget, model: QAbstractItemModel, index: ModelIndex) -> None:  # noqa: N802
@@ -155,6 +157,8 @@ class ScenarioTableView(QTableView):
             self._delegates.append(delegate)
             self.setItemDelegateForColumn(column, delegate)
         model.edit_refused.connect(self._show_refusal)
+        self._refusals = 0  # counts refusals, so that commitData can tell whether its commit was refused
+        self._commit_refused = False
         self._size_columns()
         self.copy_action = self._action("&Copy", QKeySequence.StandardKey.Copy, self.copy_selection)
         self.paste_action = self._action("&Paste", QKeySequence.StandardKey.Paste, self.paste)
@@ -187,7 +191,23 @@ class ScenarioTableView(QTableView):
             return
         super().keyPressEvent(event)
 
+    def commitData(self, editor: QWidget) -> None:  # noqa: N802
+        refusals = self._refusals
+        super().commitData(editor)
+        self._commit_refused = self._refusals != refusals
+
     def closeEditor(self, editor: QWidget, hint: QAbstractItemDelegate.EndEditHint) -> None:  # noqa: N802
+        hints = QAbstractItemDelegate.EndEditHint
+        refused, self._commit_refused = self._commit_refused, False
+        if refused and hint in (hints.SubmitModelCache, hints.EditNextItem, hints.EditPreviousItem):
+            # Enter or Tab on a refused entry: stay in the cell with the typing selected (as Excel does);
+            # the reason is in the status bar and the tooltip, and Escape puts the old value back.
+            editor.setFocus()
+            if isinstance(editor, QLineEdit):
+                editor.selectAll()
+            return
+        if hint == hints.RevertModelCache:
+            self.table_model.clear_refusals()
         if hint == QAbstractItemDelegate.EndEditHint.SubmitModelCache:
             # Enter: commit and go down, as in a spreadsheet.
             super().closeEditor(editor, QAbstractItemDelegate.EndEditHint.NoHint)
@@ -366,6 +386,7 @@ class ScenarioTableView(QTableView):
         return False
 
     def _show_refusal(self, row: int, column: int, message: str) -> None:
+        self._refusals += 1
         self.status(f"Refused: {message}")
         index = self.table_model.index(row, column)
         if not index.isValid():

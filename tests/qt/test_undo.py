@@ -339,3 +339,43 @@ def test_pasting_anything_never_raises_and_never_leaves_a_bad_scenario(window, t
     assert window.undo_stack.count() in ((count, count + 1) if pasted else (count,))
     for scenario in window.document.scenarios:
         assert validate(scenario) == scenario
+
+
+def test_a_refused_entry_keeps_the_editor_open_with_the_typing_selected(window, qtbot) -> None:
+    from PySide6.QtWidgets import QAbstractItemView
+
+    model, table = window.model, window.table
+    column = model.column_of("altitude_m")
+    index = model.index(2, column)
+    window.show()
+    qtbot.waitExposed(window)
+    window.windowHandle().requestActivate()
+    qtbot.waitUntil(window.isActiveWindow)
+    table.setFocus()
+    table.setCurrentIndex(index)
+    qtbot.keyClicks(table, "a")  # the first key opens the editor
+    editor = table.indexWidget(index)
+    qtbot.keyClicks(editor, "bc")
+    qtbot.keyClick(editor, Qt.Key.Key_Return)
+    qtbot.waitUntil(lambda: window.statusBar().currentMessage().startswith("Refused: Scenario 3: Altitude (m)"))
+    qtbot.wait(50)
+    assert table.state() == QAbstractItemView.State.EditingState
+    assert table.indexWidget(index) is editor and editor.text() == "abc" and editor.selectedText() == "abc"
+    assert table.currentIndex() == index  # not moved down
+    assert model.scenario(2).altitude_m == 12_000.0
+    # Typing replaces the selection; a good value then commits and moves down.
+    qtbot.keyClicks(editor, "7 km")
+    qtbot.keyClick(editor, Qt.Key.Key_Return)
+    qtbot.waitUntil(lambda: model.scenario(2).altitude_m == 7_000.0)
+    assert table.currentIndex().row() == 3
+    # Escape after a refusal: the old value stays, the red mark goes.
+    table.setCurrentIndex(index)
+    qtbot.keyClicks(table, "x")
+    editor = table.indexWidget(index)
+    qtbot.keyClick(editor, Qt.Key.Key_Return)
+    qtbot.waitUntil(lambda: index.data(Qt.ItemDataRole.BackgroundRole) is not None)
+    qtbot.keyClick(table.indexWidget(index), Qt.Key.Key_Escape)
+    qtbot.waitUntil(lambda: table.state() != QAbstractItemView.State.EditingState)
+    assert model.scenario(2).altitude_m == 7_000.0
+    assert index.data(Qt.ItemDataRole.BackgroundRole) is None
+    assert index.data(Qt.ItemDataRole.DisplayRole) == "7,000"
