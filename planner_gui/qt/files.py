@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import time
+import uuid
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QSettings, QStandardPaths, QTimer, Signal
+from PySide6.QtCore import QLockFile, QObject, QSettings, QStandardPaths, QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
 from ..core.plan_error import PlanError
@@ -22,8 +24,11 @@ from .models.undo import ProjectEditor
 
 MAX_RECENT = 8
 AUTOSAVE_MS = 30_000
-AUTOSAVE_NAME = "autosave.json"
-AUTOSAVE_INFO = "autosave-info.json"
+AUTOSAVE_PREFIX = "autosave-"
+"""Each running window autosaves to ``autosave-<id>.json`` (+ ``.info``), guarded by ``autosave-<id>.lock``."""
+LEGACY_AUTOSAVE = ("autosave.json", "autosave-info.json")
+"""The single autosave of earlier versions: offered once, like a crashed instance's."""
+_INSTANCE_ID = re.compile(r"^autosave-([0-9a-f]{32})\.json$")
 STATE_DIR_VARIABLE = "PLANNER_GUI_STATE_DIR"
 FILE_FILTER = "Planner projects (*.json);;All files (*)"
 
@@ -100,6 +105,9 @@ class ProjectFiles(QObject):
         self.settings = settings
         self.dialogs = dialogs
         self.autosave_dir = Path(autosave_dir) if autosave_dir is not None else state_dir()
+        self.instance_id = uuid.uuid4().hex
+        self._lock: QLockFile | None = None
+        self._take_instance_lock()
         self.path: Path | None = None
         self.is_example = False
         self.autosave_timer = QTimer(self)
@@ -235,32 +243,63 @@ class ProjectFiles(QObject):
         self.recent_changed.emit()
 
     # Autosave and recovery --------------------------------------------------------------
+    #
+    # One autosave per running instance, named by a random id and guarded by a QLockFile
+    # held while the instance runs.  At start, only autosaves whose lock is stale (the
+    # process that held it is gone) are offered; a live instance's are never touched.
+
+    def _take_instance_lock(self) -> None:
+        try:
+            self.autosave_dir.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            return  # no state folder: autosave reports the failure when it first runs
+        lock = QLockFile(str(self._lock_path(self.instance_id)))
+        lock.setStaleLockTime(0)  # never stale by age: an instance may run for days
+        if lock.tryLock(0):
+            self._lock = lock
+
+    def _lock_path(self, instance: str) -> Path:
+        return self.autosave_dir / f"{AUTOSAVE_PREFIX}{instance}.lock"
 
     @property
     def autosave_path(self) -> Path:
-        return self.autosave_dir / AUTOSAVE_NAME
+        return self.autosave_dir / f"{AUTOSAVE_PREFIX}{self.instance_id}.json"
 
     @property
     def autosave_info_path(self) -> Path:
-        return self.autosave_dir / AUTOSAVE_INFO
+        return self.autosave_dir / f"{AUTOSAVE_PREFIX}{self.instance_id}.info"
 
     def autosave(self) -> bool:
-        """Write unsaved changes to the state folder (never to the user's file)."""
+        """Write unsaved changes to this instance's autosave (never to the user's file)."""
         if not self.modified:
             return False
         try:
             self.autosave_dir.mkdir(parents=True, exist_ok=True)
-            fileformat.save(self.editor.document.project, self.autosave_path)
+            if self._lock is None:
+                self._take_instance_lock()
             info = {"path": None if self.path is None or self.is_example else str(self.path),
-                    "saved_at": time.strftime("%Y-%m-%d %H:%M:%S")}
+                    "saved_at": time.strftime("%Y-%m-%d %H:%M:%S"), "pid": os.getpid()}
             self.autosave_info_path.write_text(json.dumps(info), encoding="utf-8")
+            fileformat.save(self.editor.document.project, self.autosave_path)
         except (OSError, ValueError) as error:
             self.status.emit(f"Autosave failed: {error}")
             return False
         return True
 
     def discard_autosave(self) -> None:
-        for path in (self.autosave_path, self.autosave_info_path):
+        """Remove this instance's autosave (saved, or closed on purpose); others stay."""
+        self._remove(self.autosave_path, self.autosave_info_path)
+
+    def release(self) -> None:
+        """At a clean exit: the autosave and the lock go."""
+        self.autosave_timer.stop()
+        self.discard_autosave()
+        if self._lock is not None:
+            self._lock.unlock()
+            self._lock = None
+
+    def _remove(self, *paths: Path) -> None:
+        for path in paths:
             try:
                 path.unlink()
             except FileNotFoundError:
@@ -268,12 +307,54 @@ class ProjectFiles(QObject):
             except OSError as error:
                 self.status.emit(f"Cannot remove the autosave: {error}")
 
-    def offer_recovery(self) -> bool:
-        """After a crash: offer the autosaved project; True when it was recovered."""
-        if not self.autosave_path.exists():
-            return False
+    def orphaned_autosaves(self) -> list[tuple[Path, Path, QLockFile | None]]:
+        """Autosaves whose instance is gone, newest first, each with its lock now held by us.
+
+        (autosave, info, lock); the lock is None for the legacy single autosave.
+        The caller unlocks (or keeps) each lock.
+        """
         try:
-            info = json.loads(self.autosave_info_path.read_text(encoding="utf-8"))
+            names = [entry.name for entry in self.autosave_dir.iterdir()]
+        except OSError:
+            return []
+        found: list[tuple[float, Path, Path, QLockFile | None]] = []
+        for name in names:
+            match = _INSTANCE_ID.match(name)
+            if match is None or match.group(1) == self.instance_id:
+                continue
+            lock = QLockFile(str(self._lock_path(match.group(1))))
+            lock.setStaleLockTime(0)
+            if not lock.tryLock(0):
+                continue  # its instance is running: not ours to offer
+            path = self.autosave_dir / name
+            found.append((_mtime(path), path, path.with_suffix(".info"), lock))
+        legacy, legacy_info = (self.autosave_dir / name for name in LEGACY_AUTOSAVE)
+        if legacy.exists():
+            found.append((_mtime(legacy), legacy, legacy_info, None))
+        found.sort(key=lambda item: item[0], reverse=True)
+        return [(path, info, lock) for _time, path, info, lock in found]
+
+    def offer_recovery(self) -> bool:
+        """After a crash: offer each orphaned autosave in turn; True when one was recovered.
+
+        A declined autosave is deleted; recovering one leaves any others for the next start.
+        """
+        candidates = self.orphaned_autosaves()
+        recovered = False
+        for path, info_path, lock in candidates:
+            if recovered:
+                if lock is not None:
+                    lock.unlock()  # left for the next start
+                continue
+            recovered = self._offer_one(path, info_path)
+            self._remove(path, info_path)  # recovered (now this instance's work) or declined
+            if lock is not None:
+                lock.unlock()
+        return recovered
+
+    def _offer_one(self, path: Path, info_path: Path) -> bool:
+        try:
+            info = json.loads(info_path.read_text(encoding="utf-8"))
             if not isinstance(info, dict):
                 info = {}
         except (OSError, ValueError):
@@ -281,14 +362,20 @@ class ProjectFiles(QObject):
         original = info.get("path") if isinstance(info.get("path"), str) else None
         saved_at = str(info.get("saved_at", "an unknown time"))
         if not self.dialogs.ask_recover(saved_at, original):
-            self.discard_autosave()
             return False
         try:
-            project = fileformat.load(self.autosave_path)
+            project = fileformat.load(path)
         except PlanError as error:
             self.dialogs.error("Cannot recover the autosave", error.message)
-            self.discard_autosave()
             return False
         self._start(project, Path(original) if original else None, modified=True)
         self.status.emit("Recovered the autosaved project: save it to keep it")
+        self.autosave()  # at once under this instance's name, so a second crash loses nothing
         return True
+
+
+def _mtime(path: Path) -> float:
+    try:
+        return path.stat().st_mtime
+    except OSError:
+        return 0.0

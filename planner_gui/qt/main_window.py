@@ -384,8 +384,7 @@ class MainWindow(QMainWindow):
         if not self.files.maybe_save():
             event.ignore()
             return
-        self.files.discard_autosave()
-        self.files.autosave_timer.stop()
+        self.files.release()
         self.save_layout()
         if self.views_panel is not None:
             self.views_panel.shutdown()

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -19,6 +21,26 @@ pytestmark = pytest.mark.qt
 
 def edit(window, row: int, key: str, text: str) -> None:
     assert window.model.setData(window.model.index(row, window.model.column_of(key)), text)
+
+
+DIE_HOLDING_THE_LOCK = (
+    "import os, sys\n"
+    "from PySide6.QtCore import QLockFile\n"
+    "lock = QLockFile(sys.argv[1])\n"
+    "assert lock.tryLock(0)\n"
+    "os._exit(0)  # a crash: the lock file stays, naming a process that is gone\n"
+)
+
+
+def crash(window) -> None:
+    """Leave the window's autosave as a crashed process would: with a stale lock file."""
+    files = window.files
+    files.autosave_timer.stop()
+    lock_path = files._lock_path(files.instance_id)
+    files._lock.unlock()
+    files._lock = None
+    subprocess.run([sys.executable, "-c", DIE_HOLDING_THE_LOCK, str(lock_path)], check=True, timeout=60)
+    assert lock_path.exists()
 
 
 def test_no_argument_opens_the_bundled_example_unmodified(window) -> None:
@@ -128,9 +150,11 @@ def test_autosave_and_recovery_after_a_crash(window, make_window, dialogs, state
     assert not window.files.autosave()  # nothing unsaved: nothing written
     edit(window, 2, "altitude_m", "7 km")
     assert window.files.autosave()
-    assert (state_dir / "autosave.json").exists()
+    autosave = window.files.autosave_path
+    assert autosave.exists() and autosave.parent == state_dir
     crashed = list(window.document.scenarios)
     # A crash: the window is never closed. The next start offers the autosave.
+    crash(window)
     dialogs.recover_answer = True
     recovered = make_window(None)
     assert dialogs.asked_recover and dialogs.asked_recover[0][1] == str(saved)
@@ -139,20 +163,23 @@ def test_autosave_and_recovery_after_a_crash(window, make_window, dialogs, state
     assert recovered.isWindowModified()  # recovered work is not saved yet
     assert recovered.files.save()
     assert load(saved).scenarios[2].altitude_m == 7_000.0
-    assert not (state_dir / "autosave.json").exists()
+    assert not autosave.exists()
+    assert not recovered.files.autosave_path.exists()
 
 
 def test_declining_recovery_discards_the_autosave(window, make_window, dialogs, state_dir: Path) -> None:
     edit(window, 0, "altitude_m", "7 km")
     assert window.files.autosave()
+    crash(window)
     dialogs.recover_answer = False
     fresh = make_window(None)
+    assert dialogs.asked_recover
     assert fresh.model.scenario(0).altitude_m == 12_000.0
-    assert not (state_dir / "autosave.json").exists()
+    assert not window.files.autosave_path.exists()
 
 
 def test_a_corrupt_autosave_is_reported_not_fatal(make_window, dialogs, state_dir: Path) -> None:
-    (state_dir / "autosave.json").write_text("{garbage")
+    (state_dir / "autosave.json").write_text("{garbage")  # the single autosave of earlier versions
     window = make_window(None)
     assert dialogs.errors and "Cannot recover" in dialogs.errors[0][0]
     assert window.files.is_example
@@ -163,7 +190,7 @@ def test_a_clean_close_removes_the_autosave(window, dialogs, state_dir: Path) ->
     window.files.autosave()
     dialogs.save_answer = "discard"
     assert window.close()
-    assert not (state_dir / "autosave.json").exists()
+    assert list(state_dir.iterdir()) == []  # the autosave and the lock
 
 
 def test_save_failure_keeps_the_work(window, dialogs, tmp_path: Path) -> None:
@@ -184,3 +211,46 @@ def test_window_layout_is_remembered(make_window, settings) -> None:
     second = make_window(None)
     assert (second.size().width(), second.size().height()) == (720, 540)
     assert second.side_dock.isHidden()
+
+
+def test_two_running_instances_keep_their_own_autosaves(make_window, dialogs, state_dir: Path) -> None:
+    first, second = make_window(None), make_window(None)
+    edit(first, 0, "altitude_m", "7 km")
+    edit(second, 0, "altitude_m", "8 km")
+    assert first.files.autosave() and second.files.autosave()
+    assert first.files.autosave_path != second.files.autosave_path
+    assert load(first.files.autosave_path).scenarios[0].altitude_m == 7_000.0
+    assert load(second.files.autosave_path).scenarios[0].altitude_m == 8_000.0
+    # A third start while both run offers neither (their locks are live).
+    third = make_window(None)
+    assert dialogs.asked_recover == [] and third.files.is_example
+    # One closing cleanly removes its own autosave only.
+    dialogs.save_answer = "discard"
+    assert first.close()
+    assert not first.files.autosave_path.exists()
+    assert load(second.files.autosave_path).scenarios[0].altitude_m == 8_000.0
+
+
+def test_recovering_one_crashed_autosave_leaves_the_others(make_window, dialogs, state_dir: Path) -> None:
+    import os
+    import time
+
+    older, newer = make_window(None), make_window(None)
+    edit(older, 0, "altitude_m", "7 km")
+    edit(newer, 0, "altitude_m", "8 km")
+    assert older.files.autosave()
+    stamp = time.time() - 60
+    os.utime(older.files.autosave_path, (stamp, stamp))
+    assert newer.files.autosave()
+    crash(older)
+    crash(newer)
+    dialogs.recover_answer = True
+    recovered = make_window(None)
+    assert len(dialogs.asked_recover) == 1  # the newest first; one window holds one project
+    assert recovered.model.scenario(0).altitude_m == 8_000.0
+    assert not newer.files.autosave_path.exists()
+    assert older.files.autosave_path.exists()  # still there for the next start
+    assert recovered.files.autosave_path.exists()  # the recovered work, under its new owner
+    again = make_window(None)
+    assert len(dialogs.asked_recover) == 2
+    assert again.model.scenario(0).altitude_m == 7_000.0
