@@ -5,15 +5,20 @@ Sheets, in order:
 - **Scenarios**: one row per scenario in project order: the computed accuracy
   (values), the bid in money as live formulas over the Inputs sheet's defined
   names and the row's own cells (they reproduce `planner_gui.core.cost.bid_cost`),
-  then the flight plan and error budget (values from the planner).
+  then the flight plan and error budget (values from the planner).  A column
+  "No stereo geometry (%)" shows when some scenario has ground where the rays
+  meet at < 1° (hidden otherwise).  Printed one page wide per block of columns
+  (separate print ranges), the # and name columns and the headers repeated.
 - **Inputs**: every bid input as a workbook defined name (``hourly_rate``, …,
-  the `BidInputs` field names), unlocked, validated, with its unit.
-- **Cost vs accuracy**: native scatter charts of total and relative cost
-  against mean σz.
+  the `BidInputs` field names), unlocked, validated between its least value
+  (`BID_FIELD_INFO`) and its most (`BID_FIELD_MAX`), with its unit.
+- **Cost vs accuracy**: native scatter charts of mean σz (y) against the
+  relative cost and the total bid (x), as in the app and Graham's Figure 6.
 - **Model**: the model, its assumptions and the citation.
 - **Grid NN**: per scenario, σz over its evaluation region (2-D for right
   angle, a profile for parallel modes) with a colour scale, the per-source
-  contributions and an embedded heatmap picture.
+  contributions and an embedded heatmap picture.  No stereo geometry (NaN in
+  the core) is an empty cell, grey like the picture's.
 
 User text (project and scenario names, the currency) is always written as a
 text cell, never as a formula.
@@ -37,20 +42,19 @@ from openpyxl.chart.label import DataLabelList
 from openpyxl.chart.marker import Marker
 from openpyxl.chart.shapes import GraphicalProperties
 from openpyxl.drawing.image import Image as SheetImage
-from openpyxl.formatting.rule import ColorScaleRule
+from openpyxl.formatting.rule import ColorScaleRule, FormulaRule
 from openpyxl.styles import Alignment, Border, Font, PatternFill, Protection, Side
 from openpyxl.utils import get_column_letter, quote_sheetname
 from openpyxl.workbook.defined_name import DefinedName
 from openpyxl.worksheet.datavalidation import DataValidation
 from openpyxl.worksheet.hyperlink import Hyperlink
-from openpyxl.worksheet.pagebreak import Break
 from openpyxl.worksheet.worksheet import Worksheet
 
 from ..core.cost import CEIL_DECIMALS
 from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.geometry import OPPOSITE_SIDE, RIGHT_ANGLE, evaluation_region, is_two_altitude
-from ..project.project import BID_FIELD_INFO, MAX_CONTINGENCY_PCT, Project
+from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
 from .heatmap import color_scale_hex, image_size, render_sigma_png
 
@@ -68,9 +72,11 @@ CHART_SHEET = "Cost vs accuracy"
 MODEL_SHEET = "Model"
 CURRENCY_NAME = "currency"
 FIRST_INPUT_ROW = 5
-FIRST_SCENARIO_ROW = 5
-MAX_ROW_INDEX = 1_048_575  # a column break runs down the whole sheet (0-based last row)
-SCENARIOS_PRINT_SCALE = 64  # per cent: the names and the money block (the widest) on landscape A4
+# Scenarios: row 1 the title, rows 2-4 the notes (one short line each, so that each prints whole on
+# page 1 without merged cells), row 5 the column groups, row 6 the headers, then one row a scenario.
+SUBTITLE_ROWS = (2, 3, 4)
+GROUP_ROW = 5
+FIRST_SCENARIO_ROW = 7
 APP_NAME = "Stereo Radar Flight Planner"
 CITATION = (
     "L. C. Graham, \"Flight Planning for Stereo Radar Mapping\", Photogrammetric Engineering "
@@ -163,6 +169,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("le90", "LE90 (m)", "accuracy", 8, METRES_1),
     Column("required_sigma_z_m", "Required σz (m)", "accuracy", 9, METRES_1),
     Column("share", "Share within requirement", "accuracy", 13, SHARE),
+    # Hidden unless some scenario has ground with no stereo geometry (rays converging at < 1°).
+    Column("no_geometry", "No stereo geometry (%)", "accuracy", 10, "0.0%"),
     Column("relative_cost", "Relative cost", "accuracy", 8, "0.00"),
     Column("region_width", "Region width (m)", "money", 9, METRES, "formula"),
     Column("images_reduced", "Images reduced k", "money", 8.5, "0", "formula"),
@@ -305,6 +313,8 @@ def export_workbook(
     _write_chart_sheet(chart_ws, project)
     _write_model_sheet(model_ws, resolution)
     _set_properties(workbook, project)
+    for ws in workbook.worksheets:
+        _page_header(ws, project.name)
     workbook.active = 0
     _save_atomically(workbook, Path(path))
     report(total_steps, total_steps)
@@ -375,17 +385,16 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
         if unit_formula:
             unit_cell.fill = FORMULA_FILL
         ws.cell(row, 4, name).border = BOX
-        if name == "contingency_pct":
-            rule, operator, formula2 = f"{least:g} to {MAX_CONTINGENCY_PCT:g}", "between", MAX_CONTINGENCY_PCT
-        else:
-            rule, operator, formula2 = f"at least {least:g}", "greaterThanOrEqual", None
+        most = BID_FIELD_MAX[name]
+        rule = f"{_plain_number(least)} to {_plain_number(most)}"
         ws.cell(row, 5, rule).border = BOX
+        shown_unit = ILLEGAL_CHARACTERS_RE.sub("\ufffd", unit.replace("money", bid.currency))
         validation = DataValidation(
-            type="decimal", operator=operator, formula1=f"{least:g}",
-            formula2=None if formula2 is None else f"{formula2:g}",
+            type="decimal", operator="between", formula1=_formula_number(least),
+            formula2=_formula_number(most),
             allow_blank=False, showErrorMessage=True, showInputMessage=True,
-            errorTitle="Bid input", error=f"{label}: a number, {rule} {unit}",
-            promptTitle=label[:32], prompt=f"{rule} {unit}",
+            errorTitle="Bid input", error=f"{label}: a number from {rule} {shown_unit}"[:225],
+            promptTitle=label[:32], prompt=f"{rule} {shown_unit}"[:255],
         )
         ws.add_data_validation(validation)
         validation.add(value)
@@ -415,12 +424,22 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
     row += 2
     _legend(ws, row)
 
-    for letter, width in zip("ABCDE", (46, 14, 12, 24, 16)):
+    for letter, width in zip("ABCDE", (46, 14, 12, 24, 24)):
         ws.column_dimensions[letter].width = width
     ws.freeze_panes = "A5"
     _protect(ws)
     _page_setup(ws, landscape=False)
     ws.print_title_rows = "4:4"
+
+
+def _plain_number(value: float) -> str:
+    """A bound as a bid manager reads it: ``10,000,000``, ``0.5``."""
+    return f"{value:,.0f}" if float(value).is_integer() else f"{value:,g}"
+
+
+def _formula_number(value: float) -> str:
+    """A bound as a validation formula: digits only, no exponent (``1000000000000``)."""
+    return str(int(value)) if float(value).is_integer() else repr(float(value))
 
 
 def _style_input(cell: Cell) -> None:
@@ -458,9 +477,18 @@ def _page_setup(ws: Worksheet, landscape: bool = True, pages_wide: int = 1) -> N
     ws.sheet_properties.pageSetUpPr.fitToPage = True
     ws.print_options.gridLines = False
     ws.page_margins.left = ws.page_margins.right = 0.4
-    ws.page_margins.top = ws.page_margins.bottom = 0.5
+    # Room between the header (footer) line and the cells, or LibreOffice prints the cells over it.
+    ws.page_margins.top = ws.page_margins.bottom = 0.7
+    ws.page_margins.header = ws.page_margins.footer = 0.3
     ws.oddFooter.center.text = "&A — page &P of &N"
     ws.oddFooter.center.size = 8
+
+
+def _page_header(ws: Worksheet, text: str) -> None:
+    """The project name at the top left of every printed page (``&`` starts a header code: doubled)."""
+    text = ILLEGAL_CHARACTERS_RE.sub("\ufffd", text).replace("&", "&&")
+    ws.oddHeader.left.text = text[:200]
+    ws.oddHeader.left.size = 8  # no colour code: "&K595959" runs into a name starting with hex digits
 
 
 # --- Scenarios -------------------------------------------------------------------------------------------
@@ -489,18 +517,41 @@ def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> 
         "max": _number(evaluation.max_sigma_z_m),
         "le90": _number(evaluation.le90_m),
         "share": _number(evaluation.share_within_requirement),
+        "no_geometry": _number(evaluation.no_geometry_share),
         "relative_cost": _number(evaluation.relative_cost.total),
     }
 
 
+SCENARIO_NOTES = (
+    "σz: predicted 1σ elevation error (m) over the scenario's region. "
+    "Relative cost: Graham's Table 1, normal stereo = 1.",
+    "Green columns are live formulas over the Inputs sheet: edit a rate there and every total follows.",
+    "",
+)
+NO_GEOMETRY_NOTE = ("No stereo geometry: ground where the two rays meet at less than 1°; it is left out of "
+                    "the σz statistics.")
+# The blocks printed one per page (the # and Scenario columns repeat on each): the last key of each.
+PRINT_BLOCKS = ("relative_cost", "total", "reduction", "grid")
+SCENARIO_ROWS_PER_PAGE = 45  # rows on a landscape A4 page at the money block's scale
+
+
+def _title_font(text: str) -> Font:
+    """The sheet title: smaller for a long project name, so that it prints whole on page 1."""
+    size = 14 if len(text) <= 80 else 12 if len(text) <= 100 else 10
+    return Font(size=size, bold=True)
+
+
 def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation]) -> None:
-    put_text(ws["A1"], project.name).font = TITLE_FONT
-    ws["A2"] = (
-        "σz: predicted 1σ elevation error (m) over each scenario's evaluation region. "
-        "Relative cost: Graham's Table 1 (normal stereo = 1). Green columns are live formulas over "
-        "the Inputs sheet: edit a rate there and every total follows."
-    )
-    ws["A2"].font = NOTE_FONT
+    # Title and notes are single-line, unmerged cells in column A that run on over the (empty)
+    # cells to their right: they print whole on the first page, which starts at column A.
+    put_text(ws["A1"], project.name).font = _title_font(project.name)
+    any_no_geometry = any(e.no_geometry_points for e in evaluations)
+    notes = list(SCENARIO_NOTES)
+    if any_no_geometry:
+        notes[2] = NO_GEOMETRY_NOTE
+    for row, note in zip(SUBTITLE_ROWS, notes):
+        if note:
+            ws.cell(row, 1, note).font = NOTE_FONT
 
     groups: list[tuple[str, int, int]] = []
     for column_index, column in enumerate(COLUMNS, 1):
@@ -511,17 +562,17 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
     for group, first, last in groups:
         if group == "scenario":
             continue
-        cell = ws.cell(3, first)
+        cell = ws.cell(GROUP_ROW, first)
         if group == "money":
             cell.value = f'="Bid in money ("&{CURRENCY_NAME}&"), live formulas"'
         else:
             cell.value = GROUP_TITLES[group]
         cell.font, cell.alignment, cell.fill = BOLD, WRAP_CENTER, GROUP_FILLS[group]
         for c in range(first, last + 1):
-            ws.cell(3, c).fill = GROUP_FILLS[group]
-            ws.cell(3, c).border = BOX
+            ws.cell(GROUP_ROW, c).fill = GROUP_FILLS[group]
+            ws.cell(GROUP_ROW, c).border = BOX
         if last > first:
-            ws.merge_cells(start_row=3, start_column=first, end_row=3, end_column=last)
+            ws.merge_cells(start_row=GROUP_ROW, start_column=first, end_row=GROUP_ROW, end_column=last)
 
     header_row = FIRST_SCENARIO_ROW - 1
     for column_index, column in enumerate(COLUMNS, 1):
@@ -529,8 +580,10 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
         cell.font, cell.alignment, cell.border = BOLD, WRAP_CENTER, BOX
         cell.fill = FORMULA_FILL if column.kind == "formula" else HEADER_FILL
         ws.column_dimensions[get_column_letter(column_index)].width = column.width
+    # Shown only when it says something: a column of 0 % would only distract.
+    ws.column_dimensions[COLUMN_LETTER["no_geometry"]].hidden = not any_no_geometry
     ws.row_dimensions[header_row].height = 58
-    ws.row_dimensions[3].height = 18
+    ws.row_dimensions[GROUP_ROW].height = 18
 
     for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
         row = FIRST_SCENARIO_ROW + index
@@ -560,19 +613,36 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
     last_row = FIRST_SCENARIO_ROW + max(len(evaluations), 1) - 1
     if evaluations:
         _summary_rows(ws, last_row)
-    _legend(ws, last_row + 5, column=COLUMNS.index(_column("name")) + 1)
+    legend_row = last_row + 5
+    _legend(ws, legend_row, column=COLUMNS.index(_column("name")) + 1)
     ws.freeze_panes = f"C{FIRST_SCENARIO_ROW}"
     _protect(ws)
-    _page_setup(ws, landscape=True)
-    # Pages across: accuracy, money, flight plan, error budget, each with the names repeated.
-    # A fixed scale, as fit-to-width would ignore the breaks and cut a block in two.
-    ws.sheet_properties.pageSetUpPr.fitToPage = False
-    ws.page_setup.scale = SCENARIOS_PRINT_SCALE
-    for last_key in ("relative_cost", "total", "reduction"):
-        ws.col_breaks.append(Break(id=COLUMNS.index(_column(last_key)) + 1, max=MAX_ROW_INDEX, man=True))
-    ws.print_title_rows = f"3:{header_row}"
-    ws.print_title_cols = "A:B"
+    _print_scenarios(ws, last_row, legend_row + 2)
     ws.sheet_view.zoomScale = 90
+
+
+def _print_scenarios(ws: Worksheet, last_row: int, legend_end: int) -> None:
+    """One page (wide) per block of columns, with the # and name columns and the headers repeated.
+
+    The blocks are separate print ranges: the first (from A1, with the title and the notes)
+    and the money block also hold the lowest/highest rows and the legend; the flight plan and
+    the error budget end with the table.  Each range is fitted to the page width, and to as
+    many pages tall as the rows need at a readable size (LibreOffice and Excel shrink a range
+    that does not fit; neither enlarges one beyond 100 %).
+    """
+    ranges = []
+    first_column = 1
+    for block, last_key in enumerate(PRINT_BLOCKS):
+        last_column = COLUMNS.index(_column(last_key)) + 1
+        top = 1 if block == 0 else GROUP_ROW
+        bottom = legend_end if block < 2 else last_row
+        ranges.append(f"{get_column_letter(first_column)}{top}:{get_column_letter(last_column)}{bottom}")
+        first_column = last_column + 1
+    _page_setup(ws, landscape=True)
+    ws.page_setup.fitToHeight = max(1, math.ceil(legend_end / SCENARIO_ROWS_PER_PAGE))
+    ws.print_area = ranges
+    ws.print_title_rows = f"{GROUP_ROW}:{FIRST_SCENARIO_ROW - 1}"
+    ws.print_title_cols = "A:B"
 
 
 def _column(key: str) -> Column:
@@ -611,26 +681,27 @@ def _mode_key(scenario: Scenario) -> str:
     return "two-altitude" if is_two_altitude(scenario) else "same-side"
 
 
-def _scatter(ws: Worksheet, project: Project, y_key: str, title: str, y_title: str,
-             y_format: str) -> ScatterChart:
+def _scatter(ws: Worksheet, project: Project, x_key: str, title: str, x_title: str,
+             x_format: str) -> ScatterChart:
+    """Mean σz (y) against a cost (x), one labelled point per scenario: the app's chart, Graham's Fig. 6."""
     chart = ScatterChart()
     chart.title = title
     chart.style = 2
     chart.legend = None
     chart.height, chart.width = 11, 22
-    chart.x_axis.title = "Mean σz (m, 1σ)"
-    chart.y_axis.title = y_title
-    chart.x_axis.number_format = "0"
-    chart.y_axis.number_format = y_format
+    chart.x_axis.title = x_title
+    chart.y_axis.title = "Mean σz over the region (m, 1σ)"
+    chart.x_axis.number_format = x_format
+    chart.y_axis.number_format = "0"
     chart.x_axis.delete = False
     chart.y_axis.delete = False
     scenarios_ws = ws.parent[SCENARIOS_SHEET]
     mean_col = COLUMNS.index(_column("mean")) + 1
-    y_col = COLUMNS.index(_column(y_key)) + 1
+    x_col = COLUMNS.index(_column(x_key)) + 1
     for index, scenario in enumerate(project.scenarios):
         row = FIRST_SCENARIO_ROW + index
-        series = Series(Reference(scenarios_ws, min_col=y_col, min_row=row),
-                        Reference(scenarios_ws, min_col=mean_col, min_row=row),
+        series = Series(Reference(scenarios_ws, min_col=mean_col, min_row=row),
+                        Reference(scenarios_ws, min_col=x_col, min_row=row),
                         title=str(index + 1))
         colour = MODE_COLOURS[_mode_key(scenario)][0]
         series.marker = Marker(symbol="circle", size=7)
@@ -645,16 +716,16 @@ def _scatter(ws: Worksheet, project: Project, y_key: str, title: str, y_title: s
 
 
 def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
-    ws["A1"] = "Cost against accuracy"
+    ws["A1"] = "Accuracy against cost (Graham 1975, Fig. 6)"
     ws["A1"].font = TITLE_FONT
     ws["A2"] = ("Each point is one scenario, labelled with its number (#) on the Scenarios sheet; "
                 "lower left is cheaper and more accurate. The money chart follows the Inputs sheet.")
     ws["A2"].font = NOTE_FONT
     if project.scenarios:
-        ws.add_chart(_scatter(ws, project, "total", "Total bid against mean σz",
-                              f"Total ({project.bid.currency})", "#,##0"), "A4")
-        ws.add_chart(_scatter(ws, project, "relative_cost", "Relative cost (Table 1) against mean σz",
-                              "Relative cost (normal stereo = 1)", "0.0"), "A27")
+        ws.add_chart(_scatter(ws, project, "relative_cost", "Mean σz against relative cost (Table 1)",
+                              "Relative cost (normal stereo = 1)", "0.0"), "A4")
+        ws.add_chart(_scatter(ws, project, "total", "Mean σz against the total bid",
+                              f"Total bid ({project.bid.currency})", "#,##0"), "A27")
     key_col = 14
     ws.cell(4, key_col, "#").font = BOLD
     ws.cell(4, key_col + 1, "Scenario").font = BOLD
@@ -692,7 +763,9 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
     else:
         where = (f"Parallel: x is the ground range (km) across track from line 1, "
                  f"{x_km[0]:.1f}–{x_km[1]:.1f} km; σz at {samples} cell centres.")
-    ws["A2"] = f"{where} σz in metres, 1σ. Statistics and picture at {resolution} samples per axis."
+    blank = (" Empty (grey) cells: no stereo geometry (rays meeting at less than 1°)."
+             if not np.isfinite(grid.sigma_z_m).all() else "")
+    ws["A2"] = f"{where} σz in metres, 1σ. Statistics and picture at {resolution} samples per axis.{blank}"
     ws["A2"].font = NOTE_FONT
     back = ws["A3"]
     back.value = "← Scenarios"
@@ -706,7 +779,7 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
         ("LE90 (m)", evaluation.le90_m, METRES_1),
         ("Required σz (m)", evaluation.required_sigma_z_m, METRES_1),
         ("Within requirement (share of region)", evaluation.share_within_requirement, SHARE),
-        ("Points with no stereo geometry", evaluation.no_geometry_points, "0"),
+        ("No stereo geometry (share of region)", evaluation.no_geometry_share, "0.0%"),
     ]
     # Column A holds the grid's axis labels, so it is narrow: a summary label runs on over the
     # empty cells to its right (no merged cells: openpyxl merges slowly).
@@ -739,8 +812,15 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
     _page_setup(ws, landscape=True)
 
 
+NO_GEOMETRY_FILL = PatternFill("solid", bgColor="C8C8C8")  # the pictures' grey
+
+
 def _colour_scale(ws: Worksheet, cell_range: str) -> None:
+    """Viridis-like colours for σz; an empty cell (no stereo geometry) grey, as in the picture."""
     start, middle, end = color_scale_hex()
+    top_left = cell_range.split(":")[0]
+    ws.conditional_formatting.add(cell_range, FormulaRule(
+        formula=[f"LEN({top_left})=0"], fill=NO_GEOMETRY_FILL, stopIfTrue=True))
     ws.conditional_formatting.add(cell_range, ColorScaleRule(
         start_type="min", start_color=start,
         mid_type="percentile", mid_value=50, mid_color=middle,

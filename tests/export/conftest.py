@@ -19,6 +19,8 @@ INJECTION_NAMES = (
 )
 PROJECT_NAME = "=WEBSERVICE(\"http://example.invalid\")"
 CURRENCY = "=EUR"
+PART_NO_GEOMETRY = "Lines 2 km apart: the far part has no stereo geometry"
+NO_GEOMETRY = "Lines 1 km apart far out: no stereo geometry anywhere"
 
 # Not the defaults, so that a formula that forgot an input cannot pass by accident.
 TEST_BID = BidInputs(
@@ -38,7 +40,8 @@ TEST_BID = BidInputs(
 
 def mixed_scenarios() -> list[Scenario]:
     """One scenario per branch of the line count: same side n = 2, 3, 4 (all / best pair),
-    opposite side, stacked at two altitudes (d = 0), two altitudes offset, right angle."""
+    opposite side, stacked at two altitudes (d = 0), two altitudes offset, right angle; then
+    one with part and one with all of its region without stereo geometry."""
     return [
         Scenario.create(name=INJECTION_NAMES[0]),
         Scenario.create(name=INJECTION_NAMES[1], coverage=3, spacing_m=12_000.0),
@@ -51,6 +54,9 @@ def mixed_scenarios() -> list[Scenario]:
         Scenario.create(name="Right angle, single coverage", mode="right-angle", spacing_m=37_000.0),
         Scenario.create(name="Right angle, double coverage", mode="right-angle", spacing_m=18_500.0,
                         sigma_ortho_deg=0.2),
+        # Rays meeting at < 1° are no stereo geometry: NaN in the core, empty cells in the workbook.
+        Scenario.create(name=PART_NO_GEOMETRY, spacing_m=2_000.0),
+        Scenario.create(name=NO_GEOMETRY, spacing_m=1_000.0, near_range_m=30_000.0),
     ]
 
 

@@ -19,19 +19,24 @@ from pathlib import Path
 import openpyxl
 import pytest
 
+import numpy as np
+
 from planner_gui.core.cost import BidInputs, bid_cost, images_reduced
+from planner_gui.core.evaluation import evaluate
 from planner_gui.core.geometry import evaluation_region
-from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook
+from planner_gui.export import excel
+from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook, grid_sheet_title
 from planner_gui.project import fileformat
-from planner_gui.project.project import Project, validate_bid
+from planner_gui.project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project, validate_bid
 from planner_gui.project.scenario import Scenario
 from planner_gui.resources import example_project_path
 
-from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME, TEST_BID, mixed_project
+from .conftest import CURRENCY, INJECTION_NAMES, NO_GEOMETRY, PART_NO_GEOMETRY, PROJECT_NAME, TEST_BID, mixed_project
 
 pytestmark = pytest.mark.slow
 
 SOFFICE = shutil.which("soffice") or shutil.which("libreoffice")
+PDFTOTEXT = shutil.which("pdftotext")
 EDITED = {"hourly_rate": 7_250.0, "block_width_m": 90_000.0, "run_in_m": 0.0, "contingency_pct": 5.0,
           "reduction_rate_per_km2": 20.0, "turn_time_min": 4.0}
 ERROR_VALUES = {"#NULL!", "#DIV/0!", "#VALUE!", "#REF!", "#NAME?", "#NUM!", "#N/A", "Err:502", "Err:504",
@@ -47,15 +52,15 @@ RECALC_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
 MONEY = ("lines", "line_km", "flight_hours", "collection", "reduction_cost", "contingency", "total")
 
 
-def recalculate(sources: list[Path], out_dir: Path, profile: Path) -> list[Path]:
-    """Open each workbook in LibreOffice with recalculation forced; save the results as .xlsx."""
+def recalculate(sources: list[Path], out_dir: Path, profile: Path, to: str = "xlsx") -> list[Path]:
+    """Open each workbook in LibreOffice with recalculation forced; save the results as .xlsx (or `to`)."""
     (profile / "user").mkdir(parents=True, exist_ok=True)
     (profile / "user" / "registrymodifications.xcu").write_text(RECALC_PROFILE, encoding="utf-8")
     out_dir.mkdir(parents=True, exist_ok=True)
     command = [SOFFICE, "--headless", "--norestore", f"-env:UserInstallation={profile.as_uri()}",
-               "--convert-to", "xlsx", "--outdir", str(out_dir), *map(str, sources)]
+               "--convert-to", to, "--outdir", str(out_dir), *map(str, sources)]
     result = subprocess.run(command, capture_output=True, text=True, timeout=300)
-    converted = [out_dir / s.name for s in sources]
+    converted = [out_dir / s.with_suffix("." + to).name for s in sources]
     missing = [p.name for p in converted if not p.exists()]
     assert not missing, f"LibreOffice did not convert {missing}: {result.stdout} {result.stderr}"
     return converted
@@ -241,3 +246,67 @@ def test_line_counts_forgive_float_noise_in_the_core_and_the_spreadsheet_alike(r
     for index in range(2):
         for key, expected in core_money(project, project.bid, index).items():
             assert scenario_value(wb, key, index) == pytest.approx(expected, rel=1e-9), key
+
+
+def test_no_stereo_geometry_reads_back_as_empty_cells_and_a_share(recalculated):
+    wb, project = recalculated.original, recalculated.project
+    for name in (PART_NO_GEOMETRY, NO_GEOMETRY):
+        index = next(i for i, s in enumerate(project.scenarios) if s.name == name)
+        expected = evaluate(project.scenarios[index], 8)
+        assert scenario_value(wb, "no_geometry", index) == pytest.approx(expected.no_geometry_share, abs=1e-12)
+        ws = wb[grid_sheet_title(index)]
+        top = next(r for r in range(1, 80) if ws.cell(r, 1).value == "x (km)")
+        for i, sigma in enumerate(expected.sigma_z_m.tolist()):
+            cell = ws.cell(top + 1 + i, 2)
+            if math.isnan(sigma):
+                assert cell.value is None and cell.data_type == "n", (name, i, cell.value)  # empty, not 0
+            else:
+                assert cell.value == pytest.approx(sigma, rel=1e-12)
+    index = next(i for i, s in enumerate(project.scenarios) if s.name == NO_GEOMETRY)
+    assert scenario_value(wb, "mean", index) is None
+    # MIN/MAX under the table skip the empty cell instead of failing or taking 0.
+    means = [m for m in (evaluate(s, 8).mean_sigma_z_m for s in project.scenarios) if np.isfinite(m)]
+    last = FIRST_SCENARIO_ROW + len(project.scenarios) - 1
+    assert wb["Scenarios"][f"{COLUMN_LETTER['mean']}{last + 2}"].value == pytest.approx(min(means), rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def scenario_pages(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    """The text of each printed page of the Scenarios sheet (LibreOffice's PDF, read by pdftotext)."""
+    if SOFFICE is None or PDFTOTEXT is None:
+        pytest.skip("LibreOffice and pdftotext (poppler-utils) are needed to read the printed pages")
+    base = tmp_path_factory.mktemp("pdf")
+    (base / "src").mkdir()
+    export_workbook(mixed_project(), base / "src" / "mixed.xlsx", resolution=4)
+    pdf, = recalculate([base / "src" / "mixed.xlsx"], base / "out", base / "profile", to="pdf")
+    text = subprocess.run([PDFTOTEXT, "-layout", str(pdf), "-"], capture_output=True, text=True,
+                          check=True, timeout=120).stdout
+    return [page for page in text.split("\f") if "Scenarios — page" in page]
+
+
+def test_every_printed_scenarios_page_is_one_whole_block_with_names_and_headers(scenario_pages):
+    project = mixed_project()
+    assert len(scenario_pages) == len(excel.PRINT_BLOCKS)  # accuracy, money, flight plan, error budget
+    first = scenario_pages[0]
+    for note in excel.SCENARIO_NOTES[:2] + (excel.NO_GEOMETRY_NOTE,):
+        assert " ".join(note.split()) in " ".join(first.split()), note  # whole, on one line
+    headers = ("Mean σz", "Collection", "Altitude", "σ range")
+    for page, header in zip(scenario_pages, headers):
+        flat = " ".join(page.split())
+        assert header in flat
+        assert PROJECT_NAME in flat  # the page header names the project on every page
+        for scenario in project.scenarios[5:]:  # the names print on every page (injection names aside)
+            assert " ".join(scenario.name.split()) in flat, scenario.name
+    for page in scenario_pages[1:]:
+        assert excel.SCENARIO_NOTES[0][:40] not in page  # no cut-off notes on the later pages
+
+
+def test_libreoffice_keeps_both_bounds_of_every_bid_input(recalculated):
+    wb = recalculated.original
+    inputs = wb["Inputs"]
+    for name, (_label, _unit, least) in BID_FIELD_INFO.items():
+        (_sheet, coordinate), = list(wb.defined_names[name].destinations)
+        cell = coordinate.replace("$", "")
+        rule, = [v for v in inputs.data_validations.dataValidation if cell in v.sqref]
+        assert (rule.operator or "between") == "between", name
+        assert (float(rule.formula1), float(rule.formula2)) == (least, BID_FIELD_MAX[name]), name

@@ -26,10 +26,10 @@ from planner_gui.export.excel import (
 )
 from planner_gui.export.heatmap import color_scale_hex, render_sigma_png, viridis
 from planner_gui.project import fileformat
-from planner_gui.project.project import BID_FIELD_INFO, Project
+from planner_gui.project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from planner_gui.resources import example_project_path
 
-from .conftest import CURRENCY, INJECTION_NAMES, PROJECT_NAME, mixed_project
+from .conftest import CURRENCY, INJECTION_NAMES, NO_GEOMETRY, PART_NO_GEOMETRY, PROJECT_NAME, mixed_project
 
 MONEY_KEYS = ("region_width", "images_reduced", "lines_along_length", "lines_across", "lines", "line_km",
               "flight_hours", "collection", "reduction_cost", "contingency", "total")
@@ -67,8 +67,13 @@ def test_every_bid_input_is_a_defined_name_on_an_unlocked_validated_cell(workboo
         assert cell.protection.locked is False
         rules = [v for v in validations if cell.coordinate in v.sqref]
         assert len(rules) == 1, name
-        assert rules[0].type == "decimal"
-        assert float(rules[0].formula1) == least
+        assert (rules[0].type, rules[0].operator) == ("decimal", "between")
+        assert (float(rules[0].formula1), float(rules[0].formula2)) == (least, BID_FIELD_MAX[name])
+        assert re.fullmatch(r"-?[0-9.]+", rules[0].formula2), rules[0].formula2  # no 1e+12
+        # The "Allowed" column says both bounds as a bid manager reads them.
+        allowed = inputs.cell(cell.row, 5).value
+        assert allowed == f"{least:,.0f} to {BID_FIELD_MAX[name]:,.0f}"
+        assert rules[0].prompt.startswith(allowed)
         # The unit is on the row, and money units show the currency (a formula over its name).
         unit = inputs.cell(cell.row, cell.column + 1).value
         assert unit.startswith("=currency") if BID_FIELD_INFO[name][1].startswith("money") else unit
@@ -76,6 +81,16 @@ def test_every_bid_input_is_a_defined_name_on_an_unlocked_validated_cell(workboo
     currency = workbook[sheet][coordinate.replace("$", "")]
     assert (currency.value, currency.data_type) == (CURRENCY, "s")
     assert inputs.protection.sheet is True
+
+
+def test_the_allowed_column_reads_like_the_app(workbook):
+    inputs = workbook["Inputs"]
+    (_sheet, coordinate), = list(workbook.defined_names["block_length_m"].destinations)
+    row = inputs[coordinate.replace("$", "")].row
+    assert inputs.cell(row, 5).value == "1 to 10,000,000"
+    (_sheet, coordinate), = list(workbook.defined_names["hourly_rate"].destinations)
+    rule = next(v for v in inputs.data_validations.dataValidation if coordinate.replace("$", "") in v.sqref)
+    assert CURRENCY + "/h" in rule.prompt and rule.formula2 == "1000000000"
 
 
 def test_contingency_is_validated_up_to_100_percent(workbook):
@@ -103,8 +118,15 @@ def test_accuracy_columns_are_the_core_values(workbook, project):
     for i, scenario in enumerate(project.scenarios):
         row = FIRST_SCENARIO_ROW + i
         result = evaluate(scenario, 16)
-        assert ws[f"{headers['Mean σz (m)']}{row}"].value == pytest.approx(result.mean_sigma_z_m, rel=1e-12)
-        assert ws[f"{headers['LE90 (m)']}{row}"].value == pytest.approx(result.le90_m, rel=1e-12)
+        for header, expected in (("Mean σz (m)", result.mean_sigma_z_m), ("Min σz (m)", result.min_sigma_z_m),
+                                 ("Max σz (m)", result.max_sigma_z_m), ("LE90 (m)", result.le90_m)):
+            value = ws[f"{headers[header]}{row}"].value
+            if math.isnan(expected):  # no stereo geometry anywhere: an empty cell, not 0, not an error
+                assert value is None, (header, scenario.name)
+            else:
+                assert value == pytest.approx(expected, rel=1e-12), header
+        assert ws[f"{headers['No stereo geometry (%)']}{row}"].value == pytest.approx(
+            result.no_geometry_share, abs=1e-15)
         assert ws[f"{headers['Share within requirement']}{row}"].value == pytest.approx(
             result.share_within_requirement, abs=1e-15)
         assert ws[f"{headers['Relative cost']}{row}"].value == pytest.approx(result.relative_cost.total,
@@ -218,10 +240,6 @@ def test_charts_pictures_and_properties(workbook_path, workbook, project):
     assert len(pictures) == len(project.scenarios)
     parallel = sum(s.mode == "parallel" for s in project.scenarios)
     assert len(charts) == 2 + parallel  # two cost charts and a σz profile per parallel scenario
-    chart = workbook["Cost vs accuracy"]._charts[0]
-    assert len(chart.series) == len(project.scenarios)
-    assert chart.series[0].xVal.numRef.f == f"'Scenarios'!${COLUMN_LETTER['mean']}${FIRST_SCENARIO_ROW}"
-    assert chart.series[0].yVal.numRef.f == f"'Scenarios'!${COLUMN_LETTER['total']}${FIRST_SCENARIO_ROW}"
     props = workbook.properties
     assert PROJECT_NAME in props.title
     assert props.creator == "Stereo Radar Flight Planner"
@@ -229,6 +247,25 @@ def test_charts_pictures_and_properties(workbook_path, workbook, project):
     model = "\n".join(str(c.value) for c in workbook["Model"]["A"] if c.value)
     for phrase in ("Graham", "1975", "independent", "same ground swath", "First-order", "n = 4"):
         assert phrase in model
+
+
+def chart_text(title) -> str:
+    return "".join(r.t for p in title.tx.rich.p for r in (p.r or []))
+
+
+def test_cost_charts_have_the_apps_orientation_cost_across_sigma_up(workbook, project):
+    # Graham's Figure 6 and the app: x = cost, y = mean σz; first relative cost, then the money.
+    relative, money = workbook["Cost vs accuracy"]._charts
+    for chart, x_key in ((relative, "relative_cost"), (money, "total")):
+        assert len(chart.series) == len(project.scenarios)
+        for index, series in enumerate(chart.series):
+            row = FIRST_SCENARIO_ROW + index
+            assert series.xVal.numRef.f == f"'Scenarios'!${COLUMN_LETTER[x_key]}${row}"
+            assert series.yVal.numRef.f == f"'Scenarios'!${COLUMN_LETTER['mean']}${row}"
+        assert "σz" in chart_text(chart.y_axis.title)
+    assert "Relative cost" in chart_text(relative.x_axis.title)
+    assert CURRENCY in chart_text(money.x_axis.title)
+    assert "relative cost" in chart_text(relative.title) and "total" in chart_text(money.title)
 
 
 def test_the_write_is_atomic(tmp_path, project, monkeypatch):
@@ -312,3 +349,66 @@ def test_heatmap_png_is_a_picture_of_the_grid():
     assert tuple(plot[10, 10]) == tuple(viridis(np.array([0.0]))[0])      # the lowest σz: darkest
     assert tuple(plot[60, 10]) == tuple(viridis(np.array([1.0]))[0])      # the highest
     assert tuple(plot[60, 60]) == (200, 200, 200)                         # no geometry
+
+
+def test_scenarios_print_one_block_a_page_with_names_and_headers_repeated(workbook, project):
+    ws = workbook["Scenarios"]
+    last = FIRST_SCENARIO_ROW + len(project.scenarios) - 1
+    ranges = [r.split("!")[-1].replace("$", "") for r in ws.print_area.split(",")]
+    starts = [re.match(r"([A-Z]+)(\d+):([A-Z]+)(\d+)", r).groups() for r in ranges]
+    # Accuracy (with the title), money, flight plan, error budget: contiguous, every column once.
+    assert [s[0] for s in starts] == ["A", COLUMN_LETTER["region_width"], COLUMN_LETTER["mode"],
+                                      COLUMN_LETTER["sigma_range_m"]]
+    assert [s[2] for s in starts] == [COLUMN_LETTER[k] for k in ("relative_cost", "total", "reduction", "grid")]
+    assert starts[0][1] == "1" and all(int(s[1]) == excel.GROUP_ROW for s in starts[1:])
+    assert all(int(s[3]) >= last for s in starts)
+    assert ws.print_title_rows.replace("$", "") == f"{excel.GROUP_ROW}:{FIRST_SCENARIO_ROW - 1}"
+    assert ws.print_title_cols.replace("$", "") == "A:B"
+    setup = ws.page_setup
+    assert (setup.orientation, setup.fitToWidth) == ("landscape", 1)
+    assert ws.sheet_properties.pageSetUpPr.fitToPage is True
+    assert not ws.col_breaks.brk  # a fit ignores manual breaks; the print ranges are the blocks
+
+
+def test_scenarios_title_and_notes_are_short_unmerged_cells_in_column_a(workbook):
+    ws = workbook["Scenarios"]
+    for merged in ws.merged_cells.ranges:
+        assert merged.min_row == excel.GROUP_ROW == merged.max_row  # only the group titles
+    notes = [ws.cell(row, 1).value for row in excel.SUBTITLE_ROWS]
+    assert notes[0].startswith("σz") and "Inputs" in notes[1]
+    # One line each that fits the first page (the accuracy block is ~120 characters wide).
+    assert all(len(n) <= 120 for n in notes if n)
+    for row in range(1, FIRST_SCENARIO_ROW - 2):
+        assert all(ws.cell(row, c).value is None for c in range(2, 40)), row
+    assert ws.oddHeader.left.text == PROJECT_NAME.replace("&", "&&")
+
+
+def test_no_stereo_geometry_is_a_column_only_when_some_scenario_has_it(tmp_path, workbook, project):
+    ws = workbook["Scenarios"]
+    letter = COLUMN_LETTER["no_geometry"]
+    assert ws.column_dimensions[letter].hidden is False
+    shares = {s.name: ws[f"{letter}{FIRST_SCENARIO_ROW + i}"].value for i, s in enumerate(project.scenarios)}
+    assert shares[NO_GEOMETRY] == 1.0 and 0 < shares[PART_NO_GEOMETRY] < 1
+    assert "1°" in " ".join(str(ws.cell(r, 1).value) for r in excel.SUBTITLE_ROWS)
+    clean = Project(name="clean", bid=project.bid, scenarios=project.scenarios[:2])
+    export_workbook(clean, tmp_path / "clean.xlsx", resolution=8)
+    clean_ws = openpyxl.load_workbook(tmp_path / "clean.xlsx")["Scenarios"]
+    assert clean_ws.column_dimensions[letter].hidden is True
+    assert ws.cell(FIRST_SCENARIO_ROW - 1, ws[letter + "1"].column).value == "No stereo geometry (%)"
+
+
+def test_grid_cells_without_stereo_geometry_are_empty_and_grey(workbook, project):
+    index = next(i for i, s in enumerate(project.scenarios) if s.name == PART_NO_GEOMETRY)
+    ws = workbook[grid_sheet_title(index)]
+    expected = evaluate(project.scenarios[index], 16)
+    assert 0 < np.isnan(expected.sigma_z_m).sum() < 16
+    top = next(r for r in range(1, 80) if ws.cell(r, 1).value == "x (km)")
+    sigma = [ws.cell(top + 1 + i, 2).value for i in range(16)]
+    assert [v is None for v in sigma] == np.isnan(expected.sigma_z_m).tolist()
+    assert all(isinstance(v, float) for v in sigma if v is not None)
+    rules = [r for cf in ws.conditional_formatting for r in cf.rules]
+    blank = next(r for r in rules if r.type == "expression")
+    assert blank.formula == [f"LEN(B{top + 1})=0"] and blank.stopIfTrue
+    assert blank.priority < next(r for r in rules if r.type == "colorScale").priority
+    summary = {ws.cell(r, 1).value: ws.cell(r, 4).value for r in range(4, 20)}
+    assert summary["No stereo geometry (share of region)"] == pytest.approx(expected.no_geometry_share)
