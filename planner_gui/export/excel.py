@@ -858,7 +858,10 @@ def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
         cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
     ws.row_dimensions[top].height = 45
     contributions = grid.contribution_grids()
-    columns = [grid.x_m / 1000.0, grid.sigma_z_m] + [contributions[s] for s in SOURCES]
+    # No stereo geometry: no σz and no share of it either (orthogonality would say 0 there).
+    no_geometry = ~np.isfinite(grid.sigma_z_m)
+    columns = [grid.x_m / 1000.0, grid.sigma_z_m] + [np.where(no_geometry, np.nan, contributions[s])
+                                                     for s in SOURCES]
     table = np.column_stack(columns).tolist()
     for i, values in enumerate(table):
         row = top + 1 + i

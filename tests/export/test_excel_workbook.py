@@ -405,6 +405,8 @@ def test_grid_cells_without_stereo_geometry_are_empty_and_grey(workbook, project
     top = next(r for r in range(1, 80) if ws.cell(r, 1).value == "x (km)")
     sigma = [ws.cell(top + 1 + i, 2).value for i in range(16)]
     assert [v is None for v in sigma] == np.isnan(expected.sigma_z_m).tolist()
+    for i in np.flatnonzero(np.isnan(expected.sigma_z_m)):  # the per-source columns are empty too
+        assert [ws.cell(top + 1 + i, j).value for j in range(2, 7)] == [None] * 5
     assert all(isinstance(v, float) for v in sigma if v is not None)
     rules = [r for cf in ws.conditional_formatting for r in cf.rules]
     blank = next(r for r in rules if r.type == "expression")
