@@ -10,7 +10,7 @@ import csv
 import io
 
 from PySide6.QtCore import QAbstractItemModel, QItemSelection, QItemSelectionModel, QModelIndex, QPersistentModelIndex, Qt
-from PySide6.QtGui import QAction, QGuiApplication, QKeyEvent, QKeySequence
+from PySide6.QtGui import QAction, QFontMetrics, QGuiApplication, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemDelegate,
     QAbstractItemView,
@@ -174,14 +174,27 @@ class ScenarioTableView(QTableView):
         self.addAction(action)
         return action
 
+    # The widest text each column usually holds; longer text is elided ("…").
+    COLUMN_SAMPLES: dict[str, str] = {
+        "name": "Table 2, realistic, h 12 km, n = 3, all data", "mode": "right-angle", "look": "opposite-side",
+        "reduction": "best-pair", "altitude_m": "12,345.6", "altitude2_m": "12,345.6", "terrain_m": "8,888",
+        "near_range_m": "12,345.6", "swath_m": "12,345.6", "spacing_m": "12,333.3", "coverage": "8",
+        "sigma_range_m": "88.8", "sigma_across_m": "88.8", "sigma_vertical_m": "88.8", "sigma_ortho_deg": "0.88",
+        "required_sigma_z_m": "8,888", "mean_sigma_z_m": "8,888", "max_sigma_z_m": "8,888",
+        "share_within_requirement": "100", "relative_cost": "1.000", "bid_total": "888,888",
+    }
+
     def _size_columns(self) -> None:
-        widths = {"name": 195, "mode": 80, "look": 94, "reduction": 78}
+        """Widths from the header's widest line and the column's usual text: all of them fit at 1600 px."""
         metrics = self.fontMetrics()
+        header_font = self.horizontalHeader().font()
+        header_font.setItalic(True)  # the computed columns' headers are italic: size for the wider face
+        header_metrics = QFontMetrics(header_font)
         for column, info in enumerate(self.table_model.columns):
-            text = max(metrics.horizontalAdvance(info.header), metrics.horizontalAdvance(f"({info.unit})"))
-            sample = metrics.horizontalAdvance("88,888.8") if info.unit == "m" else 0
-            width = max(widths.get(info.key, 0), text + 12, sample + 10, 54)
-            self.setColumnWidth(column, width)
+            lines = self.table_model.header_lines(column)
+            header = max(header_metrics.horizontalAdvance(line) for line in lines) + 10
+            sample = metrics.horizontalAdvance(self.COLUMN_SAMPLES.get(info.key, "")) + 8
+            self.setColumnWidth(column, max(header, sample, 36))
 
     # Editing keys ---------------------------------------------------------------------
 

@@ -13,6 +13,7 @@ import pytest
 pytest.importorskip("PySide6")
 pytest.importorskip("pytestqt")
 
+from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtGui import QImage  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
@@ -177,3 +178,29 @@ def test_screenshot_works_with_no_platform_set_and_no_display(tmp_path: Path) ->
                             capture_output=True, text=True, timeout=120, env=environment)
     assert result.returncode == 0, result.stderr
     assert QImage(str(target)).width() >= 1400
+
+
+def test_the_default_layout_fits_a_long_name_and_every_column(window, qtbot) -> None:
+    from planner_gui.qt.app import SCREENSHOT_SIZE
+
+    panel, chart = window.views_panel, window.cost_chart
+    window.resize(*SCREENSHOT_SIZE)
+    window.show()
+    qtbot.waitExposed(window)
+    long_row = 5  # "Table 2, realistic, h 12 km, n = 4, all data"
+    window.select_row(long_row)
+    wait_for_scenario(qtbot, panel, window.model.scenario(long_row))
+    qtbot.wait(50)
+    # The one-line summary wraps; it never makes the panel (and the window) wider.
+    assert panel.minimumSizeHint().width() < 400
+    assert window.width() == SCREENSHOT_SIZE[0]
+    # The cost chart fits its dock: the plot is no wider than the view that shows it.
+    assert chart.plot.sceneBoundingRect().width() <= chart.plot_widget.viewport().width() + 1
+    # Every column is visible at 1600 px, and the Name column tells n = 3 all data from n = 3 most accurate.
+    table = window.table
+    total = sum(table.columnWidth(c) for c in range(window.model.columnCount()))
+    assert total <= table.viewport().width()
+    metrics = table.fontMetrics()
+    assert metrics.horizontalAdvance("Table 2, realistic, h 12 km, n = 3, all data") + 6 <= table.columnWidth(0)
+    assert window.model.headerData(window.model.column_of("required_sigma_z_m"), Qt.Orientation.Horizontal) \
+        == "Required\nσz (m)"

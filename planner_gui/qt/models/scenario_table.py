@@ -29,6 +29,13 @@ COMPUTED_BACKGROUND = QColor(236, 236, 236)
 REFUSED_BACKGROUND = QColor(255, 220, 220)
 COMPUTED_FOREGROUND = QColor(70, 70, 70)
 NOT_APPLICABLE_FOREGROUND = QColor(160, 160, 160)
+# Two-line headers whose first line would make the column wider than its numbers need.
+HEADER_LINES: dict[str, tuple[str, str]] = {
+    "near_range_m": ("Near", "range (m)"),
+    "required_sigma_z_m": ("Required", "σz (m)"),
+    "share_within_requirement": ("Within", "req. (%)"),
+    "altitude2_m": ("Altitude", "2 (m)"),
+}
 # Inputs the model ignores for some modes (SPEC §3): shown dimmed, still editable.
 IGNORED_FOR_RIGHT_ANGLE = frozenset({"look", "altitude2_m", "coverage", "reduction"})
 
@@ -94,8 +101,7 @@ class ScenarioTableModel(QAbstractTableModel):
                 return None
             column = self.columns[section]
             if role == Qt.ItemDataRole.DisplayRole:
-                unit = self.document.project.bid.currency if column.key == "bid_total" else column.unit
-                return f"{column.header}\n({unit})" if unit else column.header
+                return "\n".join(self.header_lines(section))
             if role == Qt.ItemDataRole.ToolTipRole:
                 return column.tip
             if role == Qt.ItemDataRole.FontRole and column.computed:
@@ -158,6 +164,14 @@ class ScenarioTableModel(QAbstractTableModel):
         return True
 
     # What the view and the window use ------------------------------------------------
+
+    def header_lines(self, section: int) -> tuple[str, ...]:
+        """The lines of a column's header: its name, then its unit (the bid's in its currency)."""
+        column = self.columns[section]
+        if column.key in HEADER_LINES:
+            return HEADER_LINES[column.key]
+        unit = self.document.project.bid.currency if column.key == "bid_total" else column.unit
+        return (column.header, f"({unit})") if unit else (column.header,)
 
     def _ignored(self, row: int, column: Column) -> bool:
         scenario = self.document.scenarios[row]

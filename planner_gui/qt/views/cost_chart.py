@@ -14,6 +14,8 @@ from .style import TEXT_COLOR, axis_label, paper_plot, set_title
 POINT_COLOR = "#0072B2"
 FRONT_COLOR = "#D55E00"
 SELECTED_COLOR = "#222222"
+MAX_TITLE_NAME = 30
+"""Characters of the selected scenario's name in the title (the tooltip has it all)."""
 
 
 def pareto_front(points: list[tuple[str, float, float]]) -> list[int]:
@@ -111,7 +113,9 @@ class CostAccuracyChart(QWidget):
                 math.isfinite(self.points[selected][1]) and math.isfinite(self.points[selected][2]):
             _, sigma, cost = self.points[selected]
             self.selected_marker.setData([cost], [sigma])
-            set_title(self.plot, f"Cost vs accuracy (Fig. 6) · <b>{_escape(self.points[selected][0])}</b>")
+            name = self.points[selected][0]
+            short = name if len(name) <= MAX_TITLE_NAME else name[:MAX_TITLE_NAME - 1] + "…"
+            set_title(self.plot, f"Cost vs accuracy (Fig. 6) · <b>{selected + 1}.</b> {_escape(short)}")
         else:
             self.selected_marker.setData([], [])
             set_title(self.plot, "Cost vs accuracy (Fig. 6)")

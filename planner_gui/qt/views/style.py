@@ -70,6 +70,9 @@ def set_title(plot: pg.PlotItem, title: str) -> None:
     """Set a plot's small dark title (no-op when unchanged)."""
     if _changed(plot, "title", title):
         plot.setTitle(title, color=TEXT_COLOR, size="10pt")
+        # A long title must not widen the plot past its view (it would be clipped, axes and all).
+        plot.titleLabel.setMinimumWidth(0)
+        plot.titleLabel.item.setTextWidth(-1)
 
 
 def axis_label(plot: pg.PlotItem, side: str, text: str) -> None:
