@@ -252,7 +252,7 @@ def _profile(evaluation: Evaluation) -> ProfileData:
     else:
         variances = evaluation.variances_at(x, None)
         total = evaluation.sigma_z_m
-        label = "G, ground range from the nearest line (km)"
+        label = "G, ground range from line 1 (km)"  # as the heatmap: line 1 is where x = 0
     sources = {}
     for source in SOURCES:
         variance = np.asarray(variances[source], dtype=float)

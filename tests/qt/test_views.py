@@ -265,11 +265,26 @@ def test_chart_marks_the_front_and_the_selection(qtbot):
     chart.set_points(HAND_MADE, selected=2)
     xs, ys = chart.front_line.getData()
     assert list(xs) == [1.0, 1.5, 2.0] and list(ys) == [100.0, 80.0, 50.0]
-    assert len(chart.scatter.data) == 6  # the NaN point is skipped
+    assert len(chart.scatter.data) + len(chart.front_scatter.data) == 6  # the NaN point is skipped
+    # The front's points are drawn above the other dots and the front's line.
+    assert sorted(int(spot.data()) for spot in chart.front_scatter.points()) == [0, 1, 3]
+    assert chart.front_scatter.zValue() > max(chart.scatter.zValue(), chart.front_line.zValue())
     sx, sy = chart.selected_marker.getData()
     assert (list(sx), list(sy)) == ([1.2], [120.0])
     chart.set_points(HAND_MADE, selected=4)  # NaN row: nothing to highlight
     assert len(chart.selected_marker.getData()[0]) == 0
+
+
+def test_coinciding_points_share_one_label(qtbot):
+    from planner_gui.qt.views.cost_chart import label_groups
+
+    points = [("a", 50.0, 1.0), ("b", 50.5, 1.0), ("c", 300.0, 2.0), ("d", math.nan, 1.0), ("e", 52.0, 1.01)]
+    groups = label_groups(points)
+    assert [rows for rows, _ in groups] == [[0, 1, 4], [2]]
+    chart = CostAccuracyChart()
+    qtbot.addWidget(chart)
+    chart.set_points(points, selected=None)
+    assert sorted(label.textItem.toPlainText() for label in chart.labels) == ["1, 2, 5", "3"]
 
 
 # Showing a window makes the offscreen platform plugin warn that it cannot do this; harmless.
@@ -321,3 +336,35 @@ def test_the_header_says_no_stereo_geometry_in_words(qtbot, panel):
     share = evaluate(partly, DEFAULT_RESOLUTION).no_geometry_share
     assert 0 < share < 1
     assert f"{share:.0%} of the region without stereo geometry" in panel.header.text()
+
+
+@pytest.mark.qt_log_ignore("This plugin does not support propagateSizeHints")
+def test_right_angle_plan_is_fitted_to_its_lines_and_swaths(qtbot):
+    from planner_gui.qt.views.plan import PlanView
+
+    plan = PlanView()
+    qtbot.addWidget(plan)
+    plan.resize(640, 220)  # wide and low, as in the window
+    plan.show()
+    qtbot.waitExposed(plan)
+    data = prepare_view_data(RIGHT_ANGLE, 16)
+    plan.show_data(data)
+    qtbot.wait(50)
+    lo = min(line.position_km for line in data.plan.lines)
+    hi = max(max(line.swath_km) for line in data.plan.lines)
+    (x0, x1), (y0, y1) = plan.plan.viewRange()
+    span = hi - lo
+    for start, stop in ((x0, x1), (y0, y1)):
+        assert lo - 0.25 * span <= start <= lo and hi <= stop <= hi + 0.25 * span
+
+
+def test_profile_and_colour_bar_labels(qtbot, panel):
+    opposite = NORMAL.with_changes(look="opposite-side", spacing_m=55_000.0)
+    show(qtbot, panel, opposite)
+    assert panel.profile.plot.getAxis("bottom").labelText == "G, ground range from line 1 (km)"
+    # "σz (m)" once between the heatmap and the profile: above the colour bar, not beside it.
+    assert panel.heatmap.color_bar.axis.labelText == ""
+    assert panel.heatmap.color_bar_title.text == "σz (m)"
+    # Range and vertical are close in value: told apart by the line's style as well as its colour.
+    styles = {s: panel.profile.curves[s].opts["pen"].style() for s in ("range", "vertical")}
+    assert styles["range"] != styles["vertical"]

@@ -43,6 +43,32 @@ def pareto_front(points: list[tuple[str, float, float]]) -> list[int]:
     return front
 
 
+def label_groups(points: list[tuple[str, float, float]], x_share: float = 0.04,
+                 y_share: float = 0.035) -> list[tuple[list[int], tuple[float, float]]]:
+    """Rows whose points lie within a small share of the axis spans of each other.
+
+    Returns (rows, (cost, σz) of the first) per group, so that one label
+    names them all instead of several labels printed over each other.
+    """
+    finite = [(row, cost, sigma) for row, (_, sigma, cost) in enumerate(points)
+              if math.isfinite(sigma) and math.isfinite(cost)]
+    if not finite:
+        return []
+    costs = [c for _, c, _ in finite]
+    sigmas = [s for _, _, s in finite]
+    dx = max(max(costs) - min(costs), 1e-9) * x_share
+    dy = max(max(sigmas) - min(sigmas), 1e-9) * y_share
+    groups: list[tuple[list[int], tuple[float, float]]] = []
+    for row, cost, sigma in finite:
+        for rows, (gx, gy) in groups:
+            if abs(cost - gx) <= dx and abs(sigma - gy) <= dy:
+                rows.append(row)
+                break
+        else:
+            groups.append(([row], (cost, sigma)))
+    return groups
+
+
 class CostAccuracyChart(QWidget):
     """Scatter of relative cost (x) against mean σz (y), Pareto front as a line.
 
@@ -69,11 +95,19 @@ class CostAccuracyChart(QWidget):
                                           hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
         self.scatter.sigClicked.connect(self._on_clicked)
         self.plot.addItem(self.scatter)
+        # The front's points, drawn above the other dots (and above the front's line).
+        self.front_scatter = pg.ScatterPlotItem(size=12, brush=pg.mkBrush(FRONT_COLOR), hoverable=True,
+                                                tip=self._tip, hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
+        self.front_scatter.sigClicked.connect(self._on_clicked)
+        self.front_scatter.setZValue(3)
+        self.front_line.setZValue(2)
+        self.plot.addItem(self.front_scatter)
         self.selected_marker = pg.ScatterPlotItem(size=22, symbol="o", brush=None,
                                                   pen=pg.mkPen(SELECTED_COLOR, width=2.5))
+        self.selected_marker.setZValue(4)
         self.plot.addItem(self.selected_marker)
         legend.addItem(self.scatter, "scenario (table row)")
-        legend.addItem(self.front_line, "Pareto front (non-dominated)")
+        legend.addItem(self.front_scatter, "Pareto front (non-dominated)")
         legend.addItem(self.selected_marker, "selected")
         self.labels: list[pg.TextItem] = []
         self.points: list[tuple[str, float, float]] = []
@@ -89,21 +123,24 @@ class CostAccuracyChart(QWidget):
         self.selected = selected
         self.front_rows = pareto_front(self.points)
         front = set(self.front_rows)
-        spots = []
+        spots, front_spots = [], []
         for label in self.labels:
             self.plot.removeItem(label)
         self.labels = []
         for row, (name, sigma, cost) in enumerate(self.points):
             if not (math.isfinite(sigma) and math.isfinite(cost)):
                 continue
-            color = FRONT_COLOR if row in front else POINT_COLOR
-            spots.append({"pos": (cost, sigma), "data": row, "brush": pg.mkBrush(color),
-                          "pen": pg.mkPen("w", width=1), "symbol": "o"})
-            label = pg.TextItem(str(row + 1), color=TEXT_COLOR, anchor=(-0.3, 1.1))
+            spot = {"pos": (cost, sigma), "data": row, "pen": pg.mkPen("w", width=1), "symbol": "o"}
+            (front_spots if row in front else spots).append(spot)
+        for rows, (cost, sigma) in label_groups(self.points):
+            # Points that (nearly) coincide share one label, "4, 7", set off to the right.
+            label = pg.TextItem(", ".join(str(r + 1) for r in rows), color=TEXT_COLOR, anchor=(-0.25, 0.5))
             label.setPos(cost, sigma)
+            label.setZValue(5)
             self.plot.addItem(label)
             self.labels.append(label)
         self.scatter.setData(spots)
+        self.front_scatter.setData(front_spots)
         front_xy = np.array([(self.points[r][2], self.points[r][1]) for r in self.front_rows], dtype=float)
         if len(front_xy):
             self.front_line.setData(front_xy[:, 0], front_xy[:, 1])

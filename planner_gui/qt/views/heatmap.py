@@ -37,7 +37,9 @@ class SigmaHeatmap(pg.PlotWidget):
         self.color_bar.setImageItem(self.image_item, insert_in=self.plot)
         self.color_bar.axis.setPen(pg.mkPen(TEXT_COLOR))
         self.color_bar.axis.setTextPen(pg.mkPen(TEXT_COLOR))
-        self.color_bar.axis.setLabel("σz (m)", color=TEXT_COLOR)
+        # The colour bar's unit sits above it, not beside it: the profile's "σz (m)" axis is next door.
+        self.color_bar_title = pg.LabelItem("σz (m)", color=TEXT_COLOR, size="9pt")
+        self.plot.layout.addItem(self.color_bar_title, 0, 5)
         self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
         self.plot.addItem(self.contour)
         self.data: ViewData | None = None

@@ -10,11 +10,11 @@ from __future__ import annotations
 from typing import Callable, Generic, TypeVar
 
 import pyqtgraph as pg
-from PySide6.QtCore import QRectF, Qt
+from PySide6.QtCore import QRectF, Qt, QTimer
 from PySide6.QtWidgets import QGraphicsItem, QGraphicsRectItem
 
 from ..compute import PlanLayout, ViewData
-from .style import REGION_COLOR, TEXT_COLOR, axis_label, set_title
+from .style import REGION_COLOR, TEXT_COLOR, axis_label, let_title_shrink, set_title
 
 LINE_COLORS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00")
 TERRAIN_COLOR = "#8C6D46"
@@ -48,6 +48,10 @@ class _Pool(Generic[Item]):
             item.setVisible(False)
 
 
+MAX_WIDTH = 100_000.0
+FIT_MARGIN = 4
+
+
 class PlanView(pg.GraphicsLayoutWidget):
     """Plan (top) and, for parallel modes, an across-track cross-section (bottom).
 
@@ -78,6 +82,10 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.section_texts = _Pool(self.section, pg.TextItem)
         self.pools = (self.rects, self.lines, self.arrows, self.texts, self.rays, self.section_texts)
         self.layout_shown: PlanLayout | None = None
+        self._fit_timer = QTimer(self)
+        self._fit_timer.setSingleShot(True)
+        self._fit_timer.setInterval(0)
+        self._fit_timer.timeout.connect(self._fit_square)
         self.section.getViewBox().sigResized.connect(self._update_exaggeration)
         self.section.getViewBox().sigRangeChanged.connect(self._update_exaggeration)
 
@@ -95,8 +103,7 @@ class PlanView(pg.GraphicsLayoutWidget):
             self._draw_parallel(layout)
         for pool in self.pools:
             pool.end()
-        if layout.right_angle:
-            self.plan.autoRange(padding=0.04)
+        self._fit_timer.start()
 
     def _set_mode(self, right_angle: bool) -> None:
         """Right angle: one true-scale plan.  Parallel: plan over a cross-section, sharing
@@ -119,6 +126,26 @@ class PlanView(pg.GraphicsLayoutWidget):
             unused = "" if all(line.reduced for line in layout.lines) else " · dotted: not reduced"
             set_title(self.section, f"Cross-section, rays to the region{unused} · "
                                     f"vertical ×{x_km_per_px / y_km_per_px:.1f}")
+
+    def resizeEvent(self, event) -> None:  # noqa: N802
+        super().resizeEvent(event)
+        if hasattr(self, "_fit_timer"):
+            self._fit_timer.start()  # after the layout has settled (and never during teardown)
+
+    def _fit_square(self) -> None:
+        """Right angle is drawn 1:1 in a square: the plot keeps a square view box, so the
+        axes span the drawing instead of the empty sides of a wide, low pane."""
+        if getattr(self, "centralWidget", None) is None:
+            return  # closing: pyqtgraph has let go of its items
+        layout = self.layout_shown
+        if layout is None or not layout.right_angle:
+            self.plan.setMaximumWidth(MAX_WIDTH)
+            return
+        box_height = self.plan.getViewBox().geometry().height()
+        if box_height <= 0:
+            return
+        # Around the view box: the left axis (fixed width) and the layout's margins.
+        self.plan.setMaximumWidth(box_height + self.plan.getAxis("left").width() + 2 * FIT_MARGIN)
 
     def clear_data(self) -> None:
         self.layout_shown = None
@@ -233,13 +260,15 @@ class PlanView(pg.GraphicsLayoutWidget):
         ry0, ry1 = layout.region_y_km
         self._rect(rx0, ry0, rx1 - rx0, ry1 - ry0, REGION_COLOR, 70, outline=True)
         altitude = layout.lines[0].altitude_km
-        set_title(self.plan, f"Plan, to scale · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
-        axis_label(self.plan, "bottom",
-                   f"x (km) · set A along y, looks +x · set B along x, looks +y · {altitude:g} km")
+        # The drawing's own extent (autoRange would also count the labels' text and pad far out).
+        self.plan.setRange(xRange=(lo, hi), yRange=(lo, hi), padding=0.02)
+        set_title(self.plan, f"Plan, 1:1 · <span style='color:{REGION_COLOR}'>▭ region</span>")
+        axis_label(self.plan, "bottom", f"x (km) · A along y, B along x · {altitude:g} km")
         axis_label(self.plan, "left", "y (km)")
 
 
 def _paper(plot: pg.PlotItem) -> None:
+    let_title_shrink(plot.titleLabel)
     for name in ("left", "bottom"):
         axis = plot.getAxis(name)
         axis.setPen(pg.mkPen(TEXT_COLOR))

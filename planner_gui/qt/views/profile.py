@@ -8,7 +8,7 @@ from PySide6.QtCore import Qt
 
 from ...core.elevation_error import SOURCES
 from ..compute import ViewData
-from .style import REQUIREMENT_COLOR, SOURCE_COLORS, SOURCE_LABELS, axis_label, paper_plot, set_title
+from .style import REQUIREMENT_COLOR, SOURCE_COLORS, SOURCE_LABELS, SOURCE_STYLES, axis_label, paper_plot, set_title
 
 
 class SigmaProfile(pg.PlotWidget):
@@ -23,9 +23,10 @@ class SigmaProfile(pg.PlotWidget):
                                           brush=pg.mkBrush(255, 255, 255, 230), verSpacing=-6)
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
-            # Solid pens: dashed antialiased curves cost several ms per paint.
+            # One source dashed so that range and vertical, close in value, stay apart in grey print too.
             self.curves[source] = self.plot.plot(
-                [], [], pen=pg.mkPen(SOURCE_COLORS[source], width=3 if source == "total" else 1.8),
+                [], [], pen=pg.mkPen(SOURCE_COLORS[source], width=3 if source == "total" else 1.8,
+                                     style=SOURCE_STYLES.get(source, Qt.PenStyle.SolidLine)),
                 name=SOURCE_LABELS[source], connect="finite",  # NaN: no stereo geometry, a gap
             )
             self.curves[source].setDownsampling(auto=True, method="peak")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import weakref
 
 import pyqtgraph as pg
+from PySide6.QtCore import Qt
 
 from ...core.elevation_error import SOURCES
 
@@ -19,6 +20,8 @@ SOURCE_COLORS: dict[str, str] = {
     "orthogonality": "#CC79A7",
     "total": "#222222",
 }
+SOURCE_STYLES = {"vertical": Qt.PenStyle.DashLine, "orthogonality": Qt.PenStyle.DashDotLine}
+"""Line styles besides colour (the rest solid), so no two close curves look alike."""
 SHORT_LABELS: dict[str, str] = {
     "range": "range",
     "across": "across",
@@ -51,6 +54,7 @@ def paper_plot(widget: pg.PlotWidget, title: str = "") -> pg.PlotItem:
     if title:
         set_title(plot, title)
     plot.showGrid(x=True, y=True, alpha=0.15)
+    let_title_shrink(plot.titleLabel)
     return plot
 
 
@@ -66,13 +70,30 @@ def _changed(plot: pg.PlotItem, key: str, text: str) -> bool:
     return True
 
 
+def let_title_shrink(label: pg.LabelItem) -> None:
+    """A title asks for its text's width but needs none: a long one must never widen
+    the plot past its view (pyqtgraph's LabelItem makes its text width the minimum)."""
+
+    def update_min() -> None:
+        bounds = label.itemRect()
+        label.setMinimumWidth(0)
+        label.setMinimumHeight(bounds.height())
+        label._sizeHint = {
+            Qt.SizeHint.MinimumSize: (0, bounds.height()),
+            Qt.SizeHint.PreferredSize: (bounds.width(), bounds.height()),
+            Qt.SizeHint.MaximumSize: (-1, -1),
+            Qt.SizeHint.MinimumDescent: (0, 0),
+        }
+        label.updateGeometry()
+
+    label.updateMin = update_min
+    update_min()
+
+
 def set_title(plot: pg.PlotItem, title: str) -> None:
     """Set a plot's small dark title (no-op when unchanged)."""
     if _changed(plot, "title", title):
         plot.setTitle(title, color=TEXT_COLOR, size="10pt")
-        # A long title must not widen the plot past its view (it would be clipped, axes and all).
-        plot.titleLabel.setMinimumWidth(0)
-        plot.titleLabel.item.setTextWidth(-1)
 
 
 def axis_label(plot: pg.PlotItem, side: str, text: str) -> None:
