@@ -41,6 +41,31 @@ def state_dir() -> Path:
     return Path(QStandardPaths.writableLocation(QStandardPaths.StandardLocation.AppLocalDataLocation))
 
 
+MAX_SUGGESTED_NAME = 40
+
+
+def suggested_file_name(project_name: str) -> str:
+    """A short file name (no suffix) from a project's name, safe on every system.
+
+    Characters other than letters, digits, spaces, ``-``, ``_`` and ``.`` become
+    one ``-``; at most ``MAX_SUGGESTED_NAME`` characters, cut at a word's end.
+    """
+    cleaned = re.sub(r"[^\w .-]", "-", project_name, flags=re.UNICODE)
+    cleaned = re.sub(r"\s*-[\s-]*", "-", cleaned)
+    cleaned = re.sub(r"\s+", " ", cleaned).strip(" -._")
+    if len(cleaned) > MAX_SUGGESTED_NAME:
+        cut = cleaned[:MAX_SUGGESTED_NAME + 1]
+        end = max(cut.rfind(" "), cut.rfind("-"))
+        cleaned = (cut[:end] if end > MAX_SUGGESTED_NAME // 2 else cut[:MAX_SUGGESTED_NAME]).strip(" -._")
+    return cleaned or "project"
+
+
+def documents_dir() -> Path:
+    """The user's Documents folder (home when the system has none)."""
+    found = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    return Path(found) if found else Path.home()
+
+
 class Dialogs:
     """The questions the file commands ask, as modal Qt dialogs."""
 
@@ -186,8 +211,12 @@ class ProjectFiles(QObject):
         return self._write(self.path)
 
     def save_as(self) -> bool:
-        suggested = str(self.path) if self.path and not self.is_example else str(
-            Path.home() / (self._safe_name() + fileformat.FILE_SUFFIX))
+        """Ask where; the suggestion is the current file, else a short name in Documents."""
+        if self.path and not self.is_example:
+            suggested = str(self.path)
+        else:
+            suggested = str(documents_dir() / (suggested_file_name(self.editor.document.project.name)
+                                               + fileformat.FILE_SUFFIX))
         chosen = self.dialogs.save_path(suggested)
         if chosen is None:
             return False
@@ -218,11 +247,6 @@ class ProjectFiles(QObject):
         self.path = path
         self.is_example = False
         self.path_changed.emit()
-
-    def _safe_name(self) -> str:
-        name = self.editor.document.project.name
-        cleaned = "".join(ch if ch.isalnum() or ch in " -_" else "_" for ch in name).strip()
-        return cleaned[:60] or "project"
 
     # Recent files ------------------------------------------------------------------------
 

@@ -35,6 +35,7 @@ class ScriptedDialogs:
         self.asked_save: list[str] = []
         self.open_answer: str | None = None
         self.save_path_answer: str | None = None
+        self.suggested: list[str] = []
         self.recover_answer = True
         self.asked_recover: list[tuple[str, str | None]] = []
 
@@ -46,6 +47,7 @@ class ScriptedDialogs:
         return self.open_answer
 
     def save_path(self, suggested: str) -> str | None:
+        self.suggested.append(suggested)
         return self.save_path_answer
 
     def error(self, title: str, text: str) -> None:

@@ -254,3 +254,31 @@ def test_recovering_one_crashed_autosave_leaves_the_others(make_window, dialogs,
     again = make_window(None)
     assert len(dialogs.asked_recover) == 2
     assert again.model.scenario(0).altitude_m == 7_000.0
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("GEMS 1975 cases (Graham, Flight Planning for Stereo Radar Mapping)", "GEMS 1975 cases-Graham-Flight Planning"),
+    ("Block 7: north/south", "Block 7-north-south"),
+    ("  ???  ", "project"),
+    ("Höhe 12 km", "Höhe 12 km"),
+])
+def test_suggested_file_names_are_short_and_clean(name: str, expected: str) -> None:
+    from planner_gui.qt.files import MAX_SUGGESTED_NAME, suggested_file_name
+
+    assert suggested_file_name(name) == expected
+    assert len(suggested_file_name("x" * 300)) <= MAX_SUGGESTED_NAME
+
+
+def test_save_as_suggests_documents_for_the_example_and_the_files_folder_after(window, dialogs,
+                                                                              tmp_path: Path) -> None:
+    from planner_gui.qt.files import documents_dir
+
+    assert window.files.is_example
+    dialogs.save_path_answer = str(tmp_path / "mine.json")
+    assert window.files.save_as()
+    suggested = Path(dialogs.suggested[0])
+    assert suggested.parent == documents_dir()
+    assert suggested.name == "GEMS 1975 cases-Graham-Flight Planning.json"
+    dialogs.save_path_answer = None
+    window.files.save_as()
+    assert Path(dialogs.suggested[1]) == tmp_path / "mine.json"  # the current file, in its folder
