@@ -199,10 +199,40 @@ class ScenarioTableView(QTableView):
     # Editing keys ---------------------------------------------------------------------
 
     def keyPressEvent(self, event: QKeyEvent) -> None:  # noqa: N802
-        if event.key() in (Qt.Key.Key_Return, Qt.Key.Key_Enter) and self.state() != QAbstractItemView.State.EditingState:
+        editing = self.state() == QAbstractItemView.State.EditingState
+        if event.key() in (Qt.Key.Key_Return, Qt.Key.Key_Enter) and not editing:
             self._move_current(1 if not event.modifiers() & Qt.KeyboardModifier.ShiftModifier else -1)
             return
+        typed = event.text()
+        plain = not event.modifiers() & (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.AltModifier
+                                         | Qt.KeyboardModifier.MetaModifier)
+        index = self.currentIndex()
+        if not editing and plain and typed.isprintable() and typed.strip() and index.isValid():
+            column = self.table_model.columns[index.column()]
+            if column.computed:
+                self.status(f"{column.title} is computed, read-only: edit the inputs to change it")
+                return
+            if column.key in CHOICE_FIELDS and self._type_choice(index, column.key, typed):
+                return
         super().keyPressEvent(event)
+
+    def _type_choice(self, index: QModelIndex, field: str, typed: str) -> bool:
+        """A letter in a drop-down cell picks the word it starts (the next one on a repeat);
+        a letter no word starts opens the drop-down."""
+        options = CHOICE_FIELDS[field]
+        current = str(index.data(Qt.ItemDataRole.EditRole))
+        start = options.index(current) + 1 if current in options else 0
+        ordered = options[start:] + options[:start]
+        match = next((o for o in ordered if o.lower().startswith(typed.lower())), None)
+        if match is None:
+            self.edit(index)
+            editor = self.indexWidget(index)
+            if isinstance(editor, QComboBox):
+                editor.showPopup()
+            return True
+        if match != current:
+            self.table_model.setData(index, match, Qt.ItemDataRole.EditRole)
+        return True
 
     def commitData(self, editor: QWidget) -> None:  # noqa: N802
         refusals = self._refusals

@@ -379,3 +379,34 @@ def test_a_refused_entry_keeps_the_editor_open_with_the_typing_selected(window, 
     assert model.scenario(2).altitude_m == 7_000.0
     assert index.data(Qt.ItemDataRole.BackgroundRole) is None
     assert index.data(Qt.ItemDataRole.DisplayRole) == "7,000"
+
+
+# A popup grabs the keyboard, which the offscreen platform plugin cannot do (it warns): harmless.
+@pytest.mark.qt_log_ignore(r"This plugin does not support (propagateSizeHints|raise|grabbing the keyboard)")
+def test_typing_in_a_drop_down_cell_picks_the_word_and_in_a_computed_cell_says_read_only(window, qtbot) -> None:
+    model, table = window.model, window.table
+    window.show()
+    qtbot.waitExposed(window)
+    table.setFocus()
+    mode = model.index(0, model.column_of("mode"))
+    table.setCurrentIndex(mode)
+    # Right angle needs spacing ≤ swath: row 1's 15 km is fine.
+    qtbot.keyClicks(table, "r")
+    assert model.scenario(0).mode == "right-angle"
+    assert window.undo_stack.text(window.undo_stack.count() - 1) == "Edit Mode (scenario 1)"
+    qtbot.keyClicks(table, "p")
+    assert model.scenario(0).mode == "parallel"
+    look = model.index(0, model.column_of("look"))
+    table.setCurrentIndex(look)
+    qtbot.keyClicks(table, "x")  # no word starts with x: the drop-down opens
+    from PySide6.QtWidgets import QComboBox
+    editor = table.indexWidget(look)
+    assert isinstance(editor, QComboBox) and editor.view().isVisible()
+    editor.hidePopup()
+    qtbot.keyClick(editor, Qt.Key.Key_Escape)
+    computed = model.index(0, model.column_of("mean_sigma_z_m"))
+    table.setCurrentIndex(computed)
+    before = window.undo_stack.count()
+    qtbot.keyClicks(table, "5")
+    assert window.statusBar().currentMessage().startswith("Mean σz (m) is computed, read-only")
+    assert window.undo_stack.count() == before

@@ -349,13 +349,16 @@ def test_right_angle_plan_is_fitted_to_its_lines_and_swaths(qtbot):
     qtbot.waitExposed(plan)
     data = prepare_view_data(RIGHT_ANGLE, 16)
     plan.show_data(data)
-    qtbot.wait(50)
     lo = min(line.position_km for line in data.plan.lines)
     hi = max(max(line.swath_km) for line in data.plan.lines)
-    (x0, x1), (y0, y1) = plan.plan.viewRange()
     span = hi - lo
-    for start, stop in ((x0, x1), (y0, y1)):
-        assert lo - 0.25 * span <= start <= lo and hi <= stop <= hi + 0.25 * span
+
+    def fitted() -> bool:
+        (x0, x1), (y0, y1) = plan.plan.viewRange()
+        return all(lo - 0.25 * span <= start <= lo and hi <= stop <= hi + 0.25 * span
+                   for start, stop in ((x0, x1), (y0, y1)))
+
+    qtbot.waitUntil(fitted, timeout=3_000)  # the box is made square once the layout has settled
 
 
 def test_profile_and_colour_bar_labels(qtbot, panel):
