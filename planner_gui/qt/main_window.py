@@ -398,7 +398,7 @@ class MainWindow(QMainWindow):
         try:
             slot()
         except PlanError as error:
-            self.dialogs.error("Cannot do that", error.message)
+            self.dialogs.error("Cannot do that", self.editor.describe(error))
         except OSError as error:
             self.dialogs.error("File error", str(error))
 
