@@ -50,7 +50,8 @@ class BidInputsEditor(QWidget):
         self.name_edit = BidLineEdit()
         self.name_edit.editingFinished.connect(self._commit_name)
         self.name_edit.escaped.connect(lambda: self._restore(self.name_edit))
-        form.addRow("Project name", self.name_edit)
+        form.addRow(QLabel("Project name"))
+        form.addRow(self.name_edit)  # a row of its own: names are long, the numbers' column is narrow
         for field in (*BID_FIELD_INFO, "currency"):
             self.fields[field] = self._line_edit(field)
             self.labels[field] = QLabel()

@@ -18,6 +18,7 @@ from PySide6.QtWidgets import (
     QMenu,
     QMessageBox,
     QProgressDialog,
+    QScrollArea,
     QTabWidget,
     QToolBar,
     QUndoView,
@@ -156,7 +157,11 @@ class MainWindow(QMainWindow):
         side = QTabWidget()
         side.setObjectName("SideTabs")
         side.addTab(chart, "Cost vs accuracy")
-        side.addTab(self.bid_editor, "Bid")
+        bid_scroll = QScrollArea()  # the form scrolls rather than making the dock (and so the window) taller
+        bid_scroll.setWidgetResizable(True)
+        bid_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
+        bid_scroll.setWidget(self.bid_editor)
+        side.addTab(bid_scroll, "Bid")
         self.history = QUndoView(self.undo_stack)
         self.history.setEmptyLabel("Opened")
         side.addTab(self.history, "History")
@@ -190,6 +195,14 @@ class MainWindow(QMainWindow):
         action.triggered.connect(lambda _checked=False: self._guarded(slot))
         return action
 
+    def _stack_button(self, name: str, slot: Callable[[], object], can_changed, text_changed) -> QAction:
+        action = QAction(name, self)
+        action.setEnabled(False)
+        action.triggered.connect(lambda _checked=False: slot())
+        can_changed.connect(action.setEnabled)
+        text_changed.connect(lambda text: action.setToolTip(f"{name} {text}".strip()))
+        return action
+
     def _build_actions(self) -> None:
         keys = QKeySequence.StandardKey
         self.new_action = self._action("&New", self.files.new, keys.New, "Start a new project")
@@ -204,6 +217,12 @@ class MainWindow(QMainWindow):
         self.undo_action.setShortcut(QKeySequence(keys.Undo))
         self.redo_action = self.undo_stack.createRedoAction(self, "&Redo")
         self.redo_action.setShortcut(QKeySequence(keys.Redo))
+        # The toolbar's buttons keep a short name (the menu's say what they undo; so do their tooltips),
+        # so that the toolbar does not change width with every edit.
+        self.undo_button = self._stack_button("Undo", self.undo_stack.undo, self.undo_stack.canUndoChanged,
+                                              self.undo_stack.undoTextChanged)
+        self.redo_button = self._stack_button("Redo", self.undo_stack.redo, self.undo_stack.canRedoChanged,
+                                              self.undo_stack.redoTextChanged)
         self.add_action = self._action("&Add Scenario", self.add_scenario, "Ctrl+Shift+N",
                                        "Add a scenario below the current one")
         self.duplicate_action = self._action("D&uplicate Scenarios", self.duplicate_scenarios, "Ctrl+Shift+D",
@@ -295,7 +314,7 @@ class MainWindow(QMainWindow):
         toolbar.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
         toolbar.addActions([self.new_action, self.open_action, self.save_action])
         toolbar.addSeparator()
-        toolbar.addActions([self.undo_action, self.redo_action])
+        toolbar.addActions([self.undo_button, self.redo_button])
         toolbar.addSeparator()
         toolbar.addActions([self.add_action, self.duplicate_action, self.delete_action,
                             self.move_up_action, self.move_down_action])

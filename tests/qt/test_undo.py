@@ -75,6 +75,10 @@ def test_undo_labels_name_what_changed(window) -> None:
     window.apply_preset("optimistic")
     assert stack.text(stack.count() - 1) == "Optimistic budget (2 scenarios)"
     assert window.undo_action.text() == "&Undo Optimistic budget (2 scenarios)"
+    assert window.undo_button.text() == "Undo"  # the toolbar keeps its width
+    assert window.undo_button.toolTip() == "Undo Optimistic budget (2 scenarios)"
+    window.undo_button.trigger()
+    assert stack.text(stack.index() - 1) == "Realistic budget (2 scenarios)"
 
 
 def test_an_accepted_edit_replaces_an_old_refusal_in_the_status_bar(window) -> None:
