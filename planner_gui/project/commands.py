@@ -9,7 +9,6 @@ paste, a fill-down or a preset is one `SetCells` and so one undo step.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Union
 
@@ -239,13 +238,3 @@ def contiguous_runs(rows: tuple[int, ...]) -> list[tuple[int, int]]:
         else:
             runs.append((row, 1))
     return runs
-
-
-def merged(first: SetCells, second: SetCells) -> SetCells | None:
-    """One `SetCells` doing ``first`` then ``second`` when both edit the same single cell."""
-    if len(first.changes) != 1 or len(second.changes) != 1:
-        return None
-    a, b = first.changes[0], second.changes[0]
-    if (a.row, a.field) != (b.row, b.field):
-        return None
-    return SetCells((dataclasses.replace(a, new=b.new),), first.label)

@@ -112,16 +112,6 @@ def test_bid_and_name_edits() -> None:
     assert project.name == "Untitled project"
 
 
-def test_merging_two_edits_of_one_cell() -> None:
-    project = three()
-    first = cmd.set_cells(project, {(0, "altitude_m"): 11_000.0})
-    cmd.apply(project, first)
-    second = cmd.set_cells(project, {(0, "altitude_m"): 10_000.0})
-    both = cmd.merged(first, second)
-    assert both == cmd.SetCells((cmd.CellChange(0, "altitude_m", 12_000.0, 10_000.0),), "Edit")
-    assert cmd.merged(first, cmd.set_cells(project, {(1, "altitude_m"): 5_000.0})) is None
-
-
 FIELD_VALUES = st.sampled_from([
     ("altitude_m", 8_000.0), ("altitude_m", -1.0), ("spacing_m", 30_000.0), ("spacing_m", 5_000.0),
     ("coverage", 4), ("coverage", 1), ("mode", "right-angle"), ("look", "opposite-side"),

@@ -195,7 +195,8 @@ def summary_html(data: ViewData) -> str:
     else:
         parts.append("<b>no stereo geometry</b> (the rays meet at less than 1°)")
     if ev.no_geometry_share > 0 and math.isfinite(ev.mean_sigma_z_m):
-        parts.append(f" · {ev.no_geometry_share:.0%} of the region without stereo geometry")
+        share = "< 1%" if ev.no_geometry_share < 0.005 else f"{ev.no_geometry_share:.0%}"
+        parts.append(f" · {share} of the region without stereo geometry")
     parts.append(f" · relative cost {ev.relative_cost.total:.2f}")
     if s.mode == "parallel" and s.look == "same-side" and s.coverage > 2 and s.reduction == "all":
         parts.append(" · <i>redundant pairs treated as independent</i>")
