@@ -57,7 +57,9 @@ per model × area × k/2; contingency is a percentage of both.</p>
 
 <h3>Accuracy requirement</h3>
 <p>The share of the region with σz ≤ the requirement. Conversions: NMAS contour interval σz = CI / (2 × 1.6449);
-RMSEz = σz; LE90 = 1.6449 σz; LE95 = 1.96 σz.</p>
+RMSEz = σz; LE90 = 1.6449 σz; LE95 = 1.96 σz (for one point). The LE90 of the region in the views'
+summary is the radius that holds 90 % of all errors over the region (a mixture of the points' normal
+distributions), not 1.6449 × the mean σz.</p>
 
 <h2>Assumptions</h2>
 <ul>
@@ -77,8 +79,11 @@ text, and the planner keeps the stated method rather than tuning it away.</li>
 <ul>
 <li>Type values with units: “12 km”, “12,000 m”, “0.1°”. Enter commits and moves down; Escape cancels.</li>
 <li>Ctrl+C / Ctrl+V copy and paste ranges as tab-separated text (Excel, LibreOffice); Ctrl+D fills down.</li>
-<li>A refused value keeps the old one; the reason is shown at the cell and in the status bar.</li>
-<li>Grey italic columns are computed.</li>
+<li>A refused value keeps the old one; the reason is shown at the cell and in the status bar, and the
+editor stays open on the cell with your typing selected to correct it; Escape puts the old value back.</li>
+<li>In Mode, Look and Reduction a letter picks the word it starts (“r” for right-angle).</li>
+<li>Every committed edit is one undo step (a paste, a fill or a preset is one step too).</li>
+<li>Grey italic columns are computed, read-only.</li>
 </ul>
 """
 
