@@ -284,7 +284,7 @@ def test_coinciding_points_share_one_label(qtbot):
     chart = CostAccuracyChart()
     qtbot.addWidget(chart)
     chart.set_points(points, selected=None)
-    assert sorted(label.textItem.toPlainText() for label in chart.labels) == ["1, 2, 5", "3"]
+    assert sorted(label.textItem.toPlainText().strip() for label in chart.labels) == ["1, 2, 5", "3"]
 
 
 # Showing a window makes the offscreen platform plugin warn that it cannot do this; harmless.

@@ -134,7 +134,8 @@ class CostAccuracyChart(QWidget):
             (front_spots if row in front else spots).append(spot)
         for rows, (cost, sigma) in label_groups(self.points):
             # Points that (nearly) coincide share one label, "4, 7", set off to the right.
-            label = pg.TextItem(", ".join(str(r + 1) for r in rows), color=TEXT_COLOR, anchor=(-0.25, 0.5))
+            # An em space in front: a fixed offset clear of the dot, whatever the label's length.
+            label = pg.TextItem("\u2003" + ", ".join(str(r + 1) for r in rows), color=TEXT_COLOR, anchor=(0, 0.5))
             label.setPos(cost, sigma)
             label.setZValue(5)
             self.plot.addItem(label)
