@@ -23,6 +23,7 @@ from . import fields as check
 
 MAX_LENGTH_M = 10_000_000.0  # 10 000 km: larger is a typing slip, and overflows nothing
 MIN_SWATH_M = 100.0
+MIN_HEIGHT_M = 10.0  # above the terrain: lower is no flight (and 1e-170 m underflows h²)
 MIN_SPACING_M = 10.0  # a line spacing other than 0 (stacked lines)
 MAX_COVERAGE = 20
 MAX_SIGMA_ORTHO_DEG = 45.0
@@ -133,10 +134,10 @@ def validate(s: Scenario) -> Scenario:
 
 
 def _check_rules(s: Scenario) -> None:
-    if not s.altitude_m > s.terrain_m:
-        raise PlanError("altitude_m", s.altitude_m, f"must be above terrain_m ({s.terrain_m:g} m)")
-    if s.altitude2_m is not None and not s.altitude2_m > s.terrain_m:
-        raise PlanError("altitude2_m", s.altitude2_m, f"must be above terrain_m ({s.terrain_m:g} m)")
+    if not s.altitude_m >= s.terrain_m + MIN_HEIGHT_M:
+        raise PlanError("altitude_m", s.altitude_m, _above_terrain_rule(s))
+    if s.altitude2_m is not None and not s.altitude2_m >= s.terrain_m + MIN_HEIGHT_M:
+        raise PlanError("altitude2_m", s.altitude2_m, _above_terrain_rule(s))
     check.at_least("near_range_m", s.near_range_m, 0.0, " m")
     check.at_least("swath_m", s.swath_m, MIN_SWATH_M, " m")
     check.at_least("spacing_m", s.spacing_m, 0.0, " m")
@@ -156,6 +157,10 @@ def _check_rules(s: Scenario) -> None:
         _check_opposite_side(s)
     else:
         _check_same_side(s)
+
+
+def _above_terrain_rule(s: Scenario) -> str:
+    return f"must be above terrain_m ({s.terrain_m:g} m) by at least {MIN_HEIGHT_M:g} m"
 
 
 def _check_same_side(s: Scenario) -> None:

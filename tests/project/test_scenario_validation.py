@@ -14,6 +14,7 @@ from planner_gui.project.scenario import Scenario
     "changes, field, words",
     [
         ({"altitude_m": 0.0}, "altitude_m", "above terrain_m"),
+        ({"altitude_m": 1e-170}, "altitude_m", "by at least 10 m"),
         ({"terrain_m": 12_000.0}, "altitude_m", "above terrain_m"),
         ({"altitude2_m": -5.0}, "altitude2_m", "above terrain_m"),
         ({"swath_m": 0.0}, "swath_m", "at least 100"),
@@ -79,4 +80,4 @@ def test_valid_modes_are_accepted():
 def test_message_shows_whole_numbers_without_a_decimal_point():
     with pytest.raises(PlanError) as caught:
         Scenario.create(altitude_m=-500.0)
-    assert caught.value.message == "altitude_m = -500: must be above terrain_m (0 m)"
+    assert caught.value.message == "altitude_m = -500: must be above terrain_m (0 m) by at least 10 m"

@@ -179,7 +179,7 @@ def test_the_drop_down_and_text_editors_write_through_the_model(qtbot) -> None:
 def test_refusals_name_the_column_and_show_tidy_numbers(qtbot, model: ScenarioTableModel) -> None:
     with qtbot.waitSignal(model.edit_refused) as refused:
         assert not model.setData(cell(model, 0, "altitude_m"), "-500")
-    assert refused.args[2] == "Scenario 1: Altitude (m) = −500: must be above the terrain (0 m)"
+    assert refused.args[2] == "Scenario 1: Altitude (m) = −500: must be above the terrain (0 m) by at least 10 m"
     with qtbot.waitSignal(model.edit_refused) as refused:
         assert not model.setData(cell(model, 0, "sigma_ortho_deg"), "abc")
     assert refused.args[2].startswith("Scenario 1: σ ortho (°) = “abc”: ")
