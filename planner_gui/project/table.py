@@ -9,12 +9,13 @@ itself).  `SummaryCache` gives the computed columns, cached by scenario value.
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..core.cost import BidInputs, bid_cost
-from ..core.evaluation import DEFAULT_RESOLUTION, evaluate
+from ..core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from . import commands as cmd
 from .project import Project
 from .scenario import Scenario
@@ -87,24 +88,47 @@ def summary_resolution(scenario: Scenario) -> int:
 
 
 class SummaryCache:
-    """Computed columns per scenario, cached by scenario value (a bounded LRU)."""
+    """The region statistics of each scenario at `DEFAULT_RESOLUTION`, cached by value.
 
-    def __init__(self, size: int = 512) -> None:
+    The table's computed columns and the views' summary (in a worker thread) both
+    read it, so a scenario's statistics are evaluated once; hence the lock.
+    Whole evaluations are kept for the last few scenarios, the columns for many.
+    """
+
+    def __init__(self, size: int = 512, evaluations: int = 16) -> None:
         self._size = size
-        self._evaluations: OrderedDict[Scenario, tuple[float, float, float, float]] = OrderedDict()
+        self._evaluation_size = evaluations
+        self._columns: OrderedDict[Scenario, tuple[float, float, float, float]] = OrderedDict()
+        self._evaluations: OrderedDict[Scenario, Evaluation] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def statistics(self, scenario: Scenario) -> Evaluation:
+        """``evaluate(scenario, DEFAULT_RESOLUTION)``, computed once per scenario value."""
+        with self._lock:
+            found = self._evaluations.get(scenario)
+            if found is not None:
+                self._evaluations.move_to_end(scenario)
+                return found
+        result = evaluate(scenario, summary_resolution(scenario))  # outside the lock: may take ms
+        with self._lock:
+            self._evaluations[scenario] = result
+            if len(self._evaluations) > self._evaluation_size:
+                self._evaluations.popitem(last=False)
+        return result
 
     def summary(self, scenario: Scenario, bid: BidInputs) -> ScenarioSummary:
-        key = scenario
-        found = self._evaluations.get(key)
+        with self._lock:
+            found = self._columns.get(scenario)
+            if found is not None:
+                self._columns.move_to_end(scenario)
         if found is None:
-            result = evaluate(scenario, summary_resolution(scenario))
+            result = self.statistics(scenario)
             found = (result.mean_sigma_z_m, result.max_sigma_z_m,
                      result.share_within_requirement, result.relative_cost.total)
-            self._evaluations[key] = found
-            if len(self._evaluations) > self._size:
-                self._evaluations.popitem(last=False)
-        else:
-            self._evaluations.move_to_end(key)
+            with self._lock:
+                self._columns[scenario] = found
+                if len(self._columns) > self._size:
+                    self._columns.popitem(last=False)
         total = bid_cost(scenario, bid).total
         return ScenarioSummary(*found, bid_total=total if math.isfinite(total) else math.nan)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from PySide6.QtCore import QObject, QThreadPool, Signal
@@ -131,14 +132,26 @@ def resolution_for(scenario: Scenario, grid: int) -> int:
     return grid if scenario.mode == RIGHT_ANGLE else PARALLEL_SAMPLES_PER_GRID * grid
 
 
-def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: int = 0) -> ViewData:
+StatisticsSource = Callable[[Scenario], Evaluation]
+"""Gives ``evaluate(scenario, DEFAULT_RESOLUTION)``, e.g. from the table's cache (thread-safe)."""
+
+
+def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: int = 0,
+                      statistics_source: StatisticsSource | None = None) -> ViewData:
     """Evaluate ``scenario`` and build the arrays every view draws.
 
-    Thread-safe (no Qt objects); all numbers come from `planner_gui.core`.
+    Thread-safe (no Qt objects); all numbers come from `planner_gui.core`.  The
+    summary statistics come from ``statistics_source`` when given (the table has
+    usually computed them already), else from the view's own evaluation when its
+    resolution is the standard one, else from a separate standard evaluation.
     """
     resolution = resolution_for(scenario, grid)
-    evaluation = evaluate(scenario, resolution)
-    statistics = evaluation if resolution == DEFAULT_RESOLUTION else evaluate(scenario, DEFAULT_RESOLUTION)
+    if statistics_source is not None:
+        statistics = statistics_source(scenario)
+        evaluation = statistics if resolution == DEFAULT_RESOLUTION else evaluate(scenario, resolution)
+    else:
+        evaluation = evaluate(scenario, resolution)
+        statistics = evaluation if resolution == DEFAULT_RESOLUTION else evaluate(scenario, DEFAULT_RESOLUTION)
     region = evaluation_region(scenario)
     x0, width = region.start_m / 1000.0, region.width_m / 1000.0
     sigma = evaluation.sigma_z_m
@@ -330,6 +343,8 @@ class AsyncEvaluator(QObject):
         self._generation = 0
         self._pending: tuple[int, Scenario, int] | None = None
         self._busy = False
+        self.statistics_source: StatisticsSource | None = None
+        """Where the summary statistics come from (see `prepare_view_data`)."""
         self.dropped = 0
         """How many finished results were dropped as stale (for tests and the benchmark)."""
 
@@ -364,7 +379,7 @@ class AsyncEvaluator(QObject):
 
         def job() -> None:
             try:
-                result: object = prepare_view_data(scenario, grid, generation)
+                result: object = prepare_view_data(scenario, grid, generation, self.statistics_source)
             except Exception as exc:  # noqa: BLE001 - reported to the UI, never lost in the thread
                 result = exc
             relay.finished.emit(generation, result)

@@ -40,6 +40,8 @@ from .help import ABOUT_HTML, HelpDialog
 from .models.scenario_table import ScenarioTableModel
 from .models.undo import ProjectEditor
 from .table_view import ScenarioTableView
+from .views.cost_chart import CostAccuracyChart
+from .views.panel import ScenarioViewsPanel
 
 ORGANISATION = "StereoRadarPlanner"
 APPLICATION = "planner-gui"
@@ -52,12 +54,6 @@ def app_settings() -> QSettings:
     return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANISATION, APPLICATION)
 
 
-def _placeholder(text: str) -> QLabel:
-    label = QLabel(text)
-    label.setAlignment(Qt.AlignmentFlag.AlignCenter)
-    label.setWordWrap(True)
-    label.setStyleSheet("color: #666")
-    return label
 
 
 class _ExportRelay(QObject):
@@ -133,23 +129,13 @@ class MainWindow(QMainWindow):
     # Building ------------------------------------------------------------------------
 
     def _build_views(self) -> None:
-        try:
-            from .views.panel import ScenarioViewsPanel
-        except ImportError as error:
-            self.views_panel = None
-            views: QWidget = _placeholder(f"The scenario views are not available ({error}).")
-        else:
-            self.views_panel = ScenarioViewsPanel()
-            views = self.views_panel
-        try:
-            from .views.cost_chart import CostAccuracyChart
-        except ImportError as error:
-            self.cost_chart = None
-            chart: QWidget = _placeholder(f"The cost–accuracy chart is not available ({error}).")
-        else:
-            self.cost_chart = CostAccuracyChart()
-            self.cost_chart.scenario_clicked.connect(self.select_row)
-            chart = self.cost_chart
+        self.views_panel = ScenarioViewsPanel()
+        # The views' summary reads the table's cached statistics: one evaluation per edit, not two.
+        self.views_panel.evaluator.statistics_source = self.document.summaries.statistics
+        views: QWidget = self.views_panel
+        self.cost_chart = CostAccuracyChart()
+        self.cost_chart.scenario_clicked.connect(self.select_row)
+        chart: QWidget = self.cost_chart
         self.bid_editor = BidInputsEditor(self.editor)
         self.bid_editor.status = self.show_status
 
@@ -281,22 +267,21 @@ class MainWindow(QMainWindow):
         view_menu.addAction(self.views_dock.toggleViewAction())
         view_menu.addAction(self.side_dock.toggleViewAction())
         view_menu.addSeparator()
-        if self.views_panel is not None:
-            resolution_menu = view_menu.addMenu("Heatmap &Resolution")
-            group = QActionGroup(self)
-            saved = self.settings.value("views/resolution", self.views_panel.resolution())
-            try:
-                chosen = int(saved)
-            except (TypeError, ValueError):
-                chosen = self.views_panel.resolution()
-            for grid in (128, 256, 512, 1024):
-                action = resolution_menu.addAction(f"{grid} × {grid}")
-                action.setCheckable(True)
-                action.setChecked(grid == chosen)
-                action.triggered.connect(lambda _c=False, g=grid: self.set_view_resolution(g))
-                group.addAction(action)
-            if chosen in (128, 256, 512, 1024):
-                self.views_panel.set_resolution(chosen)
+        resolution_menu = view_menu.addMenu("Heatmap &Resolution")
+        group = QActionGroup(self)
+        saved = self.settings.value("views/resolution", self.views_panel.resolution())
+        try:
+            chosen = int(saved)
+        except (TypeError, ValueError):
+            chosen = self.views_panel.resolution()
+        for grid in (128, 256, 512, 1024):
+            action = resolution_menu.addAction(f"{grid} × {grid}")
+            action.setCheckable(True)
+            action.setChecked(grid == chosen)
+            action.triggered.connect(lambda _c=False, g=grid: self.set_view_resolution(g))
+            group.addAction(action)
+        if chosen in (128, 256, 512, 1024):
+            self.views_panel.set_resolution(chosen)
         view_menu.addAction(self.reset_layout_action)
 
         help_menu = bar.addMenu("&Help")
@@ -383,10 +368,9 @@ class MainWindow(QMainWindow):
 
     def set_view_resolution(self, grid: int) -> None:
         """Samples per axis of the views' grids (remembered between runs)."""
-        if self.views_panel is not None:
-            self.views_panel.set_resolution(grid)
-            self.settings.setValue("views/resolution", grid)
-            self.show_status(f"Heatmap resolution {grid} × {grid}")
+        self.views_panel.set_resolution(grid)
+        self.settings.setValue("views/resolution", grid)
+        self.show_status(f"Heatmap resolution {grid} × {grid}")
 
     def reset_layout(self) -> None:
         for dock in (self.views_dock, self.side_dock):
@@ -405,8 +389,7 @@ class MainWindow(QMainWindow):
             return
         self.files.release()
         self.save_layout()
-        if self.views_panel is not None:
-            self.views_panel.shutdown()
+        self.views_panel.shutdown()
         event.accept()
 
     def show_status(self, text: str) -> None:
@@ -446,14 +429,10 @@ class MainWindow(QMainWindow):
         if self._shown == (row, scenario):
             return
         self._shown = (row, scenario)
-        if self.views_panel is not None:
-            self.views_panel.show_scenario(scenario)
-        if self.cost_chart is not None:
-            self._refresh_chart()
+        self.views_panel.show_scenario(scenario)
+        self._refresh_chart()
 
     def _refresh_chart(self) -> None:
-        if self.cost_chart is None:
-            return
         points = []
         for row in range(self.model.rowCount()):
             summary = self.document.summary(row)

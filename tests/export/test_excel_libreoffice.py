@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import shutil
 import subprocess
 import warnings
@@ -102,10 +103,17 @@ class Recalculated:
     noise: openpyxl.Workbook
 
 
+def _missing(reason: str) -> None:
+    """Skip on a developer's machine; in CI, which installs them, a missing engine is a failure."""
+    if os.environ.get("CI"):
+        pytest.fail(reason)
+    pytest.skip(reason)
+
+
 @pytest.fixture(scope="module")
 def recalculated(tmp_path_factory: pytest.TempPathFactory) -> Recalculated:
     if SOFFICE is None:
-        pytest.skip("LibreOffice (soffice) is not on PATH: the real-engine checks need it")
+        _missing("LibreOffice (soffice) is not on PATH: the real-engine checks need it")
     base = tmp_path_factory.mktemp("libreoffice")
     sources = base / "src"
     sources.mkdir()
@@ -274,7 +282,7 @@ def test_no_stereo_geometry_reads_back_as_empty_cells_and_a_share(recalculated):
 def scenario_pages(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
     """The text of each printed page of the Scenarios sheet (LibreOffice's PDF, read by pdftotext)."""
     if SOFFICE is None or PDFTOTEXT is None:
-        pytest.skip("LibreOffice and pdftotext (poppler-utils) are needed to read the printed pages")
+        _missing("LibreOffice and pdftotext (poppler-utils) are needed to read the printed pages")
     base = tmp_path_factory.mktemp("pdf")
     (base / "src").mkdir()
     export_workbook(mixed_project(), base / "src" / "mixed.xlsx", resolution=4)

@@ -29,8 +29,6 @@ def wait_for_scenario(qtbot, panel, scenario: Scenario) -> None:
 
 def test_the_heatmap_follows_an_edit_with_the_cores_values(window, qtbot) -> None:
     panel = window.views_panel
-    if panel is None:
-        pytest.skip("the views are not built in this checkout")
     model = window.model
     window.table.setCurrentIndex(model.index(0, 0))
     wait_for_scenario(qtbot, panel, model.scenario(0))
@@ -59,8 +57,6 @@ def test_the_heatmap_follows_an_edit_with_the_cores_values(window, qtbot) -> Non
 
 def test_the_views_do_not_redraw_a_refused_edit(window, qtbot) -> None:
     panel = window.views_panel
-    if panel is None:
-        pytest.skip("the views are not built in this checkout")
     model = window.model
     window.table.setCurrentIndex(model.index(0, 0))
     wait_for_scenario(qtbot, panel, model.scenario(0))
@@ -73,8 +69,6 @@ def test_the_views_do_not_redraw_a_refused_edit(window, qtbot) -> None:
 
 def test_clicking_a_point_of_the_cost_chart_selects_its_row(window, qtbot) -> None:
     chart = window.cost_chart
-    if chart is None:
-        pytest.skip("the cost chart is not built in this checkout")
     qtbot.waitUntil(lambda: len(chart.points) == window.model.rowCount())
     first = window.document.summary(0)
     assert chart.points[0] == (window.model.scenario(0).name, first.mean_sigma_z_m, first.relative_cost)
@@ -84,7 +78,6 @@ def test_clicking_a_point_of_the_cost_chart_selects_its_row(window, qtbot) -> No
 
 
 def test_export_bid_writes_a_workbook_off_the_ui_thread(window, qtbot, dialogs, tmp_path: Path) -> None:
-    pytest.importorskip("planner_gui.export.excel")
     target = tmp_path / "bid.xlsx"
     assert window.export_bid(str(target))
     qtbot.waitUntil(lambda: "Exported" in window.statusBar().currentMessage()
@@ -102,7 +95,6 @@ def test_export_problems_are_reported_not_raised(window, qtbot, dialogs, tmp_pat
     assert not window.export_bid(str(tmp_path / "bid.xlsx"))
     assert dialogs.errors[-1][0] == "Excel export is not available"
     monkeypatch.undo()
-    pytest.importorskip("planner_gui.export.excel")
     assert window.export_bid(str(tmp_path / "no-such-folder" / "bid.xlsx"))
     qtbot.waitUntil(lambda: len(dialogs.errors) == 2, timeout=60_000)
     assert dialogs.errors[-1][0] == "Cannot export the bid"

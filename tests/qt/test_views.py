@@ -371,3 +371,15 @@ def test_profile_and_colour_bar_labels(qtbot, panel):
     # Range and vertical are close in value: told apart by the line's style as well as its colour.
     styles = {s: panel.profile.curves[s].opts["pen"].style() for s in ("range", "vertical")}
     assert styles["range"] != styles["vertical"]
+
+
+def test_the_views_take_their_statistics_from_a_given_source():
+    from planner_gui.qt.compute import prepare_view_data
+
+    scenario = Scenario.create(mode="right-angle", spacing_m=37_000.0)
+    given = evaluate(scenario, DEFAULT_RESOLUTION)
+    data = prepare_view_data(scenario, DEFAULT_RESOLUTION, statistics_source=lambda s: given)
+    assert data.statistics is given
+    assert data.evaluation is given  # same resolution: not evaluated again
+    finer = prepare_view_data(scenario, 512, statistics_source=lambda s: given)
+    assert finer.statistics is given and finer.evaluation.sigma_z_m.shape == (512, 512)
