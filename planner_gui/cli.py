@@ -152,8 +152,9 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
     bid = bid_cost(scenario, project.bid)
     return {
         "name": scenario.name,
-        "mode": scenario.mode,
-        "look": scenario.look,
+        "mode": str(scenario.mode),
+        "look": str(scenario.look),
+        "viewing_mode": evaluation.mode.label,
         "mean_sigma_z_m": _number(evaluation.mean_sigma_z_m),
         "min_sigma_z_m": _number(evaluation.min_sigma_z_m),
         "max_sigma_z_m": _number(evaluation.max_sigma_z_m),
@@ -168,6 +169,13 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
         "le95_m": _number(evaluation.le95_m),
         "no_geometry_points": evaluation.no_geometry_points,
         "samples": int(evaluation.sigma_z_m.size),
+        "block": {
+            "lines": bid.lines,
+            "line_km": _number(bid.line_km),
+            "stereo_share": evaluation.block.stereo_share,
+            "share_within_requirement": evaluation.block.share_within_requirement,
+        },
+        "warnings": evaluation.warnings(),
         "bid": {
             "currency": project.bid.currency,
             "lines": bid.lines,
@@ -191,7 +199,7 @@ def evaluation_json(project: Project, evaluations: list[Evaluation], resolution:
 
 def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
     """The evaluate command's table, one row a scenario."""
-    headers = ("Scenario", "Mean σz", "Min", "Max", "LE90", "≤ req.", "Rel. cost",
+    headers = ("Scenario", "Mean σz", "Min", "Max", "LE90", "Stereo", "≤ req.", "Rel. cost",
                f"Total ({project.bid.currency})")
     rows = []
     for scenario, e in zip(project.scenarios, evaluations):
@@ -200,15 +208,34 @@ def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
             scenario.name,
             _metres(e.mean_sigma_z_m), _metres(e.min_sigma_z_m), _metres(e.max_sigma_z_m),
             _metres(e.le90_m),
-            f"{100 * e.share_within_requirement:.0f} %",
+            percent(e.block.stereo_share),
+            percent(e.block.share_within_requirement),
             f"{e.relative_cost.total:.2f}",
             f"{total:,.0f}",
         ))
-    lines = [f"{project.name}", "σz in metres, 1σ; '≤ req.' is the share of the region within the requirement", ""]
+    lines = [f"{project.name}",
+             "σz in metres, 1σ, over each scenario's stereo region; 'Stereo' is the share of the block with "
+             "stereo and '≤ req.' the share of the block within the requirement", ""]
     lines += format_table(headers, rows)
-    notes = [f"  {s.name}: {e.no_geometry_points} points with no stereo geometry"
-             for s, e in zip(project.scenarios, evaluations) if e.no_geometry_points]
-    return "\n".join(lines + notes)
+    notes = []
+    for index, (s, e) in enumerate(zip(project.scenarios, evaluations), 1):
+        for warning in e.warnings():
+            notes.append(f"  ! {index}. {s.name}: {warning}")
+        if e.no_geometry_points and not e.has_no_stereo_geometry:
+            notes.append(f"  {index}. {s.name}: {e.no_geometry_points} points with no stereo geometry")
+    return "\n".join(lines + (["", "Warnings and notes:"] + notes if notes else []))
+
+
+def percent(share: float) -> str:
+    """A share as a per cent with no decimals, never rounded up to 100 % (or down to 0 %)."""
+    if not math.isfinite(share):
+        return "—"
+    value = 100.0 * share
+    if 99.5 <= value < 100.0:
+        return "> 99 %"
+    if 0.0 < value < 0.5:
+        return "< 1 %"
+    return f"{value:.0f} %"
 
 
 def _metres(value: float) -> str:

@@ -11,16 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .geometry import (
-    ALL_PAIRS,
-    OPPOSITE_SIDE,
-    PARALLEL,
-    RIGHT_ANGLE,
-    SAME_SIDE,
-    StereoGeometry,
-    evaluation_region,
-    lines_per_measurement,
-)
+from .geometry import StereoGeometry
+from .modes import viewing_mode
+from .plan import CEIL_DECIMALS, Block, BlockPlan, lines_to_cover, plan_totals
+
+__all__ = ["CEIL_DECIMALS", "lines_to_cover"]
 
 
 @dataclass(frozen=True)
@@ -36,29 +31,8 @@ class RelativeCost:
 
 
 def images_reduced(geometry: StereoGeometry) -> int:
-    """k of the reduction cost k/4: n images for "all", 2 for one pair."""
-    if geometry.mode == PARALLEL and geometry.look == SAME_SIDE and geometry.reduction == ALL_PAIRS:
-        return geometry.coverage
-    return 2
-
-
-def is_stacked(geometry: StereoGeometry) -> bool:
-    """Two lines over one track at two altitudes (spacing 0)."""
-    return geometry.mode == PARALLEL and geometry.look == SAME_SIDE and geometry.spacing_m == 0
-
-
-def lines_per_block_width(geometry: StereoGeometry) -> float:
-    """Flight lines needed per metre of block width, in steady state, 1/m.
-
-    Same side, lines every d: 1/d.  Two lines stacked over one track, or an
-    opposite-side facing pair, cover one region width w with two lines: 2/w.
-    Right angle: 1/d in each of the two directions, 2/d.
-    """
-    if geometry.mode == RIGHT_ANGLE:
-        return 2.0 / geometry.spacing_m
-    if geometry.look == OPPOSITE_SIDE or is_stacked(geometry):
-        return 2.0 / evaluation_region(geometry).width_m
-    return 1.0 / geometry.spacing_m
+    """k of the reduction cost k/4: n images for "all", 2 for one pair (the mode decides)."""
+    return viewing_mode(geometry).images_reduced(geometry)
 
 
 def relative_cost(geometry: StereoGeometry) -> RelativeCost:
@@ -71,8 +45,9 @@ def relative_cost(geometry: StereoGeometry) -> RelativeCost:
     Table 1: n = 2, 3, 4 cost 1, 1.5, 2 (all data) and 1, 1.25, 1.5 (most
     accurate pair only).
     """
-    collection = geometry.swath_m / 4.0 * lines_per_block_width(geometry)
-    return RelativeCost(collection=collection, reduction=images_reduced(geometry) / 4.0)
+    mode = viewing_mode(geometry)
+    collection = geometry.swath_m / 4.0 * mode.lines_per_block_width(geometry)
+    return RelativeCost(collection=collection, reduction=mode.images_reduced(geometry) / 4.0)
 
 
 @dataclass(frozen=True)
@@ -91,13 +66,10 @@ class BidInputs:
     contingency_pct: float = 10.0
     currency: str = "USD"
 
-
-@dataclass(frozen=True)
-class LineGroup:
-    """``count`` flight lines of ``length_m`` each (before run-in)."""
-
-    count: int
-    length_m: float
+    @property
+    def block(self) -> Block:
+        """The unlocated block the lines are laid over."""
+        return Block(self.block_length_m, self.block_width_m, self.run_in_m)
 
 
 @dataclass(frozen=True)
@@ -118,44 +90,16 @@ class BidCost:
         return self.collection + self.reduction + self.contingency
 
 
-CEIL_DECIMALS = 9
-
-
-def lines_to_cover(extent_m: float, step_m: float) -> int:
-    """⌈extent / step⌉ of the quotient rounded to `CEIL_DECIMALS` places.
-
-    The rounding forgives float noise (4304.3 / 614.9 is 7.000000000000001,
-    not a reason to fly an eighth line) and is what the workbook's
-    ``ROUNDUP(ROUND(x, 9), 0)`` does, so the core and a spreadsheet agree.
-    """
-    return math.ceil(round(extent_m / step_m, CEIL_DECIMALS))
-
-
-def flight_lines(geometry: StereoGeometry, bid: BidInputs) -> list[LineGroup]:
-    """Flight lines that cover a block of ``L × B`` (lines run along L).
-
-    Same side, n lines every d: ``⌈B/d⌉ + (n − 1)`` lines of length L.
-    Two-line modes that cover one region width w per pair (stacked at two
-    altitudes, opposite side): ``2·⌈B/w⌉``.  Right angle: ``⌈B/d⌉ + 1`` lines of
-    length L and ``⌈L/d⌉ + 1`` of length B.
-    """
-    length, width = bid.block_length_m, bid.block_width_m
-    if geometry.mode == RIGHT_ANGLE:
-        d = geometry.spacing_m
-        return [
-            LineGroup(lines_to_cover(width, d) + 1, length),
-            LineGroup(lines_to_cover(length, d) + 1, width),
-        ]
-    if geometry.look == OPPOSITE_SIDE or is_stacked(geometry):
-        strip = evaluation_region(geometry).width_m
-        return [LineGroup(2 * lines_to_cover(width, strip), length)]
-    n = lines_per_measurement(geometry)
-    return [LineGroup(lines_to_cover(width, geometry.spacing_m) + (n - 1), length)]
+def block_plan(geometry: StereoGeometry, bid: BidInputs) -> BlockPlan:
+    """Every flight line of ``geometry`` over the project's block (the mode lays them out)."""
+    return viewing_mode(geometry).layout(geometry, bid.block)
 
 
 def bid_cost(geometry: StereoGeometry, bid: BidInputs) -> BidCost:
     """Money cost of flying and reducing the block with one scenario.
 
+    - lines and line-km: the mode's line sets, the rule its `block_plan` lays
+      out (counted here without building every line);
     - line-km = Σ lines × (length + run-in) / 1000;
     - flight hours = line-km / ground speed + lines × turn time + transit time;
     - collection = hours × hourly rate + mobilisation;
@@ -163,9 +107,7 @@ def bid_cost(geometry: StereoGeometry, bid: BidInputs) -> BidCost:
       (k images reduced, as in the relative cost);
     - contingency = contingency % of collection + reduction.
     """
-    groups = flight_lines(geometry, bid)
-    lines = sum(g.count for g in groups)
-    line_km = sum(g.count * (g.length_m + bid.run_in_m) for g in groups) / 1000.0
+    lines, line_km = plan_totals(viewing_mode(geometry).line_sets(geometry), bid.block)
     hours = line_km / bid.ground_speed_kmh + lines * bid.turn_time_min / 60.0 + bid.transit_time_h
     collection = hours * bid.hourly_rate + bid.mobilisation
     area_km2 = bid.block_length_m * bid.block_width_m / 1e6

@@ -8,25 +8,11 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from .block import BlockFigures, block_figures
 from .cost import RelativeCost, relative_cost
-from .elevation_error import (
-    SOURCES,
-    ErrorBudget,
-    parallel_pair_variances,
-    right_angle_variances,
-    total_variance,
-)
-from .geometry import (
-    BEST_PAIR,
-    RIGHT_ANGLE,
-    StereoGeometry,
-    evaluation_region,
-    height_above_terrain,
-    lines_per_measurement,
-    pair_offsets,
-    sample_points,
-)
-from .redundancy import combine_inverse_variance
+from .elevation_error import SOURCES, ErrorBudget, right_angle_variances, total_variance
+from .geometry import StereoGeometry, height_above_terrain, sample_points
+from .modes import ParallelMode, ViewingMode, viewing_mode
 from .standards import linear_error_of_region
 
 DEFAULT_RESOLUTION = 256
@@ -95,6 +81,8 @@ class Evaluation:
     mean_contributions_m: dict[str, float]
     no_geometry_points: int
     relative_cost: RelativeCost
+    block: BlockFigures
+    mode: ViewingMode
     variances_at: VarianceFunction = field(repr=False)
 
     @property
@@ -105,6 +93,20 @@ class Evaluation:
     def no_geometry_share(self) -> float:
         """Fraction of the region's samples with no usable stereo geometry."""
         return self.no_geometry_points / self.sigma_z_m.size
+
+    @property
+    def has_no_stereo_geometry(self) -> bool:
+        """True when no point of the region has usable stereo geometry."""
+        return self.no_geometry_points == self.sigma_z_m.size
+
+    def warnings(self) -> list[str]:
+        """What a person must know before trusting or bidding this scenario, one sentence each."""
+        found = []
+        if self.has_no_stereo_geometry:
+            found.append("no stereo geometry anywhere: the rays meet at less than 1° over the whole region")
+        if self.block.has_gaps:
+            found.append(self.block.gap_words())
+        return found
 
     def contribution_grids(self) -> dict[str, np.ndarray]:
         """σz each source alone gives at every sample (m), the shape of `sigma_z_m`."""
@@ -130,45 +132,45 @@ def evaluate(spec: ScenarioSpec, resolution: int = DEFAULT_RESOLUTION) -> Evalua
     """
     if resolution < 1:
         raise ValueError("resolution must be at least 1")
-    if spec.mode == RIGHT_ANGLE:
-        return _evaluate_right_angle(spec, resolution)
-    return _evaluate_parallel(spec, resolution)
+    mode = viewing_mode(spec)
+    if mode.is_2d:
+        return _evaluate_right_angle(spec, mode, resolution)
+    assert isinstance(mode, ParallelMode)
+    return _evaluate_parallel(spec, mode, resolution)
 
 
 def parallel_variances(spec: ScenarioSpec, ground_range_m: np.ndarray) -> dict[str, np.ndarray]:
-    """Per-source σz² at ground ranges from line 1, redundancy applied.
+    """Per-source σz² at ground ranges from line 1, the mode's pairs combined.
 
     Same side with n lines: the nearest line is paired with each farther one
     (spacings d … (n−1)d); "all" combines them by inverse variance,
     "best-pair" keeps the widest.  Other parallel modes have one pair.
     ``orthogonality`` is a 0-d zero: it does not apply to parallel lines.
     """
-    ground_range_m = np.asarray(ground_range_m, dtype=float)
+    mode = viewing_mode(spec)
+    assert isinstance(mode, ParallelMode)
+    return _parallel_variances(spec, mode, error_budget(spec), np.asarray(ground_range_m, dtype=float))
+
+
+def _parallel_variances(spec: ScenarioSpec, mode: ParallelMode, budget: ErrorBudget,
+                        ground_range_m: np.ndarray) -> dict[str, np.ndarray]:
     if ground_range_m.size > PARALLEL_CHUNK:
         # Blocks that stay in the processor's cache are several times faster on long strips.
         flat = ground_range_m.ravel()
-        blocks = [parallel_variances(spec, flat[i : i + PARALLEL_CHUNK])
+        blocks = [mode.pair_variances_at(spec, flat[i : i + PARALLEL_CHUNK], budget)
                   for i in range(0, flat.size, PARALLEL_CHUNK)]
         joined = {s: np.concatenate([b[s] for b in blocks]).reshape(ground_range_m.shape)
                   for s in ("range", "across", "vertical")}
         joined["orthogonality"] = np.zeros(())
         return joined
+    return mode.pair_variances_at(spec, ground_range_m, budget)
+
+
+def _evaluate_parallel(spec: ScenarioSpec, mode: ParallelMode, resolution: int) -> Evaluation:
     budget = error_budget(spec)
-    h1, h2 = height_above_terrain(spec)
-    n = lines_per_measurement(spec)
-    apart = [n - 1] if spec.reduction == BEST_PAIR else list(range(1, n))
-    pairs = []
-    for k in apart:
-        g1, g2 = pair_offsets(spec, ground_range_m, k)
-        pairs.append(parallel_pair_variances(g1, h1, g2, h2, budget))
-    variances = combine_inverse_variance(pairs)
-    variances["orthogonality"] = np.zeros(())
-    return variances
-
-
-def _evaluate_parallel(spec: ScenarioSpec, resolution: int) -> Evaluation:
-    x = sample_points(evaluation_region(spec), resolution)
-    variances = parallel_variances(spec, x)
+    region = mode.region(spec)
+    x = sample_points(region, resolution)
+    variances = _parallel_variances(spec, mode, budget, x)
     sigma = np.sqrt(total_variance(variances))
     finite = np.isfinite(sigma)
     all_finite = bool(finite.all())
@@ -179,19 +181,21 @@ def _evaluate_parallel(spec: ScenarioSpec, resolution: int) -> Evaluation:
         return float(np.mean(values if all_finite else values[finite])) if finite.any() else math.nan
 
     mean_contributions = {s: region_mean(np.sqrt(variances[s])) for s in SOURCES}
-    region = evaluation_region(spec)
-    edges = np.sqrt(total_variance(parallel_variances(spec, np.array([region.start_m, region.stop_m]))))
+    edges = np.sqrt(total_variance(mode.pair_variances_at(spec, np.array([region.start_m, region.stop_m]),
+                                                          budget)))
     with_edges = np.concatenate([sigma, edges])
     extremes = ((float(np.nanmin(with_edges)), float(np.nanmax(with_edges)))
                 if np.isfinite(with_edges).any() else None)
-    return _summarise(spec, x, None, sigma, mean_contributions,
-                      lambda xs, _ys: parallel_variances(spec, xs), extremes=extremes)
+    return _summarise(spec, mode, x, None, sigma, mean_contributions,
+                      lambda xs, _ys: _parallel_variances(spec, mode, budget, np.asarray(xs, dtype=float)),
+                      extremes=extremes)
 
 
-def _evaluate_right_angle(spec: ScenarioSpec, resolution: int) -> Evaluation:
+def _evaluate_right_angle(spec: ScenarioSpec, mode: ViewingMode, resolution: int) -> Evaluation:
+    """Eq. 11 over the 2-D region, regrouped by row for speed."""
     budget = error_budget(spec)
     h = height_above_terrain(spec)[0]
-    region = evaluation_region(spec)
+    region = mode.region(spec)
     axis = sample_points(region, resolution)
     axis_sq = axis * axis
     scale = 1.0 / (4.0 * h * h)
@@ -218,13 +222,14 @@ def _evaluate_right_angle(spec: ScenarioSpec, resolution: int) -> Evaluation:
         "vertical": budget.sigma_vertical_m / math.sqrt(2.0),
         "orthogonality": math.sqrt(2.0) * budget.sigma_ortho_rad * half_over_h * float(np.mean(axis)) ** 2,
     }
-    return _summarise(spec, axis, axis.copy(), sigma, mean_contributions,
+    return _summarise(spec, mode, axis, axis.copy(), sigma, mean_contributions,
                       lambda xs, ys: right_angle_variances(xs, ys, h, budget),
                       extremes=(float(corner_sigma[0]), float(corner_sigma[1])), within=within)
 
 
 def _summarise(
     spec: ScenarioSpec,
+    mode: ViewingMode,
     x: np.ndarray,
     y: np.ndarray | None,
     sigma: np.ndarray,
@@ -243,7 +248,7 @@ def _summarise(
     if within is None:
         within = int(np.count_nonzero(sigma <= spec.required_sigma_z_m))
     share = within / sigma.size
-    region = evaluation_region(spec)
+    region = mode.region(spec)
     if y is None:
         le_x = sample_points(region, LINEAR_ERROR_SAMPLES_PER_AXIS**2)
         le_sigma = np.sqrt(total_variance(variances_at(le_x, None)))
@@ -264,5 +269,7 @@ def _summarise(
         mean_contributions_m=mean_contributions,
         no_geometry_points=no_geometry,
         relative_cost=relative_cost(spec),
+        block=block_figures(spec, mode, error_budget(spec), len(x), share),
+        mode=mode,
         variances_at=variances_at,
     )

@@ -50,12 +50,14 @@ from openpyxl.worksheet.datavalidation import DataValidation
 from openpyxl.worksheet.hyperlink import Hyperlink
 from openpyxl.worksheet.worksheet import Worksheet
 
-from ..core.cost import CEIL_DECIMALS
+from ..core.cost import CEIL_DECIMALS, block_plan
 from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
-from ..core.geometry import OPPOSITE_SIDE, RIGHT_ANGLE, evaluation_region, is_two_altitude
+from ..core.modes import viewing_mode
+from ..core.plan_error import PlanError
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
+from ..project.schema import SCENARIO_FIELD
 from .heatmap import color_scale_hex, image_size, render_sigma_png
 
 Progress = Callable[[int, int], None]
@@ -69,6 +71,7 @@ PROFILE_CAP = 1024
 SCENARIOS_SHEET = "Scenarios"
 INPUTS_SHEET = "Inputs"
 CHART_SHEET = "Cost vs accuracy"
+LINES_SHEET = "Lines"
 MODEL_SHEET = "Model"
 CURRENCY_NAME = "currency"
 FIRST_INPUT_ROW = 5
@@ -160,6 +163,13 @@ class Column:
     kind: str = "value"  # "value" (from the planner), "text" (user text) or "formula"
 
 
+def _field_column(name: str, group: str, width: float) -> Column:
+    """A Scenarios column for a scenario field, titled and formatted from the schema."""
+    spec = SCENARIO_FIELD[name]
+    number_format = {"length": METRES_1 if group == "budget" else METRES, "angle": "0.00", "count": "0"}
+    return Column(name, spec.title, group, width, number_format.get(spec.kind, "General"))
+
+
 COLUMNS: tuple[Column, ...] = (
     Column("index", "#", "scenario", 4.5, "0"),
     Column("name", "Scenario", "scenario", 50, kind="text"),
@@ -168,12 +178,20 @@ COLUMNS: tuple[Column, ...] = (
     Column("max", "Max σz (m)", "accuracy", 8, METRES_1),
     Column("le90", "LE90 (m)", "accuracy", 8, METRES_1),
     Column("required_sigma_z_m", "Required σz (m)", "accuracy", 9, METRES_1),
-    Column("share", "Share within requirement", "accuracy", 13, SHARE),
+    Column("stereo_share", "Stereo (% of block)", "accuracy", 10, SHARE),
+    Column("share", "Within requirement (% of block)", "accuracy", 13, SHARE),
+    Column("region_share", "Within requirement (% of region)", "accuracy", 13, SHARE),
     # Hidden unless some scenario has ground with no stereo geometry (rays converging at < 1°).
     Column("no_geometry", "No stereo geometry (%)", "accuracy", 10, "0.0%"),
     Column("relative_cost", "Relative cost", "accuracy", 8, "0.00"),
-    Column("region_width", "Region width (m)", "money", 9, METRES, "formula"),
-    Column("images_reduced", "Images reduced k", "money", 8.5, "0", "formula"),
+    # The line rule of the scenario's mode: per strip × ⌈extent / strip⌉ + extra, for each set.
+    Column("strip_a", "Strip A (m)", "money", 9, METRES),
+    Column("per_strip_a", "Lines per strip A", "money", 7, "0"),
+    Column("extra_a", "Extra lines A", "money", 7, "0"),
+    Column("strip_b", "Strip B (m)", "money", 9, METRES),
+    Column("per_strip_b", "Lines per strip B", "money", 7, "0"),
+    Column("extra_b", "Extra lines B", "money", 7, "0"),
+    Column("images_reduced", "Images reduced k", "money", 8.5, "0"),
     Column("lines_along_length", "Lines along the block", "money", 8, "0", "formula"),
     Column("lines_across", "Lines across the block", "money", 8, "0", "formula"),
     Column("lines", "Lines", "money", 7, "0", "formula"),
@@ -183,23 +201,25 @@ COLUMNS: tuple[Column, ...] = (
     Column("reduction_cost", "Data reduction", "money", 12, MONEY, "formula"),
     Column("contingency", "Contingency", "money", 12, MONEY, "formula"),
     Column("total", "Total", "money", 13, MONEY, "formula"),
-    Column("mode", "Mode", "plan", 11),
-    Column("look", "Look", "plan", 13),
-    Column("altitude_m", "Altitude (m)", "plan", 9, METRES),
-    Column("altitude2_m", "Altitude 2 (m)", "plan", 9, METRES),
-    Column("terrain_m", "Terrain (m)", "plan", 8.5, METRES),
-    Column("near_range_m", "Near range (m)", "plan", 9, METRES),
-    Column("swath_m", "Swath W (m)", "plan", 9, METRES),
-    Column("spacing_m", "Line spacing d (m)", "plan", 9, METRES),
-    Column("coverage", "Lines per point n", "plan", 8, "0"),
-    Column("reduction", "Pairs reduced", "plan", 10),
-    Column("sigma_range_m", "σ range (m)", "budget", 8, METRES_1),
-    Column("sigma_across_m", "σ across (m)", "budget", 8, METRES_1),
-    Column("sigma_vertical_m", "σ vertical (m)", "budget", 8.5, METRES_1),
-    Column("sigma_ortho_deg", "σ orthogonality (°)", "budget", 13, "0.00"),
+    Column("viewing_mode", "Viewing mode", "plan", 16),
+    _field_column("mode", "plan", 11),
+    _field_column("look", "plan", 13),
+    _field_column("altitude_m", "plan", 9),
+    _field_column("altitude2_m", "plan", 9),
+    _field_column("terrain_m", "plan", 8.5),
+    _field_column("near_range_m", "plan", 9),
+    _field_column("swath_m", "plan", 9),
+    _field_column("spacing_m", "plan", 9),
+    _field_column("coverage", "plan", 8),
+    _field_column("reduction", "plan", 10),
+    _field_column("sigma_range_m", "budget", 8),
+    _field_column("sigma_across_m", "budget", 8),
+    _field_column("sigma_vertical_m", "budget", 8.5),
+    _field_column("sigma_ortho_deg", "budget", 9),
     Column("grid", "σz grid", "scenario", 9, kind="text"),
 )
-CENTRED_COLUMNS = frozenset({"mode", "look", "coverage", "reduction", "grid"})
+CENTRED_COLUMNS = frozenset({"mode", "look", "coverage", "reduction", "grid", "viewing_mode"})
+NOT_APPLICABLE = "n/a"
 COLUMN_LETTER: dict[str, str] = {c.key: get_column_letter(i) for i, c in enumerate(COLUMNS, 1)}
 GROUP_TITLES = {
     "plan": "Flight plan (from the planner)",
@@ -216,30 +236,18 @@ def _ceil(quotient: str) -> str:
 def scenario_formulas(row: int) -> dict[str, str]:
     """The live money formulas of one Scenarios row (reproduce `core.cost.bid_cost`).
 
-    Only functions every Excel since 2007 and LibreOffice know: IF, AND, OR,
-    MIN, MAX, ROUND, ROUNDUP.
+    The line counts follow the row's line rule (`core.plan.LineSet`, written by
+    the planner): lines per strip × ⌈extent / strip⌉ + extra lines, the extent
+    being the block's width for set A and its length for the crossing set B.
+    Only functions every Excel since 2007 and LibreOffice know: IF, N, ROUND,
+    ROUNDUP, MIN, MAX.
     """
     c = {key: f"{letter}{row}" for key, letter in COLUMN_LETTER.items()}
-    right_angle = f'{c["mode"]}="{RIGHT_ANGLE}"'
-    opposite = f'{c["look"]}="{OPPOSITE_SIDE}"'
-    near, swath, d, n = c["near_range_m"], c["swath_m"], c["spacing_m"], c["coverage"]
-    strips_of_d = _ceil(f"block_width_m/{d}")
-    strips_of_region = _ceil(f"block_width_m/{c['region_width']}")
+    strips_a = _ceil(f"block_width_m/{c['strip_a']}")
+    strips_b = _ceil(f"block_length_m/{c['strip_b']}")
     return {
-        "region_width": (
-            f"=IF({right_angle},{d},IF({opposite},"
-            f"MIN({near}+{swath},{d}-{near})-MAX({near},{d}-{near}-{swath}),"
-            f"{swath}-({n}-1)*{d}))"
-        ),
-        "images_reduced": f'=IF(AND({c["mode"]}="parallel",{c["look"]}="same-side",'
-                          f'{c["reduction"]}="all"),{n},2)',
-        # Same side: ⌈B/d⌉ + n − 1; opposite side or stacked (d = 0): 2·⌈B/w⌉; right angle ⌈B/d⌉ + 1.
-        "lines_along_length": (
-            f"=IF({right_angle},{strips_of_d}+1,"
-            f"IF(OR({opposite},{d}=0),2*{strips_of_region},"
-            f"{strips_of_d}+{n}-1))"
-        ),
-        "lines_across": f"=IF({right_angle},{_ceil('block_length_m/' + d)}+1,0)",
+        "lines_along_length": f"={c['per_strip_a']}*{strips_a}+{c['extra_a']}",
+        "lines_across": f"=IF(N({c['strip_b']})=0,0,{c['per_strip_b']}*{strips_b}+{c['extra_b']})",
         "lines": f"={c['lines_along_length']}+{c['lines_across']}",
         "line_km": f"=({c['lines_along_length']}*(block_length_m+run_in_m)"
                    f"+{c['lines_across']}*(block_width_m+run_in_m))/1000",
@@ -298,6 +306,7 @@ def export_workbook(
     scenarios_ws.title = SCENARIOS_SHEET
     inputs_ws = workbook.create_sheet(INPUTS_SHEET)
     chart_ws = workbook.create_sheet(CHART_SHEET)
+    lines_ws = workbook.create_sheet(LINES_SHEET)
     model_ws = workbook.create_sheet(MODEL_SHEET)
     _write_inputs(workbook, inputs_ws, project)
 
@@ -311,6 +320,7 @@ def export_workbook(
 
     _write_scenarios(scenarios_ws, project, evaluations)
     _write_chart_sheet(chart_ws, project)
+    _write_lines_sheet(lines_ws, project)
     _write_model_sheet(model_ws, resolution)
     _set_properties(workbook, project)
     for ws in workbook.worksheets:
@@ -494,32 +504,35 @@ def _page_header(ws: Worksheet, text: str) -> None:
 # --- Scenarios -------------------------------------------------------------------------------------------
 
 def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> dict[str, Any]:
-    return {
+    mode = evaluation.mode
+    sets = mode.line_sets(scenario)
+    set_b = sets[1] if len(sets) > 1 else None
+    values: dict[str, Any] = {
+        name: (str(getattr(scenario, name)) if SCENARIO_FIELD[name].kind == "choice" else getattr(scenario, name))
+        if mode.applies(name) else NOT_APPLICABLE
+        for name in ("mode", "look", "altitude_m", "altitude2_m", "terrain_m", "near_range_m", "swath_m",
+                     "spacing_m", "coverage", "reduction", "sigma_range_m", "sigma_across_m",
+                     "sigma_vertical_m", "sigma_ortho_deg", "required_sigma_z_m")
+    }
+    values.update({
         "index": index + 1,
-        "mode": scenario.mode,
-        "look": scenario.look,
-        "altitude_m": scenario.altitude_m,
-        "altitude2_m": scenario.altitude2_m,
-        "terrain_m": scenario.terrain_m,
-        "near_range_m": scenario.near_range_m,
-        "swath_m": scenario.swath_m,
-        "spacing_m": scenario.spacing_m,
-        # Right angle: each point is measured by its nearest crossing pair; n and the reduction do not apply.
-        "coverage": None if scenario.mode == RIGHT_ANGLE else scenario.coverage,
-        "reduction": "n/a" if scenario.mode == RIGHT_ANGLE else scenario.reduction,
-        "sigma_range_m": scenario.sigma_range_m,
-        "sigma_across_m": scenario.sigma_across_m,
-        "sigma_vertical_m": scenario.sigma_vertical_m,
-        "sigma_ortho_deg": scenario.sigma_ortho_deg,
-        "required_sigma_z_m": scenario.required_sigma_z_m,
+        "viewing_mode": mode.label,
         "mean": _number(evaluation.mean_sigma_z_m),
         "min": _number(evaluation.min_sigma_z_m),
         "max": _number(evaluation.max_sigma_z_m),
         "le90": _number(evaluation.le90_m),
-        "share": _number(evaluation.share_within_requirement),
+        "stereo_share": _number(evaluation.block.stereo_share),
+        "share": _number(evaluation.block.share_within_requirement),
+        "region_share": _number(evaluation.share_within_requirement),
         "no_geometry": _number(evaluation.no_geometry_share),
         "relative_cost": _number(evaluation.relative_cost.total),
-    }
+        "strip_a": sets[0].strip_m, "per_strip_a": sets[0].per_strip, "extra_a": sets[0].extra,
+        "strip_b": set_b.strip_m if set_b else None,
+        "per_strip_b": set_b.per_strip if set_b else None,
+        "extra_b": set_b.extra if set_b else None,
+        "images_reduced": mode.images_reduced(scenario),
+    })
+    return values
 
 
 SCENARIO_NOTES = (
@@ -665,20 +678,19 @@ def _summary_rows(ws: Worksheet, last_row: int) -> None:
 
 # --- charts ----------------------------------------------------------------------------------------------
 
+# Colours of the viewing modes on the charts (a mode registered later gets grey).
 MODE_COLOURS = {
-    "same-side": ("2A788E", "Parallel, same side"),
-    "two-altitude": ("3E9B36", "Parallel at two altitudes"),
-    "opposite-side": ("482576", "Parallel, opposite side"),
-    "right-angle": ("D9822B", "Right angle"),
+    "same-side": "2A788E",
+    "two-altitudes-stacked": "3E9B36",
+    "two-altitudes-offset": "7AB648",
+    "opposite-side": "482576",
+    "right-angle": "D9822B",
 }
 
 
-def _mode_key(scenario: Scenario) -> str:
-    if scenario.mode == RIGHT_ANGLE:
-        return "right-angle"
-    if scenario.look == OPPOSITE_SIDE:
-        return "opposite-side"
-    return "two-altitude" if is_two_altitude(scenario) else "same-side"
+def _mode_colour(scenario: Scenario) -> tuple[str, str]:
+    mode = viewing_mode(scenario)
+    return MODE_COLOURS.get(mode.key, "808080"), mode.label
 
 
 def _scatter(ws: Worksheet, project: Project, x_key: str, title: str, x_title: str,
@@ -703,7 +715,7 @@ def _scatter(ws: Worksheet, project: Project, x_key: str, title: str, x_title: s
         series = Series(Reference(scenarios_ws, min_col=mean_col, min_row=row),
                         Reference(scenarios_ws, min_col=x_col, min_row=row),
                         title=str(index + 1))
-        colour = MODE_COLOURS[_mode_key(scenario)][0]
+        colour = _mode_colour(scenario)[0]
         series.marker = Marker(symbol="circle", size=7)
         series.graphicalProperties.line.noFill = True
         series.marker.graphicalProperties = GraphicalProperties(solidFill=colour)
@@ -734,13 +746,62 @@ def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
         row = 5 + index
         ws.cell(row, key_col, index + 1)
         put_text(ws.cell(row, key_col + 1), scenario.name)
-        colour, label = MODE_COLOURS[_mode_key(scenario)]
+        colour, label = _mode_colour(scenario)
         kind = ws.cell(row, key_col + 2, label)
         kind.font = Font(color=colour, bold=True)
     ws.column_dimensions[get_column_letter(key_col)].width = 4.5
     ws.column_dimensions[get_column_letter(key_col + 1)].width = 60
     ws.column_dimensions[get_column_letter(key_col + 2)].width = 24
     _page_setup(ws, landscape=True)
+
+
+# --- Lines ------------------------------------------------------------------------------------------------
+
+LINE_HEADERS = (
+    ("Scenario #", 9, "0"), ("Scenario", 40, "General"), ("Line", 6, "0"), ("Set", 5, "General"),
+    ("Across (m)", 11, METRES), ("Start along (m)", 11, METRES), ("End along (m)", 11, METRES),
+    ("Length (km)", 9, "#,##0.0"), ("Altitude (m)", 10, METRES), ("Look", 7, "General"),
+    ("Run-in (m)", 9, METRES), ("Run-out (m)", 9, METRES),
+)
+
+
+def _write_lines_sheet(ws: Worksheet, project: Project) -> None:
+    """Every flight line of every scenario over the block, in flying order (`core.plan`)."""
+    ws["A1"] = "Flight lines over the block"
+    ws["A1"].font = TITLE_FONT
+    bid = project.bid
+    ws["A2"] = (f"Block {bid.block_length_m / 1000:,.1f} km along the lines × {bid.block_width_m / 1000:,.1f} km "
+                "across. Across: position of the line's track from the block's edge (set A across its width, "
+                "set B along its length); along: where imaging starts and ends, in the direction flown. "
+                "Look: the side of the direction of flight the radar looks to.")
+    ws["A2"].font = NOTE_FONT
+    header_row = 4
+    for column, (header, width, _format) in enumerate(LINE_HEADERS, 1):
+        cell = ws.cell(header_row, column, header)
+        cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
+        ws.column_dimensions[get_column_letter(column)].width = width
+    row = header_row + 1
+    for index, scenario in enumerate(project.scenarios):
+        try:
+            plan = block_plan(scenario, bid)
+        except PlanError as error:
+            ws.cell(row, 1, index + 1)
+            put_text(ws.cell(row, 2), scenario.name)
+            ws.cell(row, 3, error.rule).font = NOTE_FONT
+            row += 1
+            continue
+        for line in plan.lines:
+            values = (index + 1, None, line.number, line.set, line.across_m, line.start_m, line.end_m,
+                      line.length_m / 1000.0, line.altitude_m, line.look, line.run_in_m, line.run_out_m)
+            for column, (value, (_h, _w, number_format)) in enumerate(zip(values, LINE_HEADERS), 1):
+                cell = ws.cell(row, column, value)
+                cell.number_format = number_format
+            put_text(ws.cell(row, 2), scenario.name)
+            row += 1
+    ws.freeze_panes = f"C{header_row + 1}"
+    ws.auto_filter.ref = f"A{header_row}:{get_column_letter(len(LINE_HEADERS))}{max(row - 1, header_row)}"
+    _page_setup(ws, landscape=True)
+    ws.print_title_rows = f"{header_row}:{header_row}"
 
 
 # --- grids --------------------------------------------------------------------------------------------------
@@ -753,7 +814,7 @@ def _capped(scenario: Scenario, evaluation: Evaluation, resolution: int) -> Eval
 def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation: Evaluation,
                       resolution: int) -> None:
     grid = _capped(scenario, evaluation, resolution)
-    region = evaluation_region(scenario)
+    region = evaluation.mode.region(scenario)
     x_km = (region.start_m / 1000.0, region.stop_m / 1000.0)
     put_text(ws["A1"], f"σz of scenario {index + 1}: {scenario.name}").font = TITLE_FONT
     samples = grid.sigma_z_m.shape[0]

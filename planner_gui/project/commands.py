@@ -142,7 +142,8 @@ def set_cells(project: Project, cells: dict[tuple[int, str], Any], label: str = 
         if field not in FIELD_NAMES:
             raise RefusedEdit(field, new, "is not a scenario field", row)
         old = getattr(project.scenarios[row], field)
-        if old != new or type(old) is not type(new):
+        same_type = type(old) is type(new) or (isinstance(old, str) and isinstance(new, str))
+        if old != new or not same_type:
             changes.append(CellChange(row, field, old, new))
     return SetCells(tuple(changes), label)
 
@@ -166,14 +167,20 @@ def _set_cells(project: Project, command: SetCells) -> SetCells:
             updated[row] = project.scenarios[row].with_changes(**values)
         except PlanError as error:
             raise RefusedEdit.of(error, row) from None
-    # The inverse restores what is there now (values as normalised by validation).
-    inverse = tuple(
+    # The inverse restores what is there now (values as normalised by validation), and the fields a
+    # change of viewing mode put back to their defaults.
+    inverse = [
         CellChange(c.row, c.field, getattr(updated[c.row], c.field), getattr(project.scenarios[c.row], c.field))
         for c in command.changes
-    )
+    ]
+    for row, scenario in updated.items():
+        before = project.scenarios[row]
+        inverse += [CellChange(row, name, getattr(scenario, name), getattr(before, name))
+                    for name in FIELD_NAMES
+                    if name not in by_row[row] and getattr(scenario, name) != getattr(before, name)]
     for row, scenario in updated.items():
         project.scenarios[row] = scenario
-    return SetCells(inverse, command.label)
+    return SetCells(tuple(inverse), command.label)
 
 
 def _insert(project: Project, command: InsertScenarios) -> RemoveScenarios:

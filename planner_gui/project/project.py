@@ -10,36 +10,16 @@ from ..core.cost import BidInputs
 from ..core.plan_error import PlanError
 from . import fields as check
 from .scenario import Scenario
+from .schema import BID_FIELDS_SPEC
 
 BID_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(BidInputs))
 
-# Label, unit and the least value for each number of the bid (the UI and the workbook use these).
+# Label, unit, least and most value of each number of the bid (from the schema).
 BID_FIELD_INFO: dict[str, tuple[str, str, float]] = {
-    "block_length_m": ("Block length (along the lines)", "m", 1.0),
-    "block_width_m": ("Block width (across the lines)", "m", 1.0),
-    "run_in_m": ("Run-in + run-out per line", "m", 0.0),
-    "ground_speed_kmh": ("Ground speed", "km/h", 1.0),
-    "turn_time_min": ("Turn time per line", "min", 0.0),
-    "transit_time_h": ("Transit (ferry) time", "h", 0.0),
-    "hourly_rate": ("Aircraft hourly rate", "money/h", 0.0),
-    "mobilisation": ("Mobilisation", "money", 0.0),
-    "reduction_rate_per_km2": ("Data reduction rate per km² per stereo model", "money/km²", 0.0),
-    "contingency_pct": ("Contingency", "%", 0.0),
+    f.name: (f.label, f.unit, float(f.minimum or 0.0)) for f in BID_FIELDS_SPEC if f.kind != "text"
 }
-MAX_CONTINGENCY_PCT = 100.0
-# Far beyond any real bid, and small enough that every total stays finite.
-BID_FIELD_MAX: dict[str, float] = {
-    "block_length_m": 10_000_000.0,
-    "block_width_m": 10_000_000.0,
-    "run_in_m": 1_000_000.0,
-    "ground_speed_kmh": 5_000.0,
-    "turn_time_min": 10_000.0,
-    "transit_time_h": 10_000.0,
-    "hourly_rate": 1e9,
-    "mobilisation": 1e12,
-    "reduction_rate_per_km2": 1e9,
-    "contingency_pct": MAX_CONTINGENCY_PCT,
-}
+BID_FIELD_MAX: dict[str, float] = {f.name: float(f.maximum or 0.0) for f in BID_FIELDS_SPEC if f.kind != "text"}
+MAX_CONTINGENCY_PCT = BID_FIELD_MAX["contingency_pct"]
 
 
 def validate_bid(bid: BidInputs) -> BidInputs:

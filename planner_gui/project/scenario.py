@@ -6,41 +6,23 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..core.geometry import (
-    ALL_PAIRS,
-    LOOKS,
-    MODES,
-    OPPOSITE_SIDE,
-    PARALLEL,
-    REDUCTIONS,
-    RIGHT_ANGLE,
-    SAME_SIDE,
-    evaluation_region,
-    is_two_altitude,
-)
+from ..core.geometry import Look, Mode, Reduction, has_two_altitudes
+from ..core.modes import not_applicable, viewing_mode
 from ..core.plan_error import PlanError
 from . import fields as check
+from .schema import MAX_LENGTH_M, SCENARIO_FIELD, SCENARIO_FIELDS
 
-MAX_LENGTH_M = 10_000_000.0  # 10 000 km: larger is a typing slip, and overflows nothing
-MIN_SWATH_M = 100.0
+MIN_SWATH_M = SCENARIO_FIELD["swath_m"].minimum
 MIN_HEIGHT_M = 10.0  # above the terrain: lower is no flight (and 1e-170 m underflows h²)
 MIN_SPACING_M = 10.0  # a line spacing other than 0 (stacked lines)
-MAX_COVERAGE = 20
-MAX_SIGMA_ORTHO_DEG = 45.0
+MAX_COVERAGE = int(SCENARIO_FIELD["coverage"].maximum or 0)
+MAX_SIGMA_ORTHO_DEG = SCENARIO_FIELD["sigma_ortho_deg"].maximum
 
-NUMBER_FIELDS = (
-    "altitude_m",
-    "terrain_m",
-    "near_range_m",
-    "swath_m",
-    "spacing_m",
-    "sigma_range_m",
-    "sigma_across_m",
-    "sigma_vertical_m",
-    "sigma_ortho_deg",
-    "required_sigma_z_m",
-)
-CHOICE_FIELDS: dict[str, tuple[str, ...]] = {"mode": MODES, "look": LOOKS, "reduction": REDUCTIONS}
+NUMBER_FIELDS = tuple(f.name for f in SCENARIO_FIELDS if f.kind in ("length", "angle") and not f.optional)
+_WORDS = {"mode": Mode, "look": Look, "reduction": Reduction}
+CHOICE_FIELDS: dict[str, tuple[str, ...]] = {f.name: f.choices for f in SCENARIO_FIELDS if f.kind == "choice"}
+# A file must say how its scenario is flown: these keys are never filled with a default.
+REQUIRED_KEYS = ("mode", "altitude_m", "near_range_m", "swath_m", "spacing_m")
 
 
 @dataclass(frozen=True)
@@ -53,8 +35,8 @@ class Scenario:
     """
 
     name: str = "GEMS normal, realistic"
-    mode: str = PARALLEL
-    look: str = SAME_SIDE
+    mode: Mode = Mode.PARALLEL
+    look: Look = Look.SAME_SIDE
     altitude_m: float = 12_000.0
     altitude2_m: float | None = None
     terrain_m: float = 0.0
@@ -62,7 +44,7 @@ class Scenario:
     swath_m: float = 37_000.0
     spacing_m: float = 15_000.0
     coverage: int = 2
-    reduction: str = ALL_PAIRS
+    reduction: Reduction = Reduction.ALL
     sigma_range_m: float = 15.0
     sigma_across_m: float = 30.0
     sigma_vertical_m: float = 30.0
@@ -79,35 +61,73 @@ class Scenario:
         return validate(cls(**values))
 
     def with_changes(self, **changes: Any) -> "Scenario":
-        """A validated copy with some fields changed; ``self`` is left as it was."""
+        """A validated copy with some fields changed; ``self`` is left as it was.
+
+        A field the changed scenario's viewing mode does not use, and that is
+        not among ``changes``, goes back to its default (switching a row to
+        right angle clears its coverage, look and second altitude).
+        """
         unknown = set(changes) - set(FIELD_NAMES)
         if unknown:
             name = sorted(unknown)[0]
             raise PlanError(name, changes[name], "is not a scenario field")
-        return validate(dataclasses.replace(self, **changes))
+        changed = dataclasses.replace(self, **changes)
+        return validate(reset_inapplicable(changed, keep=set(changes)))
+
+    @property
+    def viewing_mode(self):
+        """The scenario's viewing mode (`planner_gui.core.modes`)."""
+        return viewing_mode(self)
 
     def to_dict(self) -> dict[str, Any]:
         """The file's form: SPEC field names, then unknown keys as they came."""
-        data = {name: getattr(self, name) for name in FIELD_NAMES}
+        data = {name: _plain(getattr(self, name)) for name in FIELD_NAMES}
         for key, value in self.extra.items():
             data.setdefault(key, value)
         return data
 
 
 FIELD_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Scenario) if f.name != "extra")
+DEFAULTS: dict[str, Any] = {f.name: f.default for f in dataclasses.fields(Scenario) if f.name != "extra"}
+assert set(FIELD_NAMES) == set(SCENARIO_FIELD), "the schema and the Scenario must name the same fields"
+
+
+def _plain(value: Any) -> Any:
+    return value.value if isinstance(value, (Mode, Look, Reduction)) else value
+
+
+def reset_inapplicable(scenario: Scenario, keep: set[str] = frozenset()) -> Scenario:  # type: ignore[assignment]
+    """``scenario`` with every field its mode does not use (and not in ``keep``) at its default."""
+    try:
+        mode = viewing_mode(scenario)
+    except PlanError:
+        return scenario
+    resets = {name: DEFAULTS[name] for name in FIELD_NAMES
+              if name not in keep and not mode.applies(name) and getattr(scenario, name) != DEFAULTS[name]}
+    return dataclasses.replace(scenario, **resets) if resets else scenario
 
 
 def scenario_from_dict(data: Any) -> Scenario:
-    """A validated scenario from a file's JSON object; unknown keys kept."""
+    """A validated scenario from a file's JSON object; unknown keys kept.
+
+    The keys that say how it is flown (`REQUIRED_KEYS`) must be there; the
+    others take their defaults.
+    """
     if not isinstance(data, dict):
         raise PlanError("", data, "a scenario must be a JSON object")
+    for key in REQUIRED_KEYS:
+        if key not in data:
+            name = data.get("name")
+            which = f' "{name}"' if isinstance(name, str) and name.strip() else ""
+            raise PlanError(key, None, f"is missing from scenario{which}: every scenario must give "
+                                       + ", ".join(REQUIRED_KEYS))
     known = {k: v for k, v in data.items() if k in FIELD_NAMES}
     extra = {k: v for k, v in data.items() if k not in FIELD_NAMES}
     return validate(Scenario(**known, extra=extra))
 
 
 def validate(s: Scenario) -> Scenario:
-    """The scenario with values normalised (ints for counts, floats for lengths).
+    """The scenario with values normalised (ints for counts, floats for lengths, words as enums).
 
     Raises
     ------
@@ -115,22 +135,42 @@ def validate(s: Scenario) -> Scenario:
         For the first field that breaks a rule, naming the field, value and rule.
     """
     values: dict[str, Any] = {"name": check.text("name", s.name)}
-    for name, options in CHOICE_FIELDS.items():
-        values[name] = check.choice(name, getattr(s, name), options)
+    for name, word in _WORDS.items():
+        values[name] = word(check.choice(name, _plain(getattr(s, name)), CHOICE_FIELDS[name]))
     for name in NUMBER_FIELDS:
-        number = check.finite_number(name, getattr(s, name))
-        if abs(number) > MAX_LENGTH_M:
-            raise PlanError(name, getattr(s, name), f"must be within ±{MAX_LENGTH_M:,.0f}")
-        values[name] = number
-    values["altitude2_m"] = None
-    if s.altitude2_m is not None:
-        values["altitude2_m"] = check.finite_number("altitude2_m", s.altitude2_m)
-        if abs(values["altitude2_m"]) > MAX_LENGTH_M:
-            raise PlanError("altitude2_m", s.altitude2_m, f"must be within ±{MAX_LENGTH_M:,.0f}")
+        values[name] = _length(name, getattr(s, name))
+    values["altitude2_m"] = None if s.altitude2_m is None else _length("altitude2_m", s.altitude2_m)
     values["coverage"] = check.whole_number("coverage", s.coverage)
     normal = dataclasses.replace(s, **values)
     _check_rules(normal)
     return normal
+
+
+def _length(name: str, value: Any) -> float:
+    number = check.finite_number(name, value)
+    if abs(number) > MAX_LENGTH_M:
+        raise PlanError(name, value, f"must be within ±{MAX_LENGTH_M:,.0f}")
+    return number
+
+
+def _check_limits(s: Scenario) -> None:
+    for spec in SCENARIO_FIELDS:
+        value = getattr(s, spec.name)
+        if spec.kind not in ("length", "angle", "count") or value is None:
+            continue
+        unit = {"m": " m", "°": "°"}.get(spec.unit, "")
+        if spec.minimum is not None and spec.maximum is not None:
+            if not spec.minimum <= value <= spec.maximum:
+                if spec.kind == "count":
+                    raise PlanError(spec.name, value, f"must be from {spec.minimum:g} to {spec.maximum:g} {spec.unit}")
+                if value > spec.maximum:
+                    raise PlanError(spec.name, value, f"must be at most {spec.maximum:g}{unit}")
+                raise PlanError(spec.name, value, f"must be at least {spec.minimum:g}{unit}")
+        elif spec.minimum is not None:
+            if spec.above_minimum and not value > spec.minimum:
+                raise PlanError(spec.name, value, f"must be greater than {spec.minimum:g}")
+            if not value >= spec.minimum:
+                raise PlanError(spec.name, value, f"must be at least {spec.minimum:g}{unit}")
 
 
 def _check_rules(s: Scenario) -> None:
@@ -138,65 +178,18 @@ def _check_rules(s: Scenario) -> None:
         raise PlanError("altitude_m", s.altitude_m, _above_terrain_rule(s))
     if s.altitude2_m is not None and not s.altitude2_m >= s.terrain_m + MIN_HEIGHT_M:
         raise PlanError("altitude2_m", s.altitude2_m, _above_terrain_rule(s))
-    check.at_least("near_range_m", s.near_range_m, 0.0, " m")
-    check.at_least("swath_m", s.swath_m, MIN_SWATH_M, " m")
-    check.at_least("spacing_m", s.spacing_m, 0.0, " m")
+    _check_limits(s)
     if 0 < s.spacing_m < MIN_SPACING_M:
         raise PlanError("spacing_m", s.spacing_m,
                         f"must be 0 (two lines stacked at two altitudes) or at least {MIN_SPACING_M:g} m")
-    for name in ("sigma_range_m", "sigma_across_m", "sigma_vertical_m", "sigma_ortho_deg"):
-        check.at_least(name, getattr(s, name), 0.0)
-    if s.sigma_ortho_deg > MAX_SIGMA_ORTHO_DEG:
-        raise PlanError("sigma_ortho_deg", s.sigma_ortho_deg, f"must be at most {MAX_SIGMA_ORTHO_DEG:g}°")
-    check.positive("required_sigma_z_m", s.required_sigma_z_m)
-    if not 2 <= s.coverage <= MAX_COVERAGE:
-        raise PlanError("coverage", s.coverage, f"must be from 2 to {MAX_COVERAGE} lines")
-    if s.mode == RIGHT_ANGLE:
-        _check_right_angle(s)
-    elif s.look == OPPOSITE_SIDE:
-        _check_opposite_side(s)
-    else:
-        _check_same_side(s)
+    mode = viewing_mode(s)
+    for name in FIELD_NAMES:
+        if not mode.applies(name) and getattr(s, name) != DEFAULTS[name]:
+            if name == "altitude2_m" and not has_two_altitudes(s):
+                continue  # a second altitude equal to the first is one altitude
+            raise not_applicable(mode, name, _plain(getattr(s, name)), _plain(DEFAULTS[name]))
+    mode.check(s)
 
 
 def _above_terrain_rule(s: Scenario) -> str:
     return f"must be above terrain_m ({s.terrain_m:g} m) by at least {MIN_HEIGHT_M:g} m"
-
-
-def _check_same_side(s: Scenario) -> None:
-    two_altitudes = is_two_altitude(s)
-    if two_altitudes and s.coverage != 2:
-        raise PlanError("coverage", s.coverage, "must be 2 when the lines fly at two altitudes")
-    if s.spacing_m == 0 and not two_altitudes:
-        raise PlanError(
-            "spacing_m", s.spacing_m,
-            "must be greater than 0 unless the two lines fly at different altitudes (altitude2_m)",
-        )
-    if not (s.coverage - 1) * s.spacing_m < s.swath_m:
-        limit = s.swath_m / (s.coverage - 1)
-        raise PlanError(
-            "spacing_m", s.spacing_m,
-            f"(coverage − 1) × spacing must be less than the swath: below {limit:,.0f} m "
-            f"for {s.coverage} lines",
-        )
-
-
-def _check_opposite_side(s: Scenario) -> None:
-    if s.coverage != 2:
-        raise PlanError("coverage", s.coverage, "must be 2 for opposite-side stereo")
-    region = evaluation_region(s)
-    if region.is_empty or region.width_m < MIN_SPACING_M:
-        lo, hi = 2 * s.near_range_m, 2 * (s.near_range_m + s.swath_m)
-        raise PlanError(
-            "spacing_m", s.spacing_m,
-            f"facing swaths do not overlap: opposite-side spacing must be between "
-            f"{lo:,.0f} and {hi:,.0f} m",
-        )
-
-
-def _check_right_angle(s: Scenario) -> None:
-    if not 0 < s.spacing_m <= s.swath_m:
-        raise PlanError(
-            "spacing_m", s.spacing_m,
-            f"right-angle spacing must be greater than 0 and at most the swath ({s.swath_m:,.0f} m)",
-        )

@@ -19,6 +19,7 @@ from ..core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from . import commands as cmd
 from .project import Project
 from .scenario import Scenario
+from .schema import SCENARIO_FIELDS
 
 
 
@@ -37,29 +38,17 @@ class Column:
         return f"{self.header} ({self.unit})" if self.unit else self.header
 
 
-INPUT_COLUMNS: tuple[Column, ...] = (
-    Column("name", "Name", "", tip="What the scenario is"),
-    Column("mode", "Mode", "", tip="parallel or right-angle"),
-    Column("look", "Look", "", tip="same-side or opposite-side (parallel)"),
-    Column("altitude_m", "Altitude", "m", tip="Flight altitude; 12 km, 12000 or 12,000 m"),
-    Column("altitude2_m", "Altitude 2", "m", tip="The farther line's altitude (two-altitude mode); empty for one"),
-    Column("terrain_m", "Terrain", "m", tip="Terrain elevation"),
-    Column("near_range_m", "Near range", "m", tip="Ground range to the swath's near edge"),
-    Column("swath_m", "Swath", "m", tip="Ground swath width W"),
-    Column("spacing_m", "Spacing", "m", tip="Line spacing d"),
-    Column("coverage", "Coverage", "lines", tip="Lines n seeing each point (same side)"),
-    Column("reduction", "Reduction", "", tip="all pairs, or the best pair only"),
-    Column("sigma_range_m", "σ range", "m", tip="Slant range error σR, 1σ"),
-    Column("sigma_across_m", "σ across", "m", tip="Navigation error across track, 1σ"),
-    Column("sigma_vertical_m", "σ vertical", "m", tip="Altitude error, 1σ"),
-    Column("sigma_ortho_deg", "σ ortho", "°", tip="Orthogonality error σψ (right angle), 1σ"),
-    Column("required_sigma_z_m", "Required σz", "m", tip="The client's 1σ elevation accuracy"),
+INPUT_COLUMNS: tuple[Column, ...] = tuple(
+    Column(f.name, f.label, f.unit, tip=f.describe()) for f in SCENARIO_FIELDS
 )
 COMPUTED_COLUMNS: tuple[Column, ...] = (
     Column("mean_sigma_z_m", "Mean σz", "m", True, "Mean σz over the evaluation region (computed)"),
     Column("max_sigma_z_m", "Max σz", "m", True, "Largest σz over the region (computed)"),
-    Column("share_within_requirement", "Within req.", "%", True,
-           "Share of the region with σz ≤ the requirement (computed)"),
+    Column("stereo_share", "Stereo", "% of block", True,
+           "Share of the block with the scenario's stereo combination: below 100 % the lines are too far "
+           "apart and part of every strip has no stereo (computed)"),
+    Column("share_within_requirement", "Within req.", "% of block", True,
+           "Share of the block with σz ≤ the requirement; ground without stereo fails (computed)"),
     Column("relative_cost", "Rel. cost", "", True, "Cost relative to normal stereo = 1 (Table 1; computed)"),
     Column("bid_total", "Bid total", "", True, "Bid in money with the project's bid inputs (computed)"),
 )
@@ -73,8 +62,11 @@ class ScenarioSummary:
 
     mean_sigma_z_m: float
     max_sigma_z_m: float
+    stereo_share: float
     share_within_requirement: float
+    """Of the block (SPEC §10), as the table shows it."""
     relative_cost: float
+    warnings: tuple[str, ...]
     bid_total: float
 
     def value(self, key: str) -> float:
@@ -98,7 +90,7 @@ class SummaryCache:
     def __init__(self, size: int = 512, evaluations: int = 16) -> None:
         self._size = size
         self._evaluation_size = evaluations
-        self._columns: OrderedDict[Scenario, tuple[float, float, float, float]] = OrderedDict()
+        self._columns: OrderedDict[Scenario, tuple] = OrderedDict()
         self._evaluations: OrderedDict[Scenario, Evaluation] = OrderedDict()
         self._lock = threading.Lock()
 
@@ -123,8 +115,9 @@ class SummaryCache:
                 self._columns.move_to_end(scenario)
         if found is None:
             result = self.statistics(scenario)
-            found = (result.mean_sigma_z_m, result.max_sigma_z_m,
-                     result.share_within_requirement, result.relative_cost.total)
+            found = (result.mean_sigma_z_m, result.max_sigma_z_m, result.block.stereo_share,
+                     result.block.share_within_requirement, result.relative_cost.total,
+                     tuple(result.warnings()))
             with self._lock:
                 self._columns[scenario] = found
                 if len(self._columns) > self._size:

@@ -16,7 +16,8 @@ from typing import Any
 
 from ..core.plan_error import PlanError
 from . import fields as check
-from .scenario import CHOICE_FIELDS, NUMBER_FIELDS
+from .scenario import CHOICE_FIELDS
+from .schema import BID_FIELDS_SPEC, SCENARIO_FIELDS
 
 LENGTH_UNITS: dict[str, float] = {
     "m": 1.0, "metre": 1.0, "metres": 1.0, "meter": 1.0, "meters": 1.0,
@@ -38,26 +39,19 @@ HOUR_UNITS: dict[str, float] = {"h": 1.0, "hr": 1.0, "hrs": 1.0, "hours": 1.0, "
 MONEY_UNITS: dict[str, float] = {}
 PERCENT_UNITS: dict[str, float] = {"%": 1.0}
 
-# The unit each stored number is in, and what else a person may type for it.
+UNITS_OF_KIND: dict[str, dict[str, float]] = {
+    "length": LENGTH_UNITS, "angle": ANGLE_UNITS, "count": COUNT_UNITS, "speed": SPEED_UNITS,
+    "minutes": MINUTE_UNITS, "hours": HOUR_UNITS, "money": MONEY_UNITS, "percent": PERCENT_UNITS,
+}
+# The unit each stored number is in, and what else a person may type for it (from the schema).
 SCENARIO_UNITS: dict[str, tuple[str, dict[str, float]]] = {
-    **{name: ("m", LENGTH_UNITS) for name in NUMBER_FIELDS if name.endswith("_m")},
-    "altitude2_m": ("m", LENGTH_UNITS),
-    "sigma_ortho_deg": ("°", ANGLE_UNITS),
-    "coverage": ("lines", COUNT_UNITS),
+    f.name: (f.unit, UNITS_OF_KIND[f.kind]) for f in SCENARIO_FIELDS if f.kind in UNITS_OF_KIND
 }
 BID_UNITS: dict[str, tuple[str, dict[str, float]]] = {
-    "block_length_m": ("m", LENGTH_UNITS),
-    "block_width_m": ("m", LENGTH_UNITS),
-    "run_in_m": ("m", LENGTH_UNITS),
-    "ground_speed_kmh": ("km/h", SPEED_UNITS),
-    "turn_time_min": ("min", MINUTE_UNITS),
-    "transit_time_h": ("h", HOUR_UNITS),
-    "hourly_rate": ("", MONEY_UNITS),
-    "mobilisation": ("", MONEY_UNITS),
-    "reduction_rate_per_km2": ("", MONEY_UNITS),
-    "contingency_pct": ("%", PERCENT_UNITS),
+    f.name: ("" if f.kind == "money" else f.unit, UNITS_OF_KIND[f.kind])
+    for f in BID_FIELDS_SPEC if f.kind in UNITS_OF_KIND
 }
-OPTIONAL_FIELDS = frozenset({"altitude2_m"})
+OPTIONAL_FIELDS = frozenset(f.name for f in SCENARIO_FIELDS if f.optional)
 
 CHOICE_ALIASES: dict[str, str] = {
     "parallel": "parallel", "right-angle": "right-angle", "rightangle": "right-angle",

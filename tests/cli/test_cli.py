@@ -72,7 +72,8 @@ def test_reproduce_prints_table2_beside_the_paper():
         (b"", "empty"),
         (b"\x89PNG\r\n\x1a\n\x00\x00", "UTF-8"),
         (b'{"format": "stereo-radar-plan", "version": 9}', "newer planner"),
-        (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": -3}]}',
+        (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"mode": "parallel", "altitude_m": 12000, '
+         b'"near_range_m": 9000, "spacing_m": 15000, "swath_m": -3}]}',
          "scenarios[0].swath_m = -3"),
     ],
 )
@@ -149,7 +150,8 @@ def test_export_refuses_a_name_that_is_not_xlsx(tmp_path):
 def test_a_closed_pipe_ends_quietly(tmp_path):
     # Far more output than a pipe buffers, so that writing really fails once the reader is gone.
     many = {"format": "stereo-radar-plan", "version": 1,
-            "scenarios": [{"name": f"Scenario {i}"} for i in range(2000)]}
+            "scenarios": [{"name": f"Scenario {i}", "mode": "parallel", "altitude_m": 12000,
+                           "near_range_m": 9000, "swath_m": 37000, "spacing_m": 15000} for i in range(2000)]}
     path = tmp_path / "many.json"
     path.write_text(json.dumps(many), encoding="utf-8")
     code = BLOCK_QT + "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"

@@ -8,7 +8,7 @@ import pytest
 from exact_geometry import simulated_heights, simulated_right_angle_heights
 from paper_equations import equation_3
 from planner_gui.core.evaluation import evaluate, parallel_variances
-from planner_gui.core.geometry import pair_offsets
+from planner_gui.core.modes import pair_offsets
 from planner_gui.core.elevation_error import total_variance
 from planner_gui.project.scenario import Scenario
 

@@ -37,8 +37,7 @@ def any_scenarios(draw):
         return draw(same_side_scenarios())
     base = dict(altitude_m=draw(heights), near_range_m=draw(st.floats(1_000.0, 20_000.0)),
                 swath_m=draw(st.floats(10_000.0, 50_000.0)), sigma_range_m=draw(sigmas),
-                sigma_across_m=draw(sigmas), sigma_vertical_m=draw(sigmas),
-                sigma_ortho_deg=draw(st.floats(0.0, 0.5)))
+                sigma_across_m=draw(sigmas), sigma_vertical_m=draw(sigmas))
     if kind == "opposite":
         lo, hi = 2 * base["near_range_m"], 2 * (base["near_range_m"] + base["swath_m"])
         return Scenario.create(look="opposite-side", spacing_m=lo + draw(st.floats(0.05, 0.95)) * (hi - lo), **base)
@@ -46,19 +45,22 @@ def any_scenarios(draw):
         spacing = draw(st.one_of(st.just(0.0), st.floats(0.01, 0.9))) * base["swath_m"]
         return Scenario.create(altitude2_m=base["altitude_m"] * draw(st.floats(0.3, 0.8)),
                                spacing_m=spacing, **base)
-    return Scenario.create(mode="right-angle", spacing_m=draw(st.floats(0.1, 1.0)) * base["swath_m"], **base)
+    return Scenario.create(mode="right-angle", spacing_m=draw(st.floats(0.1, 1.0)) * base["swath_m"],
+                           sigma_ortho_deg=draw(st.floats(0.0, 0.5)), **base)
 
 
 @settings(max_examples=60, deadline=None)
 @given(any_scenarios(), st.floats(0.1, 10.0))
 def test_sigma_z_scales_linearly_with_the_whole_error_budget(scenario, factor):
-    scaled = scenario.with_changes(
+    changes = dict(
         sigma_range_m=scenario.sigma_range_m * factor,
         sigma_across_m=scenario.sigma_across_m * factor,
         sigma_vertical_m=scenario.sigma_vertical_m * factor,
-        sigma_ortho_deg=min(45.0, scenario.sigma_ortho_deg * factor),
     )
-    assume(scaled.sigma_ortho_deg == pytest.approx(scenario.sigma_ortho_deg * factor))
+    if scenario.viewing_mode.applies("sigma_ortho_deg"):  # right angle only
+        changes["sigma_ortho_deg"] = min(45.0, scenario.sigma_ortho_deg * factor)
+        assume(changes["sigma_ortho_deg"] == pytest.approx(scenario.sigma_ortho_deg * factor))
+    scaled = scenario.with_changes(**changes)
     base, big = evaluate(scenario, 16).sigma_z_m, evaluate(scaled, 16).sigma_z_m
     finite = np.isfinite(base)
     np.testing.assert_allclose(big[finite], factor * base[finite], rtol=1e-9)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from paper_equations import equation_3, equation_11
 
-from planner_gui.core.cost import BidInputs, bid_cost, flight_lines, relative_cost
+from planner_gui.core.cost import BidInputs, bid_cost, block_plan, relative_cost
 from planner_gui.core.evaluation import evaluate
 from planner_gui.core.standards import (
     Z90,
@@ -106,17 +106,17 @@ def test_bid_of_redundant_and_right_angle_lines_by_hand():
     best = bid_cost(Scenario.create(coverage=4, spacing_m=9_250, reduction="best-pair"), GEMS_BID)
     assert best.reduction == pytest.approx(60_000.0)
     right = Scenario.create(mode="right-angle", spacing_m=37_000)
-    groups = flight_lines(right, GEMS_BID)
+    lines = block_plan(right, GEMS_BID).lines
     # ⌈60/37⌉ + 1 = 3 lines of 100 km and ⌈100/37⌉ + 1 = 4 lines of 60 km.
-    assert [(g.count, g.length_m) for g in groups] == [(3, 100_000), (4, 60_000)]
+    assert [(line.set, line.length_m) for line in lines] == [("A", 100_000)] * 3 + [("B", 60_000)] * 4
     assert bid_cost(right, GEMS_BID).line_km == pytest.approx(3 * 110 + 4 * 70)
 
 
 def test_opposite_side_and_stacked_lines_come_in_pairs_per_strip():
     opposite = Scenario.create(look="opposite-side", spacing_m=55_000)  # region 9–46 km, 37 km wide
-    assert flight_lines(opposite, GEMS_BID)[0].count == 2 * math.ceil(60 / 37)
+    assert block_plan(opposite, GEMS_BID).line_count == 2 * math.ceil(60 / 37)
     stacked = Scenario.create(altitude2_m=6_000, spacing_m=0)
-    assert flight_lines(stacked, GEMS_BID)[0].count == 4
+    assert block_plan(stacked, GEMS_BID).line_count == 4
     assert relative_cost(opposite).collection == pytest.approx(37 / (2 * 37))
 
 

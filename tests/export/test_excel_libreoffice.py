@@ -22,9 +22,8 @@ import pytest
 
 import numpy as np
 
-from planner_gui.core.cost import BidInputs, bid_cost, images_reduced
+from planner_gui.core.cost import BidInputs, bid_cost, block_plan, images_reduced
 from planner_gui.core.evaluation import evaluate
-from planner_gui.core.geometry import evaluation_region
 from planner_gui.export import excel
 from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook, grid_sheet_title
 from planner_gui.project import fileformat
@@ -204,11 +203,14 @@ def test_each_line_count_branch_by_hand(recalculated):
     assert scenario_value(wb, "reduction_cost", 2) == pytest.approx(12.75 * area_km2, rel=1e-12)
 
 
-def test_region_width_and_images_reduced_match_the_core(recalculated):
+def test_line_rules_and_images_reduced_match_the_core_plan(recalculated):
+    bid = recalculated.project.bid
     for index, scenario in enumerate(recalculated.project.scenarios):
-        assert scenario_value(recalculated.original, "region_width", index) == pytest.approx(
-            evaluation_region(scenario).width_m, rel=1e-12)
+        plan = block_plan(scenario, bid)
         assert scenario_value(recalculated.original, "images_reduced", index) == images_reduced(scenario)
+        # The recalculated counts are the lines the core lays out one by one over the block.
+        assert scenario_value(recalculated.original, "lines", index) == plan.line_count
+        assert scenario_value(recalculated.original, "line_km", index) == pytest.approx(plan.line_km, rel=1e-12)
 
 
 def test_edited_inputs_change_every_total_as_the_core_says(recalculated):

@@ -31,10 +31,10 @@ from planner_gui.resources import example_project_path
 
 from .conftest import CURRENCY, INJECTION_NAMES, NO_GEOMETRY, PART_NO_GEOMETRY, PROJECT_NAME, mixed_project
 
-MONEY_KEYS = ("region_width", "images_reduced", "lines_along_length", "lines_across", "lines", "line_km",
+MONEY_KEYS = ("lines_along_length", "lines_across", "lines", "line_km",
               "flight_hours", "collection", "reduction_cost", "contingency", "total")
 # Functions that Excel 2007 and every LibreOffice know; nothing newer (no IFS, CEILING.MATH, LET...).
-PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUND", "ROUNDUP", "SUM"}
+PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUND", "ROUNDUP", "SUM", "N"}
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,8 @@ def test_scenario_rows_in_project_order_with_the_headers_a_bid_manager_reads(wor
     ws = workbook["Scenarios"]
     headers = header_columns(ws)
     for header in ("Mean σz (m)", "Relative cost", "Total", "Scenario", "Line-km (km)", "Flight hours (h)",
-                   "Collection", "Data reduction", "Contingency", "Share within requirement"):
+                   "Collection", "Data reduction", "Contingency", "Within requirement (% of block)",
+                   "Stereo (% of block)"):
         assert header in headers
     names = [ws[f"{headers['Scenario']}{FIRST_SCENARIO_ROW + i}"].value for i in range(len(project.scenarios))]
     assert names == [s.name for s in project.scenarios]
@@ -127,8 +128,12 @@ def test_accuracy_columns_are_the_core_values(workbook, project):
                 assert value == pytest.approx(expected, rel=1e-12), header
         assert ws[f"{headers['No stereo geometry (%)']}{row}"].value == pytest.approx(
             result.no_geometry_share, abs=1e-15)
-        assert ws[f"{headers['Share within requirement']}{row}"].value == pytest.approx(
+        assert ws[f"{headers['Within requirement (% of region)']}{row}"].value == pytest.approx(
             result.share_within_requirement, abs=1e-15)
+        assert ws[f"{headers['Within requirement (% of block)']}{row}"].value == pytest.approx(
+            result.block.share_within_requirement, abs=1e-15)
+        assert ws[f"{headers['Stereo (% of block)']}{row}"].value == pytest.approx(
+            result.block.stereo_share, abs=1e-15)
         assert ws[f"{headers['Relative cost']}{row}"].value == pytest.approx(result.relative_cost.total,
                                                                               rel=1e-12)
 
@@ -146,7 +151,8 @@ def test_every_money_figure_is_a_locked_formula_over_the_defined_names(workbook,
         assert "hourly_rate" in formulas["collection"] and "mobilisation" in formulas["collection"]
         assert "reduction_rate_per_km2" in formulas["reduction_cost"]
         assert "contingency_pct" in formulas["contingency"]
-        assert f"{COLUMN_LETTER['spacing_m']}{row}" in formulas["lines_along_length"]
+        assert f"{COLUMN_LETTER['strip_a']}{row}" in formulas["lines_along_length"]
+        assert "block_width_m" in formulas["lines_along_length"]
         assert "ground_speed_kmh" in formulas["flight_hours"] and "transit_time_h" in formulas["flight_hours"]
 
 
@@ -294,7 +300,7 @@ def test_an_empty_project_still_writes_a_workbook(tmp_path, project):
     empty = Project(name="empty", bid=project.bid, scenarios=[])
     export_workbook(empty, tmp_path / "empty.xlsx")
     wb = openpyxl.load_workbook(tmp_path / "empty.xlsx")
-    assert wb.sheetnames == ["Scenarios", "Inputs", "Cost vs accuracy", "Model"]
+    assert wb.sheetnames == ["Scenarios", "Inputs", "Cost vs accuracy", "Lines", "Model"]
 
 
 def test_the_export_command_writes_the_bundled_example(tmp_path, capsys):
@@ -357,7 +363,7 @@ def test_scenarios_print_one_block_a_page_with_names_and_headers_repeated(workbo
     ranges = [r.split("!")[-1].replace("$", "") for r in ws.print_area.split(",")]
     starts = [re.match(r"([A-Z]+)(\d+):([A-Z]+)(\d+)", r).groups() for r in ranges]
     # Accuracy (with the title), money, flight plan, error budget: contiguous, every column once.
-    assert [s[0] for s in starts] == ["A", COLUMN_LETTER["region_width"], COLUMN_LETTER["mode"],
+    assert [s[0] for s in starts] == ["A", COLUMN_LETTER["strip_a"], COLUMN_LETTER["viewing_mode"],
                                       COLUMN_LETTER["sigma_range_m"]]
     assert [s[2] for s in starts] == [COLUMN_LETTER[k] for k in ("relative_cost", "total", "reduction", "grid")]
     assert starts[0][1] == "1" and all(int(s[1]) == excel.GROUP_ROW for s in starts[1:])

@@ -168,5 +168,8 @@ def test_summary_is_the_core_evaluation_and_matches_the_paper() -> None:
     assert summary.relative_cost == pytest.approx(37 / 60 + 0.5)
     expected = evaluate(first, summary_resolution(first))
     assert summary.max_sigma_z_m == expected.max_sigma_z_m
-    assert summary.share_within_requirement == expected.share_within_requirement
+    # The table's share is the block's (SPEC §10): lines every 15 km give each point its nearest line at
+    # 9–24 km, the part of the 9–31 km region where the pair is closest to the requirement.
+    assert summary.share_within_requirement == expected.block.share_within_requirement
+    assert summary.stereo_share == 1.0
     assert document.summaries.summary(first, document.project.bid) == summary

@@ -14,10 +14,17 @@ from planner_gui.project.scenario import Scenario
 from planner_gui.resources import example_project_path
 
 
+# The keys a scenario must give (how it is flown); every other key has a default.
+GEOMETRY = {"mode": "parallel", "altitude_m": 12_000, "near_range_m": 9_000, "swath_m": 37_000, "spacing_m": 15_000}
+
+
 def minimal(**overrides) -> dict:
+    """A small project; each scenario object given gets the geometry keys it lacks."""
     data = {"format": "stereo-radar-plan", "version": 1, "project": {"name": "Test"},
             "scenarios": [{"name": "A"}]}
     data.update(overrides)
+    if isinstance(data["scenarios"], list):
+        data["scenarios"] = [{**GEOMETRY, **s} if isinstance(s, dict) else s for s in data["scenarios"]]
     return data
 
 
@@ -84,7 +91,8 @@ BAD_FILES = {
     "deeply nested": (b'{"format": "stereo-radar-plan", "version": 1, "x": ' + b"[" * 100_000
                       + b"]" * 100_000 + b"}", "nested too deeply"),
     "a list": (b"[1, 2]", "one JSON object"),
-    "400-digit integer": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": '
+    "400-digit integer": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"mode": "parallel", '
+                          b'"altitude_m": 12000, "near_range_m": 9000, "spacing_m": 15000, "swath_m": '
                           + b"9" * 400 + b"}]}", "finite"),
     "5000-digit integer": (b'{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"swath_m": '
                            + b"9" * 5000 + b"}]}", "too many digits"),
@@ -160,3 +168,19 @@ def test_saving_an_unserialisable_extra_leaves_the_old_file(tmp_path):
         fileformat.save(Project(name="New", extra={"bad": float("nan")}), path)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
+
+
+@pytest.mark.parametrize("key", ["mode", "altitude_m", "near_range_m", "swath_m", "spacing_m"])
+def test_a_scenario_without_a_geometry_key_is_refused_naming_scenario_and_key(key):
+    scenario = {**GEOMETRY, "name": "North strip"}
+    del scenario[key]
+    data = {"format": "stereo-radar-plan", "version": 1, "scenarios": [{**GEOMETRY, "name": "A"}, scenario]}
+    with pytest.raises(PlanError) as refused:
+        load_json(data)
+    assert refused.value.field == f"scenarios[1].{key}"
+    assert '"North strip"' in refused.value.message and "missing" in refused.value.message
+
+
+def test_optional_keys_may_be_left_out():
+    project = load_json({"format": "stereo-radar-plan", "version": 1, "scenarios": [dict(GEOMETRY)]})
+    assert project.scenarios[0].coverage == 2 and project.scenarios[0].sigma_range_m == 15.0

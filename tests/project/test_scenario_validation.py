@@ -42,10 +42,19 @@ from planner_gui.project.scenario import Scenario
         ({"reduction": None}, "reduction", '"all"'),
         ({"name": "   "}, "name", "empty"),
         ({"name": 7}, "name", "text"),
-        ({"look": "opposite-side", "coverage": 3, "spacing_m": 55_000.0}, "coverage", "2 for opposite"),
+        ({"look": "opposite-side", "coverage": 3, "spacing_m": 55_000.0}, "coverage",
+         "does not apply to parallel, opposite side: leave it 2"),
         ({"look": "opposite-side", "spacing_m": 15_000.0}, "spacing_m", "do not overlap"),
         ({"look": "opposite-side", "spacing_m": 95_000.0}, "spacing_m", "do not overlap"),
-        ({"altitude2_m": 6_000.0, "coverage": 3, "spacing_m": 5_000.0}, "coverage", "two altitudes"),
+        ({"altitude2_m": 6_000.0, "coverage": 3, "spacing_m": 5_000.0}, "coverage", "two altitudes offset"),
+        ({"mode": "right-angle", "spacing_m": 37_000.0, "coverage": 4}, "coverage", "does not apply to right angle"),
+        ({"mode": "right-angle", "spacing_m": 37_000.0, "look": "opposite-side"}, "look",
+         "does not apply to right angle"),
+        ({"mode": "right-angle", "spacing_m": 37_000.0, "altitude2_m": 6_000.0}, "altitude2_m",
+         "does not apply to right angle: leave it empty"),
+        ({"mode": "right-angle", "spacing_m": 37_000.0, "reduction": "best-pair"}, "reduction",
+         "does not apply to right angle"),
+        ({"sigma_ortho_deg": 0.3}, "sigma_ortho_deg", "does not apply to parallel, same side: leave it 0.1"),
         ({"mode": "right-angle", "spacing_m": 40_000.0}, "spacing_m", "at most the swath"),
         ({"mode": "right-angle", "spacing_m": 0.0}, "spacing_m", "greater than 0"),
         ({"colour": "red"}, "colour", "not a scenario field"),
@@ -72,8 +81,7 @@ def test_valid_modes_are_accepted():
     assert Scenario.create(look="opposite-side", spacing_m=55_000).look == "opposite-side"
     assert Scenario.create(altitude2_m=6_000, spacing_m=0).spacing_m == 0.0
     assert Scenario.create(altitude2_m=8_000, spacing_m=10_000).altitude2_m == 8_000.0
-    # coverage does not apply to right angle: any valid count is kept as typed
-    assert Scenario.create(mode="right-angle", spacing_m=37_000, coverage=4).coverage == 4
+    assert Scenario.create(mode="right-angle", spacing_m=37_000, sigma_ortho_deg=0.3).sigma_ortho_deg == 0.3
     assert Scenario.create(coverage=4.0, spacing_m=9_000).coverage == 4
 
 
@@ -81,3 +89,15 @@ def test_message_shows_whole_numbers_without_a_decimal_point():
     with pytest.raises(PlanError) as caught:
         Scenario.create(altitude_m=-500.0)
     assert caught.value.message == "altitude_m = -500: must be above terrain_m (0 m) by at least 10 m"
+
+
+def test_a_change_of_mode_puts_the_fields_the_new_mode_ignores_back_to_their_defaults():
+    same_side = Scenario.create(coverage=3, spacing_m=12_000, reduction="best-pair")
+    crossing = same_side.with_changes(mode="right-angle")
+    assert (crossing.coverage, crossing.reduction, crossing.look) == (2, "all", "same-side")
+    assert crossing.spacing_m == 12_000  # a field right angle uses stays
+    two_altitudes = same_side.with_changes(altitude2_m=8_000)
+    assert two_altitudes.coverage == 2 and two_altitudes.viewing_mode.key == "two-altitudes-offset"
+    # Setting a field the new mode ignores in the same change is refused, not dropped.
+    with pytest.raises(PlanError, match="does not apply to right angle"):
+        same_side.with_changes(mode="right-angle", coverage=3)

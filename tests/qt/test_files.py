@@ -80,7 +80,8 @@ def test_save_then_open_round_trip(window, make_window, dialogs, tmp_path: Path)
         (b"{not json", "not valid JSON"),
         (json.dumps({"format": "stereo-radar-plan", "version": 99}).encode(), "newer planner"),
         (json.dumps({"format": "stereo-radar-plan", "version": 1,
-                     "scenarios": [{"altitude_m": -3}]}).encode(), "scenarios[0].altitude_m"),
+                     "scenarios": [{"altitude_m": -3, "mode": "parallel", "near_range_m": 9000,
+                                    "swath_m": 37000, "spacing_m": 15000}]}).encode(), "scenarios[0].altitude_m"),
         (b"", "empty"),
     ],
 )

@@ -1,0 +1,83 @@
+"""Statistics over the block (SPEC §10): the stereo share and the block's share within the requirement.
+
+The paper's statistics are over one stereo region.  A bid is for a block, and
+the plan must give every point of it the scenario's stereo combination.  For
+lines laid every d across the block, a point's nearest line sees it at a
+ground range spread uniformly over one strip; where the strip is wider than
+the region the farther lines no longer reach and there is no stereo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .elevation_error import ErrorBudget, total_variance
+from .geometry import Interval, sample_points
+from .modes import ParallelMode, ViewingMode
+
+
+@dataclass(frozen=True)
+class BlockFigures:
+    """The block's stereo share and share within the requirement (fractions 0–1).
+
+    ``strip_m`` is the width of the strip that repeats across the block and
+    ``gap_m`` the width of ground in each strip without stereo (0 when none).
+    """
+
+    stereo_share: float
+    share_within_requirement: float
+    strip_m: float = 0.0
+    gap_m: float = 0.0
+
+    @property
+    def has_gaps(self) -> bool:
+        return self.stereo_share < 1.0
+
+    def gap_words(self) -> str:
+        """The gap in words, or "" when the whole block has stereo."""
+        if not self.has_gaps:
+            return ""
+        missing = 1.0 - self.stereo_share
+        return (f"{_percent(missing)} of the block has no stereo: a gap {self.gap_m / 1000:,.1f} km wide "
+                f"in every {self.strip_m / 1000:,.1f} km strip")
+
+
+def _percent(share: float) -> str:
+    """A share as a whole per cent, never rounded to 0 % or 100 % when it is neither."""
+    value = 100.0 * share
+    if 0 < value < 1:
+        return "< 1 %"
+    if 99 < value < 100:
+        return "> 99 %"
+    return f"{value:.0f} %"
+
+
+def block_figures(spec, mode: ViewingMode, budget: ErrorBudget, resolution: int,
+                  region_share_within: float) -> BlockFigures:
+    """The block figures of a scenario (SPEC §10).
+
+    Modes that lay a pair or a crossing for every strip as wide as their region
+    (opposite side, stacked, right angle) give the block the region's
+    distribution: stereo share 1 and the region's share within the requirement.
+    Lines every d (same side, two altitudes offset) give each point a nearest
+    line at G ∈ [near, near + d), uniformly: σz is sampled at ``resolution``
+    cell centres of that strip for each of the mode's `BlockPart`s, and points
+    without stereo count as failing the requirement.
+    """
+    parts = mode.block_parts(spec)
+    if parts is None or not isinstance(mode, ParallelMode):
+        return BlockFigures(1.0, region_share_within)
+    stereo = within = 0.0
+    strip = gap = 0.0
+    for part in parts:
+        strip = part.stop_m - part.start_m
+        covered = min(max(part.stereo_stop_m - part.start_m, 0.0), strip)
+        gap = strip - covered
+        ground_range = sample_points(Interval(part.start_m, part.stop_m), resolution)
+        sigma = np.sqrt(total_variance(mode.pair_variances_at(spec, ground_range, budget, part.heights_m)))
+        meets = (ground_range <= part.stereo_stop_m) & (sigma <= spec.required_sigma_z_m)
+        stereo += part.weight * covered / strip
+        within += part.weight * np.count_nonzero(meets) / ground_range.size
+    return BlockFigures(min(stereo, 1.0), float(within), strip, gap)

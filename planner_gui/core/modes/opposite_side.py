@@ -1,0 +1,52 @@
+"""Parallel lines, opposite side: two lines d apart looking toward each other."""
+
+from __future__ import annotations
+
+from ..geometry import Interval, Look, Mode, StereoGeometry
+from ..plan import Block, LineSet, Track
+from ..plan_error import PlanError
+from .base import COMMON_FIELDS, ParallelMode
+
+MIN_REGION_M = 10.0
+
+
+class OppositeSide(ParallelMode):
+    key = "opposite-side"
+    label = "Parallel, opposite side"
+    far_sign = -1
+    fields = COMMON_FIELDS | {"look", "altitude2_m"}
+    region_rule = ("two facing lines d apart: where both swaths reach, G1 from max(near, d − near − W) "
+                   "to min(near + W, d − near).")
+    pairs_rule = "one pair: line 1 and the facing line 2 (at altitude2_m when given), G2 = d − G1."
+    lines_rule = "2·⌈B/w⌉ lines: a facing pair for every strip as wide as the region (w)."
+    cost_rule = "collection W/(2·w); reduction 2/4."
+    block_rule = "a facing pair for every strip w wide: stereo share 1, the block as the region."
+
+    def claims(self, geometry: StereoGeometry) -> bool:
+        return geometry.mode == Mode.PARALLEL and geometry.look == Look.OPPOSITE_SIDE
+
+    def region(self, geometry: StereoGeometry) -> Interval:
+        near, swath, d = geometry.near_range_m, geometry.swath_m, geometry.spacing_m
+        return Interval(max(near, d - near - swath), min(near + swath, d - near))
+
+    def check(self, geometry: StereoGeometry) -> None:
+        region = self.region(geometry)
+        if region.is_empty or region.width_m < MIN_REGION_M:
+            lo, hi = 2 * geometry.near_range_m, 2 * (geometry.near_range_m + geometry.swath_m)
+            raise PlanError(
+                "spacing_m", geometry.spacing_m,
+                f"facing swaths do not overlap: opposite-side spacing must be between {lo:,.0f} and {hi:,.0f} m",
+            )
+
+    def line_sets(self, geometry: StereoGeometry) -> tuple[LineSet, ...]:
+        return (LineSet("A", "length", self.region(geometry).width_m, 2, 0),)
+
+    def tracks(self, geometry: StereoGeometry, line_set: LineSet, block: Block) -> list[Track]:
+        region = self.region(geometry)
+        far_altitude = geometry.altitude_m if geometry.altitude2_m is None else geometry.altitude2_m
+        tracks = []
+        for k in range(line_set.strips(block)):
+            across = k * region.width_m - region.start_m
+            tracks.append(Track(across, +1, geometry.altitude_m))
+            tracks.append(Track(across + geometry.spacing_m, -1, far_altitude))
+        return tracks

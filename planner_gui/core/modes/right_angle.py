@@ -1,0 +1,50 @@
+"""Right angle: two sets of lines crossing at 90°, each point measured by its nearest crossing pair (Eq. 11)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..elevation_error import ErrorBudget, right_angle_variances
+from ..geometry import Interval, Mode, StereoGeometry, height_above_terrain
+from ..plan import Block, LineSet, Track
+from ..plan_error import PlanError
+from .base import COMMON_FIELDS, ViewingMode
+
+
+class RightAngle(ViewingMode):
+    key = "right-angle"
+    label = "Right angle"
+    is_2d = True
+    fields = COMMON_FIELDS | {"sigma_ortho_deg"}
+    region_rule = "lines every d in both directions: x, y from near to near + d (d = W: single coverage)."
+    pairs_rule = "the nearest line of each set (Eq. 11); coverage and reduction do not apply."
+    lines_rule = "⌈B/d⌉ + 1 lines along the block and ⌈L/d⌉ + 1 across it, every d."
+    cost_rule = "collection W/(2d); reduction 2/4 (single coverage, d = W, costs 1)."
+    block_rule = "a crossing for every cell d × d: stereo share 1, the block as the region."
+
+    def claims(self, geometry: StereoGeometry) -> bool:
+        return geometry.mode == Mode.RIGHT_ANGLE
+
+    def check(self, geometry: StereoGeometry) -> None:
+        if not 0 < geometry.spacing_m <= geometry.swath_m:
+            raise PlanError(
+                "spacing_m", geometry.spacing_m,
+                f"right-angle spacing must be greater than 0 and at most the swath ({geometry.swath_m:,.0f} m)",
+            )
+
+    def region(self, geometry: StereoGeometry) -> Interval:
+        return Interval(geometry.near_range_m, geometry.near_range_m + geometry.spacing_m)
+
+    def variances(self, spec, x_m: np.ndarray, y_m: np.ndarray | None,
+                  budget: ErrorBudget) -> dict[str, np.ndarray]:
+        h = height_above_terrain(spec)[0]
+        return right_angle_variances(x_m, x_m if y_m is None else y_m, h, budget)
+
+    def line_sets(self, geometry: StereoGeometry) -> tuple[LineSet, ...]:
+        d = geometry.spacing_m
+        return (LineSet("A", "length", d, 1, 1), LineSet("B", "width", d, 1, 1))
+
+    def tracks(self, geometry: StereoGeometry, line_set: LineSet, block: Block) -> list[Track]:
+        first = -geometry.near_range_m
+        return [Track(first + j * geometry.spacing_m, +1, geometry.altitude_m)
+                for j in range(line_set.count(block))]

@@ -1,0 +1,62 @@
+"""Parallel lines, same side: n lines every d, all looking the same way (the common mode)."""
+
+from __future__ import annotations
+
+from ..geometry import Interval, Look, Mode, Reduction, StereoGeometry, has_two_altitudes
+from ..plan import Block, LineSet, Track
+from ..plan_error import PlanError
+from .base import COMMON_FIELDS, BlockPart, ParallelMode, check_positive_spacing_within, uniform_block
+
+
+class SameSide(ParallelMode):
+    key = "same-side"
+    label = "Parallel, same side"
+    fields = COMMON_FIELDS | {"look", "altitude2_m", "coverage", "reduction"}
+    region_rule = ("n lines every d: the ground every line sees, G from near to near + W − (n − 1)·d "
+                   "(n = 2, d = 15 km: 9–31 km, Figure 4).")
+    pairs_rule = ("the nearest line paired with each farther one (spacings d, 2d, … (n − 1)·d); "
+                  "\"all\" combines them by inverse variance, \"best-pair\" keeps the widest.")
+    lines_rule = "⌈B/d⌉ + (n − 1) lines along the block, every d, all looking the same way."
+    cost_rule = "collection W/(4d); reduction n/4 for \"all\", 2/4 for \"best-pair\"."
+    block_rule = ("a block point's nearest line sees it at G from near to near + d; it has stereo only "
+                  "where G + (n − 1)·d ≤ near + W, so for d > W/n part of every strip has none: "
+                  "stereo share = min(1, (W − (n − 1)·d)/d).")
+
+    def claims(self, geometry: StereoGeometry) -> bool:
+        return (geometry.mode == Mode.PARALLEL and geometry.look == Look.SAME_SIDE
+                and not has_two_altitudes(geometry))
+
+    def check(self, geometry: StereoGeometry) -> None:
+        if geometry.spacing_m == 0:
+            raise PlanError("spacing_m", geometry.spacing_m,
+                            "must be greater than 0 unless the two lines fly at different altitudes "
+                            "(altitude2_m)")
+        check_positive_spacing_within(geometry, geometry.coverage, f"{geometry.coverage} lines")
+
+    def lines_per_point(self, geometry: StereoGeometry) -> int:
+        return geometry.coverage
+
+    def lines_apart(self, geometry: StereoGeometry) -> list[int]:
+        n = geometry.coverage
+        return [n - 1] if geometry.reduction == Reduction.BEST_PAIR else list(range(1, n))
+
+    def region(self, geometry: StereoGeometry) -> Interval:
+        n, near = geometry.coverage, geometry.near_range_m
+        return Interval(near, near + geometry.swath_m - (n - 1) * geometry.spacing_m)
+
+    def images_reduced(self, geometry: StereoGeometry) -> int:
+        return geometry.coverage if geometry.reduction == Reduction.ALL else 2
+
+    def line_sets(self, geometry: StereoGeometry) -> tuple[LineSet, ...]:
+        return (LineSet("A", "length", geometry.spacing_m, 1, geometry.coverage - 1),)
+
+    def tracks(self, geometry: StereoGeometry, line_set: LineSet, block: Block) -> list[Track]:
+        # Line n − 1 (0-based) sees the block's edge x = 0 at the near range; the n − 1 lines before
+        # it are the farther lines of the first strip.
+        d, n = geometry.spacing_m, geometry.coverage
+        first = -geometry.near_range_m - (n - 1) * d
+        return [Track(first + j * d, +1, geometry.altitude_m) for j in range(line_set.count(block))]
+
+    def block_parts(self, geometry: StereoGeometry) -> tuple[BlockPart, ...]:
+        h = geometry.altitude_m - geometry.terrain_m
+        return uniform_block(geometry, geometry.spacing_m, self.region(geometry), [(h, h)])

@@ -1,0 +1,76 @@
+"""Parallel lines at two altitudes (Graham's alternate mode): stacked over one track, or offset."""
+
+from __future__ import annotations
+
+from ..geometry import Interval, Look, Mode, StereoGeometry, has_two_altitudes, height_above_terrain
+from ..plan import Block, LineSet, Track
+from .base import COMMON_FIELDS, BlockPart, ParallelMode, check_positive_spacing_within, uniform_block
+
+
+class _TwoAltitudes(ParallelMode):
+    fields = COMMON_FIELDS | {"look", "altitude2_m"}
+    pairs_rule = "one pair: the line at altitude_m and the farther line at altitude2_m (general pair of Eq. 1)."
+
+    def region(self, geometry: StereoGeometry) -> Interval:
+        near = geometry.near_range_m
+        return Interval(near, near + geometry.swath_m - geometry.spacing_m)
+
+    def _claims_two_altitudes(self, geometry: StereoGeometry) -> bool:
+        return (geometry.mode == Mode.PARALLEL and geometry.look == Look.SAME_SIDE
+                and has_two_altitudes(geometry))
+
+
+class TwoAltitudesStacked(_TwoAltitudes):
+    key = "two-altitudes-stacked"
+    label = "Parallel, two altitudes stacked"
+    region_rule = "two lines over one track at altitude_m and altitude2_m: G from near to near + W."
+    lines_rule = "2·⌈B/W⌉ lines: a track every W, flown once at each altitude."
+    cost_rule = "collection 0.5 (two lines per swath width); reduction 2/4."
+    block_rule = "each track's two lines see the strip W wide beside it: stereo share 1, the block as the region."
+
+    def claims(self, geometry: StereoGeometry) -> bool:
+        return self._claims_two_altitudes(geometry) and geometry.spacing_m == 0
+
+    def line_sets(self, geometry: StereoGeometry) -> tuple[LineSet, ...]:
+        return (LineSet("A", "length", geometry.swath_m, 2, 0),)
+
+    def tracks(self, geometry: StereoGeometry, line_set: LineSet, block: Block) -> list[Track]:
+        tracks = []
+        for k in range(line_set.strips(block)):
+            across = -geometry.near_range_m + k * geometry.swath_m
+            tracks.append(Track(across, +1, geometry.altitude_m))
+            tracks.append(Track(across, +1, geometry.altitude2_m))
+        return tracks
+
+
+class TwoAltitudesOffset(_TwoAltitudes):
+    key = "two-altitudes-offset"
+    label = "Parallel, two altitudes offset"
+    region_rule = "the farther line d behind at altitude2_m: G from near to near + W − d."
+    lines_rule = "⌈B/d⌉ + 1 lines every d, alternating between altitude_m and altitude2_m."
+    cost_rule = "collection W/(4d), as same-side lines every d; reduction 2/4."
+    block_rule = ("lines alternate altitude, so in every other strip the near line is the one at altitude2_m: "
+                  "half the block has the pair as given (near line at altitude_m), half the pair swapped; "
+                  "stereo where G + d ≤ near + W.")
+
+    def claims(self, geometry: StereoGeometry) -> bool:
+        return self._claims_two_altitudes(geometry) and geometry.spacing_m > 0
+
+    def check(self, geometry: StereoGeometry) -> None:
+        check_positive_spacing_within(geometry, 2, "2 lines")
+
+    def line_sets(self, geometry: StereoGeometry) -> tuple[LineSet, ...]:
+        return (LineSet("A", "length", geometry.spacing_m, 1, 1),)
+
+    def tracks(self, geometry: StereoGeometry, line_set: LineSet, block: Block) -> list[Track]:
+        # Line 2 (index 1) is the near line of the block's first strip, at altitude_m; line 1 its farther one.
+        d = geometry.spacing_m
+        first = -geometry.near_range_m - d
+        altitudes = (geometry.altitude2_m, geometry.altitude_m)
+        return [Track(first + j * d, +1, altitudes[j % 2]) for j in range(line_set.count(block))]
+
+    def block_parts(self, geometry: StereoGeometry) -> tuple[BlockPart, ...]:
+        h1, h2 = height_above_terrain(geometry)
+        return uniform_block(geometry, geometry.spacing_m, self.region(geometry), [(h1, h2), (h2, h1)])
+
+

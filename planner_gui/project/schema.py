@@ -1,0 +1,133 @@
+"""Every field's metadata, declared once: the scenario's and the bid's.
+
+Validation (`scenario.validate`, `project.validate_bid`), unit parsing
+(`units`), the table's columns (`table`), the workbook's columns and the Help
+read these tables; which viewing modes a scenario field applies to is the
+mode's decision (`planner_gui.core.modes`), asked through `applies`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..core.geometry import LOOKS, MODES, REDUCTIONS, StereoGeometry
+from ..core.modes import REGISTRY, ViewingMode, viewing_mode
+from ..core.plan_error import PlanError
+
+MAX_LENGTH_M = 10_000_000.0  # 10 000 km: larger is a typing slip, and overflows nothing
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One field: its file name, what a person reads, its unit, kind and limits.
+
+    ``kind`` is ``text``, ``choice``, ``length``, ``angle``, ``count``,
+    ``speed``, ``minutes``, ``hours``, ``money`` or ``percent``: it says how
+    typing is parsed and how a number is shown.  ``minimum``/``maximum`` are
+    the field's own limits (rules between fields live in the validation and
+    in the modes); ``above_minimum`` makes the minimum exclusive.
+    """
+
+    name: str
+    label: str
+    unit: str
+    kind: str
+    help: str
+    rule: str = ""
+    minimum: float | None = None
+    maximum: float | None = None
+    above_minimum: bool = False
+    optional: bool = False
+    choices: tuple[str, ...] = ()
+
+    @property
+    def title(self) -> str:
+        """The label with its unit, as a column header: ``Altitude (m)``."""
+        return f"{self.label} ({self.unit})" if self.unit else self.label
+
+    def describe(self) -> str:
+        """Meaning, unit and rule in one or two sentences (tooltips, the Help)."""
+        unit = f" In {self.unit}." if self.unit and self.kind not in ("count", "money") else ""
+        rule = f" Rule: {self.rule}." if self.rule else ""
+        return f"{self.help}.{unit}{rule}"
+
+
+SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
+    FieldSpec("name", "Name", "", "text", "What the scenario is, shown in the table and the bid",
+              "one line, not empty"),
+    FieldSpec("mode", "Mode", "", "choice", "How the lines are flown: parallel, or two sets crossing at right angles",
+              choices=MODES),
+    FieldSpec("look", "Look", "", "choice",
+              "Parallel lines: same-side (all look the same way) or opposite-side (two lines face each other)",
+              choices=LOOKS),
+    FieldSpec("altitude_m", "Altitude", "m", "length", "Flight altitude; h = altitude − terrain",
+              "at least 10 m above the terrain"),
+    FieldSpec("altitude2_m", "Altitude 2", "m", "length",
+              "The farther line's altitude (the paper's two-altitude mode); empty for one altitude",
+              "empty, or at least 10 m above the terrain", optional=True),
+    FieldSpec("terrain_m", "Terrain", "m", "length", "Terrain height under the block"),
+    FieldSpec("near_range_m", "Near range", "m", "length", "Ground range from a line's track to its swath's near edge",
+              "0 or more", minimum=0.0),
+    FieldSpec("swath_m", "Swath", "m", "length", "Ground swath width W", "at least 100 m", minimum=100.0),
+    FieldSpec("spacing_m", "Spacing", "m", "length", "d, between adjacent lines",
+              "0 (two altitudes stacked over one track) or at least 10 m; same side (n − 1)·d < W; "
+              "opposite side: the facing swaths overlap; right angle 0 < d ≤ W", minimum=0.0),
+    FieldSpec("coverage", "Coverage", "lines", "count", "n, the lines that see each point (same side)",
+              "2 to 20", minimum=2, maximum=20),
+    FieldSpec("reduction", "Reduction", "", "choice",
+              "Same side: all (every pair combined by inverse variance) or best-pair (the widest pair only)",
+              choices=REDUCTIONS),
+    FieldSpec("sigma_range_m", "σ range", "m", "length", "Slant-range error σR, 1σ", "0 or more", minimum=0.0),
+    FieldSpec("sigma_across_m", "σ across", "m", "length", "Navigation error across the line, 1σ",
+              "0 or more", minimum=0.0),
+    FieldSpec("sigma_vertical_m", "σ vertical", "m", "length", "Navigation error in altitude, 1σ",
+              "0 or more", minimum=0.0),
+    FieldSpec("sigma_ortho_deg", "σ ortho", "°", "angle", "Orthogonality error σψ of the crossing sets, 1σ",
+              "0 to 45°", minimum=0.0, maximum=45.0),
+    FieldSpec("required_sigma_z_m", "Required σz", "m", "length", "The client's 1σ elevation accuracy",
+              "greater than 0", minimum=0.0, above_minimum=True),
+)
+SCENARIO_FIELD: dict[str, FieldSpec] = {f.name: f for f in SCENARIO_FIELDS}
+
+BID_FIELDS_SPEC: tuple[FieldSpec, ...] = (
+    FieldSpec("block_length_m", "Block length (along the lines)", "m", "length",
+              "The block's extent along the flight lines, L", minimum=1.0, maximum=10_000_000.0),
+    FieldSpec("block_width_m", "Block width (across the lines)", "m", "length",
+              "The block's extent across the flight lines, B", minimum=1.0, maximum=10_000_000.0),
+    FieldSpec("run_in_m", "Run-in + run-out per line", "m", "length",
+              "Distance flown on line before and after the block", minimum=0.0, maximum=1_000_000.0),
+    FieldSpec("ground_speed_kmh", "Ground speed", "km/h", "speed", "Speed over the ground on line",
+              minimum=1.0, maximum=5_000.0),
+    FieldSpec("turn_time_min", "Turn time per line", "min", "minutes", "Time to turn onto the next line",
+              minimum=0.0, maximum=10_000.0),
+    FieldSpec("transit_time_h", "Transit (ferry) time", "h", "hours", "Ferry to and from the block",
+              minimum=0.0, maximum=10_000.0),
+    FieldSpec("hourly_rate", "Aircraft hourly rate", "money/h", "money", "Aircraft and crew per flight hour",
+              minimum=0.0, maximum=1e9),
+    FieldSpec("mobilisation", "Mobilisation", "money", "money", "Bringing the aircraft and crew to the project",
+              minimum=0.0, maximum=1e12),
+    FieldSpec("reduction_rate_per_km2", "Data reduction rate per km² per stereo model", "money/km²", "money",
+              "Reducing one stereo model of one km²", minimum=0.0, maximum=1e9),
+    FieldSpec("contingency_pct", "Contingency", "%", "percent", "A share of collection and reduction",
+              minimum=0.0, maximum=100.0),
+    FieldSpec("currency", "Currency", "", "text", "The money unit shown with every figure", "up to 12 characters"),
+)
+BID_FIELD: dict[str, FieldSpec] = {f.name: f for f in BID_FIELDS_SPEC}
+
+
+def applies(field: str, mode: ViewingMode) -> bool:
+    """True when scenario ``field`` means something in ``mode`` (the mode decides)."""
+    return mode.applies(field)
+
+
+def applicable_modes(field: str) -> tuple[ViewingMode, ...]:
+    """The registered modes ``field`` applies to (for the Help and the README)."""
+    return tuple(m for m in REGISTRY if m.applies(field))
+
+
+def field_applies(field: str, geometry: StereoGeometry) -> bool:
+    """True when ``field`` applies to the scenario's mode (False if it has none)."""
+    try:
+        return viewing_mode(geometry).applies(field)
+    except PlanError:
+        return True
