@@ -7,7 +7,7 @@ as ``planner-gui`` does.
 import multiprocessing
 import sys
 
-from planner_gui.cli import main
+from planner_gui.launcher import main
 
 if __name__ == "__main__":
     multiprocessing.freeze_support()  # a frozen child process must not rerun the command line

@@ -14,7 +14,7 @@ if sys.stdout is None:
 if sys.stderr is None:
     sys.stderr = open(os.devnull, "w", encoding="utf-8")
 
-from planner_gui.cli import main  # noqa: E402
+from planner_gui.launcher import main  # noqa: E402
 
 if __name__ == "__main__":
     multiprocessing.freeze_support()

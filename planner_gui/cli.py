@@ -1,5 +1,8 @@
-"""Command line: ``planner-gui [PROJECT]`` opens the app; ``evaluate``, ``export`` and
-``reproduce`` work without a window (and without importing Qt)."""
+"""The commands ``evaluate``, ``export`` and ``reproduce``: no window, and Qt is never imported.
+
+``planner-gui`` itself is :mod:`planner_gui.launcher`, which hands a command word to :func:`main` here and
+opens the desktop app otherwise.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
 from .project import fileformat
 from .project.project import Project
-from .resources import example_project_path
+from .textformat import format_table
 
 COMMANDS = ("evaluate", "export", "reproduce")
 MAX_RESOLUTION = 4096
@@ -24,7 +27,7 @@ EXIT_BAD_INPUT = 1
 EXIT_USAGE = 2
 
 
-class _OneLineParser(argparse.ArgumentParser):
+class OneLineParser(argparse.ArgumentParser):
     """Usage errors as one line, exit status 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
@@ -42,8 +45,8 @@ def _resolution(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(prog="planner-gui", description="Stereo Radar Flight Planner (Graham 1975).")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
+    parser = OneLineParser(prog="planner-gui", description="Stereo Radar Flight Planner (Graham 1975).")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     ev = commands.add_parser("evaluate", help="print each scenario's predicted σz and cost")
     ev.add_argument("project", type=Path, help="project file (.json)")
     ev.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -59,42 +62,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def build_app_parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(
-        prog="planner-gui",
-        description="Stereo Radar Flight Planner (Graham 1975). Opens the desktop app; "
-        f"commands without a window: {', '.join(COMMANDS)} (planner-gui COMMAND --help).",
-    )
-    parser.add_argument("project", nargs="?", type=Path,
-                        help="project file to open (default: the bundled GEMS example)")
-    parser.add_argument("--screenshot", type=Path, metavar="PNG",
-                        help="render the main window offscreen to PNG and exit")
-    return parser
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    args_list = list(sys.argv[1:] if argv is None else argv)
-    if args_list and args_list[0] in COMMANDS:
-        args = build_parser().parse_args(args_list)
-        try:
-            return _run_command(args)
-        except PlanError as error:
-            print(f"planner-gui: {error.message}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        except BrokenPipeError:  # planner-gui evaluate … | head
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (keeps the exit at shutdown quiet)
-            return 0
-    if args_list and _looks_like_a_mistyped_command(args_list[0]):
-        print(f"planner-gui: error: unknown command {args_list[0]!r}: the commands are "
-              f"{', '.join(COMMANDS)}, or give a project file to open (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    return _run_app(build_app_parser().parse_args(args_list))
+    """Run one command (``evaluate``, ``export``, ``reproduce``) and return the exit status.
 
-
-def _looks_like_a_mistyped_command(word: str) -> bool:
-    """A bare word that is no file: ``planner-gui evalute x.json``."""
-    return not word.startswith("-") and "." not in word and "/" not in word and "\\" not in word \
-        and not Path(word).exists()
+    Bad input gives one line on stderr and status 1; a usage error one line and status 2.
+    """
+    args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    try:
+        return _run_command(args)
+    except PlanError as error:
+        print(f"planner-gui: {error.message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # planner-gui evaluate … | head
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (keeps the exit at shutdown quiet)
+        return 0
 
 
 def _run_command(args: argparse.Namespace) -> int:
@@ -130,16 +111,6 @@ def _load(path: Path) -> Project:
         if error.field:
             raise PlanError(f"{path}: {error.field}", error.value, error.rule) from None
         raise PlanError("", None, f"{path}: {error.rule}") from None
-
-
-def _run_app(args: argparse.Namespace) -> int:
-    try:
-        from .qt.app import run_app
-    except ImportError as error:
-        print(f"planner-gui: the desktop app cannot start ({error}); "
-              "the commands evaluate, export and reproduce still work", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    return run_app(args.project or example_project_path(), screenshot=args.screenshot)
 
 
 def _number(value: float) -> float | None:
@@ -213,15 +184,3 @@ def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
 
 def _metres(value: float) -> str:
     return "—" if not math.isfinite(value) else f"{value:.1f}"
-
-
-def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    """Rows as aligned text: the first column left, the others right-aligned."""
-    widths = [max(len(str(r[i])) for r in [headers, *rows]) for i in range(len(headers))]
-
-    def line(cells: Sequence[str]) -> str:
-        parts = [str(cells[0]).ljust(widths[0])]
-        parts += [str(c).rjust(w) for c, w in zip(cells[1:], widths[1:])]
-        return "  ".join(parts).rstrip()
-
-    return [line(headers), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from .cli import format_table
 from .core.evaluation import evaluate
 from .paper import FIGURE4, TABLE2
+from .textformat import format_table
 
 REPRODUCE_RESOLUTION = 2000
 

@@ -26,8 +26,12 @@ BLOCK_QT = textwrap.dedent("""
 """)
 
 
+# The program as the console script runs it.
+PROGRAM = "import sys; from planner_gui.launcher import main; sys.exit(main(sys.argv[1:]))"
+
+
 def run(*args: str, block_qt: bool = True) -> subprocess.CompletedProcess:
-    code = (BLOCK_QT if block_qt else "") + "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = (BLOCK_QT if block_qt else "") + PROGRAM
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120)
 
 
@@ -105,7 +109,7 @@ def test_core_project_and_cli_import_without_qt():
     code = BLOCK_QT + textwrap.dedent("""
         import planner_gui.core.evaluation, planner_gui.core.cost, planner_gui.core.standards
         import planner_gui.project.fileformat, planner_gui.project.scenario, planner_gui.cli
-        import planner_gui.reproduce, planner_gui.paper
+        import planner_gui.reproduce, planner_gui.paper, planner_gui.launcher, planner_gui.textformat
         try:
             import planner_gui.export.excel
         except ModuleNotFoundError as error:
@@ -140,6 +144,22 @@ def test_a_mistyped_command_is_named():
     assert "unknown command 'evalute'" in result.stderr and "evaluate" in result.stderr
 
 
+def test_without_qt_the_app_says_it_cannot_start_and_the_commands_still_work():
+    result = run()
+    assert result.returncode == 1 and result.stdout == ""
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+    assert "desktop app cannot start" in result.stderr and "evaluate, export, reproduce" in result.stderr
+
+
+def test_the_command_line_alone_runs_only_commands():
+    # planner_gui.cli never opens the window: a project file without a command is a usage error there.
+    code = BLOCK_QT + "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"
+    result = subprocess.run([sys.executable, "-c", code, str(example_project_path())],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "invalid choice" in result.stderr
+
+
 def test_export_refuses_a_name_that_is_not_xlsx(tmp_path):
     result = run("export", str(example_project_path()), "-o", str(tmp_path / "bid.csv"))
     assert result.returncode == 1 and "must end in .xlsx" in result.stderr
@@ -152,7 +172,7 @@ def test_a_closed_pipe_ends_quietly(tmp_path):
             "scenarios": [{"name": f"Scenario {i}"} for i in range(2000)]}
     path = tmp_path / "many.json"
     path.write_text(json.dumps(many), encoding="utf-8")
-    code = BLOCK_QT + "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = BLOCK_QT + PROGRAM
     process = subprocess.Popen([sys.executable, "-c", code, "evaluate", str(path), "--resolution", "4"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     process.stdout.readline()

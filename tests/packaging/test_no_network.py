@@ -89,7 +89,7 @@ GUARD = textwrap.dedent("""
                                   "qt_network_library": "libQt6Network" in maps}) + "\\n")
 """)
 
-RUN_PROGRAM = "import sys; from planner_gui.cli import main; sys.exit(main(sys.argv[1:]))"
+RUN_PROGRAM = "import sys; from planner_gui.launcher import main; sys.exit(main(sys.argv[1:]))"
 
 
 def run_guarded(tmp_path: Path, code: str, *args: str) -> tuple[subprocess.CompletedProcess, list[dict]]:
