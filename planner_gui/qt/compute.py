@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 from PySide6.QtCore import QObject, QThreadPool, Signal
 
+from ..core.contour import contour_segments
 from ..core.elevation_error import SOURCES, total_variance
 from ..core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from ..core.geometry import (
@@ -192,52 +193,6 @@ def _contour_2d(evaluation: Evaluation, scenario: Scenario, region) -> tuple[np.
     field_m = np.broadcast_to(field_m, (len(axis_m), len(axis_m)))
     axis_km = axis_m / 1000.0
     return contour_segments(field_m, scenario.required_sigma_z_m, axis_km, axis_km)
-
-
-def contour_segments(
-    field_values: np.ndarray, level: float, x: np.ndarray, y: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Marching squares: the segments where ``field_values`` crosses ``level``.
-
-    Parameters
-    ----------
-    field_values : ndarray, shape (len(y), len(x))
-        Samples on the grid ``x`` (columns) by ``y`` (rows); NaN counts as above.
-    level : float
-        The value of the contour.
-
-    Returns
-    -------
-    x, y : ndarray
-        Segment end points in the units of ``x`` and ``y``, each segment followed
-        by a NaN (draw with ``connect="finite"``).  Saddle cells are split one fixed way.
-    """
-    f = np.nan_to_num(np.asarray(field_values, dtype=float) - level, nan=np.inf)
-    above = (f > 0).view(np.int8)
-    corners = above[:-1, :-1] + above[:-1, 1:] + above[1:, :-1] + above[1:, 1:]
-    rows, cols = np.nonzero((corners > 0) & (corners < 4))  # only the cells the line crosses
-    if rows.size == 0:
-        return np.zeros(0), np.zeros(0)
-    # Corners of each crossed cell, counter-clockwise from (row, col); edges bottom, right, top, left.
-    corner_rc = [(rows, cols), (rows, cols + 1), (rows + 1, cols + 1), (rows + 1, cols)]
-    values = np.stack([f[r, c] for r, c in corner_rc], axis=-1)
-    xs = np.stack([x[c] for _, c in corner_rc], axis=-1)
-    ys = np.stack([y[r] for r, _ in corner_rc], axis=-1)
-    ahead = [1, 2, 3, 0]
-    v0, v1 = values, values[:, ahead]
-    cross = (v0 > 0) != (v1 > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.nan_to_num(np.clip(v0 / (v0 - v1), 0.0, 1.0))
-    px = xs + t * (xs[:, ahead] - xs)
-    py = ys + t * (ys[:, ahead] - ys)
-    order = np.argsort(~cross, axis=-1, kind="stable")  # crossed edges first
-    px = np.take_along_axis(px, order, -1)
-    py = np.take_along_axis(py, order, -1)
-    saddles = cross.sum(axis=-1) == 4
-    seg_x = np.concatenate([px[:, :2], px[saddles, 2:]])
-    seg_y = np.concatenate([py[:, :2], py[saddles, 2:]])
-    gap = np.full((len(seg_x), 1), np.nan)
-    return np.hstack([seg_x, gap]).ravel(), np.hstack([seg_y, gap]).ravel()
 
 
 def _contour_strip(evaluation: Evaluation, level: float, length_km: float) -> tuple[np.ndarray, np.ndarray]:

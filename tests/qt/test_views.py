@@ -259,6 +259,11 @@ def test_pareto_front_of_hand_made_points():
     assert pareto_front(HAND_MADE) == [0, 1, 3]
 
 
+def test_equal_points_are_both_on_the_front():
+    # Neither is strictly better than the other, so neither is dominated (planner_gui.core.pareto).
+    assert pareto_front([("A", 80.0, 1.0), ("A copy", 80.0, 1.0), ("C", 90.0, 1.0)]) == [0, 1]
+
+
 def test_chart_marks_the_front_and_the_selection(qtbot):
     chart = CostAccuracyChart()
     qtbot.addWidget(chart)

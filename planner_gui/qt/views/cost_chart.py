@@ -9,6 +9,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QWidget, QVBoxLayout
 
+from ...core.pareto import pareto_front_order
 from .style import TEXT_COLOR, axis_label, paper_plot, set_title
 
 POINT_COLOR = "#0072B2"
@@ -19,28 +20,16 @@ MAX_TITLE_NAME = 30
 
 
 def pareto_front(points: list[tuple[str, float, float]]) -> list[int]:
-    """Rows of the non-dominated points, cheapest first.
-
-    A point is dominated when another costs no more and is no less accurate,
-    and is strictly better in one of the two.  Points with a non-finite σz or
-    cost are ignored.
+    """Rows of the non-dominated points, cheapest first (:func:`planner_gui.core.pareto.non_dominated`).
 
     Parameters
     ----------
     points
         (name, mean σz in m, relative cost) per scenario, in table order.
     """
-    finite = [(cost, sigma, row) for row, (_, sigma, cost) in enumerate(points)
-              if math.isfinite(sigma) and math.isfinite(cost)]
-    front: list[int] = []
-    best_sigma = math.inf
-    # Cheapest first, most accurate first among equal costs: a point is on the
-    # front exactly when it beats every cheaper (or equal-cost, listed earlier) point's σz.
-    for cost, sigma, row in sorted(finite):
-        if sigma < best_sigma:
-            front.append(row)
-            best_sigma = sigma
-    return front
+    costs = np.array([cost for _, _, cost in points], dtype=float)
+    sigmas = np.array([sigma for _, sigma, _ in points], dtype=float)
+    return [int(row) for row in pareto_front_order(costs, sigmas)]
 
 
 def label_groups(points: list[tuple[str, float, float]], x_share: float = 0.04,
