@@ -90,7 +90,7 @@ def parse_number(field: str, text: str, unit: str, units: dict[str, float]) -> f
     if match is None:
         raise PlanError(field, text, _expected(unit, units))
     digits, suffix = match.group(1).strip(), match.group(2).strip()
-    number = _parse_digits(field, text, digits, unit, units)
+    number = _parse_digits(field, text, digits, unit, units, suffix)
     suffix_key = suffix.lower()
     if suffix_key and suffix_key != unit.lower():
         if suffix_key not in {key.lower() for key in units}:
@@ -102,19 +102,23 @@ def parse_number(field: str, text: str, unit: str, units: dict[str, float]) -> f
     return number
 
 
-_SPACE_GROUPED = re.compile(r"^[+-−]?\d{1,3}([ _\u00a0\u202f]\d{3})+([.,]\d+)?$")
+# The sign's "-" is escaped: unescaped between "+" and "−" it would make a range that takes in the digits.
+_SPACE_GROUPED = re.compile(r"^[+\-−]?\d{1,3}([ _\u00a0\u202f]\d{3})+([.,]\d+)?$")
 # "12.000" is twelve to some and twelve thousand to others (a point groups thousands
 # where a comma is the decimal sign): refused for lengths and money rather than guessed.
-_POINT_GROUPED = re.compile(r"^[+-−]?[1-9]\d{0,2}(\.\d{3})+$")
+_POINT_GROUPED = re.compile(r"^[+\-−]?[1-9]\d{0,2}(\.\d{3})+$")
 
 
-def _parse_digits(field: str, text: str, digits: str, unit: str, units: dict[str, float]) -> float:
+def _parse_digits(field: str, text: str, digits: str, unit: str, units: dict[str, float],
+                  suffix: str = "") -> float:
     if re.search(r"[ _\u00a0\u202f]", digits) and not _SPACE_GROUPED.match(digits):
         raise PlanError(field, text, "spaces may only group digits in threes, as in 12 000")
     if units is not ANGLE_UNITS and _POINT_GROUPED.match(digits):
-        grouped = digits.replace(".", "")
-        decimal = f' or {digits.rstrip("0").rstrip(".")}.0' if digits.count(".") == 1 else ""
-        raise PlanError(field, text, f"is ambiguous: write {grouped}{decimal}")
+        unit_typed = f" {suffix}" if suffix else ""
+        readings = [digits.replace(".", "") + unit_typed]
+        if digits.count(".") == 1:
+            readings.append(_unambiguous_decimal(digits) + unit_typed)
+        raise PlanError(field, text, "is ambiguous: write " + " or ".join(readings))
     cleaned = re.sub(r"[ _\u00a0\u202f]", "", digits)
     if "," in cleaned:
         if _THOUSANDS.match(cleaned):
@@ -127,6 +131,19 @@ def _parse_digits(field: str, text: str, digits: str, unit: str, units: dict[str
         return float(cleaned)
     except ValueError:
         raise PlanError(field, text, _expected(unit, units)) from None
+
+
+def _unambiguous_decimal(digits: str) -> str:
+    """``digits`` ("1.625", "12.000") read as a decimal, written so that it is no digit group.
+
+    A fraction of exactly three digits is what a point group looks like: "1.625" becomes "1.6250",
+    "12.000" becomes "12.0", "1.250" becomes "1.25".
+    """
+    whole, fraction = digits.split(".")
+    fraction = fraction.rstrip("0")
+    if not fraction:
+        return f"{whole}.0"
+    return f"{whole}.{fraction}0" if len(fraction) == 3 else f"{whole}.{fraction}"
 
 
 def _expected(unit: str, units: dict[str, float]) -> str:

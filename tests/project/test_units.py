@@ -106,6 +106,41 @@ def test_ambiguous_digit_groups_are_refused_not_guessed(text, words):
     assert words in caught.value.rule.replace("group digits", "groups digits")
 
 
+@pytest.mark.parametrize("text", ["1234 567", "+1234 567", "−1234 567", "1234 567.5", "12345 678"])
+def test_spaces_group_in_threes_from_a_first_group_of_one_to_three(text):
+    # The sign's character class once was a range from "+" to "−" (U+2212) that took in the digits,
+    # so "1234 567" was read as 1,234,567.
+    with pytest.raises(PlanError) as caught:
+        parse_field("terrain_m", text)
+    assert "spaces may only group digits in threes" in caught.value.rule
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("1234.567", 1234.567), ("-1234.567", -1234.567), ("−1234.567 m", -1234.567), ("12345.678", 12345.678),
+    ("1234.567 km", 1_234_567.0),
+])
+def test_a_point_after_four_digits_is_a_plain_decimal(text, expected):
+    # Thousands are grouped from a first group of 1-3 digits: "1234.567" cannot be point-grouped.
+    assert parse_field("terrain_m", text) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("1.625 km", "write 1625 km or 1.6250 km"),
+    ("1.625", "write 1625 or 1.6250"),
+    ("-1.625 m", "write -1625 m or -1.6250 m"),
+    ("12.000 ft", "write 12000 ft or 12.0 ft"),
+    ("1.250 km", "write 1250 km or 1.25 km"),
+    ("1.234.567 m", "write 1234567 m"),
+])
+def test_the_hint_for_point_groups_offers_both_readings_in_the_unit_typed(text, words):
+    with pytest.raises(PlanError) as caught:
+        parse_field("altitude_m", text)
+    assert caught.value.rule == f"is ambiguous: {words}"
+    # Each reading offered is accepted as written.
+    for reading in words.removeprefix("write ").split(" or "):
+        parse_field("terrain_m", reading)
+
+
 def test_unambiguous_groups_and_decimals_still_read():
     assert parse_field("altitude_m", "12 000") == 12_000.0
     assert parse_field("altitude_m", "12.5 km") == 12_500.0
