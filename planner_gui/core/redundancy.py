@@ -27,19 +27,26 @@ def combine_inverse_variance(
     Parameters
     ----------
     pair_variances : list of dict
-        One dict of per-source σz² (m²) for each pair, arrays of one shape.
+        One dict of per-source σz² (m²) for each pair, arrays of one shape (0-d for one point).
+
+    Returns
+    -------
+    dict of str to ndarray
+        The combined per-source σz² (m²), of the pairs' shape.
     """
     if len(pair_variances) == 1:
         return pair_variances[0]
     totals = [total_variance(v) for v in pair_variances]
     has_gaps = any(bool(np.isnan(t).any()) for t in totals)
     with np.errstate(divide="ignore", invalid="ignore"):
-        information = [1.0 / t for t in totals]
+        # np.asarray: with 0-d input (one point) the arithmetic gives numpy scalars, which cannot be
+        # assigned through a mask as below; 0-d arrays can.
+        information = [np.asarray(1.0 / t) for t in totals]
         if has_gaps:
             for info in information:
                 info[np.isnan(info)] = 0.0
         inverse_total = 1.0 / sum(information)
-        weights_sq = [np.square(info * inverse_total) for info in information]
+        weights_sq = [np.asarray(np.square(info * inverse_total)) for info in information]
     # A zero-variance pair (a zero error budget) takes all the weight: NaN → 1 keeps it finite.
     for weight_sq in weights_sq:
         if not np.isfinite(weight_sq).all():
@@ -48,7 +55,7 @@ def combine_inverse_variance(
     for source in pair_variances[0]:
         value = np.zeros(np.shape(totals[0]))
         for weight_sq, variances in zip(weights_sq, pair_variances):
-            part = weight_sq * variances[source]
+            part = np.asarray(weight_sq * variances[source])
             if has_gaps:
                 part[np.isnan(part)] = 0.0
             value += part
