@@ -19,7 +19,7 @@ from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
 from .project import fileformat
 from .project.project import Project
-from .textformat import format_table
+from .textformat import percent, format_table
 
 COMMANDS = ("evaluate", "export", "reproduce")
 MAX_RESOLUTION = 4096
@@ -196,17 +196,6 @@ def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
             notes.append(f"  {index}. {s.name}: {e.no_geometry_points} points with no stereo geometry")
     return "\n".join(lines + (["", "Warnings and notes:"] + notes if notes else []))
 
-
-def percent(share: float) -> str:
-    """A share as a per cent with no decimals, never rounded up to 100 % (or down to 0 %)."""
-    if not math.isfinite(share):
-        return "—"
-    value = 100.0 * share
-    if 99.5 <= value < 100.0:
-        return "> 99 %"
-    if 0.0 < value < 0.5:
-        return "< 1 %"
-    return f"{value:.0f} %"
 
 
 def _metres(value: float) -> str:

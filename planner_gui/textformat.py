@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from typing import Sequence
 
 
@@ -28,3 +30,15 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> list[
         return "  ".join(parts).rstrip()
 
     return [line(headers), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]
+
+
+def percent(share: float) -> str:
+    """A share (0–1) as a whole per cent, never rounded up to 100 % or down to 0 % when it is neither."""
+    if not math.isfinite(share):
+        return "—"
+    value = 100.0 * share
+    if 99.5 <= value < 100.0:
+        return "> 99 %"
+    if 0.0 < value < 0.5:
+        return "< 1 %"
+    return f"{value:.0f} %"

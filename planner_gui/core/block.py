@@ -15,6 +15,7 @@ import numpy as np
 
 from .elevation_error import ErrorBudget, total_variance
 from .geometry import Interval, sample_points
+from ..textformat import percent
 from .modes import ParallelMode, ViewingMode
 
 
@@ -40,18 +41,8 @@ class BlockFigures:
         if not self.has_gaps:
             return ""
         missing = 1.0 - self.stereo_share
-        return (f"{_percent(missing)} of the block has no stereo: a gap {self.gap_m / 1000:,.1f} km wide "
+        return (f"{percent(missing)} of the block has no stereo: a gap {self.gap_m / 1000:,.1f} km wide "
                 f"in every {self.strip_m / 1000:,.1f} km strip")
-
-
-def _percent(share: float) -> str:
-    """A share as a whole per cent, never rounded to 0 % or 100 % when it is neither."""
-    value = 100.0 * share
-    if 0 < value < 1:
-        return "< 1 %"
-    if 99 < value < 100:
-        return "> 99 %"
-    return f"{value:.0f} %"
 
 
 def block_figures(spec, mode: ViewingMode, budget: ErrorBudget, resolution: int,
@@ -81,3 +72,27 @@ def block_figures(spec, mode: ViewingMode, budget: ErrorBudget, resolution: int,
         stereo += part.weight * covered / strip
         within += part.weight * np.count_nonzero(meets) / ground_range.size
     return BlockFigures(min(stereo, 1.0), float(within), strip, gap)
+
+
+MAX_STRIPS = 20_000
+
+
+def stereo_intervals(figures: BlockFigures, width_m: float
+                     ) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
+    """Across-block intervals (m, from the block's edge) with and without stereo.
+
+    Strip k of the block starts at k·strip; its first ``strip − gap`` metres
+    have the stereo combination (the nearest line sees them from near range
+    on), the rest does not.  Without gaps the whole width has stereo.
+    """
+    if not figures.has_gaps or figures.strip_m <= 0 or width_m / figures.strip_m > MAX_STRIPS:
+        return [(0.0, width_m)], []
+    stereo, gaps = [], []
+    covered = figures.strip_m - figures.gap_m
+    start = 0.0
+    while start < width_m:
+        stereo.append((start, min(start + covered, width_m)))
+        if start + covered < width_m:
+            gaps.append((start + covered, min(start + figures.strip_m, width_m)))
+        start += figures.strip_m
+    return stereo, gaps

@@ -40,6 +40,7 @@ from .help import ABOUT_HTML, HelpDialog
 from .models.scenario_table import ScenarioTableModel
 from .models.undo import ProjectEditor
 from .table_view import ScenarioTableView
+from ..textformat import percent
 from .views.cost_chart import CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 
@@ -426,9 +427,11 @@ class MainWindow(QMainWindow):
         row = self.current_row()
         scenario = None if row is None else self.document.scenarios[row]
         self.bid_editor.show_scenario(scenario)
-        if self._shown == (row, scenario):
+        block = self.document.project.bid.block
+        if self._shown == (row, scenario, block):
             return
-        self._shown = (row, scenario)
+        self._shown = (row, scenario, block)
+        self.views_panel.set_block(block)
         self.views_panel.show_scenario(scenario)
         self._refresh_chart()
 
@@ -436,7 +439,10 @@ class MainWindow(QMainWindow):
         points = []
         for row in range(self.model.rowCount()):
             summary = self.document.summary(row)
-            points.append((self.document.scenarios[row].name, summary.mean_sigma_z_m, summary.relative_cost))
+            name = self.document.scenarios[row].name
+            if summary.stereo_share < 1.0:
+                name += f" ⚠ stereo {percent(summary.stereo_share)}"
+            points.append((name, summary.mean_sigma_z_m, summary.relative_cost))
         self.cost_chart.set_points(points, self.current_row())
 
     def _update_actions(self, *_args) -> None:

@@ -62,7 +62,8 @@ def test_editing_a_cell_updates_the_computed_columns_to_the_core_values(qtbot, m
     assert model.scenario(0).altitude_m == 10_000.0
     assert cell(model, 0, "mean_sigma_z_m").data(VALUE_ROLE) == pytest.approx(core.mean_sigma_z_m, rel=1e-12)
     assert cell(model, 0, "max_sigma_z_m").data(VALUE_ROLE) == pytest.approx(core.max_sigma_z_m, rel=1e-12)
-    assert cell(model, 0, "share_within_requirement").data(VALUE_ROLE) == core.share_within_requirement
+    assert cell(model, 0, "share_within_requirement").data(VALUE_ROLE) == core.block.share_within_requirement
+    assert cell(model, 0, "stereo_share").data(VALUE_ROLE) == core.block.stereo_share
     assert cell(model, 0, "relative_cost").data(VALUE_ROLE) == pytest.approx(core.relative_cost.total)
     # Lower flight over the same swath is worse (the paper's 6 km rows).
     assert core.mean_sigma_z_m > 216.0
@@ -109,8 +110,11 @@ def test_computed_columns_are_read_only_and_look_different(model: ScenarioTableM
 def test_choices_units_and_the_optional_altitude(model: ScenarioTableModel) -> None:
     assert model.setData(cell(model, 2, "reduction"), "best pair")
     assert model.scenario(2).reduction == "best-pair"
+    assert not model.setData(cell(model, 0, "sigma_ortho_deg"), "0.2°")  # a parallel row has no σψ
+    assert model.setData(cell(model, 0, "mode"), "right-angle")
     assert model.setData(cell(model, 0, "sigma_ortho_deg"), "0.2°")
     assert model.scenario(0).sigma_ortho_deg == 0.2
+    assert model.setData(cell(model, 0, "mode"), "parallel")
     assert model.setData(cell(model, 0, "altitude2_m"), "8 km")
     assert model.scenario(0).altitude2_m == 8_000.0
     assert model.setData(cell(model, 0, "altitude2_m"), "")
@@ -139,7 +143,8 @@ def test_inputs_a_mode_ignores_are_dimmed(model: ScenarioTableModel) -> None:
     right_angle = next(r for r in range(model.rowCount()) if model.scenario(r).mode == "right-angle")
     dimmed = cell(model, right_angle, "coverage")
     assert dimmed.data(Qt.ItemDataRole.ForegroundRole) is not None
-    assert "does not apply" in dimmed.data(Qt.ItemDataRole.ToolTipRole)
+    assert "does not apply to right angle" in dimmed.data(Qt.ItemDataRole.ToolTipRole).lower()
+    assert dimmed.data(Qt.ItemDataRole.DisplayRole) == "n/a"
     assert cell(model, right_angle, "spacing_m").data(Qt.ItemDataRole.ForegroundRole) is None
     assert cell(model, 3, "coverage").data(Qt.ItemDataRole.ForegroundRole) is None  # n = 3 same side
 

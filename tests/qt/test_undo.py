@@ -93,18 +93,21 @@ def test_an_accepted_edit_replaces_an_old_refusal_in_the_status_bar(window) -> N
 def test_a_tsv_paste_of_3_by_4_is_one_undo_step(window) -> None:
     model, stack = window.model, window.undo_stack
     first = model.column_of("sigma_across_m")  # across, vertical, ortho, required
-    before = [model.scenario(r) for r in range(2, 5)]
+    right_angle = [r for r in range(model.rowCount()) if model.scenario(r).mode == "right-angle"]
+    top = right_angle[0]  # three right-angle rows in a row: σψ applies to them
+    assert right_angle[:3] == [top, top + 1, top + 2]
+    before = [model.scenario(r) for r in range(top, top + 3)]
     rows = [["1", "2", "3", "40"], ["4", "5", "6", "50"], ["7", "8", "9", "60"]]
-    select(window, 2, first, 2, first)
+    select(window, top, first, top, first)
     assert window.table.paste_text("\r\n".join("\t".join(r) for r in rows) + "\r\n")
     assert stack.count() == 1
-    assert [model.scenario(r).sigma_across_m for r in range(2, 5)] == [1.0, 4.0, 7.0]
-    assert [model.scenario(r).required_sigma_z_m for r in range(2, 5)] == [40.0, 50.0, 60.0]
-    assert model.scenario(3).sigma_ortho_deg == 6.0
+    assert [model.scenario(r).sigma_across_m for r in range(top, top + 3)] == [1.0, 4.0, 7.0]
+    assert [model.scenario(r).required_sigma_z_m for r in range(top, top + 3)] == [40.0, 50.0, 60.0]
+    assert model.scenario(top + 1).sigma_ortho_deg == 6.0
     stack.undo()
-    assert [model.scenario(r) for r in range(2, 5)] == before
+    assert [model.scenario(r) for r in range(top, top + 3)] == before
     stack.redo()
-    assert model.scenario(4).sigma_vertical_m == 8.0
+    assert model.scenario(top + 2).sigma_vertical_m == 8.0
 
 
 def test_a_paste_with_one_bad_cell_changes_nothing(window, qtbot) -> None:

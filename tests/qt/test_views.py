@@ -12,6 +12,7 @@ pytest.importorskip("PySide6")
 import planner_gui.qt  # noqa: E402,F401  (PySide6 before pyqtgraph)
 from PySide6.QtCore import QPointF, Qt  # noqa: E402
 
+from planner_gui.core.cost import BidInputs  # noqa: E402
 from planner_gui.core.evaluation import DEFAULT_RESOLUTION, evaluate  # noqa: E402
 from planner_gui.project.scenario import Scenario  # noqa: E402
 from planner_gui.qt.compute import AsyncEvaluator, nice_ceiling, prepare_view_data  # noqa: E402
@@ -144,43 +145,29 @@ def test_budget_bars_are_the_core_means(qtbot, panel):
         assert panel.budget.heights[source] == pytest.approx(value)
 
 
-@pytest.mark.parametrize("scenario, lines", [
-    (NORMAL, [0.0, -15.0]),
-    (NORMAL.with_changes(coverage=3, spacing_m=12_000.0), [0.0, -12.0, -24.0]),
-    (NORMAL.with_changes(look="opposite-side", spacing_m=55_000.0), [0.0, 55.0]),
-    (NORMAL.with_changes(altitude2_m=6_000.0, spacing_m=0.0), [0.0, 0.0]),
-])
-def test_plan_layout_puts_lines_to_scale(scenario, lines):
-    plan = prepare_view_data(scenario, 16).plan
-    assert [line.position_km for line in plan.lines] == pytest.approx(lines)
-    region = evaluate(scenario, 16)
-    # The region evaluated lies inside every line's swath (it is the stereo overlap).
-    for line in plan.lines:
-        lo, hi = sorted(line.swath_km)
-        assert lo - 1e-9 <= region.x_m[0] / 1000 and region.x_m[-1] / 1000 <= hi + 1e-9
+def test_the_plan_view_gets_the_cores_plan_over_the_projects_block():
+    block = BidInputs(block_length_m=80_000.0, block_width_m=45_000.0, run_in_m=6_000.0).block
+    data = prepare_view_data(NORMAL.with_changes(spacing_m=30_000.0), 16, block=block)
+    plan = data.plan.plan
+    assert plan == NORMAL.with_changes(spacing_m=30_000.0).viewing_mode.layout(
+        NORMAL.with_changes(spacing_m=30_000.0), block)
+    # d = 30 km > W/2: in each 30 km strip only the first 37 − 30 = 7 km has stereo.
+    assert [pytest.approx(pair) for pair in data.plan.stereo_km] == [(0.0, 7.0), (30.0, 37.0)]
+    assert [pytest.approx(pair) for pair in data.plan.gaps_km] == [(7.0, 30.0), (37.0, 45.0)]
 
 
 def visible(pool) -> int:
     return sum(item.isVisible() for item in pool.items)
 
 
-def test_plan_view_draws_each_mode_and_hides_what_is_left_over(qtbot, panel):
-    show(qtbot, panel, NORMAL.with_changes(coverage=3, spacing_m=12_000.0))
-    assert visible(panel.plan.lines) == 3
-    assert panel.plan.section in panel.plan.ci.items
-    show(qtbot, panel, RIGHT_ANGLE)
-    assert visible(panel.plan.lines) == 4  # two lines of each set
-    assert panel.plan.section not in panel.plan.ci.items  # no cross-section for a grid
-    show(qtbot, panel, NORMAL)
-    assert visible(panel.plan.lines) == 2
-    assert panel.plan.section in panel.plan.ci.items
+def test_plan_view_draws_every_line_of_the_plan_and_hides_what_is_left_over(qtbot, panel):
+    for scenario in (NORMAL.with_changes(coverage=3, spacing_m=12_000.0), RIGHT_ANGLE, NORMAL):
+        show(qtbot, panel, scenario)
+        lines = scenario.viewing_mode.layout(scenario, BidInputs().block).lines
+        assert visible(panel.plan.texts) == len(lines)  # one numbered label a line
+        assert {item.toPlainText() for item in panel.plan.texts.items if item.isVisible()} == {
+            f"{line.number}{'→' if line.set == 'A' else '↑'}" for line in lines}
 
-
-def test_best_pair_marks_the_lines_left_out_of_the_reduction():
-    plan = prepare_view_data(NORMAL.with_changes(coverage=4, spacing_m=9_250.0, reduction="best-pair"), 16).plan
-    assert [line.reduced for line in plan.lines] == [True, False, False, True]
-    plan = prepare_view_data(NORMAL.with_changes(coverage=4, spacing_m=9_250.0), 16).plan
-    assert all(line.reduced for line in plan.lines)
 
 
 def test_requirement_contour_lies_on_the_requirement(qtbot, panel):
@@ -226,7 +213,7 @@ def test_a_failed_evaluation_is_shown_not_lost(qtbot, panel, monkeypatch):
 def test_no_geometry_cells_are_filled_not_nan(monkeypatch):
     import dataclasses
 
-    import planner_gui.qt.compute as compute
+    import planner_gui.viewdata as compute
 
     real = evaluate(NORMAL, 32)
     sigma = real.sigma_z_m.copy()
@@ -322,7 +309,9 @@ def test_the_header_shows_the_tables_statistics_whatever_the_heatmap_resolution(
     text = panel.header.text()
     assert f"mean σz <b>{table.mean_sigma_z_m:,.0f} m</b>" in text
     assert f"max {stats.max_sigma_z_m:,.0f})" in text and f"{stats.le90_m:,.0f} m" in text
-    assert f"{table.share_within_requirement:.0%} within" in text
+    # The block's share within the requirement, as the table shows it, and the region's beside it.
+    assert f"<b>{round(100 * table.share_within_requirement)} % of the block</b>" in text
+    assert f"({round(100 * stats.share_within_requirement)} % of the region)" in text
     assert "90 %" in panel.header.toolTip() and "1.6449" in panel.header.toolTip()
 
 
@@ -344,26 +333,24 @@ def test_the_header_says_no_stereo_geometry_in_words(qtbot, panel):
 
 
 @pytest.mark.qt_log_ignore("This plugin does not support propagateSizeHints")
-def test_right_angle_plan_is_fitted_to_its_lines_and_swaths(qtbot):
+def test_the_block_plan_shows_the_block_and_every_line_with_its_run_in(qtbot):
     from planner_gui.qt.views.plan import PlanView
 
     plan = PlanView()
     qtbot.addWidget(plan)
-    plan.resize(640, 220)  # wide and low, as in the window
+    plan.resize(640, 320)
     plan.show()
     qtbot.waitExposed(plan)
     data = prepare_view_data(RIGHT_ANGLE, 16)
     plan.show_data(data)
-    lo = min(line.position_km for line in data.plan.lines)
-    hi = max(max(line.swath_km) for line in data.plan.lines)
-    span = hi - lo
-
-    def fitted() -> bool:
-        (x0, x1), (y0, y1) = plan.plan.viewRange()
-        return all(lo - 0.25 * span <= start <= lo and hi <= stop <= hi + 0.25 * span
-                   for start, stop in ((x0, x1), (y0, y1)))
-
-    qtbot.waitUntil(fitted, timeout=3_000)  # the box is made square once the layout has settled
+    lines = data.plan.plan.lines
+    run_in_km = lines[0].run_in_m / 1000
+    xs = [line.across_m / 1000 for line in lines if line.set == "A"]
+    ys = [line.across_m / 1000 for line in lines if line.set == "B"]
+    (x0, x1), (y0, y1) = plan.plan.viewRange()
+    assert x0 <= min(xs + [-run_in_km]) and max(xs + [data.plan.width_km + run_in_km]) <= x1
+    assert y0 <= min(ys + [-run_in_km]) and max(ys + [data.plan.length_km + run_in_km]) <= y1
+    assert plan.plan.getViewBox().state["aspectLocked"]  # 1:1, whatever the mode
 
 
 def test_profile_and_colour_bar_labels(qtbot, panel):

@@ -90,6 +90,10 @@ class ViewingMode:
         """k of the reduction cost k/4 (Table 1): the images reduced per point."""
         return 2
 
+    def combines_pairs(self, geometry: StereoGeometry) -> bool:
+        """True when several pairs sharing an image are combined as if independent (the paper's model)."""
+        return False
+
     def layout(self, geometry: StereoGeometry, block: Block) -> BlockPlan:
         """Every line of the plan over ``block``, numbered in flying order."""
         line_sets = self.line_sets(geometry)
@@ -132,6 +136,9 @@ class ParallelMode(ViewingMode):
 
     def lines_per_point(self, geometry: StereoGeometry) -> int:
         return 2
+
+    def combines_pairs(self, geometry: StereoGeometry) -> bool:
+        return len(self.lines_apart(geometry)) > 1
 
     def pair_offsets(self, geometry: StereoGeometry, ground_range_m: np.ndarray,
                      lines_apart: int = 1) -> tuple[np.ndarray, np.ndarray]:

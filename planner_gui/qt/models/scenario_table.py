@@ -20,6 +20,7 @@ from ...project import commands as cmd
 from ...project.scenario import CHOICE_FIELDS, Scenario
 from ...project.table import COLUMNS, Column
 from ...project.units import edit_text, format_field, format_number, parse_field
+from ...textformat import percent
 from .undo import ProjectEditor
 
 ModelIndex = QModelIndex | QPersistentModelIndex
@@ -34,10 +35,12 @@ HEADER_LINES: dict[str, tuple[str, str]] = {
     "near_range_m": ("Near", "range (m)"),
     "required_sigma_z_m": ("Required", "σz (m)"),
     "share_within_requirement": ("Within", "req. (%)"),
+    "stereo_share": ("Stereo", "(%)"),
     "altitude2_m": ("Altitude", "2 (m)"),
 }
-# Inputs the model ignores for some modes (SPEC §3): shown dimmed, still editable.
-IGNORED_FOR_RIGHT_ANGLE = frozenset({"look", "altitude2_m", "coverage", "reduction"})
+WARNING_FOREGROUND = QColor(190, 30, 30)
+NOT_APPLICABLE_TEXT = "n/a"
+SHARE_COLUMNS = frozenset({"stereo_share", "share_within_requirement"})
 
 
 class ScenarioTableModel(QAbstractTableModel):
@@ -66,6 +69,7 @@ class ScenarioTableModel(QAbstractTableModel):
         self._refused_brush = QBrush(REFUSED_BACKGROUND)
         self._computed_text = QBrush(COMPUTED_FOREGROUND)
         self._ignored_text = QBrush(NOT_APPLICABLE_FOREGROUND)
+        self._warning_text = QBrush(WARNING_FOREGROUND)
         document = self.document
         document.inserting.connect(lambda first, last: self.beginInsertRows(QModelIndex(), first, last))
         document.inserted.connect(lambda first, last: self._end(self.endInsertRows))
@@ -119,6 +123,8 @@ class ScenarioTableModel(QAbstractTableModel):
             value = self.value(row, index.column())
             if role == Qt.ItemDataRole.EditRole and not column.computed:
                 return edit_text(value)
+            if self._ignored(row, column):
+                return NOT_APPLICABLE_TEXT
             return self._display(column, value)
         if role == VALUE_ROLE:
             return self.value(row, index.column())
@@ -129,7 +135,12 @@ class ScenarioTableModel(QAbstractTableModel):
             if column.key == "name":
                 return self.document.scenarios[row].name
             if self._ignored(row, column):
-                return f"{column.tip}: does not apply to {self.document.scenarios[row].mode}"
+                mode = self.document.scenarios[row].viewing_mode
+                return f"Does not apply to {mode.label.lower()}; a change of mode sets it back to its default"
+            if column.computed:
+                warnings = self._warnings(row)
+                if warnings and column.key in ("stereo_share", "share_within_requirement"):
+                    return "\n".join(warnings)
             return column.tip or None
         if role == Qt.ItemDataRole.TextAlignmentRole:
             if column.key == "name" or column.key in CHOICE_FIELDS:
@@ -141,6 +152,8 @@ class ScenarioTableModel(QAbstractTableModel):
             return self._computed_brush if column.computed else None
         if role == Qt.ItemDataRole.ForegroundRole:
             if column.computed:
+                if column.key == "stereo_share" and self._warnings(row):
+                    return self._warning_text
                 return self._computed_text
             return self._ignored_text if self._ignored(row, column) else None
         if role == Qt.ItemDataRole.FontRole and column.computed:
@@ -174,10 +187,14 @@ class ScenarioTableModel(QAbstractTableModel):
         return (column.header, f"({unit})") if unit else (column.header,)
 
     def _ignored(self, row: int, column: Column) -> bool:
-        scenario = self.document.scenarios[row]
-        if scenario.mode == "right-angle":
-            return column.key in IGNORED_FOR_RIGHT_ANGLE
-        return column.key == "reduction" and (scenario.coverage == 2 or scenario.look != "same-side")
+        """True for an input the row's viewing mode does not use (shown n/a)."""
+        return not column.computed and not self.document.scenarios[row].viewing_mode.applies(column.key)
+
+    def _warnings(self, row: int) -> tuple[str, ...]:
+        try:
+            return self.document.summary(row).warnings
+        except (ArithmeticError, ValueError):
+            return ()
 
     def scenario(self, row: int) -> Scenario:
         return self.document.scenarios[row]
@@ -296,17 +313,16 @@ class ScenarioTableModel(QAbstractTableModel):
         if column.computed:
             if not isinstance(value, float) or not math.isfinite(value):
                 return "no stereo"
-            shown = self._shown(column, value)
-            if column.key == "share_within_requirement":
-                return f"{shown:.0f}"
+            if column.key in SHARE_COLUMNS:
+                return percent(value).removesuffix(" %")
             if column.key == "relative_cost":
-                return f"{shown:.3f}"
-            return format_number(round(shown))
+                return f"{value:.3f}"
+            return format_number(round(value))
         return format_field(column.key, value)
 
     @staticmethod
     def _shown(column: Column, value: float) -> float:
-        return value * 100.0 if column.key == "share_within_requirement" else value
+        return value * 100.0 if column.key in SHARE_COLUMNS else value
 
     # Document events -> Qt notifications -------------------------------------------------
 

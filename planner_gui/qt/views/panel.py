@@ -9,6 +9,8 @@ from PySide6.QtCore import QTimer, Signal, Qt
 from PySide6.QtGui import QCursor
 from PySide6.QtWidgets import QLabel, QSizePolicy, QSplitter, QToolTip, QVBoxLayout, QWidget
 
+from ...textformat import percent
+from ...core.plan import Block
 from ...project.scenario import Scenario
 from ..compute import DEFAULT_GRID, AsyncEvaluator, ViewData, resolution_for
 from .budget import ErrorBudgetBar
@@ -121,6 +123,13 @@ class ScenarioViewsPanel(QWidget):
         """The ``evaluate(scenario, resolution)`` the views use for ``scenario``."""
         return resolution_for(scenario, self._grid)
 
+    def set_block(self, block: Block) -> None:
+        """The block the plan view lays the lines over (the project's bid inputs)."""
+        if block != self.evaluator.block:
+            self.evaluator.block = block
+            if self._scenario is not None:
+                self.show_scenario(self._scenario)
+
     def set_debounce_ms(self, msecs: int) -> None:
         self._debounce.setInterval(msecs)
 
@@ -187,18 +196,25 @@ def summary_html(data: ViewData) -> str:
     ev, s = data.statistics, data.scenario
     name = s.name if len(s.name) <= MAX_HEADER_NAME else s.name[:MAX_HEADER_NAME - 1] + "…"
     parts = [f"<b>{_escape(name)}</b> &nbsp; "]
+    block = ev.block
     if math.isfinite(ev.mean_sigma_z_m):
         parts.append(
             f"mean σz <b>{ev.mean_sigma_z_m:,.0f} m</b> (min {ev.min_sigma_z_m:,.0f}, max {ev.max_sigma_z_m:,.0f}), "
-            f"<a href='#le90' style='color:inherit; text-decoration:none'>LE90</a> {ev.le90_m:,.0f} m, "
-            f"{ev.share_within_requirement:.0%} within {s.required_sigma_z_m:g} m")
+            f"<a href='#le90' style='color:inherit; text-decoration:none'>LE90</a> {ev.le90_m:,.0f} m; "
+            f"within {s.required_sigma_z_m:g} m: <b>{percent(block.share_within_requirement)} of the block</b> "
+            f"({percent(ev.share_within_requirement)} of the region)")
     else:
         parts.append("<b>no stereo geometry</b> (the rays meet at less than 1°)")
+    if block.has_gaps:
+        parts.append(f" · <span style='color:#D62728'><b>stereo {percent(block.stereo_share)} of the block</b>: "
+                     f"{_escape(block.gap_words())}</span>")
+    else:
+        parts.append(" · stereo 100 % of the block")
     if ev.no_geometry_share > 0 and math.isfinite(ev.mean_sigma_z_m):
         share = "< 1%" if ev.no_geometry_share < 0.005 else f"{ev.no_geometry_share:.0%}"
         parts.append(f" · {share} of the region without stereo geometry")
     parts.append(f" · relative cost {ev.relative_cost.total:.2f}")
-    if s.mode == "parallel" and s.look == "same-side" and s.coverage > 2 and s.reduction == "all":
+    if ev.mode.combines_pairs(s):
         parts.append(" · <i>redundant pairs treated as independent</i>")
     return "".join(parts)
 

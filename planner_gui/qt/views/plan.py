@@ -1,8 +1,10 @@
-"""Plan view of the flight lines, their swaths and the stereo overlap, to scale (km).
+"""Plan view of the whole block: every flight line of the plan, its swaths and the stereo coverage, 1:1 (km).
 
-Parallel modes: the plan strip sits over a cross-section (across track against
-altitude) on one shared across-track axis in km; the cross-section states its
-vertical scale factor.  Right angle: one plan locked 1:1.
+The data come from `planner_gui.viewdata.block_view` (the core's flight plan);
+this module only draws.  Set A lines run up the page (along the block), the
+crossing set B of right angle across it; a line's number sits at its start with
+an arrow toward the ground it images.  Ground of the block without the stereo
+combination is hatched in the warning colour.
 """
 
 from __future__ import annotations
@@ -10,14 +12,18 @@ from __future__ import annotations
 from typing import Callable, Generic, TypeVar
 
 import pyqtgraph as pg
-from PySide6.QtCore import QRectF, Qt, QTimer
+from PySide6.QtCore import QRectF, Qt
 from PySide6.QtWidgets import QGraphicsItem, QGraphicsRectItem
 
-from ..compute import PlanLayout, ViewData
+from ..compute import BlockView, ViewData
 from .style import REGION_COLOR, TEXT_COLOR, axis_label, let_title_shrink, set_title
 
-LINE_COLORS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00")
-TERRAIN_COLOR = "#8C6D46"
+SET_COLORS = {"A": "#0072B2", "B": "#E69F00"}
+STEREO_COLOR = "#009E73"
+GAP_COLOR = "#D62728"
+BLOCK_COLOR = "#333333"
+MAX_DRAWN_LINES = 400
+"""More lines than this are drawn as their swaths only (labels would be unreadable)."""
 
 Item = TypeVar("Item", bound=QGraphicsItem)
 
@@ -48,135 +54,58 @@ class _Pool(Generic[Item]):
             item.setVisible(False)
 
 
-MAX_WIDTH = 100_000.0
-FIT_MARGIN = 4
-
-
 class PlanView(pg.GraphicsLayoutWidget):
-    """Plan (top) and, for parallel modes, an across-track cross-section (bottom).
-
-    Parallel: line 1 flies along track at across-track 0 and looks toward +x
-    (see `planner_gui.qt.compute.plan_layout`); swaths are shaded in each line's
-    colour and the region evaluated (the stereo overlap) is outlined in red.
-    """
+    """The block to scale with every line of the plan (one plot, aspect locked 1:1)."""
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
         self.setBackground("w")
         self.plan = self.addPlot(row=0, col=0)
-        self.section = self.addPlot(row=1, col=0)
-        for plot in (self.plan, self.section):
-            _paper(plot)
-            plot.setMenuEnabled(False)
-            plot.getAxis("left").setWidth(48)  # equal widths keep the shared x axis aligned
-        self.ci.layout.setRowStretchFactor(0, 1)
-        self.ci.layout.setRowStretchFactor(1, 1)
-        self.ci.layout.setVerticalSpacing(0)
-        axis_label(self.section, "bottom", "across track (km)")
-        axis_label(self.section, "left", "alt. (km)")
+        _paper(self.plan)
+        self.plan.setMenuEnabled(False)
+        self.plan.setAspectLocked(True)
+        axis_label(self.plan, "bottom", "across the block (km)")
+        axis_label(self.plan, "left", "along (km)")
         self.rects = _Pool(self.plan, lambda: QGraphicsRectItem())
         self.lines = _Pool(self.plan, pg.PlotDataItem)
-        self.arrows = _Pool(self.plan, lambda: pg.ArrowItem(angle=90, headLen=12))
         self.texts = _Pool(self.plan, pg.TextItem)
-        self.rays = _Pool(self.section, pg.PlotDataItem)
-        self.section_texts = _Pool(self.section, pg.TextItem)
-        self.pools = (self.rects, self.lines, self.arrows, self.texts, self.rays, self.section_texts)
-        self.layout_shown: PlanLayout | None = None
-        self._fit_timer = QTimer(self)
-        self._fit_timer.setSingleShot(True)
-        self._fit_timer.setInterval(0)
-        self._fit_timer.timeout.connect(self._fit_square)
-        self.section.getViewBox().sigResized.connect(self._update_exaggeration)
-        self.section.getViewBox().sigRangeChanged.connect(self._update_exaggeration)
+        self.pools = (self.rects, self.lines, self.texts)
+        self.layout_shown: BlockView | None = None
 
     def show_data(self, data: ViewData) -> None:
-        layout = data.plan
-        if layout == self.layout_shown:
+        view = data.plan
+        if view == self.layout_shown:
             return
-        self.layout_shown = layout
+        self.layout_shown = view
         for pool in self.pools:
             pool.begin()
-        self._set_mode(layout.right_angle)
-        if layout.right_angle:
-            self._draw_right_angle(layout)
-        else:
-            self._draw_parallel(layout)
+        self._draw(view)
         for pool in self.pools:
             pool.end()
-        self._fit_timer.start()
-
-    def _set_mode(self, right_angle: bool) -> None:
-        """Right angle: one true-scale plan.  Parallel: plan over a cross-section, sharing
-        the across-track axis; along track is a symbolic strip, so the plan is not locked 1:1."""
-        self._show_section(not right_angle)
-        self.plan.setAspectLocked(right_angle)
-        self.section.setXLink(None if right_angle else self.plan)
-        self.plan.getAxis("left").setStyle(showValues=right_angle)
-        if right_angle:
-            self.plan.showAxis("bottom")
-        else:
-            self.plan.hideAxis("bottom")  # the cross-section below carries the shared axis
-
-    def _update_exaggeration(self) -> None:
-        layout = self.layout_shown
-        if layout is None or layout.right_angle:
-            return
-        x_km_per_px, y_km_per_px = self.section.getViewBox().viewPixelSize()
-        if y_km_per_px > 0:
-            unused = "" if all(line.reduced for line in layout.lines) else " · dotted: not reduced"
-            set_title(self.section, f"Cross-section, rays to the region{unused} · "
-                                    f"vertical ×{x_km_per_px / y_km_per_px:.1f}")
-
-    def resizeEvent(self, event) -> None:  # noqa: N802
-        super().resizeEvent(event)
-        if hasattr(self, "_fit_timer"):
-            self._fit_timer.start()  # after the layout has settled (and never during teardown)
-
-    def _fit_square(self) -> None:
-        """Right angle is drawn 1:1 in a square: the plot keeps a square view box, so the
-        axes span the drawing instead of the empty sides of a wide, low pane."""
-        if getattr(self, "centralWidget", None) is None:
-            return  # closing: pyqtgraph has let go of its items
-        layout = self.layout_shown
-        if layout is None or not layout.right_angle:
-            self.plan.setMaximumWidth(MAX_WIDTH)
-            return
-        box_height = self.plan.getViewBox().geometry().height()
-        if box_height <= 0:
-            return
-        # Around the view box: the left axis (fixed width) and the layout's margins.
-        self.plan.setMaximumWidth(box_height + self.plan.getAxis("left").width() + 2 * FIT_MARGIN)
 
     def clear_data(self) -> None:
         self.layout_shown = None
         for pool in self.pools:
             pool.begin()
             pool.end()
-        set_title(self.plan, "Plan: no scenario")
-        set_title(self.section, "Cross-section")
-
-    def _show_section(self, visible: bool) -> None:
-        # Removed from the layout, not hidden, so that the plan gets the whole height.
-        present = self.section in self.ci.items
-        if visible and not present:
-            self.ci.addItem(self.section, row=1, col=0)
-            self.ci.layout.setRowStretchFactor(1, 1)
-        elif not visible and present:
-            self.ci.removeItem(self.section)
+        set_title(self.plan, "Block plan: no scenario")
 
     # -- drawing ---------------------------------------------------------------------
 
     def _rect(self, x: float, y: float, w: float, h: float, color: str, alpha: int,
-              outline: bool = False) -> None:
+              outline: str | None = None, hatch: bool = False) -> None:
         item = self.rects.take()
         item.setRect(QRectF(x, y, w, h))
         fill = pg.mkColor(color)
         fill.setAlpha(alpha)
-        item.setBrush(pg.mkBrush(fill))
-        item.setPen(pg.mkPen(color, width=2) if outline else pg.mkPen(None))
-        item.setZValue(-10 if not outline else -5)
+        brush = pg.mkBrush(fill)
+        if hatch:
+            brush.setStyle(Qt.BrushStyle.BDiagPattern)
+        item.setBrush(brush)
+        item.setPen(pg.mkPen(outline, width=2) if outline else pg.mkPen(None))
+        item.setZValue(-5 if outline else -10)
 
-    def _line(self, xs: list[float], ys: list[float], color: str, width: float = 2.5,
+    def _line(self, xs: list[float], ys: list[float], color: str, width: float = 2.0,
               style: Qt.PenStyle = Qt.PenStyle.SolidLine) -> None:
         item = self.lines.take()
         item.setData(xs, ys)
@@ -188,83 +117,58 @@ class PlanView(pg.GraphicsLayoutWidget):
         item.setAnchor(anchor)
         item.setPos(x, y)
 
-    def _draw_parallel(self, layout: PlanLayout) -> None:
-        y0, y1 = layout.region_y_km
-        margin = 0.1 * (y1 - y0)
-        stacked = len({line.position_km for line in layout.lines}) < len(layout.lines)
-        rx0, rx1 = layout.region_x_km
-        terrain = layout.terrain_km
-        for k, line in enumerate(layout.lines):
-            color = LINE_COLORS[k % len(LINE_COLORS)]
-            lo, hi = sorted(line.swath_km)
-            self._rect(lo, y0 - margin, hi - lo, y1 - y0 + 2 * margin, color, 40)
-            dash = Qt.PenStyle.DashLine if stacked and k else Qt.PenStyle.SolidLine
-            self._line([line.position_km] * 2, [y0 - margin, y1 + margin], color, style=dash)
-            arrow = self.arrows.take()
-            arrow.setStyle(brush=pg.mkBrush(color), pen=pg.mkPen(color))
-            arrow.setPos(line.position_km, y1 + margin)
-            # Cross-section: the aircraft and its rays to the region's near and far edges.
-            ray = self.rays.take()
-            ray.setData([rx0, line.position_km, rx1], [terrain, line.altitude_km, terrain])
-            ray.setPen(pg.mkPen(color, width=1, style=Qt.PenStyle.SolidLine if line.reduced
-                                else Qt.PenStyle.DotLine))
-            ray.setSymbol(None)
-            aircraft = self.rays.take()
-            aircraft.setData([line.position_km], [line.altitude_km], pen=None, symbol="o",
-                             symbolBrush=color, symbolPen=pg.mkPen("w"), symbolSize=9)
-            label = self.section_texts.take()
-            label.setText(f"{k + 1}: {line.altitude_km:g} km", color=color)
-            label.setAnchor((-0.1, 0.9) if line.look > 0 else (1.1, 0.9))  # above, toward its swath
-            label.setPos(line.position_km, line.altitude_km)
-        self._rect(rx0, y0, rx1 - rx0, y1 - y0, REGION_COLOR, 55, outline=True)
-        # Short labels (line numbers and look direction), one per track: stacked lines share one.
-        tracks: dict[float, list[int]] = {}
-        for k, line in enumerate(layout.lines):
-            tracks.setdefault(line.position_km, []).append(k)
-        for position, members in tracks.items():
-            look = layout.lines[members[0]].look
-            text = ", ".join(str(k + 1) for k in members) + (" →" if look > 0 else " ←")
-            color = LINE_COLORS[members[0] % len(LINE_COLORS)]
-            self._text(text, position, y1 + margin, color, anchor=(-0.15 if look > 0 else 1.15, 0.0))
-        lo = min(min(*line.swath_km, line.position_km) for line in layout.lines)
-        hi = max(max(*line.swath_km, line.position_km) for line in layout.lines)
-        ground = self.rays.take()
-        ground.setData([lo, hi], [terrain, terrain], pen=pg.mkPen(TERRAIN_COLOR, width=1.5), symbol=None)
-        overlap = self.rays.take()
-        overlap.setData([rx0, rx1], [terrain, terrain], pen=pg.mkPen(REGION_COLOR, width=5), symbol=None)
-        set_title(self.plan, f"Plan: lines, swaths · <span style='color:{REGION_COLOR}'>▭ region evaluated</span>")
-        axis_label(self.plan, "left", "")
-        top = max(line.altitude_km for line in layout.lines)
-        pad = 0.04 * (hi - lo)
-        self.plan.setRange(xRange=(lo - pad, hi + pad), yRange=(y0 - margin, y1 + 3 * margin), padding=0)
-        self.section.setRange(yRange=(terrain - 0.05 * (top - terrain), top + 0.6 * (top - terrain)), padding=0)
-        self._update_exaggeration()
-
-    def _draw_right_angle(self, layout: PlanLayout) -> None:
-        extent_lo = min(line.position_km for line in layout.lines)
-        extent_hi = max(max(line.swath_km) for line in layout.lines)
-        margin = 0.05 * (extent_hi - extent_lo)
-        lo, hi = extent_lo - margin, extent_hi + margin
-        for line in layout.lines:
-            color = LINE_COLORS[0] if line.axis == "y" else LINE_COLORS[1]
-            s0, s1 = line.swath_km
-            if line.axis == "y":
-                self._rect(s0, lo, s1 - s0, hi - lo, color, 18)
-                self._line([line.position_km] * 2, [lo, hi], color)
-                self._text(line.label, line.position_km, hi, color, anchor=(-0.1, 0.0))
+    def _draw(self, view: BlockView) -> None:
+        width, length = view.width_km, view.length_km
+        for x0, x1 in view.stereo_km:
+            self._rect(x0, 0.0, x1 - x0, length, STEREO_COLOR, 45)
+        for x0, x1 in view.gaps_km:
+            self._rect(x0, 0.0, x1 - x0, length, GAP_COLOR, 160, hatch=True)
+        self._rect(0.0, 0.0, width, length, BLOCK_COLOR, 0, outline=BLOCK_COLOR)
+        lo_x, hi_x, lo_y, hi_y = 0.0, width, 0.0, length
+        plan = view.plan
+        drawn = plan.lines if plan is not None and len(plan.lines) <= MAX_DRAWN_LINES else ()
+        km = 1 / 1000.0
+        for line in drawn:
+            color = SET_COLORS.get(line.set, TEXT_COLOR)
+            (x0, y0), (x1, y1) = line.endpoints_xy()
+            x0, y0, x1, y1 = x0 * km, y0 * km, x1 * km, y1 * km
+            s0, s1 = (v * km for v in line.swath_across_m())
+            run_in, run_out = line.run_in_m * km, line.run_out_m * km
+            if line.set == "A":
+                self._rect(s0, 0.0, s1 - s0, length, color, 14)
+                ys = sorted((y0, y1))
+                self._line([x0, x0], ys, color)
+                before, after = y0 - line.direction * run_in, y1 + line.direction * run_out
+                self._line([x0, x0], [before, y0], color, 1.0, Qt.PenStyle.DashLine)
+                self._line([x0, x0], [y1, after], color, 1.0, Qt.PenStyle.DashLine)
+                arrow = "→" if line.ground_look > 0 else "←"
+                self._text(f"{line.number}{arrow}", x0, before, color,
+                           anchor=(0.5, 0.0) if line.direction > 0 else (0.5, 1.0))
+                lo_x, hi_x = min(lo_x, x0, s0), max(hi_x, x0, s1)
+                lo_y, hi_y = min(lo_y, before, after), max(hi_y, before, after)
             else:
-                self._rect(lo, s0, hi - lo, s1 - s0, color, 18)
-                self._line([lo, hi], [line.position_km] * 2, color)
-                self._text(line.label, hi, line.position_km, color, anchor=(1.1, 1.0))
-        rx0, rx1 = layout.region_x_km
-        ry0, ry1 = layout.region_y_km
-        self._rect(rx0, ry0, rx1 - rx0, ry1 - ry0, REGION_COLOR, 70, outline=True)
-        altitude = layout.lines[0].altitude_km
-        # The drawing's own extent (autoRange would also count the labels' text and pad far out).
-        self.plan.setRange(xRange=(lo, hi), yRange=(lo, hi), padding=0.02)
-        set_title(self.plan, f"Plan, 1:1 · <span style='color:{REGION_COLOR}'>▭ region</span>")
-        axis_label(self.plan, "bottom", f"x (km) · A along y, B along x · {altitude:g} km")
-        axis_label(self.plan, "left", "y (km)")
+                self._rect(0.0, s0, width, s1 - s0, color, 14)
+                xs = sorted((x0, x1))
+                self._line(xs, [y0, y0], color)
+                before, after = x0 - line.direction * run_in, x1 + line.direction * run_out
+                self._line([before, x0], [y0, y0], color, 1.0, Qt.PenStyle.DashLine)
+                self._line([x1, after], [y0, y0], color, 1.0, Qt.PenStyle.DashLine)
+                arrow = "↑" if line.ground_look > 0 else "↓"
+                self._text(f"{line.number}{arrow}", before, y0, color,
+                           anchor=(0.0, 0.5) if line.direction > 0 else (1.0, 0.5))
+                lo_x, hi_x = min(lo_x, before, after), max(hi_x, before, after)
+                lo_y, hi_y = min(lo_y, y0, s0), max(hi_y, y0, s1)
+        if plan is None:
+            summary = view.message
+        else:
+            summary = f"{plan.line_count} lines, {plan.line_km:,.0f} line-km"
+            if len(plan.lines) > MAX_DRAWN_LINES:
+                summary += " (too many to draw one by one)"
+        gap = f" · <span style='color:{GAP_COLOR}'>▨ no stereo</span>" if view.gaps_km else ""
+        set_title(self.plan, f"Block plan, 1:1 · {summary} · "
+                             f"<span style='color:{STEREO_COLOR}'>▭ stereo</span>{gap}")
+        pad = 0.03 * max(hi_x - lo_x, hi_y - lo_y)
+        self.plan.setRange(xRange=(lo_x - pad, hi_x + pad), yRange=(lo_y - pad, hi_y + pad), padding=0)
 
 
 def _paper(plot: pg.PlotItem) -> None:
@@ -274,3 +178,6 @@ def _paper(plot: pg.PlotItem) -> None:
         axis.setPen(pg.mkPen(TEXT_COLOR))
         axis.setTextPen(pg.mkPen(TEXT_COLOR))
     plot.showGrid(x=True, y=True, alpha=0.12)
+
+
+__all__ = ["PlanView", "REGION_COLOR"]

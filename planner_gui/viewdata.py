@@ -1,0 +1,233 @@
+"""What the live views draw, prepared without Qt (so it runs in a worker thread and is tested without Qt).
+
+`prepare_view_data` calls the core (`evaluate`, the block's flight plan) and
+turns the result into display-ready arrays: a float32 image, the contour at the
+requirement, the profile curves and the block with every line.  The Qt package
+only draws these.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .core.block import stereo_intervals
+from .core.contour import contour_segments
+from .core.cost import BidInputs
+from .core.elevation_error import SOURCES, total_variance
+from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
+from .core.modes import viewing_mode
+from .core.plan import Block, BlockPlan
+from .core.plan_error import PlanError
+from .project.scenario import Scenario
+
+DEFAULT_GRID = 256
+"""Samples per axis of a right-angle region."""
+PARALLEL_SAMPLES_PER_GRID = 2
+"""Parallel modes are 1-D: they get this many times the grid's samples across track."""
+CONTOUR_GRID = 257
+"""Samples per axis (edges included) the requirement contour is traced on; σz is smooth."""
+
+_NICE_STEPS = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+def nice_ceiling(value: float) -> float:
+    """The smallest of 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 × 10^k that is ≥ ``value`` (> 0)."""
+    if not math.isfinite(value) or value <= 0:
+        return 1.0
+    decade = 10.0 ** math.floor(math.log10(value))
+    for step in _NICE_STEPS:
+        if step * decade >= value * (1 - 1e-12):
+            return step * decade
+    return 10.0 * decade
+
+
+@dataclass(frozen=True)
+class BlockView:
+    """The block with every flight line, to scale, for the plan view (block coordinates, km).
+
+    ``plan`` is None when the plan has too many lines to draw one by one
+    (``message`` says so).  ``stereo_km`` are the across-block intervals with
+    the scenario's stereo combination and ``gaps_km`` those without.
+    """
+
+    width_km: float
+    length_km: float
+    plan: BlockPlan | None
+    stereo_km: tuple[tuple[float, float], ...]
+    gaps_km: tuple[tuple[float, float], ...]
+    crossing: bool
+    mode_label: str
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class ProfileData:
+    """σz along one line across the region: per source and the total (m)."""
+
+    distance_km: np.ndarray
+    total_m: np.ndarray
+    sources_m: dict[str, np.ndarray]
+    axis_label: str
+
+
+@dataclass(frozen=True)
+class ViewData:
+    """Everything the live views draw for one scenario, ready to hand to Qt.
+
+    Attributes
+    ----------
+    image : ndarray, shape (rows, N), float32, C-contiguous
+        σz (m) as shown: rows follow y (right angle) or along-track (parallel:
+        one row, stretched), columns follow the across-track ground range.
+        Cells with no stereo geometry (NaN in the core) hold ``levels[1]``, the
+        colour of the worst error; ``no_geometry`` marks them and the hover says so.
+    rect_km : (x0, y0, width, height)
+        Where the image lies in plan coordinates, km.
+    contour_km : (x, y) arrays
+        The σz = requirement line, NaN-separated pieces, km.
+    statistics : Evaluation
+        The region's statistics (mean, extremes, LE90, shares, budget) at the
+        core's ``DEFAULT_RESOLUTION``, as the table, ``evaluate`` and the bid
+        workbook give them; the view resolution changes only the pictures.
+    """
+
+    generation: int
+    scenario: Scenario
+    resolution: int
+    evaluation: Evaluation
+    image: np.ndarray
+    no_geometry: np.ndarray
+    rect_km: tuple[float, float, float, float]
+    levels: tuple[float, float]
+    contour_km: tuple[np.ndarray, np.ndarray]
+    profile: ProfileData
+    plan: BlockView
+    statistics: Evaluation
+
+
+def resolution_for(scenario: Scenario, grid: int) -> int:
+    """The ``evaluate`` resolution the views use for ``scenario`` at ``grid``."""
+    return grid if viewing_mode(scenario).is_2d else PARALLEL_SAMPLES_PER_GRID * grid
+
+
+StatisticsSource = Callable[[Scenario], Evaluation]
+"""Gives ``evaluate(scenario, DEFAULT_RESOLUTION)``, e.g. from the table's cache (thread-safe)."""
+
+
+def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: int = 0,
+                      statistics_source: StatisticsSource | None = None,
+                      block: Block | None = None) -> ViewData:
+    """Evaluate ``scenario`` and build the arrays every view draws.
+
+    Thread-safe (no Qt objects); all numbers come from `planner_gui.core`.  The
+    summary statistics come from ``statistics_source`` when given (the table has
+    usually computed them already), else from the view's own evaluation when its
+    resolution is the standard one, else from a separate standard evaluation.
+    """
+    resolution = resolution_for(scenario, grid)
+    if statistics_source is not None:
+        statistics = statistics_source(scenario)
+        evaluation = statistics if resolution == DEFAULT_RESOLUTION else evaluate(scenario, resolution)
+    else:
+        evaluation = evaluate(scenario, resolution)
+        statistics = evaluation if resolution == DEFAULT_RESOLUTION else evaluate(scenario, DEFAULT_RESOLUTION)
+    region = evaluation.mode.region(scenario)
+    x0, width = region.start_m / 1000.0, region.width_m / 1000.0
+    sigma = evaluation.sigma_z_m
+    finite_max = evaluation.max_sigma_z_m
+    top = finite_max if math.isfinite(finite_max) else scenario.required_sigma_z_m
+    levels = (0.0, nice_ceiling(max(top, scenario.required_sigma_z_m)))
+    shown = sigma if evaluation.is_2d else sigma[np.newaxis, :]
+    no_geometry = ~np.isfinite(shown)
+    image = np.ascontiguousarray(shown, dtype=np.float32)
+    if no_geometry.any():
+        image[no_geometry] = levels[1]
+    # Parallel: the strip is as long along track as the region is wide (a square, to scale).
+    rect = (x0, x0 if evaluation.is_2d else 0.0, width, width)
+    if evaluation.is_2d:
+        contour = _contour_2d(evaluation, scenario, region)
+    else:
+        contour = _contour_strip(evaluation, scenario.required_sigma_z_m, width)
+    return ViewData(
+        generation=generation,
+        scenario=scenario,
+        resolution=resolution,
+        evaluation=evaluation,
+        image=image,
+        no_geometry=no_geometry,
+        rect_km=rect,
+        levels=levels,
+        contour_km=contour,
+        profile=_profile(evaluation),
+        plan=block_view(scenario, statistics, block if block is not None else BidInputs().block),
+        statistics=statistics,
+    )
+
+
+def _contour_2d(evaluation: Evaluation, scenario: Scenario, region) -> tuple[np.ndarray, np.ndarray]:
+    # Traced on its own grid that includes the region's edges, so the line reaches them.
+    axis_m = np.linspace(region.start_m, region.stop_m, CONTOUR_GRID)
+    field_m = np.sqrt(total_variance(evaluation.variances_at(axis_m, axis_m[:, None])))
+    field_m = np.broadcast_to(field_m, (len(axis_m), len(axis_m)))
+    axis_km = axis_m / 1000.0
+    return contour_segments(field_m, scenario.required_sigma_z_m, axis_km, axis_km)
+
+
+def _contour_strip(evaluation: Evaluation, level: float, length_km: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertical lines across the strip where the 1-D σz crosses ``level``."""
+    x_km = evaluation.x_m / 1000.0
+    above = evaluation.sigma_z_m - level
+    xs: list[float] = []
+    ys: list[float] = []
+    for i in np.flatnonzero(np.sign(above[:-1]) * np.sign(above[1:]) < 0):
+        t = above[i] / (above[i] - above[i + 1])
+        crossing = x_km[i] + t * (x_km[i + 1] - x_km[i])
+        xs += [crossing, crossing, math.nan]
+        ys += [0.0, length_km, math.nan]
+    return np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+
+
+def _profile(evaluation: Evaluation) -> ProfileData:
+    x = evaluation.x_m
+    if evaluation.is_2d:
+        mid = len(evaluation.y_m) // 2
+        y_mid = evaluation.y_m[mid]
+        variances = evaluation.variances_at(x, np.array([[y_mid]]))
+        total = evaluation.sigma_z_m[mid]
+        label = f"x, from nearest set-A line (km), at y = {y_mid / 1000:.1f} km"
+    else:
+        variances = evaluation.variances_at(x, None)
+        total = evaluation.sigma_z_m
+        label = "G, ground range from line 1 (km)"  # as the heatmap: line 1 is where x = 0
+    sources = {}
+    for source in SOURCES:
+        variance = np.asarray(variances[source], dtype=float)
+        shape = np.broadcast_shapes(variance.shape, x.shape)
+        sources[source] = np.sqrt(np.broadcast_to(variance, shape)).ravel()
+    return ProfileData(x / 1000.0, np.asarray(total, dtype=float), sources, label)
+
+
+def block_view(scenario: Scenario, evaluation: Evaluation, block: Block) -> BlockView:
+    """The plan view's data: the core's flight plan over ``block`` and where it has stereo."""
+    mode = evaluation.mode
+    try:
+        plan = mode.layout(scenario, block)
+        message = ""
+    except PlanError as error:
+        plan, message = None, error.rule
+    stereo, gaps = stereo_intervals(evaluation.block, block.width_m)
+    km = 1 / 1000.0
+    return BlockView(
+        width_km=block.width_m * km,
+        length_km=block.length_m * km,
+        plan=plan,
+        stereo_km=tuple((a * km, b * km) for a, b in stereo),
+        gaps_km=tuple((a * km, b * km) for a, b in gaps),
+        crossing=len(mode.line_sets(scenario)) > 1,
+        mode_label=mode.label,
+        message=message,
+    )
