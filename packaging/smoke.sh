@@ -58,14 +58,14 @@ find "$BUNDLE" \( -iname "*Qt6Network*" -o -iname "*Qt6Qml*" -o -iname "*Qt6Quic
 if [[ -s "$tmp/fat.txt" ]]; then fail "left-out Qt parts are in the bundle" "$tmp/fat.txt"
 else pass "lean: $(du -sh "$BUNDLE" | cut -f1), no QtNetwork, QML/Quick, WebEngine, Designer, Test, translations"; fi
 
-# 1. evaluate --json: parses, 28 scenarios, finite σz.
+# 1. evaluate --json: parses, 29 scenarios, finite σz.
 if bare "$CLI" evaluate "$EXAMPLE" --json >"$tmp/evaluate.json" 2>"$tmp/evaluate.err"; then
     if [[ -n "$py" ]]; then
         if "$py" - "$tmp/evaluate.json" >"$tmp/check.out" 2>&1 <<'EOF'
 import json, math, sys
 result = json.load(open(sys.argv[1], encoding="utf-8"))
 scenarios = result["scenarios"]
-assert len(scenarios) == 28, f"{len(scenarios)} scenarios, expected 28"
+assert len(scenarios) == 29, f"{len(scenarios)} scenarios, expected 29"
 for s in scenarios:
     assert isinstance(s["mean_sigma_z_m"], float) and math.isfinite(s["mean_sigma_z_m"]), s["name"]
     assert 0 <= s["share_within_requirement"] <= 1, s["name"]
@@ -76,8 +76,8 @@ EOF
         else fail "evaluate --json: output is not the expected JSON" "$tmp/check.out"; fi
     else
         count="$(grep -c '"mean_sigma_z_m"' "$tmp/evaluate.json" || true)"
-        if [[ "$count" == 28 ]]; then pass "evaluate --json: 28 scenarios (grep)"
-        else fail "evaluate --json: $count scenarios, expected 28" "$tmp/evaluate.json"; fi
+        if [[ "$count" == 29 ]]; then pass "evaluate --json: 29 scenarios (grep)"
+        else fail "evaluate --json: $count scenarios, expected 29" "$tmp/evaluate.json"; fi
     fi
 else
     fail "evaluate --json exited $?" "$tmp/evaluate.err"

@@ -171,7 +171,7 @@ def test_the_guard_lets_local_sockets_through(tmp_path):
 def test_evaluate_opens_no_connection(tmp_path):
     result, entries = run_guarded(tmp_path, RUN_PROGRAM, "evaluate", str(example_project_path()), "--json")
     assert_no_network(result, entries)
-    assert len(json.loads(result.stdout)["scenarios"]) == 28
+    assert len(json.loads(result.stdout)["scenarios"]) == 29
 
 
 def test_reproduce_opens_no_connection(tmp_path):

@@ -35,7 +35,7 @@ def load_json(data) -> Project:
 def test_the_bundled_example_loads_with_the_papers_cases():
     project = fileformat.load(example_project_path())
     names = [s.name for s in project.scenarios]
-    assert len(names) == 28
+    assert len(names) == 29
     assert any("Fig. 4" in n and "realistic" in n for n in names)
     assert sum(n.startswith("Table 2") for n in names) == 20
     modes = {(s.mode, s.look, s.altitude2_m is not None) for s in project.scenarios}

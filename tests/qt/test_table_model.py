@@ -34,11 +34,11 @@ def cell(model: ScenarioTableModel, row: int, key: str):
 
 def test_the_model_keeps_qts_contract(qtmodeltester, model: ScenarioTableModel) -> None:
     qtmodeltester.check(model, force_py=True)
-    assert model.rowCount() == 28
+    assert model.rowCount() == 29
     # Structural changes keep it too.
     model.set_cells({(0, model.column_of("altitude_m")): "11 km"})
-    model.set_cells({(28, 0): "Pasted below the end"}, new_scenarios=1)
-    assert model.rowCount() == 29
+    model.set_cells({(29, 0): "Pasted below the end"}, new_scenarios=1)
+    assert model.rowCount() == 30
     qtmodeltester.check(model, force_py=True)
 
 

@@ -2,8 +2,8 @@
 
 The data come from `planner_gui.viewdata.block_view` (the core's flight plan);
 this module only draws.  Set A lines run up the page (along the block), the
-crossing set B of right angle across it; a line's number sits at its start with
-an arrow toward the ground it images.  Ground of the block without the stereo
+crossing set B of right angle across it; a line's number sits at its end with
+an arrow toward the ground it images, above (set A) or right of (set B) the block.  Ground of the block without the stereo
 combination is hatched in the warning colour.
 """
 
@@ -142,8 +142,7 @@ class PlanView(pg.GraphicsLayoutWidget):
                 self._line([x0, x0], [before, y0], color, 1.0, Qt.PenStyle.DashLine)
                 self._line([x0, x0], [y1, after], color, 1.0, Qt.PenStyle.DashLine)
                 arrow = "→" if line.ground_look > 0 else "←"
-                self._text(f"{line.number}{arrow}", x0, before, color,
-                           anchor=(0.5, 0.0) if line.direction > 0 else (0.5, 1.0))
+                self._text(f"{line.number}{arrow}", x0, max(before, after), color, anchor=(0.5, 1.0))
                 lo_x, hi_x = min(lo_x, x0, s0), max(hi_x, x0, s1)
                 lo_y, hi_y = min(lo_y, before, after), max(hi_y, before, after)
             else:
@@ -154,8 +153,7 @@ class PlanView(pg.GraphicsLayoutWidget):
                 self._line([before, x0], [y0, y0], color, 1.0, Qt.PenStyle.DashLine)
                 self._line([x1, after], [y0, y0], color, 1.0, Qt.PenStyle.DashLine)
                 arrow = "↑" if line.ground_look > 0 else "↓"
-                self._text(f"{line.number}{arrow}", before, y0, color,
-                           anchor=(0.0, 0.5) if line.direction > 0 else (1.0, 0.5))
+                self._text(f"{line.number}{arrow}", max(before, after), y0, color, anchor=(0.0, 0.5))
                 lo_x, hi_x = min(lo_x, before, after), max(hi_x, before, after)
                 lo_y, hi_y = min(lo_y, y0, s0), max(hi_y, y0, s1)
         if plan is None:
@@ -167,8 +165,9 @@ class PlanView(pg.GraphicsLayoutWidget):
         gap = f" · <span style='color:{GAP_COLOR}'>▨ no stereo</span>" if view.gaps_km else ""
         set_title(self.plan, f"Block plan, 1:1 · {summary} · "
                              f"<span style='color:{STEREO_COLOR}'>▭ stereo</span>{gap}")
-        pad = 0.03 * max(hi_x - lo_x, hi_y - lo_y)
-        self.plan.setRange(xRange=(lo_x - pad, hi_x + pad), yRange=(lo_y - pad, hi_y + pad), padding=0)
+        # Room above and to the right for the line numbers.
+        pad = 0.04 * max(hi_x - lo_x, hi_y - lo_y)
+        self.plan.setRange(xRange=(lo_x - pad, hi_x + 3 * pad), yRange=(lo_y - pad, hi_y + 3 * pad), padding=0)
 
 
 def _paper(plot: pg.PlotItem) -> None:
