@@ -55,6 +55,7 @@ from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.modes import viewing_mode
 from ..core.plan_error import PlanError
+from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
 from ..project.schema import SCENARIO_FIELD
@@ -975,11 +976,13 @@ def _write_model_sheet(ws: Worksheet, resolution: int) -> None:
                  "any two heights; with equal heights this is Eq. 3. Right angle: Eq. 11. The range error, the "
                  "across-track and vertical navigation errors and (right angle) the orthogonality error are "
                  "independent; the per-source contributions are the σz each source alone would give."),
-        ("text", "Evaluation region: the ground every line of the combination sees (same side, n lines every "
-                 "d: near range to near + W − (n−1)·d; opposite side: where the facing swaths overlap; right "
-                 "angle: x, y from near to near + d). Mean, min, max and share within the requirement are "
-                 "plain statistics over the region, uniform in ground area (Table 2's \"average accuracy\"). "
-                 "LE90 is the error that 90 % of the region's points stay within (a mixture of normals)."),
+        ("text", "Mean, min, max and share within the requirement of the region are plain statistics over "
+                 "each mode's evaluation region, uniform in ground area (Table 2's \"average accuracy\"). "
+                 "LE90 is the error that 90 % of the region's points stay within (a mixture of normals). "
+                 "The stereo share and the share within the requirement of the block are over the whole "
+                 "block, from the plan's own lines; ground without stereo fails the requirement."),
+        ("heading", "Viewing modes (region, pairs, lines, cost, block)"),
+        *(("bullet", paragraph) for paragraph in modes_paragraphs()),
         ("heading", "Assumptions and known limits"),
         ("bullet", "Redundant pairs (n > 2, \"all\") are combined by inverse-variance weighting as if "
                    "independent, although they share the nearest image: the combined σz is optimistic."),
@@ -998,9 +1001,9 @@ def _write_model_sheet(ws: Worksheet, resolution: int) -> None:
                  "0.5 for two lines stacked over one track, W/(2·region width) for an opposite-side pair, "
                  "W/(2d) for right angle. Reduction is k/4 with k = n images for \"all\" and 2 otherwise."),
         ("heading", "Bid in money (beyond the paper; every figure a live formula)"),
-        ("bullet", "Lines: same side ⌈B/d⌉ + (n − 1) of length L; opposite side or two lines stacked over one "
-                   "track 2·⌈B/w⌉ (w = region width); right angle ⌈B/d⌉ + 1 of length L and ⌈L/d⌉ + 1 of "
-                   "length B. L = block length (along the lines), B = block width."),
+        ("bullet", "Lines: each mode's line rule (above; the Lines sheet lists every line) over the block, "
+                   "L = block length (along the lines), B = block width: per strip × ⌈extent / strip⌉ + extra "
+                   "lines, the Scenarios sheet's Strip, Lines per strip and Extra lines columns."),
         ("bullet", "Line-km = Σ lines × (line length + run-in/run-out) / 1000."),
         ("bullet", "Flight hours = line-km / ground speed + lines × turn time + transit time."),
         ("bullet", "Collection = flight hours × aircraft hourly rate + mobilisation."),

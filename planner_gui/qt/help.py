@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QMessageBox, QTextBrowser, QVBoxLayout, QWidget
 
+from ..project.model_text import modes_html
+
 
 CITATION = ("L. C. Graham, “Flight Planning for Stereo Radar Mapping”, "
             "<i>Photogrammetric Engineering and Remote Sensing</i> 41(9), 1975, pp. 1131–1138")
@@ -50,13 +52,22 @@ widest pair, (n−1)·d.</p>
 0.5 to reduce. Collection = W/(4d) for same-side lines every d; 0.5 for two lines stacked at two
 altitudes over one track; W/(2·w<sub>region</sub>) for an opposite-side pair; W/(2d) for right angle.
 Reduction = k/4 with k = n for “all”, 2 for “best-pair” and every two-line mode.</p>
-<p><b>Bid in money</b>: lines for a block L × B are ⌈B/d⌉ + (n − 1) (parallel) or ⌈B/d⌉ + 1 of length L plus
-⌈L/d⌉ + 1 of length B (right angle); line-km include the run-in; flight hours = line-km / ground speed
-+ lines × turn time + transit; collection = hours × hourly rate + mobilisation; reduction = rate per km²
-per model × area × k/2; contingency is a percentage of both.</p>
+<p><b>Bid in money</b>: the lines are those the scenario's viewing mode lays over the block (see
+<i>Viewing modes</i> below; the plan view draws every one); line-km include the run-in; flight hours =
+line-km / ground speed + lines × turn time + transit; collection = hours × hourly rate + mobilisation;
+reduction = rate per km² per model × area × k/2; contingency is a percentage of both.</p>
+
+{modes_html()}
+
+<h3>The block</h3>
+<p>The paper's statistics are over one stereo region. The planner also judges the block the bid is for:
+the <b>stereo share</b> is the part of the block that gets the scenario's stereo combination from the
+plan's own lines (below 100 % when same-side lines are more than W/n apart: part of every strip has none),
+and <b>within req.</b> in the table is the share of the <i>block</i> with σz ≤ the requirement, ground
+without stereo counting as failing. The region's share stays in the panel and the JSON.</p>
 
 <h3>Accuracy requirement</h3>
-<p>The share of the region with σz ≤ the requirement. Conversions: NMAS contour interval σz = CI / (2 × 1.6449);
+<p>The share of the region (and of the block) with σz ≤ the requirement. Conversions: NMAS contour interval σz = CI / (2 × 1.6449);
 RMSEz = σz; LE90 = 1.6449 σz; LE95 = 1.96 σz (for one point). The LE90 of the region in the views'
 summary is the radius that holds 90 % of all errors over the region (a mixture of the points' normal
 distributions), not 1.6449 × the mean σz.</p>
