@@ -321,19 +321,10 @@ def export_workbook(
 
 
 def _save_atomically(workbook: Workbook, path: Path) -> None:
-    directory = path.parent if str(path.parent) else Path(".")
-    temporary = directory / f".{path.name}.{uuid.uuid4().hex[:12]}.tmp"
-    # os.open with 0o666 lets the umask decide the mode, as for any new file (mkstemp gives 0600).
-    os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-    try:
-        workbook.save(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        try:
-            os.unlink(temporary)
-        except OSError:
-            pass
-        raise
+    from ..project.atomic import write_atomically  # imported here: the rest of this module is edited elsewhere
+
+    # openpyxl writes its zip archive to the stream the helper gives (a file object works as a name).
+    write_atomically(path, workbook.save)
 
 
 def _set_properties(workbook: Workbook, project: Project) -> None:

@@ -9,13 +9,14 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import stat
 from pathlib import Path
 from typing import Any
 
 from ..core.cost import BidInputs
 from ..core.plan_error import PlanError
 from . import fields as check
+from .atomic import write_bytes_atomically
 from .project import BID_FIELDS, Project, validate_bid
 from .scenario import scenario_from_dict
 
@@ -23,10 +24,19 @@ FORMAT = "stereo-radar-plan"
 VERSION = 1
 MAX_FILE_BYTES = 20 * 1024 * 1024
 FILE_SUFFIX = ".json"
+MAX_DEPTH = 64
+"""How deeply a file's objects and lists may nest (a project needs 4 levels).
+
+Deeper files are refused on load: a file that opens must also save, autosave and
+export, and writing very deep JSON back runs out of Python's recursion (on a
+worker thread's smaller stack, sooner); refusing at once loses no work."""
 
 
 def load(path: str | os.PathLike[str]) -> Project:
     """Read and validate a project file.
+
+    Only a regular file is read (a FIFO, a device or a folder is refused without
+    waiting on it), and never more than `MAX_FILE_BYTES`.
 
     Raises
     ------
@@ -35,13 +45,57 @@ def load(path: str | os.PathLike[str]) -> Project:
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise PlanError("", str(path), f"the file is {size / 1e6:.0f} MB: too large for a project file")
-        raw = path.read_bytes()
+        raw = read_project_bytes(path)
     except OSError as error:
         raise PlanError("", str(path), f"cannot read the file: {error.strerror or error}") from None
     return loads(raw)
+
+
+def read_project_bytes(path: Path) -> bytes:
+    """The bytes of a regular file of at most `MAX_FILE_BYTES` (see `load`).
+
+    Raises
+    ------
+    PlanError
+        Not a regular file, or too large.
+    OSError
+        The file cannot be opened or read.
+    """
+    # O_NONBLOCK: opening a FIFO must not wait for a writer (it is refused just after).
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_BINARY", 0)
+    descriptor = os.open(path, flags)
+    try:
+        info = os.fstat(descriptor)
+        if stat.S_ISDIR(info.st_mode):
+            raise PlanError("", str(path), "cannot read the file: it is a folder")
+        if not stat.S_ISREG(info.st_mode):
+            raise PlanError("", str(path), f"cannot read the file: it is {_file_kind(info.st_mode)}, "
+                                           "not a regular file")
+        if info.st_size > MAX_FILE_BYTES:
+            raise PlanError("", str(path), f"the file is {info.st_size / 1e6:.0f} MB: too large for a project "
+                                           f"file (at most {MAX_FILE_BYTES / 1e6:.0f} MB)")
+        chunks = []
+        remaining = MAX_FILE_BYTES + 1  # a file that grows while read is still capped
+        while remaining > 0:
+            chunk = os.read(descriptor, min(remaining, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            remaining -= len(chunk)
+    finally:
+        os.close(descriptor)
+    if remaining <= 0:
+        raise PlanError("", str(path), f"the file is larger than {MAX_FILE_BYTES / 1e6:.0f} MB: too large for a "
+                                       "project file")
+    return b"".join(chunks)
+
+
+def _file_kind(mode: int) -> str:
+    for test, kind in ((stat.S_ISFIFO, "a pipe (FIFO)"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "a special file"
 
 
 def loads(raw: bytes | str) -> Project:
@@ -70,8 +124,22 @@ def _parse_json(text: str) -> Any:
             raise PlanError("", literal, "the number is too large to be finite")
         return value
 
+    duplicated: dict[int, str] = {}  # id of an object → its first repeated key
+
+    def object_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        result = dict(pairs)
+        if len(result) != len(pairs):
+            seen: set[str] = set()
+            for key, _value in pairs:
+                if key in seen:
+                    duplicated[id(result)] = key
+                    break
+                seen.add(key)
+        return result
+
     try:
-        return json.loads(text, parse_constant=refuse_constant, parse_float=finite_float)
+        data = json.loads(text, parse_constant=refuse_constant, parse_float=finite_float,
+                          object_pairs_hook=object_without_duplicates)
     except json.JSONDecodeError as error:
         raise PlanError("", "", f"not valid JSON: line {error.lineno}, column {error.colno}: {error.msg}") from None
     except PlanError:
@@ -80,6 +148,33 @@ def _parse_json(text: str) -> Any:
         raise PlanError("", "", "a number in the file has far too many digits") from None
     except RecursionError:
         raise PlanError("", "", "the JSON is nested too deeply to be a project file") from None
+    _check_structure(data, duplicated)
+    return data
+
+
+def _check_structure(data: Any, duplicated: dict[int, str]) -> None:
+    """Refuse repeated keys and nesting deeper than `MAX_DEPTH`, naming where (no recursion)."""
+    pending: list[tuple[Any, str, int]] = [(data, "", 0)]
+    while pending:
+        value, where, depth = pending.pop()
+        if isinstance(value, dict):
+            items = [(f"{where}.{key}" if where else str(key), item) for key, item in value.items()]
+            if id(value) in duplicated:
+                place = f"in {_shorten(where)}" if where else "at the top level of the file"
+                raise PlanError("", "", f"the key “{duplicated[id(value)]}” appears more than once {place}: "
+                                        "a key may appear once per object (which value was meant?)")
+        elif isinstance(value, list):
+            items = [(f"{where}[{index}]", item) for index, item in enumerate(value)]
+        else:
+            continue
+        if depth >= MAX_DEPTH and items:
+            raise PlanError("", "", f"{_shorten(where)} is nested more than {MAX_DEPTH} levels deep: "
+                                    "too deep for a project file")
+        pending.extend((item, path, depth + 1) for path, item in reversed(items))
+
+
+def _shorten(where: str, limit: int = 60) -> str:
+    return where if len(where) <= limit else where[:limit - 1] + "…"
 
 
 def project_from_json(data: Any) -> Project:
@@ -146,25 +241,12 @@ def dumps(project: Project) -> str:
 
 
 def save(project: Project, path: str | os.PathLike[str]) -> None:
-    """Write the project atomically: a temporary file beside ``path``, then replace.
+    """Write the project atomically (`atomic.write_atomically`'s promises).
 
-    A failure at any point leaves an existing file at ``path`` as it was.
+    A failure at any point leaves an existing file at ``path`` as it was; the
+    file keeps its permission bits, and a symbolic link stays a link.
     """
-    path = Path(path)
-    text = dumps(project).encode("utf-8")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        try:
-            os.unlink(temporary)
-        except FileNotFoundError:
-            pass
-        raise
+    write_bytes_atomically(path, dumps(project).encode("utf-8"))
 
 
 def _tidy_numbers(value: Any) -> Any:

@@ -160,3 +160,68 @@ def test_saving_an_unserialisable_extra_leaves_the_old_file(tmp_path):
         fileformat.save(Project(name="New", extra={"bad": float("nan")}), path)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
+
+
+# --- Hostile input (issue 13, items 13–15) -------------------------------------------------------------
+
+def _file(**overrides) -> dict:
+    data = {"format": "stereo-radar-plan", "version": 1, "project": {"name": "P"},
+            "scenarios": [{"name": "A", "mode": "parallel", "altitude_m": 12000, "near_range_m": 9000,
+                           "swath_m": 37000, "spacing_m": 15000}]}
+    data.update(overrides)
+    return data
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ('{"format": "stereo-radar-plan", "version": 1, "scenarios": [], "scenarios": []}',
+     "the key “scenarios” appears more than once at the top level"),
+    ('{"format": "stereo-radar-plan", "version": 1, "scenarios": [{"altitude_m": 9000, "altitude_m": 12000}]}',
+     "the key “altitude_m” appears more than once in scenarios[0]"),
+    ('{"format": "stereo-radar-plan", "version": 1, "project": {"name": "A", "x": {"y": 1, "y": 2}}}',
+     "the key “y” appears more than once in project.x"),
+])
+def test_duplicate_keys_are_refused_naming_the_key_and_where(text: str, words: str) -> None:
+    with pytest.raises(PlanError) as caught:
+        fileformat.loads(text)
+    assert words in caught.value.message
+    assert "\n" not in caught.value.message
+
+
+def test_an_unknown_key_nested_at_the_limit_saves_and_one_level_more_is_refused(tmp_path) -> None:
+    deep: object = 1
+    for _ in range(fileformat.MAX_DEPTH - 1):  # the top-level object is level 1
+        deep = {"a": deep}
+    data = _file(future=deep)
+    project = fileformat.loads(json.dumps(data))
+    fileformat.save(project, tmp_path / "deep.json")  # a file that loads must save
+    assert fileformat.load(tmp_path / "deep.json").extra == {"future": deep}
+    too_deep = _file(future={"a": deep})
+    with pytest.raises(PlanError, match=f"future.a.a.* is nested more than {fileformat.MAX_DEPTH} levels deep"):
+        fileformat.loads(json.dumps(too_deep))
+    six_hundred = "1"
+    for _ in range(600):
+        six_hundred = '{"a": ' + six_hundred + "}"
+    with pytest.raises(PlanError, match="nested more than"):  # the case of issue 13: loaded, then never saved
+        fileformat.loads('{"format": "stereo-radar-plan", "version": 1, "x": ' + six_hundred + "}")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="POSIX FIFOs")
+def test_a_fifo_is_refused_without_waiting_for_a_writer(tmp_path) -> None:
+    fifo = tmp_path / "plan.json"
+    os.mkfifo(fifo)
+    with pytest.raises(PlanError, match="cannot read the file: it is a pipe"):
+        fileformat.load(fifo)  # before the fix: blocked for ever in open()
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="a POSIX device")
+def test_a_device_is_refused_not_read_until_memory_runs_out() -> None:
+    with pytest.raises(PlanError, match="cannot read the file: it is a character device"):
+        fileformat.load("/dev/zero")
+
+
+def test_a_file_over_the_cap_is_refused(tmp_path) -> None:
+    path = tmp_path / "big.json"
+    with open(path, "wb") as stream:
+        stream.truncate(fileformat.MAX_FILE_BYTES + 1)
+    with pytest.raises(PlanError, match="too large for a project file"):
+        fileformat.load(path)

@@ -1,0 +1,165 @@
+"""Atomic file writes: a temporary file beside the target, fsync, then replace.
+
+One helper for every file the planner writes (the project, the autosave, the
+bid workbook), so each keeps the same promises:
+
+- a failure at any point leaves an existing file as it was, and removes the
+  temporary file;
+- an existing file keeps its permission bits; a new file gets the usual mode
+  (``0o666`` less the umask), not mkstemp's ``0o600``;
+- a symbolic link stays a link: the file it points to is replaced;
+- the temporary name never makes a legal file name too long for the folder.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import secrets
+import stat
+from pathlib import Path
+from typing import IO, Any, Callable
+
+TEMPORARY_SUFFIX = ".tmp"
+_TOKEN_HEX = 8
+_TEMPORARY_EXTRA = 1 + 1 + _TOKEN_HEX + len(TEMPORARY_SUFFIX)  # "." name "." token ".tmp"
+TEMPORARY_NAME = re.compile(r"^\.(?P<stem>.*)\.[0-9a-f]{%d}\.tmp$" % _TOKEN_HEX)
+"""What a temporary file of this module is called (for cleaning up after a crash)."""
+_DEFAULT_NAME_MAX = 255
+
+
+def write_bytes_atomically(path: str | os.PathLike[str], data: bytes) -> None:
+    """Replace ``path`` with ``data`` atomically (see the module's promises).
+
+    Raises
+    ------
+    OSError
+        The folder cannot be written, the disk is full, ...; ``path`` is unchanged.
+    """
+    write_atomically(path, lambda stream: stream.write(data))
+
+
+def write_atomically(path: str | os.PathLike[str], write: Callable[[IO[bytes]], Any]) -> None:
+    """Replace ``path`` with what ``write(stream)`` writes to a binary stream.
+
+    Parameters
+    ----------
+    path : path
+        The file to replace or create; a symbolic link is followed, so its
+        target is the file replaced.
+    write : callable
+        Writes the new content to the stream it is given (it may seek and
+        tell). It must not close the stream.
+
+    Raises
+    ------
+    OSError, or whatever ``write`` raises
+        ``path`` is unchanged and the temporary file is gone.
+    """
+    target = Path(os.path.realpath(os.fspath(path)))
+    try:
+        mode: int | None = stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        mode = None
+    temporary = temporary_path(target)
+    # 0o666 lets the umask decide a new file's mode, as for any file a program creates.
+    descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+    try:
+        with os.fdopen(descriptor, "wb") as raw:
+            stream = _QuietAfterFailure(raw)
+            write(stream)
+            stream.flush()
+            if stream.failure is not None:  # a writer that swallowed our OSError
+                raise stream.failure
+            if mode is not None:
+                os.chmod(temporary, mode)
+            os.fsync(raw.fileno())
+        os.replace(temporary, target)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except OSError:
+            pass
+        raise
+    _sync_folder(target.parent)
+
+
+def temporary_path(target: Path) -> Path:
+    """A fresh temporary name beside ``target`` that fits the folder's name limit."""
+    folder = target.parent
+    try:
+        name_max = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):  # Windows has no pathconf
+        name_max = _DEFAULT_NAME_MAX
+    stem = target.name
+    while stem and len(os.fsencode(stem)) + _TEMPORARY_EXTRA > name_max:
+        stem = stem[:-1]
+    return folder / f".{stem}.{secrets.token_hex(_TOKEN_HEX // 2)}{TEMPORARY_SUFFIX}"
+
+
+def _sync_folder(folder: Path) -> None:
+    """Make the rename itself durable where the system allows it (POSIX)."""
+    if os.name != "posix":
+        return
+    try:
+        descriptor = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(descriptor)
+    except OSError:
+        pass
+    finally:
+        os.close(descriptor)
+
+
+class _QuietAfterFailure:
+    """A binary stream that, once a write has failed, drops every later write.
+
+    The temporary file is thrown away after a failure anyway; dropping the
+    writes keeps a writer's own clean-up (zipfile's close at garbage
+    collection, for the workbook) from raising a second, confusing error.
+    """
+
+    def __init__(self, raw: IO[bytes]) -> None:
+        self._raw = raw
+        self.failure: OSError | None = None
+
+    def write(self, data: bytes) -> int:
+        if self.failure is not None:
+            return len(data)
+        try:
+            return self._raw.write(data)
+        except OSError as error:
+            self.failure = error
+            raise
+
+    def flush(self) -> None:
+        if self.failure is None:
+            try:
+                self._raw.flush()
+            except OSError as error:
+                self.failure = error
+                raise
+
+    def tell(self) -> int:
+        return self._raw.tell()
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._raw.seek(offset, whence)
+
+    def seekable(self) -> bool:
+        return True
+
+    def writable(self) -> bool:
+        return True
+
+    def readable(self) -> bool:
+        return False
+
+    def close(self) -> None:
+        """The helper closes the file; a writer's close is ignored."""
+
+    @property
+    def closed(self) -> bool:
+        return self._raw.closed
