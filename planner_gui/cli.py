@@ -4,12 +4,13 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import math
 import os
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterable, Sequence
 
 from .core.cost import bid_cost
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
@@ -20,6 +21,8 @@ from .resources import example_project_path
 
 COMMANDS = ("evaluate", "export", "reproduce")
 MAX_RESOLUTION = 4096
+MAX_WORK_SAMPLES = 10_000 * 256**2
+"""The most work one command takes on: scenarios × resolution² (10,000 scenarios at the default 256)."""
 EXIT_BAD_INPUT = 1
 EXIT_USAGE = 2
 
@@ -72,6 +75,10 @@ def build_app_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class OutputError(Exception):
+    """Standard output cannot take the command's output (closed, full disk, ...)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     if args_list and args_list[0] in COMMANDS:
@@ -82,13 +89,65 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"planner-gui: {error.message}", file=sys.stderr)
             return EXIT_BAD_INPUT
         except BrokenPipeError:  # planner-gui evaluate … | head
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (keeps the exit at shutdown quiet)
+            _silence_stdout()
             return 0
+        except OutputError as error:
+            _silence_stdout()
+            print(f"planner-gui: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except MemoryError:
+            print(f"planner-gui: {args.command}: out of memory: use a smaller --resolution or split the project "
+                  "into smaller files", file=sys.stderr)
+            return EXIT_BAD_INPUT
     if args_list and _looks_like_a_mistyped_command(args_list[0]):
         print(f"planner-gui: error: unknown command {args_list[0]!r}: the commands are "
               f"{', '.join(COMMANDS)}, or give a project file to open (see --help)", file=sys.stderr)
         return EXIT_USAGE
     return _run_app(build_app_parser().parse_args(args_list))
+
+
+def write_output(text: str) -> None:
+    """Print ``text`` and a newline to standard output, flushed, or raise `OutputError`.
+
+    Characters the output's encoding cannot hold (a cp1252 console or file on
+    Windows) are written as ``?``, with one note on standard error.
+    """
+    stream = sys.stdout
+    if stream is None:  # started with standard output closed
+        raise OutputError("cannot write the output: standard output is closed")
+    encoding = getattr(stream, "encoding", None) or "utf-8"
+    try:
+        text.encode(encoding)
+    except UnicodeEncodeError:
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="replace")
+        # In ASCII: standard error has the same encoding.
+        print(f"planner-gui: the output's encoding ({encoding}) cannot hold some characters (such as sigma): "
+              "they are written as '?'; set PYTHONIOENCODING=utf-8 to keep them", file=sys.stderr)
+    except LookupError:
+        pass
+    try:
+        stream.write(text + "\n")
+        stream.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as error:
+        if error.errno == errno.EBADF:
+            raise OutputError("cannot write the output: standard output is closed") from None
+        raise OutputError(f"cannot write the output: {error.strerror or error}") from None
+    except (UnicodeEncodeError, ValueError) as error:  # a stream without reconfigure, or one closed
+        raise OutputError(f"cannot write the output: {error}") from None
+
+
+def _silence_stdout() -> None:
+    """Send what is left in stdout's buffer to the null device, so the exit stays quiet."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (AttributeError, OSError, ValueError):
+        pass
+    sys.stdout = None  # type: ignore[assignment]
 
 
 def _looks_like_a_mistyped_command(word: str) -> bool:
@@ -101,15 +160,20 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.command == "reproduce":
         from .reproduce import reproduction_report
 
-        print(reproduction_report())
+        write_output(reproduction_report())
         return 0
+    if args.command == "export":
+        _refuse_overwriting_the_input(args.project, args.output)
     project = _load(args.project)
+    check_work(project, args.resolution)
     if args.command == "evaluate":
-        evaluations = [evaluate(s, args.resolution) for s in project.scenarios]
+        # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
+        evaluations = (evaluate(s, args.resolution) for s in project.scenarios)
         if args.json:
-            print(json.dumps(evaluation_json(project, evaluations, args.resolution), indent=2, allow_nan=False))
+            write_output(json.dumps(evaluation_json(project, evaluations, args.resolution), indent=2,
+                                    allow_nan=False))
         else:
-            print(evaluation_table(project, evaluations))
+            write_output(evaluation_table(project, evaluations))
         return 0
     from .export.excel import export_workbook
 
@@ -119,8 +183,32 @@ def _run_command(args: argparse.Namespace) -> int:
         export_workbook(project, args.output, resolution=args.resolution)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
-    print(f"wrote {args.output}")
+    write_output(f"wrote {args.output}")
     return 0
+
+
+def check_work(project: Project, resolution: int) -> None:
+    """Refuse more than `MAX_WORK_SAMPLES` (scenarios × resolution²) in one line."""
+    work = len(project.scenarios) * resolution**2
+    if work > MAX_WORK_SAMPLES:
+        raise PlanError(
+            "", None,
+            f"{len(project.scenarios):,} scenarios × {resolution}² samples = {work:,}: more than this command "
+            f"takes on ({MAX_WORK_SAMPLES:,}, e.g. 10,000 scenarios at --resolution 256): lower --resolution "
+            "or split the project",
+        )
+
+
+def _refuse_overwriting_the_input(project: Path, output: Path) -> None:
+    same = os.path.abspath(project) == os.path.abspath(output)
+    if not same:
+        try:
+            same = os.path.samefile(project, output)
+        except OSError:
+            same = False  # the output does not exist yet
+    if same:
+        raise PlanError("--output", str(output), "is the project file itself: writing it would destroy the "
+                                                 "project; give the workbook another name")
 
 
 def _load(path: Path) -> Project:
@@ -181,7 +269,8 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
     }
 
 
-def evaluation_json(project: Project, evaluations: list[Evaluation], resolution: int) -> dict[str, Any]:
+def evaluation_json(project: Project, evaluations: Iterable[Evaluation], resolution: int) -> dict[str, Any]:
+    """The ``evaluate --json`` object; ``evaluations`` is consumed one at a time (it may be a generator)."""
     return {
         "project": project.name,
         "resolution": resolution,
@@ -189,11 +278,12 @@ def evaluation_json(project: Project, evaluations: list[Evaluation], resolution:
     }
 
 
-def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
-    """The evaluate command's table, one row a scenario."""
+def evaluation_table(project: Project, evaluations: Iterable[Evaluation]) -> str:
+    """The evaluate command's table, one row a scenario (``evaluations`` consumed one at a time)."""
     headers = ("Scenario", "Mean σz", "Min", "Max", "LE90", "≤ req.", "Rel. cost",
                f"Total ({project.bid.currency})")
     rows = []
+    notes = []
     for scenario, e in zip(project.scenarios, evaluations):
         total = bid_cost(scenario, project.bid).total
         rows.append((
@@ -204,10 +294,10 @@ def evaluation_table(project: Project, evaluations: list[Evaluation]) -> str:
             f"{e.relative_cost.total:.2f}",
             f"{total:,.0f}",
         ))
+        if e.no_geometry_points:
+            notes.append(f"  {scenario.name}: {e.no_geometry_points} points with no stereo geometry")
     lines = [f"{project.name}", "σz in metres, 1σ; '≤ req.' is the share of the region within the requirement", ""]
     lines += format_table(headers, rows)
-    notes = [f"  {s.name}: {e.no_geometry_points} points with no stereo geometry"
-             for s, e in zip(project.scenarios, evaluations) if e.no_geometry_points]
     return "\n".join(lines + notes)
 
 

@@ -13,10 +13,14 @@ bid workbook), so each keeps the same promises:
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 import re
 import secrets
 import stat
+import sys
+import traceback
 from pathlib import Path
 from typing import IO, Any, Callable
 
@@ -64,6 +68,7 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[IO[bytes]], 
     temporary = temporary_path(target)
     # 0o666 lets the umask decide a new file's mode, as for any file a program creates.
     descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+    stream: _QuietAfterFailure | None = None
     try:
         with os.fdopen(descriptor, "wb") as raw:
             stream = _QuietAfterFailure(raw)
@@ -74,14 +79,37 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[IO[bytes]], 
             if mode is not None:
                 os.chmod(temporary, mode)
             os.fsync(raw.fileno())
+            stream.finish()
         os.replace(temporary, target)
-    except BaseException:
+    except BaseException as error:
+        if stream is not None:
+            stream.finish()
+        _release_quietly(error)
         try:
             os.unlink(temporary)
         except OSError:
             pass
         raise
     _sync_folder(target.parent)
+
+
+def _release_quietly(error: BaseException) -> None:
+    """Free what a failed writer left behind, without a second report.
+
+    A writer stopped by an error (openpyxl on a full disk) leaves a half-written
+    zip archive and suspended generators referenced from the traceback; when they
+    are collected, later, their clean-up writes again and Python prints
+    "Exception ignored ..." tracebacks after the one-line message. Freed here,
+    with those reports dropped, the user hears of the failure once.
+    """
+    previous = sys.unraisablehook
+    sys.unraisablehook = lambda _unraisable: None
+    try:
+        traceback.clear_frames(error.__traceback__)
+        with contextlib.suppress(Exception):
+            gc.collect()
+    finally:
+        sys.unraisablehook = previous
 
 
 def temporary_path(target: Path) -> Path:
@@ -124,9 +152,18 @@ class _QuietAfterFailure:
     def __init__(self, raw: IO[bytes]) -> None:
         self._raw = raw
         self.failure: OSError | None = None
+        self._finished = False
+
+    def finish(self) -> None:
+        """The helper is done with the file: later calls (a writer's late clean-up) do nothing."""
+        self._finished = True
+
+    @property
+    def _quiet(self) -> bool:
+        return self._finished or self.failure is not None
 
     def write(self, data: bytes) -> int:
-        if self.failure is not None:
+        if self._quiet:
             return len(data)
         try:
             return self._raw.write(data)
@@ -135,7 +172,7 @@ class _QuietAfterFailure:
             raise
 
     def flush(self) -> None:
-        if self.failure is None:
+        if not self._quiet:
             try:
                 self._raw.flush()
             except OSError as error:
@@ -143,10 +180,10 @@ class _QuietAfterFailure:
                 raise
 
     def tell(self) -> int:
-        return self._raw.tell()
+        return 0 if self._quiet else self._raw.tell()
 
     def seek(self, offset: int, whence: int = 0) -> int:
-        return self._raw.seek(offset, whence)
+        return offset if self._quiet else self._raw.seek(offset, whence)
 
     def seekable(self) -> bool:
         return True
@@ -162,4 +199,4 @@ class _QuietAfterFailure:
 
     @property
     def closed(self) -> bool:
-        return self._raw.closed
+        return self._finished or self._raw.closed
