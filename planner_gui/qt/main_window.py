@@ -95,6 +95,14 @@ class MainWindow(QMainWindow):
         self.files = ProjectFiles(self.editor, self.settings, self.dialogs, autosave_dir, self)
         self.files.status.connect(self.show_status)
         self.files.path_changed.connect(self._update_title)
+        # An autosave failure stays in view until an autosave works again (not 10 s of status bar).
+        self.autosave_warning = QLabel()
+        self.autosave_warning.setObjectName("autosaveWarning")
+        self.autosave_warning.setStyleSheet("color: #b00020; font-weight: bold;")
+        self.autosave_warning.setWordWrap(False)
+        self.autosave_warning.hide()
+        self.statusBar().addPermanentWidget(self.autosave_warning)
+        self.files.autosave_problem.connect(self._show_autosave_problem)
         self.undo_stack.cleanChanged.connect(self._update_title)
         self.editor.refused.connect(self._show_refused)
         self.model.edit_accepted.connect(lambda _row, _column, text: self.show_status(text))
@@ -394,6 +402,11 @@ class MainWindow(QMainWindow):
 
     def show_status(self, text: str) -> None:
         self.statusBar().showMessage(text, 10_000)
+
+    def _show_autosave_problem(self, text: str) -> None:
+        self.autosave_warning.setText("⚠ Autosave failed" if text else "")
+        self.autosave_warning.setToolTip(text)
+        self.autosave_warning.setVisible(bool(text))
 
     def _guarded(self, slot: Callable[[], object]) -> None:
         """Actions catch at their own boundary: bad input gives a dialog, not a crash."""

@@ -38,6 +38,9 @@ class ScriptedDialogs:
         self.suggested: list[str] = []
         self.recover_answer = True
         self.asked_recover: list[tuple[str, str | None]] = []
+        self.warnings: list[tuple[str, str]] = []
+        self.overwrite_answer = "overwrite"
+        self.asked_overwrite: list[tuple[str, str]] = []
 
     def ask_save_changes(self, name: str) -> str:
         self.asked_save.append(name)
@@ -56,6 +59,16 @@ class ScriptedDialogs:
     def ask_recover(self, saved_at: str, original: str | None) -> bool:
         self.asked_recover.append((saved_at, original))
         return self.recover_answer
+
+    def warning(self, title: str, text: str) -> None:
+        self.warnings.append((title, text))
+
+    def ask_overwrite(self, path: str, reason: str) -> str:
+        self.asked_overwrite.append((path, reason))
+        answer = self.overwrite_answer
+        if answer == "save-as":
+            self.overwrite_answer = "overwrite"  # the Save As that follows is not asked again
+        return answer
 
 
 @pytest.fixture
@@ -110,6 +123,7 @@ def make_window(qtbot, settings, dialogs, state_dir):
     yield make
     for window in windows:
         window.files.autosave_timer.stop()
+        window.files.autosave_soon_timer.stop()
         if window.views_panel is not None:
             window.views_panel.shutdown()
 
