@@ -16,6 +16,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QLockFile, QObject, QSettings, QStandardPaths, QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
+from shiboken6 import isValid
 
 from ..core.plan_error import PlanError
 from ..project import fileformat
@@ -435,10 +436,14 @@ class ProjectFiles(QObject):
 
     def _changed(self, _index: int) -> None:
         """An edit, undo or redo: autosave soon (not only at the next 30 s tick)."""
+        if not isValid(self.editor.undo_stack):
+            return  # the stack clears itself as it is destroyed with its window: not an edit
         if self.modified and not self.autosave_soon_timer.isActive():
             self.autosave_soon_timer.start()
 
     def _clean_changed(self, clean: bool) -> None:
+        if not isValid(self.editor.undo_stack):
+            return
         if clean:  # undone back to the saved state: an autosave would bring the undone edits back
             self.autosave_soon_timer.stop()
             self.discard_autosave()
