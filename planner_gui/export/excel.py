@@ -321,10 +321,9 @@ def export_workbook(
 
 
 def _save_atomically(workbook: Workbook, path: Path) -> None:
-    from ..project.atomic import write_atomically  # imported here: the rest of this module is edited elsewhere
+    from ..project.atomic import write_file_atomically  # imported here: the rest of this module is edited elsewhere
 
-    # openpyxl writes its zip archive to the stream the helper gives (a file object works as a name).
-    write_atomically(path, workbook.save)
+    write_file_atomically(path, workbook.save)
 
 
 def _set_properties(workbook: Workbook, project: Project) -> None:

@@ -60,6 +60,30 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[IO[bytes]], 
     OSError, or whatever ``write`` raises
         ``path`` is unchanged and the temporary file is gone.
     """
+    def fill(temporary: Path) -> None:
+        with open(temporary, "wb") as raw:
+            stream = _QuietAfterFailure(raw)
+            try:
+                write(stream)
+                stream.flush()
+                if stream.failure is not None:  # a writer that swallowed our OSError
+                    raise stream.failure
+            finally:
+                stream.finish()
+
+    _replace_atomically(path, fill)
+
+
+def write_file_atomically(path: str | os.PathLike[str], write_file: Callable[[Path], Any]) -> None:
+    """Replace ``path`` with the file ``write_file(temporary)`` writes at the path it is given.
+
+    For writers that want a file name (openpyxl's ``Workbook.save``); the same
+    promises as `write_atomically`.
+    """
+    _replace_atomically(path, write_file)
+
+
+def _replace_atomically(path: str | os.PathLike[str], fill: Callable[[Path], Any]) -> None:
     target = Path(os.path.realpath(os.fspath(path)))
     try:
         mode: int | None = stat.S_IMODE(os.stat(target).st_mode)
@@ -67,23 +91,14 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[IO[bytes]], 
         mode = None
     temporary = temporary_path(target)
     # 0o666 lets the umask decide a new file's mode, as for any file a program creates.
-    descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
-    stream: _QuietAfterFailure | None = None
+    os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666))
     try:
-        with os.fdopen(descriptor, "wb") as raw:
-            stream = _QuietAfterFailure(raw)
-            write(stream)
-            stream.flush()
-            if stream.failure is not None:  # a writer that swallowed our OSError
-                raise stream.failure
-            if mode is not None:
-                os.chmod(temporary, mode)
-            os.fsync(raw.fileno())
-            stream.finish()
+        fill(temporary)
+        if mode is not None:
+            os.chmod(temporary, mode)
+        _fsync(temporary)
         os.replace(temporary, target)
     except BaseException as error:
-        if stream is not None:
-            stream.finish()
         _release_quietly(error)
         try:
             os.unlink(temporary)
@@ -91,6 +106,14 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[IO[bytes]], 
             pass
         raise
     _sync_folder(target.parent)
+
+
+def _fsync(path: Path) -> None:
+    descriptor = os.open(path, os.O_RDWR | getattr(os, "O_BINARY", 0))
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
 
 
 def _release_quietly(error: BaseException) -> None:
