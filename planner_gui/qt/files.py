@@ -497,9 +497,10 @@ class ProjectFiles(QObject):
     def clean_stray_files(self) -> None:
         """Remove what crashed instances left that no one can use.
 
-        A temporary file of an interrupted autosave, and the lock of an instance
-        that is gone and left no autosave (an autosave keeps its lock until it is
-        offered).  A live instance's files are never touched.
+        A temporary file of an interrupted autosave, the lock of an instance that
+        is gone and left no autosave (an autosave keeps its lock until it is
+        offered), and a gone window's open-file mark.  A live instance's files
+        are never touched.
         """
         try:
             names = [entry.name for entry in self.autosave_dir.iterdir()]
@@ -507,6 +508,12 @@ class ProjectFiles(QObject):
             return
         present = set(names)
         for name in names:
+            if re.match(rf"^{OPEN_LOCK_PREFIX}[0-9a-f]{{32}}\.lock$", name):
+                lock = QLockFile(str(self.autosave_dir / name))
+                lock.setStaleLockTime(0)
+                if lock.tryLock(0):  # a crashed window's mark of an open file
+                    lock.unlock()
+                continue
             temporary = TEMPORARY_NAME.match(name)
             instance = None
             if temporary is not None:

@@ -141,6 +141,8 @@ def test_stray_temporaries_and_stale_locks_are_cleaned(window, make_window, stat
     gone = "fedcba9876543210fedcba9876543210"
     stale_lock = state_dir / f"autosave-{gone}.lock"
     subprocess.run([sys.executable, "-c", DIE_HOLDING_THE_LOCK, str(stale_lock)], check=True, timeout=60)
+    open_mark = state_dir / f"open-{'ab' * 16}.lock"
+    subprocess.run([sys.executable, "-c", DIE_HOLDING_THE_LOCK, str(open_mark)], check=True, timeout=60)
     stray = state_dir / f".autosave-{gone}.json.0badf00d.tmp"  # an autosave cut off by a crash
     stray.write_text("{half")
     live = state_dir / f".autosave-{window.files.instance_id}.json.12345678.tmp"  # a running window's
@@ -148,7 +150,7 @@ def test_stray_temporaries_and_stale_locks_are_cleaned(window, make_window, stat
     unrelated = state_dir / "notes.txt"
     unrelated.write_text("not ours")
     make_window(None, recover=False)
-    assert not stray.exists() and not stale_lock.exists()
+    assert not stray.exists() and not stale_lock.exists() and not open_mark.exists()
     assert live.exists() and unrelated.exists()
     assert window.files._lock_path(window.files.instance_id).exists()
 
