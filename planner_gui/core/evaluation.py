@@ -23,6 +23,9 @@ PARALLEL_CHUNK = 8192
 # LE90/LE95 are quantiles of the error over the whole region, solved iteratively: on a
 # midpoint grid of their own (48 × 48, or 2 304 points across track), whatever the display grid.
 LINEAR_ERROR_SAMPLES_PER_AXIS = 48
+# The block's share within the requirement is sampled across one strip at the evaluation's resolution,
+# but at no more than this many points (a share to 1/2048 is plenty; long strips stay cheap).
+BLOCK_SAMPLES_CAP = 2048
 
 VarianceFunction = Callable[[np.ndarray, "np.ndarray | None"], dict[str, np.ndarray]]
 
@@ -269,7 +272,7 @@ def _summarise(
         mean_contributions_m=mean_contributions,
         no_geometry_points=no_geometry,
         relative_cost=relative_cost(spec),
-        block=block_figures(spec, mode, error_budget(spec), len(x), share),
+        block=block_figures(spec, mode, error_budget(spec), min(len(x), BLOCK_SAMPLES_CAP), share),
         mode=mode,
         variances_at=variances_at,
     )
