@@ -15,14 +15,16 @@ import sys
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-from .core.cost import bid_cost
+from .project.atomic import write_bytes_atomically
+from .project.bidding import block_result, scenario_bid
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
 from .project import fileformat
 from .project.project import Project
 from .textformat import percent, format_table
 
-COMMANDS = ("evaluate", "export", "reproduce")
+COMMANDS = ("evaluate", "export", "reproduce", "lines", "block")
+LINE_FORMATS = (".geojson", ".kml", ".kmz", ".shp", ".csv", ".gpx")
 MAX_RESOLUTION = 4096
 MAX_WORK_SAMPLES = 10_000 * 256**2
 """The most work one command takes on: scenarios × resolution² (10,000 scenarios at the default 256)."""
@@ -62,6 +64,20 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"samples per axis of each region for the statistics and pictures (default "
                          f"{DEFAULT_RESOLUTION}); the grid tables hold at most 64 × 64")
     commands.add_parser("reproduce", help="print Table 2 and Figure 4 beside the paper's values")
+    li = commands.add_parser("lines", help="write a scenario's flight lines over the located block")
+    li.add_argument("project", type=Path, help="project file (.json) with a located block")
+    li.add_argument("--scenario", type=_positive, default=1, metavar="K", help="scenario number, 1-based (default 1)")
+    li.add_argument("-o", "--output", type=Path, required=True,
+                    help="file to write; the format follows its extension: " + ", ".join(LINE_FORMATS))
+    bl = commands.add_parser("block", help="set the project's block from an area-of-interest file")
+    bl.add_argument("project", type=Path, help="project file (.json)")
+    bl.add_argument("--aoi", type=Path, required=True, help="area of interest: .kml, .kmz, .geojson/.json, .shp")
+    bl.add_argument("--part", type=_positive, default=None, metavar="K",
+                    help="which polygon, 1-based, when the file holds several")
+    bl.add_argument("--heading", type=float, default=None, metavar="DEG",
+                    help="the lines' grid bearing, clockwise from grid north (default: the polygon's long axis)")
+    bl.add_argument("--crs", default=None, help="the planning CRS (default: the UTM zone of the centroid)")
+    bl.add_argument("-o", "--output", type=Path, required=True, help="project file to write (.json)")
     return parser
 
 
@@ -146,6 +162,10 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.command == "export":
         _refuse_overwriting_the_input(args.project, args.output)
     project = _load(args.project)
+    if args.command == "lines":
+        return _write_lines(project, args)
+    if args.command == "block":
+        return _set_block(project, args)
     check_work(project, args.resolution)
     if args.command == "evaluate":
         # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
@@ -165,6 +185,66 @@ def _run_command(args: argparse.Namespace) -> int:
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")
+    return 0
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: must be 1 or more")
+    return value
+
+
+def _write_lines(project: Project, args: argparse.Namespace) -> int:
+    from .geo.formats import flight_line_files
+    from .geo.layout import located_plan
+
+    if project.block is None:
+        raise PlanError("", str(args.project), f"{args.project}: the project has no located block: set one with "
+                                               "planner-gui block PROJECT --aoi FILE -o OUT.json")
+    if args.scenario > len(project.scenarios):
+        raise PlanError("--scenario", args.scenario, f"the project has {len(project.scenarios)} scenarios")
+    suffix = args.output.suffix.lower()
+    if suffix not in LINE_FORMATS:
+        raise PlanError("--output", str(args.output), "the format follows the extension: " + ", ".join(LINE_FORMATS))
+    scenario = project.scenarios[args.scenario - 1]
+    plan = located_plan(scenario, project.block, project.bid.run_in_m)
+    files = flight_line_files(plan, suffix, f"{project.name}: {scenario.name}")
+    for extension, data in files.items():
+        target = args.output.with_suffix(extension) if extension != suffix else args.output
+        try:
+            write_bytes_atomically(target, data)
+        except OSError as error:
+            raise PlanError("--output", str(target), f"cannot write: {error.strerror or error}") from None
+    write_output(f"wrote {plan.line_count} lines ({plan.line_km:,.1f} line-km) of scenario {args.scenario} to "
+                 + ", ".join(str(args.output.with_suffix(e)) for e in files))
+    return 0
+
+
+def _set_block(project: Project, args: argparse.Namespace) -> int:
+    from .geo.aoi import read_aoi
+    from .geo.located import make_block
+
+    _refuse_overwriting_the_input(args.aoi, args.output)
+    outer, holes = read_aoi(args.aoi, args.part)
+    try:
+        block = make_block([list(p) for p in outer], args.heading, args.crs, [[list(p) for p in h] for h in holes])
+    except PlanError as error:
+        raise PlanError(f"{args.aoi}: {error.field}", error.value, error.rule) from None
+    project.block = block
+    # L and B of the bid inputs become the polygon's extent along and across the heading.
+    frame = block.frame
+    project.bid = project.with_bid_changes(block_length_m=round(frame.length_m, 1),
+                                           block_width_m=round(frame.width_m, 1))
+    try:
+        fileformat.save(project, args.output)
+    except OSError as error:
+        raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
+    write_output(f"wrote {args.output}: block of {frame.area_km2:,.1f} km², {frame.length_m / 1000:,.1f} km along "
+                 f"the heading {block.heading_deg:.1f}° × {frame.width_m / 1000:,.1f} km across, in {block.crs}")
     return 0
 
 
@@ -208,7 +288,8 @@ def _number(value: float) -> float | None:
 def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[str, Any]:
     """One scenario's results under the SPEC's names (and a few more)."""
     scenario = project.scenarios[index]
-    bid = bid_cost(scenario, project.bid)
+    bid = scenario_bid(scenario, project.bid, project.block)
+    block = block_result(scenario, evaluation, project.bid, project.block)
     return {
         "name": scenario.name,
         "mode": str(scenario.mode),
@@ -231,10 +312,11 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
         "block": {
             "lines": bid.lines,
             "line_km": _number(bid.line_km),
-            "stereo_share": evaluation.block.stereo_share,
-            "share_within_requirement": evaluation.block.share_within_requirement,
+            "stereo_share": block.stereo_share,
+            "share_within_requirement": block.share_within_requirement,
+            "located": block.located,
         },
-        "warnings": evaluation.warnings(),
+        "warnings": list(block.warnings),
         "bid": {
             "currency": project.bid.currency,
             "lines": bid.lines,
@@ -264,17 +346,18 @@ def evaluation_table(project: Project, evaluations: Iterable[Evaluation]) -> str
     rows = []
     notes = []
     for scenario, e in zip(project.scenarios, evaluations):
-        total = bid_cost(scenario, project.bid).total
+        total = scenario_bid(scenario, project.bid, project.block).total
+        block = block_result(scenario, e, project.bid, project.block)
         rows.append((
             scenario.name,
             _metres(e.mean_sigma_z_m), _metres(e.min_sigma_z_m), _metres(e.max_sigma_z_m),
             _metres(e.le90_m),
-            percent(e.block.stereo_share),
-            percent(e.block.share_within_requirement),
+            percent(block.stereo_share),
+            percent(block.share_within_requirement),
             f"{e.relative_cost.total:.2f}",
             f"{total:,.0f}",
         ))
-        for warning in e.warnings():
+        for warning in block.warnings:
             notes.append(f"  ! {len(rows)}. {scenario.name}: {warning}")
         if e.no_geometry_points and not e.has_no_stereo_geometry:
             notes.append(f"  {len(rows)}. {scenario.name}: {e.no_geometry_points} points with no stereo geometry")

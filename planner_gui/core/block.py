@@ -36,12 +36,15 @@ class BlockFigures:
     def has_gaps(self) -> bool:
         return self.stereo_share < 1.0
 
-    def gap_words(self) -> str:
-        """The gap in words, or "" when the whole block has stereo."""
+    def gap_words(self, stereo_share: float | None = None, where: str = "the block") -> str:
+        """The gap in words, or "" when the whole block has stereo.
+
+        ``stereo_share`` and ``where`` let a located block say its own share of its polygon.
+        """
         if not self.has_gaps:
             return ""
-        missing = 1.0 - self.stereo_share
-        return (f"{percent(missing)} of the block has no stereo: a gap {self.gap_m / 1000:,.1f} km wide "
+        missing = 1.0 - (self.stereo_share if stereo_share is None else stereo_share)
+        return (f"{percent(missing)} of {where} has no stereo: a gap {self.gap_m / 1000:,.1f} km wide "
                 f"in every {self.strip_m / 1000:,.1f} km strip")
 
 
@@ -96,3 +99,37 @@ def stereo_intervals(figures: BlockFigures, width_m: float
             gaps.append((start + covered, min(start + figures.strip_m, width_m)))
         start += figures.strip_m
     return stereo, gaps
+
+
+def within_intervals(spec, mode: ViewingMode, budget: ErrorBudget, width_m: float, resolution: int = 512
+                     ) -> list[tuple[float, float]] | None:
+    """Across-block intervals (m) where σz ≤ the requirement, for modes with lines every d; None for modes
+    whose block is distributed as their region (the region's share holds anywhere in the block).
+
+    Strip k of the block is seen as the mode's block part ``k mod (number of parts)`` (two altitudes
+    offset alternate their pairing from strip to strip); σz is sampled at ``resolution`` cell centres of
+    each strip and contiguous runs that meet the requirement become intervals.
+    """
+    parts = mode.block_parts(spec)
+    if parts is None or not isinstance(mode, ParallelMode):
+        return None
+    runs_by_part = []
+    for part in parts:
+        step = (part.stop_m - part.start_m) / resolution
+        ground_range = sample_points(Interval(part.start_m, part.stop_m), resolution)
+        sigma = np.sqrt(total_variance(mode.pair_variances_at(spec, ground_range, budget, part.heights_m)))
+        meets = (ground_range <= part.stereo_stop_m) & (sigma <= spec.required_sigma_z_m)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], meets.view(np.int8), [0]])))
+        runs_by_part.append([(a * step, b * step) for a, b in zip(edges[::2], edges[1::2])])
+    strip = parts[0].stop_m - parts[0].start_m
+    if width_m / strip > MAX_STRIPS:
+        return None
+    intervals: list[tuple[float, float]] = []
+    k = 0
+    while k * strip < width_m:
+        for a, b in runs_by_part[k % len(parts)]:
+            lo, hi = k * strip + a, min(k * strip + b, width_m)
+            if hi > lo:
+                intervals.append((lo, hi))
+        k += 1
+    return intervals

@@ -95,22 +95,27 @@ def block_plan(geometry: StereoGeometry, bid: BidInputs) -> BlockPlan:
     return viewing_mode(geometry).layout(geometry, bid.block)
 
 
-def bid_cost(geometry: StereoGeometry, bid: BidInputs) -> BidCost:
+def bid_cost(geometry: StereoGeometry, bid: BidInputs, totals: tuple[int, float] | None = None,
+             area_km2: float | None = None) -> BidCost:
     """Money cost of flying and reducing the block with one scenario.
 
     - lines and line-km: the mode's line sets, the rule its `block_plan` lays
-      out (counted here without building every line);
+      out (counted here without building every line), or ``totals`` (lines,
+      line-km) of a plan laid over a located polygon;
     - line-km = Σ lines × (length + run-in) / 1000;
     - flight hours = line-km / ground speed + lines × turn time + transit time;
     - collection = hours × hourly rate + mobilisation;
-    - reduction = rate per km² per model × block area × k/2 models per km²
-      (k images reduced, as in the relative cost);
+    - reduction = rate per km² per model × block area (``area_km2``, or L × B)
+      × k/2 models per km² (k images reduced, as in the relative cost);
     - contingency = contingency % of collection + reduction.
     """
-    lines, line_km = plan_totals(viewing_mode(geometry).line_sets(geometry), bid.block)
+    if totals is None:
+        totals = plan_totals(viewing_mode(geometry).line_sets(geometry), bid.block)
+    lines, line_km = totals
     hours = line_km / bid.ground_speed_kmh + lines * bid.turn_time_min / 60.0 + bid.transit_time_h
     collection = hours * bid.hourly_rate + bid.mobilisation
-    area_km2 = bid.block_length_m * bid.block_width_m / 1e6
+    if area_km2 is None:
+        area_km2 = bid.block.area_km2
     models = images_reduced(geometry) / 2.0
     reduction = bid.reduction_rate_per_km2 * area_km2 * models
     contingency = bid.contingency_pct / 100.0 * (collection + reduction)

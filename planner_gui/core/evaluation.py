@@ -102,13 +102,16 @@ class Evaluation:
         """True when no point of the region has usable stereo geometry."""
         return self.no_geometry_points == self.sigma_z_m.size
 
-    def warnings(self) -> list[str]:
-        """What a person must know before trusting or bidding this scenario, one sentence each."""
+    def warnings(self, stereo_share: float | None = None, where: str = "the block") -> list[str]:
+        """What a person must know before trusting or bidding this scenario, one sentence each.
+
+        ``stereo_share`` and ``where`` are for a located block (the share of its polygon).
+        """
         found = []
         if self.has_no_stereo_geometry:
             found.append("no stereo geometry anywhere: the rays meet at less than 1° over the whole region")
         if self.block.has_gaps:
-            found.append(self.block.gap_words())
+            found.append(self.block.gap_words(stereo_share, where))
         return found
 
     def contribution_grids(self) -> dict[str, np.ndarray]:

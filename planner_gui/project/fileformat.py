@@ -17,11 +17,13 @@ from ..core.cost import BidInputs
 from ..core.plan_error import PlanError
 from . import fields as check
 from .atomic import write_bytes_atomically
+from ..geo.located import LocatedBlock, make_block
 from .project import BID_FIELDS, Project, validate_bid
 from .scenario import scenario_from_dict
 
 FORMAT = "stereo-radar-plan"
-VERSION = 1
+VERSION = 2
+"""Version 2 adds ``project.block`` (the located block); version 1 files read unchanged."""
 MAX_FILE_BYTES = 20 * 1024 * 1024
 FILE_SUFFIX = ".json"
 MAX_DEPTH = 64
@@ -192,6 +194,9 @@ def project_from_json(data: Any) -> Project:
             f"the file was written by a newer planner; this one reads version {VERSION}: update the planner",
         )
     name, bid, project_extra = _project_block(data.get("project", {}))
+    located = None
+    if "block" in project_extra:
+        located = _located_block(project_extra.pop("block"))
     scenarios_data = data.get("scenarios", [])
     if not isinstance(scenarios_data, list):
         raise PlanError("scenarios", type(scenarios_data).__name__, "must be a list of scenarios")
@@ -202,7 +207,18 @@ def project_from_json(data: Any) -> Project:
         except PlanError as error:
             raise error.within(f"scenarios[{index}]") from None
     extra = {k: v for k, v in data.items() if k not in ("format", "version", "project", "scenarios")}
-    return Project(name=name, bid=bid, scenarios=scenarios, extra=extra, project_extra=project_extra)
+    return Project(name=name, bid=bid, scenarios=scenarios, extra=extra, project_extra=project_extra, block=located)
+
+
+def _located_block(data: Any) -> LocatedBlock:
+    """``project.block`` of a version 2 file (SPEC §11); unknown keys (``terrain`` …) kept."""
+    if not isinstance(data, dict):
+        raise PlanError("project.block", type(data).__name__, "must be a JSON object with a polygon")
+    if "polygon" not in data:
+        raise PlanError("project.block.polygon", None, "is missing: a located block needs its polygon")
+    extra = {k: v for k, v in data.items() if k not in ("polygon", "heading_deg", "crs", "holes")}
+    return make_block(data["polygon"], data.get("heading_deg"), data.get("crs"), data.get("holes", ()),
+                      extra=extra, where="project.block")
 
 
 def _project_block(block: Any) -> tuple[str, BidInputs, dict[str, Any]]:
@@ -222,6 +238,8 @@ def project_to_json(project: Project) -> dict[str, Any]:
     """The file's JSON object for a project (known keys first, unknown after)."""
     block: dict[str, Any] = {"name": project.name}
     block.update({name: getattr(project.bid, name) for name in BID_FIELDS})
+    if project.block is not None:
+        block["block"] = project.block.to_json()
     for key, value in project.project_extra.items():
         block.setdefault(key, value)
     data: dict[str, Any] = {

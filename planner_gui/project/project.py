@@ -9,6 +9,7 @@ from typing import Any
 from ..core.cost import BidInputs
 from ..core.plan_error import PlanError
 from . import fields as check
+from ..geo.located import LocatedBlock
 from .scenario import Scenario
 from .schema import BID_FIELDS_SPEC
 
@@ -47,6 +48,8 @@ class Project:
     scenarios: list[Scenario] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
     project_extra: dict[str, Any] = field(default_factory=dict)
+    block: LocatedBlock | None = None
+    """Where the block is on the Earth (file version 2); None: the unlocated L × B block."""
 
     def with_bid_changes(self, **changes: Any) -> BidInputs:
         """Validated bid inputs with some changed (the project is not touched)."""

@@ -16,7 +16,9 @@ from typing import Any, Callable
 
 from ..core.cost import BidInputs, bid_cost
 from ..core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
+from ..geo.located import LocatedBlock
 from . import commands as cmd
+from .bidding import block_result, scenario_bid
 from .project import Project
 from .scenario import Scenario
 from .schema import SCENARIO_FIELDS
@@ -108,7 +110,10 @@ class SummaryCache:
                 self._evaluations.popitem(last=False)
         return result
 
-    def summary(self, scenario: Scenario, bid: BidInputs) -> ScenarioSummary:
+    def summary(self, scenario: Scenario, bid: BidInputs, block: LocatedBlock | None = None) -> ScenarioSummary:
+        """The computed columns; over the located polygon when ``block`` is given (SPEC §11)."""
+        if block is not None:
+            return self._located_summary(scenario, bid, block)
         with self._lock:
             found = self._columns.get(scenario)
             if found is not None:
@@ -124,6 +129,14 @@ class SummaryCache:
                     self._columns.popitem(last=False)
         total = bid_cost(scenario, bid).total
         return ScenarioSummary(*found, bid_total=total if math.isfinite(total) else math.nan)
+
+    def _located_summary(self, scenario: Scenario, bid: BidInputs, block: LocatedBlock) -> ScenarioSummary:
+        result = self.statistics(scenario)
+        figures = block_result(scenario, result, bid, block)
+        total = scenario_bid(scenario, bid, block).total
+        return ScenarioSummary(result.mean_sigma_z_m, result.max_sigma_z_m, figures.stereo_share,
+                               figures.share_within_requirement, result.relative_cost.total, figures.warnings,
+                               bid_total=total if math.isfinite(total) else math.nan)
 
 
 Listener = Callable[..., None]
@@ -184,7 +197,7 @@ class ProjectDocument:
         self.reset.emit()
 
     def summary(self, row: int) -> ScenarioSummary:
-        return self.summaries.summary(self.project.scenarios[row], self.project.bid)
+        return self.summaries.summary(self.project.scenarios[row], self.project.bid, self.project.block)
 
     def execute(self, command: cmd.Command) -> cmd.Command:
         """Carry out ``command`` and return its inverse (see `commands.apply`).

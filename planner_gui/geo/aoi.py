@@ -1,0 +1,237 @@
+"""Reading a client's area of interest: KML, KMZ, GeoJSON or Shapefile, into WGS 84 rings (SPEC §11).
+
+The files are untrusted: XML with a DTD or entities is refused (nothing a KML names is ever fetched), a KMZ is
+opened only within limits on its entries' count and uncompressed size, and every file is read only up to a
+size cap.  Each refusal is one `PlanError` naming the file and the problem.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import zipfile
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree
+
+import shapefile
+from pyproj import CRS
+
+from ..core.plan_error import PlanError
+from .crs import WGS84, crs_from_wkt, transformer
+
+MAX_AOI_BYTES = 50 * 1024 * 1024
+MAX_KMZ_ENTRIES = 100
+SUFFIXES = (".kml", ".kmz", ".geojson", ".json", ".shp")
+Polygon = tuple[list[tuple[float, float]], list[list[tuple[float, float]]]]
+"""An outer ring and its holes, [longitude, latitude] degrees."""
+
+
+def read_aoi(path: str | os.PathLike[str], part: int | None = None) -> Polygon:
+    """The one polygon of an area-of-interest file (``part``: which, 1-based, when there are several).
+
+    Raises
+    ------
+    PlanError
+        The file cannot be read, holds no polygon, several without ``part``, or is refused (see above).
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise PlanError("", str(path), f"{path}: an area of interest must be {', '.join(SUFFIXES)}")
+    readers = {".kml": lambda: _kml_polygons(_read_capped(path), path), ".kmz": lambda: _kmz_polygons(path),
+               ".geojson": lambda: _geojson_polygons(path), ".json": lambda: _geojson_polygons(path),
+               ".shp": lambda: _shapefile_polygons(path)}
+    polygons = readers[suffix]()
+    if not polygons:
+        raise PlanError("", str(path), f"{path}: the file holds no polygon")
+    if part is None:
+        if len(polygons) > 1:
+            raise PlanError("", str(path), f"{path}: the file holds {len(polygons)} polygons: say which one "
+                                           f"(1 to {len(polygons)})")
+        return polygons[0]
+    if not 1 <= part <= len(polygons):
+        raise PlanError("", str(path), f"{path}: there is no polygon {part}; the file holds {len(polygons)}")
+    return polygons[part - 1]
+
+
+def _read_capped(path: Path) -> bytes:
+    try:
+        if not path.is_file():
+            raise PlanError("", str(path), f"{path}: not a regular file")
+        with open(path, "rb") as stream:
+            data = stream.read(MAX_AOI_BYTES + 1)
+    except OSError as error:
+        raise PlanError("", str(path), f"{path}: cannot read the file: {error.strerror or error}") from None
+    if len(data) > MAX_AOI_BYTES:
+        raise PlanError("", str(path), f"{path}: larger than {MAX_AOI_BYTES // (1024 * 1024)} MB: too large for an "
+                                       "area of interest")
+    return data
+
+
+_DANGEROUS_XML = re.compile(rb"<!(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+def _kml_polygons(data: bytes, path: Path) -> list[Polygon]:
+    if _DANGEROUS_XML.search(data):
+        raise PlanError("", str(path), f"{path}: the KML declares a DTD or entities; the planner does not read those")
+    try:
+        root = ElementTree.fromstring(data)
+    except ElementTree.ParseError as error:
+        raise PlanError("", str(path), f"{path}: not valid KML (XML error: {error})") from None
+    polygons = []
+    for element in root.iter():
+        if _local(element.tag) != "Polygon":
+            continue
+        outer, holes = None, []
+        for boundary in element:
+            kind = _local(boundary.tag)
+            ring = next((_kml_coordinates(c.text or "", path) for c in boundary.iter()
+                         if _local(c.tag) == "coordinates"), None)
+            if ring is None:
+                continue
+            if kind == "outerBoundaryIs":
+                outer = ring
+            elif kind == "innerBoundaryIs":
+                holes.append(ring)
+        if outer is not None:
+            polygons.append((outer, holes))
+    return polygons
+
+
+def _local(tag: Any) -> str:
+    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else ""
+
+
+def _kml_coordinates(text: str, path: Path) -> list[tuple[float, float]]:
+    points = []
+    for token in text.split():
+        parts = token.split(",")
+        try:
+            points.append((float(parts[0]), float(parts[1])))
+        except (ValueError, IndexError):
+            raise PlanError("", str(path), f"{path}: a KML coordinate is not lon,lat[,alt]: {token[:40]!r}") from None
+    return points
+
+
+def _kmz_polygons(path: Path) -> list[Polygon]:
+    data = _read_capped(path)
+    import io
+
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(data))
+    except zipfile.BadZipFile:
+        raise PlanError("", str(path), f"{path}: not a KMZ (a zip archive)") from None
+    with archive:
+        entries = archive.infolist()
+        if len(entries) > MAX_KMZ_ENTRIES:
+            raise PlanError("", str(path), f"{path}: the KMZ has {len(entries)} entries: more than {MAX_KMZ_ENTRIES}")
+        if sum(e.file_size for e in entries) > MAX_AOI_BYTES:
+            raise PlanError("", str(path), f"{path}: the KMZ unpacks to more than {MAX_AOI_BYTES // (1024 * 1024)} MB")
+        kml = [e for e in entries if e.filename.lower().endswith(".kml")]
+        if not kml:
+            raise PlanError("", str(path), f"{path}: the KMZ holds no .kml document")
+        chosen = next((e for e in kml if e.filename.lower() == "doc.kml"), kml[0])
+        with archive.open(chosen) as stream:
+            # The declared size may lie: never read more than the cap.
+            content = stream.read(MAX_AOI_BYTES + 1)
+        if len(content) > MAX_AOI_BYTES:
+            raise PlanError("", str(path), f"{path}: the KMZ's document unpacks to more than the cap")
+    return _kml_polygons(content, path)
+
+
+def _geojson_polygons(path: Path) -> list[Polygon]:
+    try:
+        data = json.loads(_read_capped(path).decode("utf-8-sig"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise PlanError("", str(path), f"{path}: not valid GeoJSON ({error})") from None
+    except RecursionError:
+        raise PlanError("", str(path), f"{path}: the JSON is nested too deeply") from None
+    source = _geojson_crs(data, path)
+    polygons: list[Polygon] = []
+    _collect(data, polygons, path)
+    if source is None:
+        return polygons
+    return [_transform(p, source) for p in polygons]
+
+
+def _geojson_crs(data: Any, path: Path) -> str | None:
+    """A legacy GeoJSON ``crs`` member (RFC 7946 has none: longitude/latitude)."""
+    if not isinstance(data, dict) or not isinstance(data.get("crs"), dict):
+        return None
+    name = data["crs"].get("properties", {}).get("name", "")
+    if not isinstance(name, str) or "CRS84" in name.upper():
+        return None
+    try:
+        crs = CRS.from_user_input(name)
+    except Exception:  # noqa: BLE001 - pyproj raises several kinds
+        raise PlanError("", str(path), f"{path}: its crs {name!r} cannot be read") from None
+    return None if crs.equals(CRS.from_user_input(WGS84)) else crs.to_wkt()
+
+
+def _collect(value: Any, polygons: list[Polygon], path: Path) -> None:
+    if not isinstance(value, dict):
+        return
+    kind = value.get("type")
+    if kind == "FeatureCollection":
+        for feature in value.get("features") or []:
+            _collect(feature, polygons, path)
+    elif kind == "Feature":
+        _collect(value.get("geometry"), polygons, path)
+    elif kind == "GeometryCollection":
+        for geometry in value.get("geometries") or []:
+            _collect(geometry, polygons, path)
+    elif kind == "Polygon":
+        polygons.append(_rings(value.get("coordinates"), path))
+    elif kind == "MultiPolygon":
+        for coordinates in value.get("coordinates") or []:
+            polygons.append(_rings(coordinates, path))
+
+
+def _rings(coordinates: Any, path: Path) -> Polygon:
+    if not isinstance(coordinates, list) or not coordinates:
+        raise PlanError("", str(path), f"{path}: a polygon without coordinates")
+    try:
+        rings = [[(float(p[0]), float(p[1])) for p in ring] for ring in coordinates]
+    except (TypeError, ValueError, IndexError):
+        raise PlanError("", str(path), f"{path}: a polygon's coordinates are not [longitude, latitude] pairs") \
+            from None
+    return rings[0], rings[1:]
+
+
+def _transform(polygon: Polygon, source_wkt: str) -> Polygon:
+    forward = transformer(source_wkt, WGS84)
+
+    def ring(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        xs, ys = zip(*points)
+        lon, lat = forward.transform(list(xs), list(ys))
+        return list(zip(lon, lat))
+
+    outer, holes = polygon
+    return ring(outer), [ring(h) for h in holes]
+
+
+def _shapefile_polygons(path: Path) -> list[Polygon]:
+    prj = path.with_suffix(".prj")
+    source = None
+    if prj.exists():
+        source = crs_from_wkt(_read_capped(prj).decode("utf-8", "replace"), str(prj))
+        if source.equals(CRS.from_user_input(WGS84)) or source.equals(CRS.from_user_input("OGC:CRS84")):
+            source = None
+    try:
+        with shapefile.Reader(str(path)) as reader:
+            if reader.shapeType not in (shapefile.POLYGON, shapefile.POLYGONZ, shapefile.POLYGONM):
+                raise PlanError("", str(path), f"{path}: the Shapefile holds {reader.shapeTypeName} shapes, "
+                                               "not polygons")
+            geometries = [shape.__geo_interface__ for shape in reader.iterShapes()]
+    except PlanError:
+        raise
+    except (shapefile.ShapefileException, OSError, ValueError) as error:
+        raise PlanError("", str(path), f"{path}: cannot read the Shapefile ({error})") from None
+    polygons: list[Polygon] = []
+    for geometry in geometries:
+        _collect(geometry, polygons, path)
+    if source is None:
+        return polygons
+    return [_transform(p, source.to_wkt()) for p in polygons]

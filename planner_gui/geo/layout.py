@@ -1,0 +1,108 @@
+"""The scenario's lines over a located block's polygon (shapely), and its stereo coverage as an area.
+
+The mode lays its lines over the polygon's extent (L × B in block coordinates, `planner_gui.core.plan`);
+each line is then clipped to the polygon's extent along the heading within its swath, lines whose swath
+misses the polygon are dropped, and the rest are numbered again in flying order.  The stereo coverage is
+the polygon's ground that the mode's combination reaches (`core.block.stereo_intervals`), as an area.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import shapely
+from shapely.geometry import box
+from shapely.geometry.base import BaseGeometry
+
+from ..core.block import stereo_intervals, within_intervals
+from ..core.evaluation import error_budget, evaluate
+from ..core.modes import viewing_mode
+from ..core.plan import Block, FlightLine, look_side
+from .located import BlockFrame, LocatedBlock
+
+# Evaluations for the stereo pattern only (the block figures do not depend on the grid).
+PATTERN_RESOLUTION = 64
+
+
+@dataclass(frozen=True)
+class LocatedPlan:
+    """A scenario's lines over the polygon, in block coordinates, with the coverage in the planning CRS."""
+
+    frame: BlockFrame
+    lines: tuple[FlightLine, ...]
+    swaths_en: tuple[BaseGeometry, ...]
+    stereo_en: BaseGeometry
+    stereo_share: float
+    """Area of the polygon with the stereo combination / area of the polygon."""
+    share_within_requirement: float
+    """Area of the polygon with σz ≤ the requirement / area of the polygon (no stereo fails)."""
+
+    @property
+    def line_count(self) -> int:
+        return len(self.lines)
+
+    @property
+    def line_km(self) -> float:
+        return sum(line.flown_m for line in self.lines) / 1000.0
+
+    @property
+    def gaps_en(self) -> BaseGeometry:
+        """The polygon's ground without stereo."""
+        return self.frame.polygon_en.difference(self.stereo_en)
+
+
+def _clip(line: FlightLine, frame: BlockFrame) -> tuple[float, float] | None:
+    """The along-track extent of the polygon within the line's swath, or None when the swath misses it."""
+    s0, s1 = line.swath_across_m()
+    big = 1e9
+    strip = box(s0, -big, s1, big) if line.set == "A" else box(-big, s0, big, s1)
+    part = frame.polygon_block.intersection(strip)
+    if part.is_empty or part.area <= 0:
+        return None
+    min_x, min_y, max_x, max_y = part.bounds
+    return (min_y, max_y) if line.set == "A" else (min_x, max_x)
+
+
+def located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan:
+    """Every line of ``scenario`` over the polygon of ``block`` (see the module's docstring)."""
+    return _located_plan(scenario, block, float(run_in_m))
+
+
+@lru_cache(maxsize=64)
+def _located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan:
+    frame = block.frame
+    mode = viewing_mode(scenario)
+    plan = mode.layout(scenario, Block(frame.length_m, frame.width_m, run_in_m))
+    kept: list[FlightLine] = []
+    swaths: list[BaseGeometry] = []
+    for line in plan.lines:
+        extent = _clip(line, frame)
+        if extent is None:
+            continue
+        direction = 1 if len(kept) % 2 == 0 else -1
+        start, end = extent if direction > 0 else extent[::-1]
+        kept.append(replace(line, number=len(kept) + 1, start_m=start, end_m=end,
+                            look=look_side(line.set, direction, line.ground_look)))
+        s0, s1 = line.swath_across_m()
+        lo, hi = extent
+        footprint = box(s0, lo, s1, hi) if line.set == "A" else box(lo, s0, hi, s1)
+        swaths.append(frame.block_to_en_geometry(footprint))
+    evaluation = evaluate(scenario, PATTERN_RESOLUTION)
+    stereo_across, _gaps = stereo_intervals(evaluation.block, frame.width_m)
+    stereo_block = frame.polygon_block.intersection(_bands(stereo_across))
+    stereo_en = frame.block_to_en_geometry(stereo_block)
+    area = frame.polygon_block.area
+    share = stereo_block.area / area
+    within = within_intervals(scenario, mode, error_budget(scenario), frame.width_m)
+    if within is None:
+        within_share = evaluation.block.share_within_requirement
+    else:
+        within_share = frame.polygon_block.intersection(_bands(within)).area / area
+    return LocatedPlan(frame, tuple(kept), tuple(swaths), stereo_en, min(share, 1.0), min(within_share, 1.0))
+
+
+def _bands(intervals: list[tuple[float, float]]) -> BaseGeometry:
+    """Bands across the block (x from a to b, every y) as one geometry."""
+    big = 1e9
+    return shapely.union_all([box(a, -big, b, big) for a, b in intervals]) if intervals else box(0, 0, 0, 0)
