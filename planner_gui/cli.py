@@ -15,7 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-from .project.atomic import write_bytes_atomically
+from .project import commands
+from .project.flight_lines import write_flight_lines
 from .project.bidding import block_result, scenario_bid
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
@@ -24,7 +25,7 @@ from .project.project import Project
 from .textformat import percent, format_table
 
 COMMANDS = ("evaluate", "export", "reproduce", "lines", "block")
-LINE_FORMATS = (".geojson", ".kml", ".kmz", ".shp", ".csv", ".gpx")
+LINE_FORMATS = (".geojson", ".kml", ".kmz", ".shp", ".csv", ".gpx")  # geo.formats.FORMATS, without loading it
 MAX_RESOLUTION = 4096
 MAX_WORK_SAMPLES = 10_000 * 256**2
 """The most work one command takes on: scenarios × resolution² (10,000 scenarios at the default 256)."""
@@ -199,28 +200,12 @@ def _positive(text: str) -> int:
 
 
 def _write_lines(project: Project, args: argparse.Namespace) -> int:
-    from .geo.formats import flight_line_files
-    from .geo.layout import located_plan
-
     if project.block is None:
         raise PlanError("", str(args.project), f"{args.project}: the project has no located block: set one with "
                                                "planner-gui block PROJECT --aoi FILE -o OUT.json")
-    if args.scenario > len(project.scenarios):
-        raise PlanError("--scenario", args.scenario, f"the project has {len(project.scenarios)} scenarios")
-    suffix = args.output.suffix.lower()
-    if suffix not in LINE_FORMATS:
-        raise PlanError("--output", str(args.output), "the format follows the extension: " + ", ".join(LINE_FORMATS))
-    scenario = project.scenarios[args.scenario - 1]
-    plan = located_plan(scenario, project.block, project.bid.run_in_m)
-    files = flight_line_files(plan, suffix, f"{project.name}: {scenario.name}")
-    for extension, data in files.items():
-        target = args.output.with_suffix(extension) if extension != suffix else args.output
-        try:
-            write_bytes_atomically(target, data)
-        except OSError as error:
-            raise PlanError("--output", str(target), f"cannot write: {error.strerror or error}") from None
+    plan, written = write_flight_lines(project, args.scenario - 1, args.output)
     write_output(f"wrote {plan.line_count} lines ({plan.line_km:,.1f} line-km) of scenario {args.scenario} to "
-                 + ", ".join(str(args.output.with_suffix(e)) for e in files))
+                 + ", ".join(str(path) for path in written))
     return 0
 
 
@@ -234,11 +219,8 @@ def _set_block(project: Project, args: argparse.Namespace) -> int:
         block = make_block([list(p) for p in outer], args.heading, args.crs, [[list(p) for p in h] for h in holes])
     except PlanError as error:
         raise PlanError(f"{args.aoi}: {error.field}", error.value, error.rule) from None
-    project.block = block
-    # L and B of the bid inputs become the polygon's extent along and across the heading.
+    commands.apply(project, commands.locate_block(project, block))
     frame = block.frame
-    project.bid = project.with_bid_changes(block_length_m=round(frame.length_m, 1),
-                                           block_width_m=round(frame.width_m, 1))
     try:
         fileformat.save(project, args.output)
     except OSError as error:

@@ -22,6 +22,9 @@ from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.modes import viewing_mode
 from .core.plan import Block, BlockPlan
 from .core.plan_error import PlanError
+from .geo.layout import located_plan
+from .geo.located import LocatedBlock
+from .project.bidding import scenario_bid
 from .project.scenario import Scenario
 
 DEFAULT_GRID = 256
@@ -62,6 +65,41 @@ class BlockView:
     crossing: bool
     mode_label: str
     message: str = ""
+    map: "MapView | None" = None
+    """The located block (planning CRS), when the project has one."""
+
+
+Ring = tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
+class MapLine:
+    """A flight line on the map: its imaging segment (E, N km) and the unit vector toward the ground it images."""
+
+    number: int
+    set: str
+    start_km: tuple[float, float]
+    end_km: tuple[float, float]
+    look_vector: tuple[float, float]
+    altitude_m: float
+    look: str
+
+
+@dataclass(frozen=True)
+class MapView:
+    """The located block in the planning CRS (km): polygon, lines, swaths, stereo and gaps, and its figures."""
+
+    crs: str
+    heading_deg: float
+    polygon_km: tuple[Ring, ...]
+    lines: tuple[MapLine, ...]
+    swaths_km: tuple[tuple[Ring, ...], ...]
+    stereo_km: tuple[tuple[Ring, ...], ...]
+    gaps_km: tuple[tuple[Ring, ...], ...]
+    area_km2: float
+    line_km: float
+    flight_hours: float
+    stereo_share: float
 
 
 @dataclass(frozen=True)
@@ -120,7 +158,7 @@ StatisticsSource = Callable[[Scenario], Evaluation]
 
 def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: int = 0,
                       statistics_source: StatisticsSource | None = None,
-                      block: Block | None = None) -> ViewData:
+                      bid: BidInputs | None = None, located: LocatedBlock | None = None) -> ViewData:
     """Evaluate ``scenario`` and build the arrays every view draws.
 
     Thread-safe (no Qt objects); all numbers come from `planner_gui.core`.  The
@@ -163,7 +201,7 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
         levels=levels,
         contour_km=contour,
         profile=_profile(evaluation),
-        plan=block_view(scenario, statistics, block if block is not None else BidInputs().block),
+        plan=block_view(scenario, statistics, bid if bid is not None else BidInputs(), located),
         statistics=statistics,
     )
 
@@ -211,8 +249,11 @@ def _profile(evaluation: Evaluation) -> ProfileData:
     return ProfileData(x / 1000.0, np.asarray(total, dtype=float), sources, label)
 
 
-def block_view(scenario: Scenario, evaluation: Evaluation, block: Block) -> BlockView:
-    """The plan view's data: the core's flight plan over ``block`` and where it has stereo."""
+def block_view(scenario: Scenario, evaluation: Evaluation, bid: BidInputs,
+               located: LocatedBlock | None = None) -> BlockView:
+    """The plan view's data: the core's flight plan over the block and where it has stereo; with a
+    located block, its map too."""
+    block = bid.block
     mode = evaluation.mode
     try:
         plan = mode.layout(scenario, block)
@@ -230,4 +271,47 @@ def block_view(scenario: Scenario, evaluation: Evaluation, block: Block) -> Bloc
         crossing=len(mode.line_sets(scenario)) > 1,
         mode_label=mode.label,
         message=message,
+        map=_map_view(scenario, bid, located) if located is not None else None,
+    )
+
+
+def _rings(geometry) -> tuple[tuple[Ring, ...], ...]:
+    """Each polygon of a shapely geometry as (outer ring, holes…), km."""
+    polygons = getattr(geometry, "geoms", [geometry])
+    out = []
+    for polygon in polygons:
+        if polygon.is_empty or polygon.geom_type != "Polygon":
+            continue
+        rings = [polygon.exterior, *polygon.interiors]
+        out.append(tuple(tuple((x / 1000.0, y / 1000.0) for x, y in ring.coords) for ring in rings))
+    return tuple(out)
+
+
+def _map_view(scenario: Scenario, bid: BidInputs, located: LocatedBlock) -> MapView:
+    plan = located_plan(scenario, located, bid.run_in_m)
+    frame = plan.frame
+    lines = []
+    for line in plan.lines:
+        (x0, y0), (x1, y1) = line.endpoints_xy()
+        (e0, e1), (n0, n1) = frame.to_en([x0, x1], [y0, y1])
+        # The ground it images: +x (or +y for set B) of block coordinates when ground_look is +1.
+        ax, ay = (line.ground_look, 0.0) if line.set == "A" else (0.0, line.ground_look)
+        (ge, ge0), (gn, gn0) = frame.to_en([ax, 0.0], [ay, 0.0])
+        lines.append(MapLine(line.number, line.set, (float(e0) / 1000, float(n0) / 1000),
+                             (float(e1) / 1000, float(n1) / 1000), (float(ge - ge0), float(gn - gn0)),
+                             line.altitude_m, line.look))
+    cost = scenario_bid(scenario, bid, located)
+    return MapView(
+        crs=located.crs,
+        heading_deg=located.heading_deg,
+        polygon_km=_rings(frame.polygon_en)[0],
+        lines=tuple(lines),
+        swaths_km=tuple(r for swath in plan.swaths_en for r in _rings(swath)),
+        stereo_km=_rings(plan.stereo_en),
+        # Below a millionth of the polygon a "gap" is the rounding of the clipping, not ground without stereo.
+        gaps_km=_rings(plan.gaps_en) if plan.gaps_en.area > 1e-6 * frame.polygon_en.area else (),
+        area_km2=frame.area_km2,
+        line_km=plan.line_km,
+        flight_hours=cost.flight_hours,
+        stereo_share=plan.stereo_share,
     )

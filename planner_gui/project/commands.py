@@ -14,6 +14,8 @@ from typing import Any, Union
 
 from ..core.plan_error import PlanError
 from . import fields as check
+from ..core.cost import BidInputs
+from ..geo.located import LocatedBlock
 from .project import BID_FIELDS, Project
 from .scenario import FIELD_NAMES, Scenario, validate
 
@@ -79,7 +81,18 @@ class SetProjectName:
     label: str = "Rename project"
 
 
-Command = Union[SetCells, InsertScenarios, RemoveScenarios, MoveScenario, SetBid, SetProjectName]
+@dataclass(frozen=True)
+class SetBlock:
+    """Locate the block (or unlocate it): the polygon, and the bid's L and B with it."""
+
+    old: LocatedBlock | None
+    new: LocatedBlock | None
+    old_bid: BidInputs
+    new_bid: BidInputs
+    label: str = "Set the area of interest"
+
+
+Command = Union[SetCells, InsertScenarios, RemoveScenarios, MoveScenario, SetBid, SetProjectName, SetBlock]
 
 
 class RefusedEdit(PlanError):
@@ -121,6 +134,10 @@ def apply(project: Project, command: Command) -> Command:
         return _move(project, command)
     if isinstance(command, SetBid):
         return _set_bid(project, command)
+    if isinstance(command, SetBlock):
+        previous = (project.block, project.bid)
+        project.block, project.bid = command.new, command.new_bid
+        return SetBlock(command.new, previous[0], command.new_bid, previous[1], command.label)
     if isinstance(command, SetProjectName):
         try:
             name = check.text("name", command.new)
@@ -245,3 +262,12 @@ def contiguous_runs(rows: tuple[int, ...]) -> list[tuple[int, int]]:
         else:
             runs.append((row, 1))
     return runs
+
+
+def locate_block(project: Project, block: LocatedBlock | None) -> SetBlock:
+    """A `SetBlock` to ``block``; the bid's block length and width become the polygon's extent."""
+    bid = project.bid
+    if block is not None:
+        frame = block.frame
+        bid = project.with_bid_changes(block_length_m=round(frame.length_m, 1), block_width_m=round(frame.width_m, 1))
+    return SetBlock(project.block, block, project.bid, bid)

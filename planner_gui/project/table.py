@@ -218,7 +218,7 @@ class ProjectDocument:
             rows = sorted({c.row for c in command.changes})
             if rows:
                 self.cells_changed.emit(rows, {c.field for c in command.changes})
-        elif isinstance(command, cmd.SetBid):
+        elif isinstance(command, (cmd.SetBid, cmd.SetBlock)):
             self.bid_changed.emit()
         else:
             self.name_changed.emit()

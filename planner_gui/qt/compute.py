@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from PySide6.QtCore import QObject, QThreadPool, Signal
 
-from ..core.plan import Block
+from ..core.cost import BidInputs
+from ..geo.located import LocatedBlock
 from ..project.scenario import Scenario
 from ..viewdata import (  # noqa: F401  (the views import these from here)
     DEFAULT_GRID,
@@ -53,8 +54,10 @@ class AsyncEvaluator(QObject):
         self._relay.finished.connect(self._on_finished)
         self._generation = 0
         self._pending: tuple[int, Scenario, int] | None = None
-        self.block: Block | None = None
-        """The block the plan view lays the lines over (the project's); None: the default bid's."""
+        self.bid: BidInputs | None = None
+        """The project's bid inputs (the block the plan view lays the lines over); None: the defaults."""
+        self.located: LocatedBlock | None = None
+        """The project's located block, or None."""
         self._busy = False
         self.statistics_source: StatisticsSource | None = None
         """Where the summary statistics come from (see `prepare_view_data`)."""
@@ -88,11 +91,12 @@ class AsyncEvaluator(QObject):
         generation, scenario, grid = self._pending
         self._pending = None
         self._busy = True
-        relay, block = self._relay, self.block
+        relay, bid, located = self._relay, self.bid, self.located
 
         def job() -> None:
             try:
-                result: object = prepare_view_data(scenario, grid, generation, self.statistics_source, block)
+                result: object = prepare_view_data(scenario, grid, generation, self.statistics_source, bid,
+                                                   located)
             except Exception as exc:  # noqa: BLE001 - reported to the UI, never lost in the thread
                 result = exc
             relay.finished.emit(generation, result)

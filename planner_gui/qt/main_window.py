@@ -41,6 +41,7 @@ from .models.scenario_table import ScenarioTableModel
 from .models.undo import ProjectEditor
 from .table_view import ScenarioTableView
 from ..textformat import percent
+from .block_actions import BlockActions
 from .views.cost_chart import CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 
@@ -207,6 +208,7 @@ class MainWindow(QMainWindow):
                                            "Save the project under another name")
         self.export_action = self._action("&Export Bid to Excel…", self.export_bid, "Ctrl+E",
                                           "Write the bid workbook (live formulas) for all scenarios")
+        self.block_actions = BlockActions(self)
         self.quit_action = self._action("&Quit", self.close, keys.Quit, "Close the planner")
         self.undo_action = self.undo_stack.createUndoAction(self, "&Undo")
         self.undo_action.setShortcut(QKeySequence(keys.Undo))
@@ -253,6 +255,8 @@ class MainWindow(QMainWindow):
         file_menu.addActions([self.save_action, self.save_as_action])
         file_menu.addSeparator()
         file_menu.addAction(self.export_action)
+        file_menu.addSeparator()
+        file_menu.addActions([self.block_actions.import_action, self.block_actions.export_action])
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)
 
@@ -440,11 +444,11 @@ class MainWindow(QMainWindow):
         row = self.current_row()
         scenario = None if row is None else self.document.scenarios[row]
         self.bid_editor.show_scenario(scenario)
-        block = self.document.project.bid.block
-        if self._shown == (row, scenario, block):
+        bid, located = self.document.project.bid, self.document.project.block
+        if self._shown == (row, scenario, bid, located):
             return
-        self._shown = (row, scenario, block)
-        self.views_panel.set_block(block)
+        self._shown = (row, scenario, bid, located)
+        self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
         self._refresh_chart()
 

@@ -146,8 +146,9 @@ def test_budget_bars_are_the_core_means(qtbot, panel):
 
 
 def test_the_plan_view_gets_the_cores_plan_over_the_projects_block():
-    block = BidInputs(block_length_m=80_000.0, block_width_m=45_000.0, run_in_m=6_000.0).block
-    data = prepare_view_data(NORMAL.with_changes(spacing_m=30_000.0), 16, block=block)
+    bid = BidInputs(block_length_m=80_000.0, block_width_m=45_000.0, run_in_m=6_000.0)
+    block = bid.block
+    data = prepare_view_data(NORMAL.with_changes(spacing_m=30_000.0), 16, bid=bid)
     plan = data.plan.plan
     assert plan == NORMAL.with_changes(spacing_m=30_000.0).viewing_mode.layout(
         NORMAL.with_changes(spacing_m=30_000.0), block)

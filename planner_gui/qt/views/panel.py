@@ -10,7 +10,8 @@ from PySide6.QtGui import QCursor
 from PySide6.QtWidgets import QLabel, QSizePolicy, QSplitter, QToolTip, QVBoxLayout, QWidget
 
 from ...textformat import percent
-from ...core.plan import Block
+from ...core.cost import BidInputs
+from ...geo.located import LocatedBlock
 from ...project.scenario import Scenario
 from ..compute import DEFAULT_GRID, AsyncEvaluator, ViewData, resolution_for
 from .budget import ErrorBudgetBar
@@ -71,6 +72,7 @@ class ScenarioViewsPanel(QWidget):
         self.readout = QLabel(" ")
         self.readout.setToolTip("Hover over the σz heatmap: position, σz and the σz each source alone gives")
         self.heatmap.hovered.connect(self._show_readout)
+        self.plan.hovered.connect(self._show_readout)
 
         top = QSplitter(Qt.Orientation.Horizontal)
         top.addWidget(self.heatmap)
@@ -123,10 +125,10 @@ class ScenarioViewsPanel(QWidget):
         """The ``evaluate(scenario, resolution)`` the views use for ``scenario``."""
         return resolution_for(scenario, self._grid)
 
-    def set_block(self, block: Block) -> None:
-        """The block the plan view lays the lines over (the project's bid inputs)."""
-        if block != self.evaluator.block:
-            self.evaluator.block = block
+    def set_block(self, bid: BidInputs, located: LocatedBlock | None = None) -> None:
+        """The project's bid inputs and located block, which the plan view lays the lines over."""
+        if (bid, located) != (self.evaluator.bid, self.evaluator.located):
+            self.evaluator.bid, self.evaluator.located = bid, located
             if self._scenario is not None:
                 self.show_scenario(self._scenario)
 

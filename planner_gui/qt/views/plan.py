@@ -9,12 +9,17 @@ combination is hatched in the warning colour.
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Generic, TypeVar
 
 import pyqtgraph as pg
-from PySide6.QtCore import QRectF, Qt
-from PySide6.QtWidgets import QGraphicsItem, QGraphicsRectItem
+from PySide6.QtCore import QPointF, QRectF, Qt, Signal
+from PySide6.QtGui import QPainterPath
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsPathItem, QGraphicsRectItem
 
+from ...geo.crs import to_wgs84
+from ...textformat import percent
+from ...viewdata import MapView
 from ..compute import BlockView, ViewData
 from .style import REGION_COLOR, TEXT_COLOR, axis_label, let_title_shrink, set_title
 
@@ -55,7 +60,15 @@ class _Pool(Generic[Item]):
 
 
 class PlanView(pg.GraphicsLayoutWidget):
-    """The block to scale with every line of the plan (one plot, aspect locked 1:1)."""
+    """The block to scale with every line of the plan (one plot, aspect locked 1:1).
+
+    With a located block it is a map in the planning CRS (easting/northing, km): the polygon, every line
+    numbered with an arrow toward the ground it images, the swaths, the stereo coverage, ground without
+    stereo in the warning colour, a scale bar, grid north, the block's figures, and a hover read-out in
+    latitude/longitude and E/N (signal ``hovered``).
+    """
+
+    hovered = Signal(str)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -69,8 +82,10 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.rects = _Pool(self.plan, lambda: QGraphicsRectItem())
         self.lines = _Pool(self.plan, pg.PlotDataItem)
         self.texts = _Pool(self.plan, pg.TextItem)
-        self.pools = (self.rects, self.lines, self.texts)
+        self.paths = _Pool(self.plan, lambda: QGraphicsPathItem())
+        self.pools = (self.rects, self.lines, self.texts, self.paths)
         self.layout_shown: BlockView | None = None
+        self.plan.scene().sigMouseMoved.connect(self._hover)
 
     def show_data(self, data: ViewData) -> None:
         view = data.plan
@@ -79,7 +94,10 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.layout_shown = view
         for pool in self.pools:
             pool.begin()
-        self._draw(view)
+        if view.map is not None:
+            self._draw_map(view.map)
+        else:
+            self._draw(view)
         for pool in self.pools:
             pool.end()
 
@@ -163,11 +181,102 @@ class PlanView(pg.GraphicsLayoutWidget):
             if len(plan.lines) > MAX_DRAWN_LINES:
                 summary += " (too many to draw one by one)"
         gap = f" · <span style='color:{GAP_COLOR}'>▨ no stereo</span>" if view.gaps_km else ""
+        axis_label(self.plan, "bottom", "across the block (km)")
+        axis_label(self.plan, "left", "along (km)")
         set_title(self.plan, f"Block plan, 1:1 · {summary} · "
                              f"<span style='color:{STEREO_COLOR}'>▭ stereo</span>{gap}")
         # Room above and to the right for the line numbers.
         pad = 0.04 * max(hi_x - lo_x, hi_y - lo_y)
         self.plan.setRange(xRange=(lo_x - pad, hi_x + 3 * pad), yRange=(lo_y - pad, hi_y + 3 * pad), padding=0)
+
+
+    # -- the located block as a map ------------------------------------------------------
+
+    def _path(self, polygons, color: str, alpha: int, outline: str | None = None, hatch: bool = False,
+              z: float = -10) -> None:
+        for rings in polygons:
+            path = QPainterPath()
+            path.setFillRule(Qt.FillRule.OddEvenFill)
+            for ring in rings:
+                path.moveTo(QPointF(*ring[0]))
+                for point in ring[1:]:
+                    path.lineTo(QPointF(*point))
+                path.closeSubpath()
+            item = self.paths.take()
+            item.setPath(path)
+            fill = pg.mkColor(color)
+            fill.setAlpha(alpha)
+            brush = pg.mkBrush(fill)
+            if hatch:
+                brush.setStyle(Qt.BrushStyle.BDiagPattern)
+            item.setBrush(brush)
+            pen = pg.mkPen(outline, width=2) if outline else pg.mkPen(None)
+            pen.setCosmetic(True)
+            item.setPen(pen)
+            item.setZValue(z)
+
+    def _draw_map(self, view: MapView) -> None:
+        self._path(view.stereo_km, STEREO_COLOR, 55, z=-12)
+        self._path(view.gaps_km, GAP_COLOR, 170, hatch=True, z=-11)
+        self._path(view.swaths_km, SET_COLORS["A"], 12, z=-13)
+        self._path([view.polygon_km], BLOCK_COLOR, 0, outline=BLOCK_COLOR, z=-5)
+        xs = [p[0] for ring in view.polygon_km for p in ring]
+        ys = [p[1] for ring in view.polygon_km for p in ring]
+        drawn = view.lines if len(view.lines) <= MAX_DRAWN_LINES else ()
+        for line in drawn:
+            color = SET_COLORS.get(line.set, TEXT_COLOR)
+            (e0, n0), (e1, n1) = line.start_km, line.end_km
+            self._line([e0, e1], [n0, n1], color)
+            length = max(((e1 - e0) ** 2 + (n1 - n0) ** 2) ** 0.5, 1e-9)
+            tip = 0.06 * length
+            mid = ((e0 + e1) / 2, (n0 + n1) / 2)
+            lx, ly = line.look_vector
+            self._line([mid[0], mid[0] + tip * lx], [mid[1], mid[1] + tip * ly], color, 1.5)
+            self._text(f"{line.number}", e1, n1, color, anchor=(0.5, 0.5))
+            xs += [e0, e1]
+            ys += [n0, n1]
+        lo_x, hi_x, lo_y, hi_y = min(xs), max(xs), min(ys), max(ys)
+        span = max(hi_x - lo_x, hi_y - lo_y, 1e-6)
+        pad = 0.05 * span
+        self.plan.setRange(xRange=(lo_x - pad, hi_x + pad), yRange=(lo_y - 3 * pad, hi_y + 3 * pad), padding=0)
+        # Scale bar (a round length near a fifth of the width) and grid north, in map units.
+        bar = _round_length(0.2 * (hi_x - lo_x + 2 * pad))
+        x0, y0 = lo_x, lo_y - 2 * pad
+        self._line([x0, x0 + bar], [y0, y0], BLOCK_COLOR, 3.0)
+        self._text(f"{bar:g} km", x0 + bar / 2, y0, BLOCK_COLOR, anchor=(0.5, 1.0))
+        self._text("▲ N (grid north)", hi_x, y0, BLOCK_COLOR, anchor=(1.0, 0.5))
+        self._text(f"{view.area_km2:,.1f} km² · {len(view.lines)} lines · {view.line_km:,.0f} line-km · "
+                   f"{view.flight_hours:,.1f} h · stereo {percent(view.stereo_share)}",
+                   lo_x, hi_y + 2.5 * pad, BLOCK_COLOR, anchor=(0.0, 0.0))
+        gap = f" · <span style='color:{GAP_COLOR}'>▨ no stereo</span>" if view.gaps_km else ""
+        set_title(self.plan, f"Block on the map, {view.crs} · heading {view.heading_deg:.1f}° · "
+                             f"<span style='color:{STEREO_COLOR}'>▭ stereo</span>{gap}")
+        axis_label(self.plan, "bottom", f"easting (km, {view.crs})")
+        axis_label(self.plan, "left", "northing (km)")
+
+    def _hover(self, position) -> None:
+        view = self.layout_shown
+        if view is None or view.map is None or not self.plan.sceneBoundingRect().contains(position):
+            return
+        point = self.plan.getViewBox().mapSceneToView(position)
+        self.hovered.emit(self.readout_at(point.x(), point.y()))
+
+    def readout_at(self, easting_km: float, northing_km: float) -> str:
+        """Latitude/longitude and easting/northing of a map point (km in the planning CRS)."""
+        view = self.layout_shown
+        if view is None or view.map is None:
+            return ""
+        lon, lat = to_wgs84(view.map.crs, easting_km * 1000.0, northing_km * 1000.0)
+        return (f"{abs(lat):.5f}° {'N' if lat >= 0 else 'S'}, {abs(lon):.5f}° {'E' if lon >= 0 else 'W'} · "
+                f"E {easting_km:,.3f} km, N {northing_km:,.3f} km ({view.map.crs})")
+
+
+def _round_length(length_km: float) -> float:
+    """1, 2 or 5 × 10^k km, no more than ``length_km``."""
+    if length_km <= 0:
+        return 1.0
+    decade = 10 ** math.floor(math.log10(length_km))
+    return max(step * decade for step in (1, 2, 5) if step * decade <= length_km)
 
 
 def _paper(plot: pg.PlotItem) -> None:

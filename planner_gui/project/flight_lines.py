@@ -1,0 +1,41 @@
+"""Writing a scenario's flight lines over the project's located block (the command line and the app)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..core.plan_error import PlanError
+from ..geo.formats import FORMATS, flight_line_files
+from ..geo.layout import LocatedPlan, located_plan
+from .atomic import write_bytes_atomically
+from .project import Project
+
+
+def write_flight_lines(project: Project, index: int, output: Path) -> tuple[LocatedPlan, list[Path]]:
+    """Write scenario ``index``'s (0-based) lines to ``output`` in the format of its extension.
+
+    Returns the plan and the files written (a Shapefile is four).
+
+    Raises
+    ------
+    PlanError
+        No located block, no such scenario, an extension that is not a format, a file that cannot be written.
+    """
+    if project.block is None:
+        raise PlanError("", None, "the project has no located block: import an area of interest first")
+    if not 0 <= index < len(project.scenarios):
+        raise PlanError("--scenario", index + 1, f"the project has {len(project.scenarios)} scenarios")
+    suffix = output.suffix.lower()
+    if suffix not in FORMATS:
+        raise PlanError("--output", str(output), "the format follows the extension: " + ", ".join(FORMATS))
+    scenario = project.scenarios[index]
+    plan = located_plan(scenario, project.block, project.bid.run_in_m)
+    written = []
+    for extension, data in flight_line_files(plan, suffix, f"{project.name}: {scenario.name}").items():
+        target = output if extension == suffix else output.with_suffix(extension)
+        try:
+            write_bytes_atomically(target, data)
+        except OSError as error:
+            raise PlanError("--output", str(target), f"cannot write: {error.strerror or error}") from None
+        written.append(target)
+    return plan, written
