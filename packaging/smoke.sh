@@ -183,10 +183,32 @@ else
     skip "planner-gui --screenshot (planner_gui/qt/app.py is not in the repository yet)"
 fi
 
+# 7. The located block (pyproj, shapely, pyshp with the PROJ database inside the bundle): set the block from
+#    the bundled area of interest, then write the lines in every format.
+AOI="$BUNDLE/_internal/resources/examples/aoi/block7.kml"
+located="$tmp/located.json"
+if bare "$CLI" block "$EXAMPLE" --aoi "$AOI" -o "$located" >"$tmp/block.out" 2>"$tmp/block.err"; then
+    pass "block: $(cat "$tmp/block.out")"
+    for format in geojson kml kmz shp csv gpx; do
+        if bare "$CLI" lines "$located" --scenario 1 -o "$tmp/lines.$format" >"$tmp/lines.out" 2>"$tmp/lines.err" \
+            && [[ -s "$tmp/lines.$format" ]]; then
+            pass "lines .$format: $(stat -c %s "$tmp/lines.$format") bytes"
+        else
+            fail "lines .$format" "$tmp/lines.err"
+        fi
+    done
+    if [[ -n "$py" ]] && ! "$py" -c 'import json, sys; f = json.load(open(sys.argv[1]))["features"]; sys.exit(not any(x["properties"]["kind"] == "stereo" for x in f))' "$tmp/lines.geojson"; then
+        fail "lines .geojson has no stereo coverage feature"
+    fi
+else
+    fail "block from $AOI" "$tmp/block.err"
+fi
+
 # 8. No network: the bundled programs make no connect/sendto system call to an IPv4 or IPv6 address
 #    (tests/packaging/test_no_network.py proves the same for the source, and that the check can fail).
 if command -v strace >/dev/null 2>&1 && strace -qq -o /dev/null true 2>/dev/null; then
     traced=("$CLI evaluate $EXAMPLE --json")
+    [[ -f "$located" ]] && traced+=("$CLI lines $located -o $tmp/traced.kml")
     [[ -f "$ROOT/planner_gui/export/excel.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.xlsx")
     [[ -f "$ROOT/planner_gui/qt/app.py" ]] && traced+=("$GUI --screenshot $tmp/traced.png")
     for command in "${traced[@]}"; do

@@ -1,0 +1,83 @@
+"""The located block in the app: import an area of interest, see the map, export the lines, undo."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("PySide6")
+
+from planner_gui.core.plan_error import PlanError  # noqa: E402
+from planner_gui.geo.aoi import read_aoi  # noqa: E402
+from planner_gui.geo.layout import located_plan  # noqa: E402
+from planner_gui.geo.located import make_block  # noqa: E402
+from planner_gui.resources import resources_dir  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+AOI = resources_dir() / "examples" / "aoi" / "block7.kml"
+
+
+def test_importing_an_area_of_interest_locates_the_block_in_one_undo_step(window, qtbot, tmp_path):
+    project = window.document.project
+    old_bid = project.bid
+    assert project.block is None
+    assert window.block_actions.import_aoi(str(AOI))
+    block = window.document.project.block
+    outer, holes = read_aoi(AOI)
+    assert block == make_block(outer, holes=holes)
+    frame = block.frame
+    assert window.document.project.bid.block_length_m == pytest.approx(frame.length_m, abs=0.1)
+    # The table's figures are over the polygon now: the bid counts the lines laid over it.
+    row = len(window.document.scenarios) - 1  # the d = 30 km plan
+    scenario = window.document.scenarios[row]
+    plan = located_plan(scenario, block, window.document.project.bid.run_in_m)
+    summary = window.document.summary(row)
+    assert summary.stereo_share == pytest.approx(plan.stereo_share)
+    assert 0 < plan.stereo_share < 1
+    window.undo_stack.undo()
+    assert window.document.project.block is None and window.document.project.bid == old_bid
+    window.undo_stack.redo()
+    assert window.document.project.block == block
+
+
+def test_the_plan_view_is_a_map_of_the_located_block(window, qtbot):
+    window.block_actions.import_aoi(str(AOI))
+    window.select_row(0)
+    panel = window.views_panel
+    qtbot.waitUntil(lambda: panel.data is not None and panel.data.plan.map is not None, timeout=10_000)
+    view = panel.data.plan.map
+    plan = located_plan(window.document.scenarios[0], window.document.project.block,
+                        window.document.project.bid.run_in_m)
+    assert len(view.lines) == plan.line_count
+    labels = {item.toPlainText() for item in panel.plan.texts.items if item.isVisible()}
+    assert {str(n) for n in range(1, plan.line_count + 1)} <= labels
+    assert any("km²" in text and "stereo" in text for text in labels)
+    # Hover: latitude and longitude of a point of the polygon, with its E/N.
+    east, north = (v / 1000 for v in window.document.project.block.frame.polygon_en.centroid.coords[0])
+    readout = panel.plan.readout_at(east, north)
+    assert "° N" in readout and "° W" in readout and "EPSG:32610" in readout
+
+
+def test_exporting_flight_lines_writes_the_chosen_format(window, qtbot, tmp_path):
+    window.select_row(0)
+    assert not window.block_actions.export_lines(str(tmp_path / "lines.geojson"))
+    assert window.dialogs.errors[-1][0] == "No located block"
+    window.block_actions.import_aoi(str(AOI))
+    assert window.block_actions.export_lines(str(tmp_path / "lines.geojson"))
+    features = json.loads((tmp_path / "lines.geojson").read_text())["features"]
+    assert {f["properties"]["kind"] for f in features} == {"line", "block", "swath", "stereo"}
+    assert window.block_actions.export_lines(str(tmp_path / "lines.shp"))
+    assert all((tmp_path / f"lines{suffix}").exists() for suffix in (".shp", ".shx", ".dbf", ".prj"))
+
+
+def test_a_bad_area_of_interest_is_one_message_and_changes_nothing(window, tmp_path):
+    bad = tmp_path / "bowtie.geojson"
+    bad.write_text(json.dumps({"type": "Polygon", "coordinates": [[[0, 0], [1, 1], [1, 0], [0, 1], [0, 0]]]}))
+    assert not window.block_actions.import_aoi(str(bad))
+    title, text = window.dialogs.errors[-1]
+    assert title == "Cannot import the area of interest" and "not a simple polygon" in text
+    assert window.document.project.block is None
+    with pytest.raises(PlanError):
+        read_aoi(bad, part=3)
