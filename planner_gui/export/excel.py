@@ -55,6 +55,9 @@ from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.modes import viewing_mode
 from ..core.plan_error import PlanError
+from ..geo.crs import to_wgs84
+from ..geo.formats import line_records
+from ..geo.layout import located_plan
 from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
@@ -75,6 +78,7 @@ CHART_SHEET = "Cost vs accuracy"
 LINES_SHEET = "Lines"
 MODEL_SHEET = "Model"
 CURRENCY_NAME = "currency"
+AREA_NAME = "block_area_km2"
 FIRST_INPUT_ROW = 5
 # Scenarios: row 1 the title, rows 2-4 the notes (one short line each, so that each prints whole on
 # page 1 without merged cells), row 5 the column groups, row 6 the headers, then one row a scenario.
@@ -193,6 +197,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("per_strip_b", "Lines per strip B", "money", 7, "0"),
     Column("extra_b", "Extra lines B", "money", 7, "0"),
     Column("images_reduced", "Images reduced k", "money", 8.5, "0"),
+    Column("located_lines", "Lines over the polygon", "money", 8, "0"),
+    Column("imaged_km", "Imaged km over the polygon", "money", 9, "#,##0.0"),
     Column("lines_along_length", "Lines along the block", "money", 8, "0", "formula"),
     Column("lines_across", "Lines across the block", "money", 8, "0", "formula"),
     Column("lines", "Lines", "money", 7, "0", "formula"),
@@ -249,13 +255,14 @@ def scenario_formulas(row: int) -> dict[str, str]:
     return {
         "lines_along_length": f"={c['per_strip_a']}*{strips_a}+{c['extra_a']}",
         "lines_across": f"=IF(N({c['strip_b']})=0,0,{c['per_strip_b']}*{strips_b}+{c['extra_b']})",
-        "lines": f"={c['lines_along_length']}+{c['lines_across']}",
-        "line_km": f"=({c['lines_along_length']}*(block_length_m+run_in_m)"
-                   f"+{c['lines_across']}*(block_width_m+run_in_m))/1000",
+        # A located block: the lines laid over its polygon (count and imaging km from the planner).
+        "lines": f"=IF(N({c['located_lines']})>0,{c['located_lines']},{c['lines_along_length']}+{c['lines_across']})",
+        "line_km": f"=IF(N({c['located_lines']})>0,{c['imaged_km']}+{c['located_lines']}*run_in_m/1000,"
+                   f"({c['lines_along_length']}*(block_length_m+run_in_m)"
+                   f"+{c['lines_across']}*(block_width_m+run_in_m))/1000)",
         "flight_hours": f"={c['line_km']}/ground_speed_kmh+{c['lines']}*turn_time_min/60+transit_time_h",
         "collection": f"={c['flight_hours']}*hourly_rate+mobilisation",
-        "reduction_cost": f"=reduction_rate_per_km2*(block_length_m*block_width_m/1000000)"
-                          f"*({c['images_reduced']}/2)",
+        "reduction_cost": f"=reduction_rate_per_km2*{AREA_NAME}*({c['images_reduced']}/2)",
         "contingency": f"=contingency_pct/100*({c['collection']}+{c['reduction_cost']})",
         "total": f"={c['collection']}+{c['reduction_cost']}+{c['contingency']}",
     }
@@ -418,10 +425,20 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
 
     row += 2
     ws.cell(row, 1, "Block area").border = BOX
-    area = ws.cell(row, 2, "=block_length_m*block_width_m/1000000")
-    area.number_format, area.fill, area.border = "#,##0", FORMULA_FILL, BOX
-    ws.cell(row, 3, "km²").border = BOX
-    ws.cell(row, 5, "formula").border = BOX
+    if project.block is None:
+        area = ws.cell(row, 2, "=block_length_m*block_width_m/1000000")
+        area.fill = FORMULA_FILL
+        ws.cell(row, 5, "formula").border = BOX
+    else:
+        # A located block: the area of its polygon (the planner's value), not its extent L × B.
+        area = ws.cell(row, 2, project.block.frame.area_km2)
+        ws.cell(row, 5, "the polygon's area (planner)").border = BOX
+        put_text(ws.cell(row + 1, 1), _located_note(project)).font = NOTE_FONT
+        row += 1
+    area.number_format, area.border = "#,##0.0", BOX
+    ws.cell(row - (0 if project.block is None else 1), 3, "km²").border = BOX
+    workbook.defined_names[AREA_NAME] = DefinedName(AREA_NAME, attr_text=f"{quote_sheetname(INPUTS_SHEET)}!"
+                                                                          f"${area.column_letter}${area.row}")
     row += 2
     _legend(ws, row)
 
@@ -522,6 +539,8 @@ def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> 
         "per_strip_b": set_b.per_strip if set_b else None,
         "extra_b": set_b.extra if set_b else None,
         "images_reduced": mode.images_reduced(scenario),
+        "located_lines": None,
+        "imaged_km": None,
     })
     return values
 
@@ -592,6 +611,10 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
     for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
         row = FIRST_SCENARIO_ROW + index
         values = _scenario_values(index, scenario, evaluation)
+        if project.block is not None:
+            plan = located_plan(scenario, project.block, project.bid.run_in_m)
+            values["located_lines"] = plan.line_count
+            values["imaged_km"] = sum(line.length_m for line in plan.lines) / 1000.0
         formulas = scenario_formulas(row)
         for column_index, column in enumerate(COLUMNS, 1):
             cell = ws.cell(row, column_index)
@@ -756,41 +779,79 @@ LINE_HEADERS = (
 )
 
 
+LOCATED_LINE_HEADERS = (
+    ("Scenario #", 9, "0"), ("Scenario", 40, "General"), ("Line", 6, "0"), ("Set", 5, "General"),
+    ("Start latitude (°)", 12, "0.000000"), ("Start longitude (°)", 12, "0.000000"),
+    ("End latitude (°)", 12, "0.000000"), ("End longitude (°)", 12, "0.000000"),
+    ("Start easting (m)", 12, METRES), ("Start northing (m)", 12, METRES),
+    ("End easting (m)", 12, METRES), ("End northing (m)", 12, METRES),
+    ("Heading (°)", 9, "0.0"), ("Length (km)", 9, "#,##0.0"), ("Altitude (m)", 10, METRES), ("Look", 7, "General"),
+)
+
+
+def _located_note(project: Project) -> str:
+    block = project.block
+    assert block is not None
+    frame = block.frame
+    centre_lon, centre_lat = frame.polygon_en.centroid.x, frame.polygon_en.centroid.y
+    lon, lat = to_wgs84(block.crs, centre_lon, centre_lat)
+    return (f"Block located in {block.crs}: centroid {abs(lat):.5f}° {'N' if lat >= 0 else 'S'}, "
+            f"{abs(lon):.5f}° {'E' if lon >= 0 else 'W'}; lines at a grid heading of {block.heading_deg:.1f}°; "
+            f"area {frame.area_km2:,.1f} km², {frame.length_m / 1000:,.1f} km along × {frame.width_m / 1000:,.1f} km "
+            "across. Coordinates: start and end of imaging, WGS 84 and the planning CRS.")
+
+
+def _line_rows(project: Project, index: int, scenario: Scenario) -> list[tuple]:
+    """The Lines sheet's rows of one scenario (raises PlanError when its plan cannot be laid out)."""
+    bid = project.bid
+    if project.block is None:
+        return [(index + 1, None, line.number, line.set, line.across_m, line.start_m, line.end_m,
+                 line.length_m / 1000.0, line.altitude_m, line.look, line.run_in_m, line.run_out_m)
+                for line in block_plan(scenario, bid).lines]
+    plan = located_plan(scenario, project.block, bid.run_in_m)
+    return [(index + 1, None, r.line, r.set, r.start_lat, r.start_lon, r.end_lat, r.end_lon, r.start_easting,
+             r.start_northing, r.end_easting, r.end_northing, r.heading_deg, r.length_m / 1000.0, r.altitude_m,
+             r.look) for r in line_records(plan)]
+
+
 def _write_lines_sheet(ws: Worksheet, project: Project) -> None:
-    """Every flight line of every scenario over the block, in flying order (`core.plan`)."""
+    """Every flight line of every scenario over the block, in flying order (`core.plan`, `geo.layout`)."""
     ws["A1"] = "Flight lines over the block"
     ws["A1"].font = TITLE_FONT
     bid = project.bid
-    ws["A2"] = (f"Block {bid.block_length_m / 1000:,.1f} km along the lines × {bid.block_width_m / 1000:,.1f} km "
-                "across. Across: position of the line's track from the block's edge (set A across its width, "
-                "set B along its length); along: where imaging starts and ends, in the direction flown. "
-                "Look: the side of the direction of flight the radar looks to.")
+    if project.block is None:
+        headers = LINE_HEADERS
+        ws["A2"] = (f"Block {bid.block_length_m / 1000:,.1f} km along the lines × {bid.block_width_m / 1000:,.1f} km "
+                    "across. Across: position of the line's track from the block's edge (set A across its width, "
+                    "set B along its length); along: where imaging starts and ends, in the direction flown. "
+                    "Look: the side of the direction of flight the radar looks to.")
+    else:
+        headers = LOCATED_LINE_HEADERS
+        put_text(ws["A2"], _located_note(project))
     ws["A2"].font = NOTE_FONT
     header_row = 4
-    for column, (header, width, _format) in enumerate(LINE_HEADERS, 1):
+    for column, (header, width, _format) in enumerate(headers, 1):
         cell = ws.cell(header_row, column, header)
         cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
         ws.column_dimensions[get_column_letter(column)].width = width
     row = header_row + 1
     for index, scenario in enumerate(project.scenarios):
         try:
-            plan = block_plan(scenario, bid)
+            rows = _line_rows(project, index, scenario)
         except PlanError as error:
             ws.cell(row, 1, index + 1)
             put_text(ws.cell(row, 2), scenario.name)
             ws.cell(row, 3, error.rule).font = NOTE_FONT
             row += 1
             continue
-        for line in plan.lines:
-            values = (index + 1, None, line.number, line.set, line.across_m, line.start_m, line.end_m,
-                      line.length_m / 1000.0, line.altitude_m, line.look, line.run_in_m, line.run_out_m)
-            for column, (value, (_h, _w, number_format)) in enumerate(zip(values, LINE_HEADERS), 1):
+        for values in rows:
+            for column, (value, (_h, _w, number_format)) in enumerate(zip(values, headers), 1):
                 cell = ws.cell(row, column, value)
                 cell.number_format = number_format
             put_text(ws.cell(row, 2), scenario.name)
             row += 1
     ws.freeze_panes = f"C{header_row + 1}"
-    ws.auto_filter.ref = f"A{header_row}:{get_column_letter(len(LINE_HEADERS))}{max(row - 1, header_row)}"
+    ws.auto_filter.ref = f"A{header_row}:{get_column_letter(len(headers))}{max(row - 1, header_row)}"
     _page_setup(ws, landscape=True)
     ws.print_title_rows = f"{header_row}:{header_row}"
 

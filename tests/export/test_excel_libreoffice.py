@@ -25,6 +25,8 @@ import numpy as np
 from planner_gui.core.cost import BidInputs, bid_cost, block_plan, images_reduced
 from planner_gui.core.evaluation import evaluate
 from planner_gui.export import excel
+from planner_gui.geo.located import make_block
+from planner_gui.project.bidding import scenario_bid
 from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook, grid_sheet_title
 from planner_gui.project import fileformat
 from planner_gui.project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project, validate_bid
@@ -100,6 +102,8 @@ class Recalculated:
     gems: openpyxl.Workbook
     noise_project: Project
     noise: openpyxl.Workbook
+    located_project: Project
+    located: openpyxl.Workbook
 
 
 def _missing(reason: str) -> None:
@@ -123,10 +127,14 @@ def recalculated(tmp_path_factory: pytest.TempPathFactory) -> Recalculated:
     export_workbook(gems_project, sources / "gems.xlsx", resolution=8)
     noise_project = Project(name="noise", bid=validate_bid(NOISE_BID), scenarios=list(NOISE_SCENARIOS))
     export_workbook(noise_project, sources / "noise.xlsx", resolution=4)
-    names = ("mixed.xlsx", "edited.xlsx", "gems.xlsx", "noise.xlsx")
-    mixed, edited, gems, noise = recalculate([sources / n for n in names], base / "out", base / "profile")
+    located_project = fileformat.load(example_project_path())
+    located_project.block = make_block([(-122.61, 47.02), (-122.10, 47.02), (-122.10, 47.35), (-122.40, 47.45),
+                                        (-122.61, 47.35)], heading_deg=30.0)
+    export_workbook(located_project, sources / "located.xlsx", resolution=8)
+    names = ("mixed.xlsx", "edited.xlsx", "gems.xlsx", "noise.xlsx", "located.xlsx")
+    mixed, edited, gems, noise, located = recalculate([sources / n for n in names], base / "out", base / "profile")
     return Recalculated(project, load_values(mixed), load_values(edited), gems_project, load_values(gems),
-                        noise_project, load_values(noise))
+                        noise_project, load_values(noise), located_project, load_values(located))
 
 
 def scenario_value(wb: openpyxl.Workbook, key: str, index: int):
@@ -211,6 +219,20 @@ def test_line_rules_and_images_reduced_match_the_core_plan(recalculated):
         # The recalculated counts are the lines the core lays out one by one over the block.
         assert scenario_value(recalculated.original, "lines", index) == plan.line_count
         assert scenario_value(recalculated.original, "line_km", index) == pytest.approx(plan.line_km, rel=1e-12)
+
+
+def test_a_located_blocks_totals_are_the_bid_over_its_polygon(recalculated):
+    """The lines laid over the polygon and its area, not its extent L × B, recalculated by LibreOffice."""
+    project = recalculated.located_project
+    for index, scenario in enumerate(project.scenarios):
+        cost = scenario_bid(scenario, project.bid, project.block)
+        assert scenario_value(recalculated.located, "lines", index) == cost.lines
+        assert scenario_value(recalculated.located, "line_km", index) == pytest.approx(cost.line_km, rel=1e-9)
+        assert scenario_value(recalculated.located, "total", index) == pytest.approx(cost.total, rel=1e-9)
+        assert cost.area_km2 == pytest.approx(project.block.frame.area_km2)
+    # The flat L × B rule would have flown more: some lines' swaths miss the polygon and are dropped.
+    unlocated = [bid_cost(s, project.bid).lines for s in project.scenarios]
+    assert any(scenario_value(recalculated.located, "lines", i) < n for i, n in enumerate(unlocated))
 
 
 def test_edited_inputs_change_every_total_as_the_core_says(recalculated):
