@@ -235,3 +235,35 @@ def _shapefile_polygons(path: Path) -> list[Polygon]:
     if source is None:
         return polygons
     return [_transform(p, source.to_wkt()) for p in polygons]
+
+
+_NUMBER = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
+_PAIR = re.compile(rf"^\s*({_NUMBER})\s*[,;\s]\s*({_NUMBER})(?:\s*[,;\s]\s*{_NUMBER})?\s*$")
+
+
+def parse_coordinates(text: str) -> list[tuple[float, float]]:
+    """A ring typed or pasted as text: one ``longitude, latitude`` a line (comma, semicolon, space or tab
+    between; a third number, an altitude, is ignored), or a WKT ``POLYGON((lon lat, …))``.
+
+    Raises
+    ------
+    PlanError
+        Naming the line that is not a pair of numbers.
+    """
+    stripped = text.strip()
+    if stripped.upper().startswith("POLYGON"):
+        inner = stripped[stripped.find("(") :].strip("() \n\t")
+        first_ring = inner.split(")")[0].strip("( ")
+        lines = first_ring.split(",")
+    else:
+        lines = [line for line in stripped.splitlines() if line.strip()]
+    points = []
+    for number, line in enumerate(lines, 1):
+        match = _PAIR.match(line)
+        if match is None:
+            raise PlanError("coordinates", line.strip()[:40],
+                            f"line {number} is not a longitude and a latitude (such as -122.61, 47.02)")
+        points.append((float(match.group(1)), float(match.group(2))))
+    if len(points) < 3:
+        raise PlanError("coordinates", f"{len(points)} points", "a polygon needs at least three points")
+    return points

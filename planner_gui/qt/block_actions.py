@@ -6,10 +6,21 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
 from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QFileDialog, QInputDialog
+from PySide6.QtWidgets import (
+    QDialog,
+    QDialogButtonBox,
+    QFileDialog,
+    QFormLayout,
+    QInputDialog,
+    QLabel,
+    QLineEdit,
+    QPlainTextEdit,
+    QVBoxLayout,
+    QWidget,
+)
 
 from ..core.plan_error import PlanError
-from ..geo.aoi import read_aoi
+from ..geo.aoi import parse_coordinates, read_aoi
 from ..geo.located import make_block
 from ..project import commands as cmd
 from ..project.flight_lines import write_flight_lines
@@ -36,6 +47,12 @@ class BlockActions:
         self.export_action.setStatusTip("Write the selected scenario's lines over the located block "
                                         "(KML, KMZ, GeoJSON, Shapefile, CSV, GPX)")
         self.export_action.triggered.connect(lambda: self.export_lines())
+        self.edit_action = QAction("&Edit Area of Interest…", window)
+        self.edit_action.setStatusTip("Type or paste the polygon's coordinates; set the lines' heading and the CRS")
+        self.edit_action.triggered.connect(lambda: self.edit_block())
+        self.remove_action = QAction("&Remove Area of Interest", window)
+        self.remove_action.setStatusTip("Back to the unlocated block of the bid inputs' length and width")
+        self.remove_action.triggered.connect(lambda: self.remove_block())
         self.ask_open: Callable[[], str] = self._ask_open
         self.ask_save: Callable[[str], str] = self._ask_save
         self.ask_part: Callable[[int], int | None] = self._ask_part
@@ -67,6 +84,28 @@ class BlockActions:
         window.show_status(f"Block located: {frame.area_km2:,.1f} km² in {block.crs}, lines at "
                            f"{block.heading_deg:.1f}° ({Path(path).name})")
         return True
+
+    def edit_block(self, dialog: "BlockDialog | None" = None) -> bool:
+        """Type, paste or change the polygon, the heading and the CRS (one undo step)."""
+        window = self.window
+        dialog = dialog or BlockDialog(window, window.document.project.block)
+        while dialog.exec_or_answer():
+            try:
+                block = dialog.block()
+            except PlanError as error:
+                dialog.show_problem(error.message)
+                continue
+            return window.editor.submit(cmd.locate_block(window.document.project, block)) is None
+        return False
+
+    def remove_block(self) -> bool:
+        window = self.window
+        if window.document.project.block is None:
+            return False
+        refused = window.editor.submit(cmd.locate_block(window.document.project, None))
+        if refused is None:
+            window.show_status("The block is no longer located: the bid uses its length and width")
+        return refused is None
 
     def export_lines(self, path: str | None = None) -> bool:
         window = self.window
@@ -110,3 +149,57 @@ class BlockActions:
         value, ok = QInputDialog.getInt(self.window, "Import area of interest",
                                         f"The file holds {count} polygons. Which one is the block?", 1, 1, count)
         return value if ok else None
+
+
+class BlockDialog(QDialog):
+    """The area of interest as text: one ``longitude, latitude`` a line (or WKT), the heading, the CRS."""
+
+    def __init__(self, parent: QWidget, block=None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Area of interest")
+        self.coordinates = QPlainTextEdit()
+        self.coordinates.setPlaceholderText("-122.61, 47.02\n-122.10, 47.02\n-122.10, 47.35\n-122.61, 47.35")
+        self.heading = QLineEdit()
+        self.heading.setPlaceholderText("the polygon's long axis")
+        self.crs = QLineEdit()
+        self.crs.setPlaceholderText("the UTM zone of the centroid")
+        if block is not None:
+            self.coordinates.setPlainText("\n".join(f"{lon:.8g}, {lat:.8g}" for lon, lat in block.polygon))
+            self.heading.setText(f"{block.heading_deg:g}")
+            self.crs.setText(block.crs)
+        self.problem = QLabel("")
+        self.problem.setStyleSheet("color: #D62728")
+        self.problem.setWordWrap(True)
+        form = QFormLayout()
+        form.addRow("Heading (° from grid north)", self.heading)
+        form.addRow("Planning CRS", self.crs)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        layout = QVBoxLayout(self)
+        layout.addWidget(QLabel("Polygon, WGS 84: one longitude, latitude a line (or a WKT POLYGON):"))
+        layout.addWidget(self.coordinates)
+        layout.addLayout(form)
+        layout.addWidget(self.problem)
+        layout.addWidget(buttons)
+        self.answers: list[bool] | None = None
+        """Scripted answers for tests (True: OK); None: ask the person."""
+
+    def exec_or_answer(self) -> bool:
+        if self.answers is not None:
+            return self.answers.pop(0) if self.answers else False
+        return self.exec() == QDialog.DialogCode.Accepted
+
+    def block(self):
+        heading_text = self.heading.text().strip()
+        heading = None
+        if heading_text:
+            try:
+                heading = float(heading_text.replace("°", "").replace(",", "."))
+            except ValueError:
+                raise PlanError("heading_deg", heading_text, "must be a bearing in degrees, such as 30") from None
+        crs = self.crs.text().strip() or None
+        return make_block(parse_coordinates(self.coordinates.toPlainText()), heading, crs)
+
+    def show_problem(self, text: str) -> None:
+        self.problem.setText(text)

@@ -281,3 +281,14 @@ def test_a_version_1_file_opens_unchanged_and_saves_as_version_2_with_its_block(
     data["project"]["block"]["polygon"] = [[0, 0], [1, 1], [1, 0], [0, 1]]
     with pytest.raises(PlanError, match="project.block.polygon"):
         fileformat.loads(json.dumps(data).encode())
+
+
+def test_typed_or_pasted_coordinates_read_as_a_ring():
+    from planner_gui.geo.aoi import parse_coordinates
+
+    typed = "-122.61, 47.02\n-122.10 47.02\n-122.10;47.35\n-122.61\t47.35\t120\n"
+    assert parse_coordinates(typed) == [(-122.61, 47.02), (-122.10, 47.02), (-122.10, 47.35), (-122.61, 47.35)]
+    wkt = "POLYGON ((-122.61 47.02, -122.10 47.02, -122.10 47.35, -122.61 47.02))"
+    assert parse_coordinates(wkt)[:3] == [(-122.61, 47.02), (-122.10, 47.02), (-122.10, 47.35)]
+    with pytest.raises(PlanError, match="line 2 is not a longitude and a latitude"):
+        parse_coordinates("-122.61, 47.02\nforty-seven\n1, 2\n")

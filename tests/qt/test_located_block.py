@@ -81,3 +81,30 @@ def test_a_bad_area_of_interest_is_one_message_and_changes_nothing(window, tmp_p
     assert window.document.project.block is None
     with pytest.raises(PlanError):
         read_aoi(bad, part=3)
+
+
+def test_the_area_of_interest_typed_as_coordinates_with_a_heading(window):
+    from planner_gui.qt.block_actions import BlockDialog
+
+    dialog = BlockDialog(window)
+    dialog.coordinates.setPlainText("-122.61, 47.02\n-122.10, 47.02\n-122.10, 47.35\n-122.61, 47.35\n")
+    dialog.heading.setText("forty")
+    dialog.answers = [True, True]
+    # The first OK is refused at the dialog (a heading that is no number); the second is taken.
+    original = dialog.block
+
+    def fix_then_build():
+        if dialog.heading.text() == "forty":
+            try:
+                return original()
+            finally:
+                dialog.heading.setText("40")
+        return original()
+
+    dialog.block = fix_then_build
+    assert window.block_actions.edit_block(dialog)
+    assert "heading_deg" in dialog.problem.text()
+    block = window.document.project.block
+    assert block.heading_deg == 40.0 and block.crs == "EPSG:32610" and len(block.polygon) == 4
+    assert window.block_actions.remove_block()
+    assert window.document.project.block is None
