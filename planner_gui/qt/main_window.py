@@ -251,7 +251,7 @@ class MainWindow(QMainWindow):
         edit_menu.addActions([self.undo_action, self.redo_action])
         edit_menu.addSeparator()
         table = self.table
-        edit_menu.addActions([table.copy_action, table.paste_action, table.fill_down_action,
+        edit_menu.addActions([table.cut_action, table.copy_action, table.paste_action, table.fill_down_action,
                               table.clear_action, table.select_all_action])
 
         scenario_menu = bar.addMenu("&Scenario")
@@ -407,15 +407,16 @@ class MainWindow(QMainWindow):
     # Views -------------------------------------------------------------------------------
 
     def current_row(self) -> int | None:
-        index = self.table.currentIndex()
-        if index.isValid() and index.row() < self.model.rowCount():
-            return index.row()
+        """The model row (the scenario's index in the file) of the current cell, or None."""
+        row = self.table.current_source_row()
+        if row is not None and row < self.model.rowCount():
+            return row
         return None
 
     def select_row(self, row: int) -> None:
         if 0 <= row < self.model.rowCount():
             self.table.select_rows(row)
-            self.table.scrollTo(self.model.index(row, 0), QAbstractItemView.ScrollHint.PositionAtCenter)
+            self.table.scrollTo(self.table.cell_index(row, 0), QAbstractItemView.ScrollHint.PositionAtCenter)
 
     def _model_changed(self, *args) -> None:
         self._views_timer.start()
@@ -446,8 +447,9 @@ class MainWindow(QMainWindow):
         has = bool(rows) and count > 0
         self.duplicate_action.setEnabled(has)
         self.delete_action.setEnabled(has)
-        self.move_up_action.setEnabled(current is not None and current > 0)
-        self.move_down_action.setEnabled(current is not None and current < count - 1)
+        in_file_order = self.table.proxy.sortColumn() < 0  # moving a row means nothing in a sorted view
+        self.move_up_action.setEnabled(in_file_order and current is not None and current > 0)
+        self.move_down_action.setEnabled(in_file_order and current is not None and current < count - 1)
         for action in (*self.preset_actions.values(), self.requirement_action):
             action.setEnabled(has)
 
@@ -499,8 +501,8 @@ class MainWindow(QMainWindow):
             return
         column = self.table.currentIndex().column()
         if self.editor.submit(cmd.MoveScenario(row, row + step, "Move scenario")) is None:
-            self.table.setCurrentIndex(self.model.index(row + step, column))
-            self.table.selectionModel().select(self.model.index(row + step, column),
+            self.table.setCurrentIndex(self.table.cell_index(row + step, column))
+            self.table.selectionModel().select(self.table.cell_index(row + step, column),
                                                QItemSelectionModel.SelectionFlag.ClearAndSelect)
 
     def apply_preset(self, name: str) -> None:

@@ -1,7 +1,12 @@
 """The scenario table as a spreadsheet: editors, copy/paste as TSV, fill down.
 
 Clipboard text is tab-separated rows, which Excel and LibreOffice both write
-and read.  Every multi-cell change (paste, fill, clear) is one undo step.
+and read.  Every multi-cell change (paste, fill, clear, cut) is one undo step.
+
+The view shows the model through a sort proxy: clicking a header sorts the
+rows for viewing only (the file's order, undo and the scenario numbers in the
+row header are unchanged).  Methods named ``*_rows``/``*_cells`` take and give
+the model's (file) rows; the view maps them.
 """
 
 from __future__ import annotations
@@ -9,8 +14,20 @@ from __future__ import annotations
 import csv
 import io
 
-from PySide6.QtCore import QAbstractItemModel, QItemSelection, QItemSelectionModel, QModelIndex, QPersistentModelIndex, Qt
-from PySide6.QtGui import QAction, QFontMetrics, QGuiApplication, QKeyEvent, QKeySequence
+import math
+from typing import Any
+
+from PySide6.QtCore import (
+    QAbstractItemModel,
+    QItemSelection,
+    QItemSelectionModel,
+    QModelIndex,
+    QObject,
+    QPersistentModelIndex,
+    QSortFilterProxyModel,
+    Qt,
+)
+from PySide6.QtGui import QAction, QFontMetrics, QGuiApplication, QKeyEvent, QKeySequence, QResizeEvent
 from PySide6.QtWidgets import (
     QAbstractItemDelegate,
     QAbstractItemView,
@@ -26,10 +43,61 @@ from PySide6.QtWidgets import (
 
 from ..project.scenario import CHOICE_FIELDS
 from ..project.units import OPTIONAL_FIELDS, SCENARIO_UNITS
-from .models.scenario_table import ScenarioTableModel
+from .models.scenario_table import VALUE_ROLE, ScenarioTableModel
 
 ModelIndex = QModelIndex | QPersistentModelIndex
 MAX_PASTE_CELLS = 100_000
+MIN_NAME_WIDTH = 140
+"""The Name column gives up width down to this so that the other columns fit the window."""
+
+
+class ScenarioSortProxy(QSortFilterProxyModel):
+    """The rows in a view order: by a column's value (numbers as numbers, empty last), or the file's.
+
+    Sorting is off (the file's order) until a header is clicked.  The row
+    header keeps each scenario's number, so "Scenario 12" in a message is
+    still the row labelled 12.
+    """
+
+    def __init__(self, source: ScenarioTableModel, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.setSourceModel(source)
+        self.setSortRole(VALUE_ROLE)
+        self.setDynamicSortFilter(True)
+
+    def lessThan(self, left: ModelIndex, right: ModelIndex) -> bool:  # noqa: N802
+        return self._key(left.data(VALUE_ROLE)) < self._key(right.data(VALUE_ROLE))
+
+    @staticmethod
+    def _key(value: Any) -> tuple[int, Any]:
+        # Numbers before words, empty and "no stereo" (NaN) after both, in either direction of the sort.
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            return (0, float(value))
+        if isinstance(value, str):
+            return (1, value.casefold())
+        return (2, 0)
+
+
+class SourceAwareSelection(QItemSelectionModel):
+    """A selection over the sort proxy that also takes the model's own indices (mapped)."""
+
+    def __init__(self, proxy: QSortFilterProxyModel) -> None:
+        super().__init__(proxy)
+        self.proxy = proxy
+
+    def select(self, selection, command) -> None:  # type: ignore[override]
+        source = self.proxy.sourceModel()
+        if isinstance(selection, QItemSelection):
+            if not selection.isEmpty() and selection[0].model() == source:
+                selection = self.proxy.mapSelectionFromSource(selection)
+        elif selection.isValid() and selection.model() == source:
+            selection = self.proxy.mapFromSource(selection)
+        super().select(selection, command)
+
+    def setCurrentIndex(self, index: ModelIndex, command) -> None:  # type: ignore[override]  # noqa: N802
+        if index.isValid() and index.model() == self.proxy.sourceModel():
+            index = self.proxy.mapFromSource(index)
+        super().setCurrentIndex(index, command)
 
 
 class ChoiceDelegate(QStyledItemDelegate):
@@ -118,18 +186,70 @@ def to_tsv(rows: list[list[str]]) -> str:
     return stream.getvalue()
 
 
+class FrozenNameView(QTableView):
+    """The Name column drawn over the table's left edge while the table is scrolled sideways.
+
+    It shares the table's sort proxy and selection, takes no focus and opens no
+    editor of its own: a double click edits the cell in the table (scrolled
+    back to the left, where this overlay hides itself).
+    """
+
+    def __init__(self, table: "ScenarioTableView") -> None:
+        super().__init__(table)
+        self.setObjectName("FrozenNameColumn")
+        self.table = table
+        self.setModel(table.model())
+        self.setSelectionModel(table.selectionModel())
+        self.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        self.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
+        self.setSelectionMode(table.selectionMode())
+        self.setSelectionBehavior(table.selectionBehavior())
+        self.setWordWrap(False)
+        self.verticalHeader().hide()
+        self.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        self.setVerticalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        self.setVerticalScrollMode(table.verticalScrollMode())
+        self.verticalHeader().setDefaultSectionSize(table.verticalHeader().defaultSectionSize())
+        self.verticalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+        self.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Fixed)
+        self.horizontalHeader().setFixedHeight(table.horizontalHeader().height())
+        self.setStyleSheet("QTableView#FrozenNameColumn { border: none; border-right: 1px solid #9a9a9a; }")
+        self._hide_all_but_name()
+        table.model().columnsInserted.connect(self._hide_all_but_name)
+        table.model().modelReset.connect(self._hide_all_but_name)
+        table.verticalScrollBar().valueChanged.connect(self.verticalScrollBar().setValue)
+        self.verticalScrollBar().valueChanged.connect(table.verticalScrollBar().setValue)
+        self.doubleClicked.connect(self._edit_in_table)
+        self.hide()
+
+    def _hide_all_but_name(self, *_args) -> None:
+        for column in range(self.model().columnCount()):
+            self.setColumnHidden(column, column != 0)
+
+    def _edit_in_table(self, index: QModelIndex) -> None:
+        self.table.horizontalScrollBar().setValue(0)
+        self.table.setCurrentIndex(index)
+        self.table.edit(index)
+
+    def wheelEvent(self, event) -> None:  # noqa: N802
+        self.table.wheelEvent(event)  # the table scrolls both (their scroll bars are joined)
+
+
 class ScenarioTableView(QTableView):
     """The spreadsheet of scenarios.
 
     Keyboard: arrows, Tab, Home/End, Page Up/Down move; typing or F2 edits;
     Enter commits and moves down; Escape cancels; Ctrl+C/Ctrl+V copy and paste
-    ranges; Ctrl+D fills down; Delete clears optional cells.
+    ranges; Ctrl+X cuts; Ctrl+D fills down; Delete clears optional cells.  The
+    header's context menu sorts the view by a column (or back to the file's order).
     """
 
     def __init__(self, model: ScenarioTableModel, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.setModel(model)
         self.table_model = model
+        self.proxy = ScenarioSortProxy(model, self)
+        self.setModel(self.proxy)
+        self.setSelectionModel(SourceAwareSelection(self.proxy))
         self.status = lambda text: None  # set by the window: where messages go
         self.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
         self.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectItems)
@@ -146,6 +266,9 @@ class ScenarioTableView(QTableView):
         header = self.horizontalHeader()
         header.setHighlightSections(True)
         header.setSectionsMovable(False)
+        header.setSortIndicatorShown(False)
+        header.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        header.customContextMenuRequested.connect(self._header_menu)
         self._delegates = []
         for column, info in enumerate(model.columns):
             if info.computed:
@@ -159,8 +282,20 @@ class ScenarioTableView(QTableView):
         model.edit_refused.connect(self._show_refusal)
         self._refusals = 0  # counts refusals, so that commitData can tell whether its commit was refused
         self._commit_refused = False
+        self._name_width = MIN_NAME_WIDTH
+        self._name_fitted = True  # until the person drags the Name column's edge
+        self._fitting = False
         self._size_columns()
+        header.sectionResized.connect(self._section_resized)
+        # A block of rows inserted at the end (a paste) left stale row numbers in the row header once
+        # scrolled (its viewport kept pixels of the old layout): repaint it whenever the rows change.
+        for signal in (self.proxy.rowsInserted, self.proxy.rowsRemoved, self.proxy.rowsMoved,
+                       self.proxy.layoutChanged, self.proxy.modelReset):
+            signal.connect(self._rows_changed)
+        self.frozen = FrozenNameView(self)
+        self.horizontalScrollBar().valueChanged.connect(self._place_frozen)
         self.copy_action = self._action("&Copy", QKeySequence.StandardKey.Copy, self.copy_selection)
+        self.cut_action = self._action("Cu&t", QKeySequence.StandardKey.Cut, self.cut_selection)
         self.paste_action = self._action("&Paste", QKeySequence.StandardKey.Paste, self.paste)
         self.fill_down_action = self._action("Fill &Down", QKeySequence("Ctrl+D"), self.fill_down)
         self.clear_action = self._action("C&lear Cells", QKeySequence.StandardKey.Delete, self.clear_cells)
@@ -185,16 +320,139 @@ class ScenarioTableView(QTableView):
     }
 
     def _size_columns(self) -> None:
-        """Widths from the header's widest line and the column's usual text: all of them fit at 1600 px."""
+        """Widths from the header's widest line and the column's usual text; the Name column
+        gives up width (down to `MIN_NAME_WIDTH`) so that the others fit the view."""
         metrics = self.fontMetrics()
         header_font = self.horizontalHeader().font()
         header_font.setItalic(True)  # the computed columns' headers are italic: size for the wider face
         header_metrics = QFontMetrics(header_font)
+        self._fitting = True
         for column, info in enumerate(self.table_model.columns):
             lines = self.table_model.header_lines(column)
             header = max(header_metrics.horizontalAdvance(line) for line in lines) + 10
             sample = metrics.horizontalAdvance(self.COLUMN_SAMPLES.get(info.key, "")) + 8
             self.setColumnWidth(column, max(header, sample, 36))
+            if column == 0:
+                self._name_width = max(header, sample, MIN_NAME_WIDTH)
+        self._fitting = False
+        bold = self.verticalHeader().font()
+        bold.setBold(True)
+        # Room for four digits, so that the row header does not change width as rows are added.
+        self.verticalHeader().setMinimumWidth(QFontMetrics(bold).horizontalAdvance("8888") + 12)
+        self._fit_name_column()
+
+    def _fit_name_column(self) -> None:
+        if not self._name_fitted or self.model().columnCount() == 0:
+            return
+        others = sum(self.columnWidth(c) for c in range(1, self.model().columnCount()))
+        width = max(MIN_NAME_WIDTH, min(self._name_width, self.viewport().width() - others))
+        if width != self.columnWidth(0):
+            self._fitting = True
+            self.setColumnWidth(0, width)
+            self._fitting = False
+
+    def _section_resized(self, column: int, _old: int, new: int) -> None:
+        if column == 0:
+            if not self._fitting:
+                self._name_fitted = False  # the person's width wins from now on
+            self.frozen.setColumnWidth(0, new)
+            self._place_frozen()
+
+    def _rows_changed(self, *_args) -> None:
+        self.verticalHeader().viewport().update()
+        self.frozen.viewport().update()
+
+    def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802
+        super().resizeEvent(event)
+        self._fit_name_column()
+        self._place_frozen()
+
+    def _place_frozen(self, *_args) -> None:
+        frozen = getattr(self, "frozen", None)
+        if frozen is None:
+            return
+        frame = self.frameWidth()
+        frozen.horizontalHeader().setFixedHeight(self.horizontalHeader().height())
+        frozen.setColumnWidth(0, self.columnWidth(0))
+        frozen.setGeometry(self.verticalHeader().width() + frame, frame, self.columnWidth(0) + 1,
+                           self.viewport().height() + self.horizontalHeader().height())
+        # Scrolled fully left, the table's own Name column is in the same place: the overlay is not needed
+        # (and must not cover the table's editor of a Name cell).
+        frozen.setVisible(self.horizontalScrollBar().value() > 0)
+        frozen.verticalScrollBar().setValue(self.verticalScrollBar().value())
+
+    def scrollTo(self, index: ModelIndex, hint=QAbstractItemView.ScrollHint.EnsureVisible) -> None:  # noqa: N802
+        index = self.view_index(index)
+        super().scrollTo(index, hint)
+        if index.isValid() and index.column() > 0 and self.horizontalScrollBar().value() > 0:
+            # Not hidden under the frozen Name column.
+            left = self.columnViewportPosition(index.column())
+            if left < self.columnWidth(0):
+                bar = self.horizontalScrollBar()
+                bar.setValue(bar.value() - (self.columnWidth(0) - left))
+
+    # Model (file) rows and view rows ------------------------------------------------------
+
+    def view_index(self, index: ModelIndex) -> QModelIndex:
+        """``index`` of the view's model (the sort proxy); an index of the table model is mapped."""
+        if index.isValid() and index.model() == self.table_model:
+            return self.proxy.mapFromSource(QModelIndex(index))
+        return QModelIndex(index)
+
+    def source_row(self, view_row: int) -> int:
+        """The model row shown at ``view_row``; rows past the end count on past the model's end."""
+        count = self.proxy.rowCount()
+        if view_row >= count:
+            return self.table_model.rowCount() + view_row - count
+        return self.proxy.mapToSource(self.proxy.index(view_row, 0)).row()
+
+    def cell_index(self, row: int, column: int) -> QModelIndex:
+        """The view's index of the model's cell (``row``, ``column``)."""
+        return self.proxy.mapFromSource(self.table_model.index(row, column))
+
+    def setCurrentIndex(self, index: ModelIndex) -> None:  # noqa: N802
+        super().setCurrentIndex(self.view_index(index))
+
+    def currentIndex(self) -> QModelIndex:  # noqa: N802
+        """The current cell as an index of the table model (the file's rows), like `setCurrentIndex` takes."""
+        return self.proxy.mapToSource(self.selectionModel().currentIndex())
+
+    def indexWidget(self, index: ModelIndex) -> QWidget | None:  # noqa: N802
+        return super().indexWidget(self.view_index(index))
+
+    def current_source_row(self) -> int | None:
+        index = self.currentIndex()
+        return index.row() if index.isValid() else None
+
+    def sort_by(self, column: int, order: Qt.SortOrder = Qt.SortOrder.AscendingOrder) -> None:
+        """Show the rows ordered by ``column``'s values; -1 for the file's order."""
+        current = self.currentIndex()
+        self.proxy.sort(column, order)
+        header = self.horizontalHeader()
+        header.setSortIndicatorShown(column >= 0)
+        if column >= 0:
+            header.setSortIndicator(column, order)
+            direction = "ascending" if order == Qt.SortOrder.AscendingOrder else "descending"
+            self.status(f"Rows shown by {self.table_model.columns[column].title}, {direction} "
+                        "(a view order: the file keeps its order)")
+        else:
+            self.status("Rows shown in the file's order")
+        if current.isValid():
+            self.scrollTo(self.proxy.mapFromSource(current))
+
+    def _header_menu(self, position) -> None:
+        from PySide6.QtWidgets import QMenu
+
+        column = self.horizontalHeader().logicalIndexAt(position)
+        menu = QMenu(self)
+        if column >= 0:
+            title = self.table_model.columns[column].title
+            menu.addAction(f"Sort by {title}, Ascending",
+                           lambda: self.sort_by(column, Qt.SortOrder.AscendingOrder))
+            menu.addAction(f"Sort by {title}, Descending",
+                           lambda: self.sort_by(column, Qt.SortOrder.DescendingOrder))
+        menu.addAction("File Order (Unsorted)", lambda: self.sort_by(-1))
+        menu.exec(self.horizontalHeader().mapToGlobal(position))
 
     # Editing keys ---------------------------------------------------------------------
 
@@ -206,7 +464,7 @@ class ScenarioTableView(QTableView):
         typed = event.text()
         plain = not event.modifiers() & (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.AltModifier
                                          | Qt.KeyboardModifier.MetaModifier)
-        index = self.currentIndex()
+        index = self.selectionModel().currentIndex()
         if not editing and plain and typed.isprintable() and typed.strip() and index.isValid():
             column = self.table_model.columns[index.column()]
             if column.computed:
@@ -231,7 +489,7 @@ class ScenarioTableView(QTableView):
                 editor.showPopup()
             return True
         if match != current:
-            self.table_model.setData(index, match, Qt.ItemDataRole.EditRole)
+            self.model().setData(index, match, Qt.ItemDataRole.EditRole)
         return True
 
     def commitData(self, editor: QWidget) -> None:  # noqa: N802
@@ -249,7 +507,9 @@ class ScenarioTableView(QTableView):
             if isinstance(editor, QLineEdit):
                 editor.selectAll()
             return
-        if hint == hints.RevertModelCache:
+        if hint == hints.RevertModelCache or refused:
+            # Escape, or the editor left by a click elsewhere: the cell holds its old, valid value again,
+            # so the red mark and the refusal tooltip go.
             self.table_model.clear_refusals()
         if hint == QAbstractItemDelegate.EndEditHint.SubmitModelCache:
             # Enter: commit and go down, as in a spreadsheet.
@@ -259,51 +519,73 @@ class ScenarioTableView(QTableView):
         super().closeEditor(editor, hint)
 
     def _move_current(self, step: int) -> None:
-        current = self.currentIndex()
+        current = self.selectionModel().currentIndex()
         if not current.isValid():
             return
-        row = min(max(current.row() + step, 0), self.table_model.rowCount() - 1)
-        self.setCurrentIndex(self.table_model.index(row, current.column()))
+        row = min(max(current.row() + step, 0), self.model().rowCount() - 1)
+        self.setCurrentIndex(self.model().index(row, current.column()))
 
     # Selection helpers ---------------------------------------------------------------
 
-    def selected_cells(self) -> list[tuple[int, int]]:
-        """Selected (row, column) pairs, in reading order."""
+    def view_cells(self) -> list[tuple[int, int]]:
+        """Selected (view row, column) pairs, in reading order on screen."""
         cells = {(i.row(), i.column()) for i in self.selectionModel().selectedIndexes()}
-        if not cells and self.currentIndex().isValid():
-            cells = {(self.currentIndex().row(), self.currentIndex().column())}
+        if not cells and self.selectionModel().currentIndex().isValid():
+            cells = {(self.selectionModel().currentIndex().row(), self.selectionModel().currentIndex().column())}
         return sorted(cells)
 
+    def selected_cells(self) -> list[tuple[int, int]]:
+        """Selected (model row, column) pairs, in the file's order."""
+        return sorted((self.source_row(r), c) for r, c in self.view_cells())
+
     def selected_rows(self) -> list[int]:
-        """Rows with any selected cell (or the current row)."""
+        """Model rows with any selected cell (or the current row)."""
         return sorted({row for row, _column in self.selected_cells()})
 
     def select_rows(self, first: int, last: int | None = None) -> None:
+        """Select the model's rows ``first``..``last`` (wherever the view order puts them)."""
         last = first if last is None else last
         model = self.table_model
         if not 0 <= first < model.rowCount():
             return
-        column = max(self.currentIndex().column(), 0)
-        self.setCurrentIndex(model.index(first, column))
+        column = max(self.selectionModel().currentIndex().column(), 0)
+        self.setCurrentIndex(self.cell_index(first, column))
         selection = self.selectionModel()
         flags = QItemSelectionModel.SelectionFlag.ClearAndSelect | QItemSelectionModel.SelectionFlag.Rows
-        selection.select(model.index(first, 0), flags)
-        for row in range(first + 1, last + 1):
-            selection.select(model.index(row, 0),
+        selection.select(self.cell_index(first, 0), flags)
+        for row in range(first + 1, min(last, model.rowCount() - 1) + 1):
+            selection.select(self.cell_index(row, 0),
                              QItemSelectionModel.SelectionFlag.Select | QItemSelectionModel.SelectionFlag.Rows)
+
+    def select_cells(self, cells: list[tuple[int, int]]) -> None:
+        """Select the model's cells (row, column), the first current, and scroll to it."""
+        cells = [(r, c) for r, c in cells if 0 <= r < self.table_model.rowCount()
+                 and 0 <= c < self.table_model.columnCount()]
+        if not cells:
+            return
+        selection = QItemSelection()
+        by_row: dict[int, list[int]] = {}
+        for row, column in cells:
+            by_row.setdefault(row, []).append(column)
+        for row, columns in by_row.items():
+            selection.select(self.cell_index(row, min(columns)), self.cell_index(row, max(columns)))
+        first = self.cell_index(*cells[0])
+        self.selectionModel().setCurrentIndex(first, QItemSelectionModel.SelectionFlag.NoUpdate)
+        self.selectionModel().select(selection, QItemSelectionModel.SelectionFlag.ClearAndSelect)
+        self.scrollTo(first)
 
     # Clipboard ----------------------------------------------------------------------------
 
     def selection_text(self) -> str:
-        """The bounding rectangle of the selection as TSV (cells outside it left empty)."""
-        cells = self.selected_cells()
+        """The bounding rectangle of the selection (as shown) as TSV, cells outside it left empty."""
+        cells = self.view_cells()
         if not cells:
             return ""
         rows = [r for r, _c in cells]
         columns = [c for _r, c in cells]
         chosen = set(cells)
         grid = [
-            [self.table_model.copy_text(r, c) if (r, c) in chosen else ""
+            [self.table_model.copy_text(self.source_row(r), c) if (r, c) in chosen else ""
              for c in range(min(columns), max(columns) + 1)]
             for r in range(min(rows), max(rows) + 1)
         ]
@@ -313,14 +595,50 @@ class ScenarioTableView(QTableView):
         text = self.selection_text()
         if text:
             QGuiApplication.clipboard().setText(text)
-            count = len(self.selected_cells())
+            count = len(self.view_cells())
             self.status(f"Copied {count} cell{'s' if count != 1 else ''}")
+
+    def cut_selection(self) -> bool:
+        """Ctrl+X: copy, then empty what was cut, as one undo step.
+
+        Whole scenarios (rows selected across every column) are deleted;
+        otherwise only optional cells can be emptied, so a selection that holds
+        a required cell is refused whole (nothing copied, nothing changed).
+        """
+        if self.state() == QAbstractItemView.State.EditingState:
+            return False  # the key belongs to the cell being typed in
+        cells = self.selected_cells()
+        if not cells:
+            return False
+        model = self.table_model
+        width = model.columnCount()
+        rows = sorted({r for r, _c in cells})
+        whole_rows = len(cells) == len(rows) * width
+        if not whole_rows and any(model.columns[c].key not in OPTIONAL_FIELDS for _r, c in cells):
+            self.status("Not cut: only whole scenarios (select their rows) or optional cells (Altitude 2) "
+                        "can be cut; use Copy for the rest")
+            return False
+        text = self.selection_text()
+        plural = "s" if len(rows) > 1 else ""
+        if whole_rows:
+            from ..project import commands as cmd
+
+            error = model.editor.submit(cmd.RemoveScenarios(tuple(rows), f"Cut {len(rows)} scenario{plural}"))
+            message = f"Cut {len(rows)} scenario{plural} (Paste puts them back at the selected row)"
+        else:
+            error = model.set_cells({cell: None for cell in cells}, label=f"Cut {len(cells)} cells")
+            message = f"Cut {len(cells)} cell{'s' if len(cells) != 1 else ''}"
+        if error is not None:
+            return False
+        QGuiApplication.clipboard().setText(text)
+        self.status(message)
+        return True
 
     def paste(self) -> None:
         self.paste_text(QGuiApplication.clipboard().text())
 
     def paste_text(self, text: str) -> bool:
-        """Paste TSV at the selection's top-left cell as one undo step.
+        """Paste TSV at the selection's top-left cell (as shown) as one undo step.
 
         A single value, or a block that divides the selected range, is repeated
         over the whole range (as in Excel).  Rows past the end become new
@@ -337,7 +655,7 @@ class ScenarioTableView(QTableView):
         if len(grid) * len(grid[0]) > MAX_PASTE_CELLS:
             self.status(f"Not pasted: {len(grid)} × {len(grid[0])} cells is more than a scenario table holds")
             return False
-        cells = self.selected_cells()
+        cells = self.view_cells()
         if not cells:
             top, left = 0, 0
             height, width = len(grid), len(grid[0])
@@ -351,6 +669,7 @@ class ScenarioTableView(QTableView):
         columns = model.columnCount()
         values: dict[tuple[int, int], str] = {}
         skipped = 0
+        rows = [self.source_row(top + r) for r in range(height)]
         for r in range(height):
             for c in range(width):
                 column = left + c
@@ -359,19 +678,14 @@ class ScenarioTableView(QTableView):
                     continue
                 if model.columns[column].computed:
                     continue
-                values[(top + r, column)] = grid[r % len(grid)][c % len(grid[0])]
-        new_rows = max(0, top + height - model.rowCount())
+                values[(rows[r], column)] = grid[r % len(grid)][c % len(grid[0])]
+        new_rows = max(0, top + height - self.proxy.rowCount())
         label = f"Paste {height} × {width} cells"
         error = model.set_cells(values, label=label, new_scenarios=new_rows)
         if error is not None:
             return False
-        self.selectionModel().clearSelection()
-        self.setCurrentIndex(model.index(top, left))
         last_column = min(left + width, columns) - 1
-        self.selectionModel().select(
-            QItemSelection(model.index(top, left), model.index(top + height - 1, last_column)),
-            QItemSelectionModel.SelectionFlag.Select,
-        )
+        self.select_cells([(row, column) for row in rows for column in (left, last_column)])
         message = f"Pasted {height} × {width} cells"
         if new_rows:
             message += f", adding {new_rows} scenario{'s' if new_rows > 1 else ''}"
@@ -381,13 +695,13 @@ class ScenarioTableView(QTableView):
         return True
 
     def fill_down(self) -> bool:
-        """Copy the top cell of each selected column down the selection (Ctrl+D).
+        """Copy the top cell (as shown) of each selected column down the selection (Ctrl+D).
 
         With one row selected, the cell above is copied down into it.
         """
         if self.state() == QAbstractItemView.State.EditingState:
             return False  # the key belongs to the cell being typed in
-        cells = self.selected_cells()
+        cells = self.view_cells()
         if not cells:
             return False
         model = self.table_model
@@ -402,10 +716,10 @@ class ScenarioTableView(QTableView):
             source = rows[0] if len(rows) > 1 else rows[0] - 1
             if source < 0:
                 continue
-            value = model.value(source, column)
+            value = model.value(self.source_row(source), column)
             for row in rows:
                 if row != source:
-                    values[(row, column)] = value
+                    values[(self.source_row(row), column)] = value
         if not values:
             self.status("Fill down: select a range with the value to copy at its top")
             return False
@@ -431,7 +745,9 @@ class ScenarioTableView(QTableView):
     def _show_refusal(self, row: int, column: int, message: str) -> None:
         self._refusals += 1
         self.status(f"Refused: {message}")
-        index = self.table_model.index(row, column)
+        if not 0 <= row < self.table_model.rowCount():
+            return
+        index = self.cell_index(row, column)
         if not index.isValid():
             return
         rect = self.visualRect(index)
