@@ -7,8 +7,8 @@ import threading
 from pathlib import Path
 from typing import Callable
 
-from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence
+from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QRect, QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QGuiApplication, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QDockWidget,
@@ -46,7 +46,17 @@ from .views.panel import ScenarioViewsPanel
 ORGANISATION = "StereoRadarPlanner"
 APPLICATION = "planner-gui"
 DEFAULT_SIZE = (1500, 950)
+"""The first window's size where the screen has room; a smaller screen's available area otherwise."""
+FRAME_ALLOWANCE = (16, 40)
+MIN_TABLE_ROWS = 6
+"""Table rows the window keeps visible however the docks are dragged (and on a 1366×768 screen)."""
 MAX_NAME = 200
+
+
+def safe_file_stem(name: str, fallback: str = "bid") -> str:
+    """``name`` as a file name on every system: no path separators, reserved or control characters."""
+    cleaned = "".join("_" if ch in '<>:"/\\|?*' or ord(ch) < 32 else ch for ch in name).strip(" .")
+    return cleaned[:120] or fallback
 
 
 def app_settings() -> QSettings:
@@ -122,7 +132,7 @@ class MainWindow(QMainWindow):
         self.table.selectionModel().selectionChanged.connect(self._update_actions)
         self.document.bid_changed.connect(self._views_timer.start)
 
-        self.resize(*DEFAULT_SIZE)
+        self.fit_to_screen()
         self._restore_layout()
         self._open_initial(project_path, recover)
 
@@ -156,10 +166,15 @@ class MainWindow(QMainWindow):
         self._default_dock_layout()
 
     def _default_dock_layout(self) -> None:
-        # The table keeps the full width on top; the views and the cost chart share the bottom.
+        # The table keeps the full width on top; the views and the cost chart share the bottom,
+        # leaving the table room for its rows (at least MIN_TABLE_ROWS of them).
         self.splitDockWidget(self.views_dock, self.side_dock, Qt.Orientation.Horizontal)
-        self.resizeDocks([self.views_dock, self.side_dock], [1080, 480], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.views_dock], [600], Qt.Orientation.Vertical)
+        width = self.width()
+        self.resizeDocks([self.views_dock, self.side_dock], [width * 9 // 13, width * 4 // 13],
+                         Qt.Orientation.Horizontal)
+        menus = self.menuBar().sizeHint().height() + 40 + self.statusBar().sizeHint().height()  # + the toolbar
+        room = self.height() - menus - self.table_height_for(MIN_TABLE_ROWS)
+        self.resizeDocks([self.views_dock], [max(200, min(600, room))], Qt.Orientation.Vertical)
 
     def _dock(self, title: str, name: str, widget: QWidget, area: Qt.DockWidgetArea) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -189,6 +204,18 @@ class MainWindow(QMainWindow):
         text_changed.connect(lambda text: action.setToolTip(f"{name} {text}".strip()))
         return action
 
+    def _menu_stack_action(self, name: str, slot: Callable[[], object], shortcut, can_changed,
+                           text_changed) -> QAction:
+        # As QUndoStack.createUndoAction's ("&Undo Edit …"), but through the window's undo/redo,
+        # which select what changed and say it.
+        action = QAction(name, self)
+        action.setShortcut(QKeySequence(shortcut))
+        action.setEnabled(False)
+        action.triggered.connect(lambda _checked=False: slot())
+        can_changed.connect(action.setEnabled)
+        text_changed.connect(lambda text: action.setText(f"{name} {text}".strip()))
+        return action
+
     def _build_actions(self) -> None:
         keys = QKeySequence.StandardKey
         self.new_action = self._action("&New", self.files.new, keys.New, "Start a new project")
@@ -199,15 +226,15 @@ class MainWindow(QMainWindow):
         self.export_action = self._action("&Export Bid to Excel…", self.export_bid, "Ctrl+E",
                                           "Write the bid workbook (live formulas) for all scenarios")
         self.quit_action = self._action("&Quit", self.close, keys.Quit, "Close the planner")
-        self.undo_action = self.undo_stack.createUndoAction(self, "&Undo")
-        self.undo_action.setShortcut(QKeySequence(keys.Undo))
-        self.redo_action = self.undo_stack.createRedoAction(self, "&Redo")
-        self.redo_action.setShortcut(QKeySequence(keys.Redo))
+        self.undo_action = self._menu_stack_action("&Undo", self.undo, keys.Undo, self.undo_stack.canUndoChanged,
+                                                   self.undo_stack.undoTextChanged)
+        self.redo_action = self._menu_stack_action("&Redo", self.redo, keys.Redo, self.undo_stack.canRedoChanged,
+                                                   self.undo_stack.redoTextChanged)
         # The toolbar's buttons keep a short name (the menu's say what they undo; so do their tooltips),
         # so that the toolbar does not change width with every edit.
-        self.undo_button = self._stack_button("Undo", self.undo_stack.undo, self.undo_stack.canUndoChanged,
+        self.undo_button = self._stack_button("Undo", self.undo, self.undo_stack.canUndoChanged,
                                               self.undo_stack.undoTextChanged)
-        self.redo_button = self._stack_button("Redo", self.undo_stack.redo, self.undo_stack.canRedoChanged,
+        self.redo_button = self._stack_button("Redo", self.redo, self.undo_stack.canRedoChanged,
                                               self.undo_stack.redoTextChanged)
         self.add_action = self._action("&Add Scenario", self.add_scenario, "Ctrl+Shift+N",
                                        "Add a scenario below the current one")
@@ -334,6 +361,54 @@ class MainWindow(QMainWindow):
         self.files.open_example(example_project_path())
         self._after_open()
 
+    def undo(self) -> None:
+        """Undo one step, select the cells it changed and say what was undone."""
+        self._step(self.undo_stack.canUndo(), self.undo_stack.undoText(), self.undo_stack.undo, "Undid")
+
+    def redo(self) -> None:
+        """Redo one step, select the cells it changed and say what was redone."""
+        self._step(self.undo_stack.canRedo(), self.undo_stack.redoText(), self.undo_stack.redo, "Redid")
+
+    def _step(self, possible: bool, text: str, step: Callable[[], None], verb: str) -> None:
+        if not possible:
+            self.show_status(f"Nothing to {'undo' if verb == 'Undid' else 'redo'}")
+            return
+        changed = self._watch_changes(step)
+        self.model.clear_refusals()  # an old refusal is about a value that is no longer there
+        if changed:
+            self.table.select_cells(changed)
+        self.show_status(f"{verb}: {text}")
+
+    def _watch_changes(self, step: Callable[[], None]) -> list[tuple[int, int]]:
+        """Run ``step`` and return the model cells (row, column) it changed, or inserted/moved to."""
+        document = self.document
+        cells: list[tuple[int, int]] = []
+        column = max(self.table.currentIndex().column(), 0)
+
+        def changed(rows: list[int], fields: set[str]) -> None:
+            columns = sorted(self.model.column_of(f) for f in fields if f in {c.key for c in self.model.columns})
+            cells.extend((row, c) for row in rows for c in (columns or [column]))
+
+        def inserted(first: int, last: int) -> None:
+            cells.extend((row, column) for row in range(first, last + 1))
+
+        def removed(first: int, _last: int) -> None:
+            cells.append((min(first, len(document) - 1), column))
+
+        def moved(_source: int, destination: int) -> None:
+            cells.append((destination, column))
+
+        listeners = ((document.cells_changed, changed), (document.inserted, inserted),
+                     (document.removed, removed), (document.moved, moved))
+        for event, listener in listeners:
+            event.connect(listener)
+        try:
+            step()
+        finally:
+            for event, listener in listeners:
+                event.disconnect(listener)
+        return [cell for cell in dict.fromkeys(cells) if 0 <= cell[0] < len(document)]
+
     def _after_open(self) -> None:
         self._update_title()
         if self.model.rowCount():
@@ -352,6 +427,26 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{self.files.display_name()}[*] — {self.document.project.name} — "
                             "Stereo Radar Flight Planner")
         self.setWindowModified(self.files.modified)
+
+    def table_height_for(self, rows: int) -> int:
+        """Pixels the table needs to show its header and ``rows`` rows (and a horizontal scroll bar)."""
+        table = self.table
+        return (table.horizontalHeader().sizeHint().height() + rows * table.verticalHeader().defaultSectionSize()
+                + table.horizontalScrollBar().sizeHint().height() + 2 * table.frameWidth())
+
+    def fit_to_screen(self) -> None:
+        """Size the window to `DEFAULT_SIZE` or the screen's available area, whichever is smaller,
+        centred on it, with the docks sized so that the table shows `MIN_TABLE_ROWS` rows."""
+        screen = self.screen() or QGuiApplication.primaryScreen()
+        available = screen.availableGeometry() if screen is not None else QRect(0, 0, *DEFAULT_SIZE)
+        # The title bar and borders are not known before the window is shown: leave room for a usual one.
+        width = min(DEFAULT_SIZE[0], available.width() - FRAME_ALLOWANCE[0])
+        height = min(DEFAULT_SIZE[1], available.height() - FRAME_ALLOWANCE[1])
+        self.resize(width, height)
+        self.move(available.x() + (available.width() - width) // 2,
+                  available.y() + max(0, (available.height() - height - FRAME_ALLOWANCE[1]) // 2))
+        self.table.setMinimumHeight(self.table_height_for(MIN_TABLE_ROWS))
+        self._default_dock_layout()
 
     def _restore_layout(self) -> None:
         geometry = self.settings.value("window/geometry")
@@ -547,8 +642,7 @@ class MainWindow(QMainWindow):
             self.show_status("An export is already running")
             return False
         if path is None:
-            suggested = str((self.files.path.with_suffix(".xlsx") if self.files.path and not self.files.is_example
-                             else Path.home() / "bid.xlsx"))
+            suggested = str(self.suggested_export_path())
             path, _ = QFileDialog.getSaveFileName(self, "Export bid to Excel", suggested, "Excel workbook (*.xlsx)")
             if not path:
                 return False
@@ -590,6 +684,14 @@ class MainWindow(QMainWindow):
         self._export_thread = threading.Thread(target=work, name="excel-export", daemon=True)
         self._export_thread.start()
         return True
+
+    def suggested_export_path(self) -> Path:
+        """Where Export Bid proposes to write: the project file's name as .xlsx beside it; for the
+        example or a new project, the project's name (made a safe file name) in the home folder."""
+        path = self.files.path
+        if path is not None and not self.files.is_example:
+            return Path(path).resolve().with_suffix(".xlsx")
+        return Path.home() / f"{safe_file_stem(self.document.project.name)}.xlsx"
 
     def show_help(self) -> None:
         dialog = HelpDialog(self)
