@@ -13,8 +13,8 @@ from ..core.plan_error import PlanError
 from ..project import commands as cmd
 from ..project.project import BID_FIELD_INFO
 from ..project.scenario import Scenario
-from ..project.units import edit_text, format_number, parse_bid_field
-from .messages import describe, field_title
+from ..project.units import format_number, parse_bid_field
+from .messages import describe, field_title, format_cell
 from .models.undo import ProjectEditor
 
 REFUSED_STYLE = "background: #FFDCDC"
@@ -63,8 +63,9 @@ class BidInputsEditor(QWidget):
         self.result.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         QVBoxLayout(self.result_box).addWidget(self.result)
         layout = QVBoxLayout(self)
-        layout.addWidget(inputs)
+        # The bid first: its total stays in sight however short the dock is (the inputs scroll below it).
         layout.addWidget(self.result_box)
+        layout.addWidget(inputs)
         layout.addStretch(1)
         document = editor.document
         document.bid_changed.connect(self.refresh)
@@ -93,7 +94,8 @@ class BidInputsEditor(QWidget):
             if keep_refused and edit in self._refused:
                 continue
             self._accept_mark(edit)
-            edit.setText(edit_text(getattr(project.bid, field)))
+            edit.setText(self._shown(field, getattr(project.bid, field)))
+            edit.setCursorPosition(0)
         self.show_scenario(self._scenario)
 
     def _restore(self, edit: QLineEdit) -> None:
@@ -111,6 +113,8 @@ class BidInputsEditor(QWidget):
         bid = self.editor.document.project.bid
         old = getattr(bid, field)
         currency = self.editor.document.project.bid.currency
+        if edit.text() == self._shown(field, old) and edit not in self._refused:
+            return  # the value as shown, untouched: rounding for display must not change the bid
         try:
             new = parse_bid_field(field, edit.text())
         except PlanError as error:
@@ -119,7 +123,7 @@ class BidInputsEditor(QWidget):
         was_refused = edit in self._refused
         self._accept_mark(edit)  # a valid value, even the old one, clears the red mark
         if new == old:
-            edit.setText(edit_text(old))
+            edit.setText(self._shown(field, old))
             if was_refused:
                 self.status(f"Bid: {field_title(field, currency)} kept at {self._shown(field, old)}")
             return
@@ -133,7 +137,8 @@ class BidInputsEditor(QWidget):
 
     @staticmethod
     def _shown(field: str, value: object) -> str:
-        return value if isinstance(value, str) else format_number(value)  # type: ignore[arg-type]
+        """As the table shows numbers: thousands separated, the field's usual decimals."""
+        return value if isinstance(value, str) else format_cell(field, value)
 
     def _commit_name(self) -> None:
         project = self.editor.document.project

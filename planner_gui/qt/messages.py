@@ -14,7 +14,15 @@ from typing import Any
 
 from ..core.plan_error import PlanError
 from ..project.project import BID_FIELD_INFO
-from ..project.table import COLUMNS
+from ..project.scenario import (
+    MAX_COVERAGE,
+    MAX_SIGMA_ORTHO_DEG,
+    MIN_HEIGHT_M,
+    MIN_SPACING_M,
+    MIN_SWATH_M,
+)
+from ..project.table import COLUMNS, Column
+from ..project.units import format_field, format_number
 
 COLUMN_TITLES: dict[str, str] = {c.key: c.title for c in COLUMNS}
 # A field named inside a rule, as the rule's sentence reads best.
@@ -90,3 +98,65 @@ def describe(error: PlanError, currency: str = "money") -> str:
     text = f"{field_title(error.field, currency)} = {tidy_value(error.value)}: {rule}" if error.field else rule
     row = getattr(error, "row", None)
     return text if row is None else f"Scenario {row + 1}: {text}"
+
+
+
+# The rule each input obeys, in the words of `describe` (until the field metadata table carries them).
+COLUMN_RULES: dict[str, str] = {
+    "name": "any text; names need not be unique",
+    "mode": "parallel or right-angle",
+    "look": "same-side or opposite-side; ignored for right-angle",
+    "altitude_m": f"at least {MIN_HEIGHT_M:g} m above the terrain",
+    "altitude2_m": f"empty, or at least {MIN_HEIGHT_M:g} m above the terrain (then coverage 2)",
+    "terrain_m": "any elevation below the altitudes",
+    "near_range_m": "0 or more",
+    "swath_m": f"at least {MIN_SWATH_M:g} m",
+    "spacing_m": f"0 (stacked lines at two altitudes) or at least {MIN_SPACING_M:g} m; "
+                 "less than the swath for overlapping lines",
+    "coverage": f"a whole number from 2 to {MAX_COVERAGE}; 2 for opposite-side or two altitudes",
+    "reduction": "all or best-pair; counts for same-side coverage above 2",
+    "sigma_range_m": "0 or more",
+    "sigma_across_m": "0 or more",
+    "sigma_vertical_m": "0 or more",
+    "sigma_ortho_deg": f"from 0 to {MAX_SIGMA_ORTHO_DEG:g}°",
+    "required_sigma_z_m": "more than 0",
+}
+UNIT_WORDS: dict[str, str] = {"m": "metres (also km, ft, nmi)", "°": "degrees (also ′, ″, rad, mrad)",
+                              "lines": "lines", "%": "per cent"}
+
+
+def column_tooltip(column: Column, currency: str = "money") -> str:
+    """A column header's tooltip: what the column holds, its unit and the rule a value must keep.
+
+    Built from the `Column` alone (its ``tip``, ``unit`` and key), so that a table of
+    field metadata can feed it later.
+    """
+    lines = [column.tip or column.title]
+    unit = currency if column.key == "bid_total" else column.unit
+    if unit:
+        lines.append(f"Unit: {UNIT_WORDS.get(unit, unit)}")
+    if column.computed:
+        lines.append("Computed, read-only: edit the inputs to change it")
+    elif column.key in COLUMN_RULES:
+        lines.append(f"Rule: {COLUMN_RULES[column.key]}")
+    return "\n".join(lines)
+
+
+# Decimals a cell shows (trailing zeros dropped); the editor and the clipboard keep every digit.
+CELL_DECIMALS: dict[str, int] = {
+    "sigma_range_m": 2, "sigma_across_m": 2, "sigma_vertical_m": 2, "sigma_ortho_deg": 3, "coverage": 0,
+    "hourly_rate": 2, "mobilisation": 2, "reduction_rate_per_km2": 2, "turn_time_min": 2, "transit_time_h": 2,
+}
+DEFAULT_DECIMALS = 1
+"""Lengths and the other numbers: 0.1 m is finer than any planning input."""
+
+
+def format_cell(field: str, value: Any) -> str:
+    """A scenario or bid value as its cell shows it: thousands separated, the field's usual
+    decimals ("30 ft" shows as 9.1, not 9.144); a value that would round to 0 keeps its figures."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return format_field(field, value)
+    rounded = round(float(value), CELL_DECIMALS.get(field, DEFAULT_DECIMALS))
+    if rounded == 0 and value != 0:
+        return format_number(value)
+    return format_number(rounded + 0.0)  # + 0.0: no "-0"

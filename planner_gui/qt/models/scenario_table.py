@@ -20,6 +20,7 @@ from ...project import commands as cmd
 from ...project.scenario import CHOICE_FIELDS, Scenario
 from ...project.table import COLUMNS, Column
 from ...project.units import edit_text, format_field, format_number, parse_field
+from ..messages import column_tooltip, format_cell
 from .undo import ProjectEditor
 
 ModelIndex = QModelIndex | QPersistentModelIndex
@@ -103,7 +104,7 @@ class ScenarioTableModel(QAbstractTableModel):
             if role == Qt.ItemDataRole.DisplayRole:
                 return "\n".join(self.header_lines(section))
             if role == Qt.ItemDataRole.ToolTipRole:
-                return column.tip
+                return column_tooltip(column, self.document.project.bid.currency)
             if role == Qt.ItemDataRole.FontRole and column.computed:
                 return self._italic
             return None
@@ -158,7 +159,7 @@ class ScenarioTableModel(QAbstractTableModel):
         label = f"Edit {column.header} (scenario {row + 1})"
         if self.set_cells({(row, index.column()): value}, label=label) is not None:
             return False
-        shown = format_field(column.key, getattr(self.document.scenarios[row], column.key))
+        shown = format_cell(column.key, getattr(self.document.scenarios[row], column.key))
         unit = f" {column.unit}" if column.unit and shown not in ("", "—") else ""
         self.edit_accepted.emit(row, index.column(), f"Scenario {row + 1}: {column.header} set to {shown}{unit}")
         return True
@@ -302,7 +303,7 @@ class ScenarioTableModel(QAbstractTableModel):
             if column.key == "relative_cost":
                 return f"{shown:.3f}"
             return format_number(round(shown))
-        return format_field(column.key, value)
+        return format_cell(column.key, value)
 
     @staticmethod
     def _shown(column: Column, value: float) -> float:

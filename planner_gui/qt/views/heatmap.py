@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPointF, QRectF, Signal
+from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 
 from ..compute import ViewData
 from .style import COLOR_MAP, REQUIREMENT_COLOR, SOURCE_LABELS, TEXT_COLOR, axis_label, paper_plot, set_title
@@ -44,6 +44,14 @@ class SigmaHeatmap(pg.PlotWidget):
         self.plot.addItem(self.contour)
         self.data: ViewData | None = None
         self.locked_levels: tuple[float, float] | None = None
+        # A crosshair where the read-out is taken (hidden off the region).
+        crosshair_pen = pg.mkPen(255, 255, 255, 200, width=1, style=Qt.PenStyle.DashLine)
+        self.crosshair = (pg.InfiniteLine(angle=90, movable=False, pen=crosshair_pen),
+                          pg.InfiniteLine(angle=0, movable=False, pen=crosshair_pen))
+        for line in self.crosshair:
+            line.setZValue(20)
+            line.hide()
+            self.plot.addItem(line, ignoreBounds=True)
         self.scene().sigMouseMoved.connect(self._on_mouse_moved)
 
     def show_data(self, data: ViewData) -> None:
@@ -84,6 +92,7 @@ class SigmaHeatmap(pg.PlotWidget):
     def clear_data(self) -> None:
         """Show nothing (no scenario selected)."""
         self.data = None
+        self.hide_crosshair()
         self.image_item.clear()
         self.contour.setData([], [])
         set_title(self.plot, "σz: no scenario")
@@ -124,9 +133,32 @@ class SigmaHeatmap(pg.PlotWidget):
         )
         return f"{where}:  σz {values['total']:.1f} m  ({parts} m)"
 
+    def hover_at(self, x_km: float, y_km: float) -> str:
+        """Put the crosshair at a plan position and announce its read-out ("" and no crosshair off the region)."""
+        text = self.readout_at(x_km, y_km)
+        if text:
+            self.crosshair[0].setValue(x_km)
+            self.crosshair[1].setValue(y_km)
+            for line in self.crosshair:
+                line.show()
+        else:
+            self.hide_crosshair()
+        self.hovered.emit(text)
+        return text
+
+    def hide_crosshair(self) -> None:
+        for line in self.crosshair:
+            line.hide()
+
+    def leaveEvent(self, event) -> None:  # noqa: N802
+        self.hide_crosshair()
+        self.hovered.emit("")
+        super().leaveEvent(event)
+
     def _on_mouse_moved(self, scene_pos: QPointF) -> None:
         if not self.plot.sceneBoundingRect().contains(scene_pos):
+            self.hide_crosshair()
             self.hovered.emit("")
             return
         point = self.plot.getViewBox().mapSceneToView(scene_pos)
-        self.hovered.emit(self.readout_at(point.x(), point.y()))
+        self.hover_at(point.x(), point.y())

@@ -67,8 +67,10 @@ class ScenarioViewsPanel(QWidget):
         self.header.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         self.header.linkHovered.connect(self._explain_link)
         self.readout = QLabel(" ")
-        self.readout.setToolTip("Hover over the σz heatmap: position, σz and the σz each source alone gives")
+        self.readout.setToolTip("Hover over the σz heatmap or profile: position, σz and the σz each "
+                                "source alone gives")
         self.heatmap.hovered.connect(self._show_readout)
+        self.profile.hovered.connect(self._show_readout)
 
         top = QSplitter(Qt.Orientation.Horizontal)
         top.addWidget(self.heatmap)
@@ -148,6 +150,7 @@ class ScenarioViewsPanel(QWidget):
         self.plan.show_data(data)
         self.budget.show_data(data)
         self.header.setText(summary_html(data))
+        self._show_readout("")  # the last scenario's read-out is not about this one
         self.header.setToolTip(f"{data.scenario.name}\n\n{LE90_TIP}")
         self.last_redraw_s = time.perf_counter() - started
         self.rendered.emit()
@@ -165,6 +168,7 @@ class ScenarioViewsPanel(QWidget):
         self.plan.clear_data()
         self.budget.clear_data()
         self.header.setText("No scenario selected")
+        self._show_readout("")
 
     def _explain_link(self, link: str) -> None:
         if link == "#le90":

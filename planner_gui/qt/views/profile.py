@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QPointF, Qt, Signal
 
 from ...core.elevation_error import SOURCES
 from ..compute import ViewData
@@ -12,14 +12,22 @@ from .style import REQUIREMENT_COLOR, SOURCE_COLORS, SOURCE_LABELS, SOURCE_STYLE
 
 
 class SigmaProfile(pg.PlotWidget):
-    """Profile of σz and of the σz each source alone gives, metres against km."""
+    """Profile of σz and of the σz each source alone gives, metres against km.
+
+    Signals
+    -------
+    hovered(str)
+        The read-out under the mouse (position, σz and each source), or "" off the curves.
+    """
+
+    hovered = Signal(str)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
         self.plot = paper_plot(self, "σz profile")
         self.plot.setMenuEnabled(False)
         # Two rows across the top; show_data leaves head room above the curves for it.
-        self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=2,
+        self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=3,
                                           brush=pg.mkBrush(255, 255, 255, 230), verSpacing=-6)
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
@@ -30,16 +38,23 @@ class SigmaProfile(pg.PlotWidget):
                 name=SOURCE_LABELS[source], connect="finite",  # NaN: no stereo geometry, a gap
             )
             self.curves[source].setDownsampling(auto=True, method="peak")
-        self.requirement = pg.InfiniteLine(
-            angle=0, pen=pg.mkPen(REQUIREMENT_COLOR, width=1.5, style=Qt.PenStyle.DotLine),
-            label="required {value:g} m",
-            labelOpts={"color": REQUIREMENT_COLOR, "position": 0.98, "anchors": [(1, 1), (1, 1)]},
-        )
+        requirement_pen = pg.mkPen(REQUIREMENT_COLOR, width=1.5, style=Qt.PenStyle.DotLine)
+        # The requirement is named in the legend, never by a label on the line: there it sat on the curves.
+        self.requirement = pg.InfiniteLine(angle=0, pen=requirement_pen)
         self.plot.addItem(self.requirement)
+        self.requirement_key = pg.PlotDataItem([], [], pen=requirement_pen)  # the legend's sample of the line
         axis_label(self.plot, "left", "σz (m)")
-        self._legend_2d: bool | None = None
+        self._legend_key: tuple[bool, str] | None = None
+        self.data: ViewData | None = None
+        self.cursor = pg.InfiniteLine(angle=90, movable=False,
+                                      pen=pg.mkPen(120, 120, 120, 160, width=1, style=Qt.PenStyle.DashLine))
+        self.cursor.hide()
+        self.plot.addItem(self.cursor, ignoreBounds=True)
+        self.scene().sigMouseMoved.connect(self._on_mouse_moved)
 
     def show_data(self, data: ViewData) -> None:
+        self.data = data
+        self.cursor.hide()
         profile = data.profile
         is_2d = data.evaluation.is_2d
         for source in SOURCES:
@@ -49,9 +64,10 @@ class SigmaProfile(pg.PlotWidget):
                 curve.setData(profile.distance_km, profile.sources_m[source])
             else:
                 curve.setData([], [])
-        if self._legend_2d is not is_2d:
-            self._fill_legend(is_2d)
-            self._legend_2d = is_2d
+        key = (is_2d, self.requirement_text(data.scenario.required_sigma_z_m))
+        if self._legend_key != key:
+            self._fill_legend(*key)
+            self._legend_key = key
         self.curves["total"].setData(profile.distance_km, profile.total_m)
         self.requirement.setValue(data.scenario.required_sigma_z_m)
         axis_label(self.plot, "bottom", profile.axis_label)
@@ -62,14 +78,63 @@ class SigmaProfile(pg.PlotWidget):
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
                            yRange=(0.0, top * 1.45), padding=0.02)
 
+    @staticmethod
+    def requirement_text(required_m: float) -> str:
+        return f"required {required_m:g} m"
+
+    def readout_at(self, x_km: float) -> str:
+        """σz and each source at the profile sample nearest ``x_km``, or "" off the profile."""
+        data = self.data
+        if data is None or data.profile.distance_km.size == 0:
+            return ""
+        distance = data.profile.distance_km
+        if not distance[0] <= x_km <= distance[-1]:
+            return ""
+        i = int(np.argmin(np.abs(distance - x_km)))
+        where = f"{data.profile.axis_label.split(',')[0].split(' (')[0]} {distance[i]:.2f} km"
+        total = float(data.profile.total_m[i])
+        if not np.isfinite(total):
+            return f"profile at {where}: no stereo geometry"
+        parts = " · ".join(f"{SOURCE_LABELS[s]} {float(data.profile.sources_m[s][i]):.0f}" for s in SOURCES
+                           if data.evaluation.is_2d or s != "orthogonality")
+        return f"profile at {where}:  σz {total:.1f} m  ({parts} m)"
+
+    def hover_at(self, x_km: float) -> str:
+        """Mark ``x_km`` on the profile and announce its read-out ("" and no mark off the profile)."""
+        text = self.readout_at(x_km)
+        self.cursor.setVisible(bool(text))
+        if text:
+            self.cursor.setValue(x_km)
+        self.hovered.emit(text)
+        return text
+
+    def leaveEvent(self, event) -> None:  # noqa: N802
+        self.cursor.hide()
+        self.hovered.emit("")
+        super().leaveEvent(event)
+
+    def _on_mouse_moved(self, scene_pos: QPointF) -> None:
+        if not self.plot.getViewBox().sceneBoundingRect().contains(scene_pos):
+            self.cursor.hide()
+            self.hovered.emit("")
+            return
+        self.hover_at(self.plot.getViewBox().mapSceneToView(scene_pos).x())
+
     def clear_data(self) -> None:
+        self.data = None
+        self.cursor.hide()
         for curve in self.curves.values():
             curve.setData([], [])
         set_title(self.plot, "σz profile: no scenario")
 
-    def _fill_legend(self, with_orthogonality: bool) -> None:
+    def _fill_legend(self, with_orthogonality: bool, requirement: str) -> None:
         # Rebuilt rather than hidden: a hidden legend row still takes its space.
         self.legend.clear()
         for source in ("total", *SOURCES):
             if source != "orthogonality" or with_orthogonality:
                 self.legend.addItem(self.curves[source], SOURCE_LABELS[source])
+        self.legend.addItem(self.requirement_key, requirement)
+
+    def legend_texts(self) -> list[str]:
+        """The legend's entries, in order."""
+        return [label.text for _sample, label in self.legend.items]

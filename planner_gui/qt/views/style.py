@@ -55,7 +55,25 @@ def paper_plot(widget: pg.PlotWidget, title: str = "") -> pg.PlotItem:
         set_title(plot, title)
     plot.showGrid(x=True, y=True, alpha=0.15)
     let_title_shrink(plot.titleLabel)
+    lock_view(plot)
     return plot
+
+
+def lock_view(plot: pg.PlotItem) -> None:
+    """No mouse pan or zoom and no "A" button: each view is fitted to its scenario on every redraw,
+    so a stray drag or wheel could only lose that fit (and the wheel then scrolls what holds the plot)."""
+    plot.setMouseEnabled(x=False, y=False)
+    plot.hideButtons()
+    plot.setMenuEnabled(False)
+
+
+def exaggeration_text(factor: float) -> str:
+    """A cross-section's vertical scale against its horizontal one, said as an exaggeration."""
+    if not factor > 0:
+        return ""
+    if abs(factor - 1.0) < 0.05:
+        return "true scale (no vertical exaggeration)"
+    return f"vertical exaggeration ×{factor:.1f}"
 
 
 # Setting a title or label re-lays out the whole plot: skip it when the text is unchanged.
