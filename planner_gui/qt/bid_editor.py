@@ -47,6 +47,7 @@ class BidInputsEditor(QWidget):
         inputs = QGroupBox("Bid inputs (project)")
         form = QFormLayout(inputs)
         form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+        form.setRowWrapPolicy(QFormLayout.RowWrapPolicy.WrapLongRows)  # a narrow dock: the field below its label
         self.name_edit = BidLineEdit()
         self.name_edit.editingFinished.connect(self._commit_name)
         self.name_edit.escaped.connect(lambda: self._restore(self.name_edit))

@@ -26,8 +26,8 @@ class SigmaProfile(pg.PlotWidget):
         super().__init__(parent)
         self.plot = paper_plot(self, "σz profile")
         self.plot.setMenuEnabled(False)
-        # Two rows across the top; show_data leaves head room above the curves for it.
-        self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=3,
+        # Three rows across the top (the requirement's entry too); show_data leaves head room above the curves.
+        self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=2,
                                           brush=pg.mkBrush(255, 255, 255, 230), verSpacing=-6)
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
@@ -76,7 +76,7 @@ class SigmaProfile(pg.PlotWidget):
         finite = profile.total_m[np.isfinite(profile.total_m)]
         top = max(float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
-                           yRange=(0.0, top * 1.45), padding=0.02)
+                           yRange=(0.0, top * 1.7), padding=0.02)
 
     @staticmethod
     def requirement_text(required_m: float) -> str:
