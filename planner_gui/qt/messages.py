@@ -12,9 +12,12 @@ import math
 import re
 from typing import Any
 
+from ..core.modes import REGISTRY
 from ..core.plan_error import PlanError
 from ..project.project import BID_FIELD_INFO
-from ..project.table import COLUMNS
+from ..project.schema import SCENARIO_FIELD, applicable_modes
+from ..project.table import COLUMNS, Column
+from ..project.units import format_field, format_number
 
 COLUMN_TITLES: dict[str, str] = {c.key: c.title for c in COLUMNS}
 # A field named inside a rule, as the rule's sentence reads best.
@@ -90,3 +93,47 @@ def describe(error: PlanError, currency: str = "money") -> str:
     text = f"{field_title(error.field, currency)} = {tidy_value(error.value)}: {rule}" if error.field else rule
     row = getattr(error, "row", None)
     return text if row is None else f"Scenario {row + 1}: {text}"
+
+
+
+UNIT_WORDS: dict[str, str] = {"m": "metres (also km, ft, nmi)", "°": "degrees (also ′, ″, rad, mrad)",
+                              "lines": "lines", "%": "per cent"}
+
+
+def column_tooltip(column: Column, currency: str = "money") -> str:
+    """A column header's tooltip: what the column holds, its unit, the rule a value must keep and the
+    viewing modes it applies to, all from the field table (`planner_gui.project.schema`)."""
+    spec = SCENARIO_FIELD.get(column.key)
+    lines = [f"{spec.help}." if spec else (column.tip or column.title)]
+    unit = currency if column.key == "bid_total" else column.unit
+    if unit:
+        lines.append(f"Unit: {UNIT_WORDS.get(unit, unit)}")
+    if column.computed:
+        lines.append("Computed, read-only: edit the inputs to change it")
+    elif spec is not None:
+        if spec.rule:
+            lines.append(f"Rule: {spec.rule}")
+        modes = applicable_modes(spec.name)
+        if len(modes) < len(REGISTRY):
+            lines.append("Applies to: " + "; ".join(m.label.lower() for m in modes) + " (n/a otherwise)")
+    return "\n".join(lines)
+
+
+# Decimals a cell shows (trailing zeros dropped); the editor and the clipboard keep every digit.
+CELL_DECIMALS: dict[str, int] = {
+    "sigma_range_m": 2, "sigma_across_m": 2, "sigma_vertical_m": 2, "sigma_ortho_deg": 3, "coverage": 0,
+    "hourly_rate": 2, "mobilisation": 2, "reduction_rate_per_km2": 2, "turn_time_min": 2, "transit_time_h": 2,
+}
+DEFAULT_DECIMALS = 1
+"""Lengths and the other numbers: 0.1 m is finer than any planning input."""
+
+
+def format_cell(field: str, value: Any) -> str:
+    """A scenario or bid value as its cell shows it: thousands separated, the field's usual
+    decimals ("30 ft" shows as 9.1, not 9.144); a value that would round to 0 keeps its figures."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return format_field(field, value)
+    rounded = round(float(value), CELL_DECIMALS.get(field, DEFAULT_DECIMALS))
+    if rounded == 0 and value != 0:
+        return format_number(value)
+    return format_number(rounded + 0.0)  # + 0.0: no "-0"

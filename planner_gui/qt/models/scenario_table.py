@@ -21,6 +21,7 @@ from ...project.scenario import CHOICE_FIELDS, Scenario
 from ...project.table import COLUMNS, Column
 from ...project.units import edit_text, format_field, format_number, parse_field
 from ...textformat import percent
+from ..messages import column_tooltip, format_cell
 from .undo import ProjectEditor
 
 ModelIndex = QModelIndex | QPersistentModelIndex
@@ -107,7 +108,7 @@ class ScenarioTableModel(QAbstractTableModel):
             if role == Qt.ItemDataRole.DisplayRole:
                 return "\n".join(self.header_lines(section))
             if role == Qt.ItemDataRole.ToolTipRole:
-                return column.tip
+                return column_tooltip(column, self.document.project.bid.currency)
             if role == Qt.ItemDataRole.FontRole and column.computed:
                 return self._italic
             return None
@@ -171,7 +172,7 @@ class ScenarioTableModel(QAbstractTableModel):
         label = f"Edit {column.header} (scenario {row + 1})"
         if self.set_cells({(row, index.column()): value}, label=label) is not None:
             return False
-        shown = format_field(column.key, getattr(self.document.scenarios[row], column.key))
+        shown = format_cell(column.key, getattr(self.document.scenarios[row], column.key))
         unit = f" {column.unit}" if column.unit and shown not in ("", "—") else ""
         self.edit_accepted.emit(row, index.column(), f"Scenario {row + 1}: {column.header} set to {shown}{unit}")
         return True
@@ -318,7 +319,7 @@ class ScenarioTableModel(QAbstractTableModel):
             if column.key == "relative_cost":
                 return f"{value:.3f}"
             return format_number(round(value))
-        return format_field(column.key, value)
+        return format_cell(column.key, value)
 
     @staticmethod
     def _shown(column: Column, value: float) -> float:
