@@ -73,7 +73,7 @@ SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
               "0 (two altitudes stacked over one track) or at least 10 m; same side (n − 1)·d < W; "
               "opposite side: the facing swaths overlap; right angle 0 < d ≤ W", minimum=0.0),
     FieldSpec("coverage", "Coverage", "lines", "count", "n, the lines that see each point (same side)",
-              "2 to 20", minimum=2, maximum=20),
+              "a whole number from 2 to 20", minimum=2, maximum=20),
     FieldSpec("reduction", "Reduction", "", "choice",
               "Same side: all (every pair combined by inverse variance) or best-pair (the widest pair only)",
               choices=REDUCTIONS),

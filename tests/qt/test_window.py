@@ -297,7 +297,8 @@ def test_a_value_typed_in_feet_shows_with_the_columns_decimals(window) -> None:
     assert model.setData(near, "30 ft")  # 9.144 m
     assert near.data() == "9.1"
     assert float(near.data(Qt.ItemDataRole.EditRole)) == pytest.approx(9.144, abs=1e-12)  # the editor keeps all
-    sigma = model.index(0, model.column_of("sigma_ortho_deg"))
+    right_angle = next(r for r in range(model.rowCount()) if model.scenario(r).viewing_mode.is_2d)
+    sigma = model.index(right_angle, model.column_of("sigma_ortho_deg"))  # σψ: right angle only
     assert model.setData(sigma, "0.12345")
     assert sigma.data() == "0.123"
 
@@ -403,7 +404,7 @@ def test_header_tooltips_give_meaning_unit_and_rule(window) -> None:
     tip = model.headerData(model.column_of("altitude_m"), Qt.Orientation.Horizontal, Qt.ItemDataRole.ToolTipRole)
     assert "Flight altitude" in tip and "Unit: metres" in tip and "Rule: at least 10 m above the terrain" in tip
     tip = model.headerData(model.column_of("coverage"), Qt.Orientation.Horizontal, Qt.ItemDataRole.ToolTipRole)
-    assert "Rule: a whole number from 2 to 20" in tip
+    assert "Rule: a whole number from 2 to 20" in tip and "Applies to: parallel, same side" in tip
     tip = model.headerData(model.column_of("bid_total"), Qt.Orientation.Horizontal, Qt.ItemDataRole.ToolTipRole)
     assert "Computed, read-only" in tip
 

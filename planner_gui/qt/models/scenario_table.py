@@ -37,6 +37,8 @@ HEADER_LINES: dict[str, tuple[str, str]] = {
     "required_sigma_z_m": ("Required", "σz (m)"),
     "share_within_requirement": ("Within", "req. (%)"),
     "stereo_share": ("Stereo", "(%)"),
+    "relative_cost": ("Rel.", "cost"),
+    "coverage": ("Cover-", "age (n)"),
     "altitude2_m": ("Altitude", "2 (m)"),
 }
 WARNING_FOREGROUND = QColor(190, 30, 30)
