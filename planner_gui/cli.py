@@ -242,8 +242,17 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
             "flight_hours": _number(bid.flight_hours),
             "collection": _number(bid.collection),
             "reduction": _number(bid.reduction),
+            "items": [{"key": item.key, "label": item.label, "quantity": _number(item.quantity),
+                       "unit": item.unit, "rate": _number(item.rate), "amount": _number(item.amount)}
+                      for item in bid.items],
+            "subtotal": _number(bid.subtotal),
             "contingency": _number(bid.contingency),
             "total": _number(bid.total),
+            "margin_pct": project.bid.margin_pct,
+            "price": _number(bid.price),
+            "tax_pct": project.bid.tax_pct,
+            "tax": _number(bid.tax),
+            "grand_total": _number(bid.grand_total),
         },
     }
 

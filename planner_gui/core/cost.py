@@ -15,7 +15,7 @@ from .geometry import StereoGeometry
 from .modes import viewing_mode
 from .plan import CEIL_DECIMALS, Block, BlockPlan, lines_to_cover, plan_totals
 
-__all__ = ["CEIL_DECIMALS", "lines_to_cover"]
+__all__ = ["CEIL_DECIMALS", "lines_to_cover", "LINE_ITEM_KEYS"]
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,13 @@ def relative_cost(geometry: StereoGeometry) -> RelativeCost:
 
 @dataclass(frozen=True)
 class BidInputs:
-    """The project's bid inputs (all editable; defaults are placeholders to change)."""
+    """The project's bid inputs (all editable; defaults are placeholders to change).
+
+    Percentages are in per cent (10 is 10 %).  Every input beyond the version 1
+    model (demobilisation to tax) defaults to 0, which gives version 1's total.
+    The texts are the bid's client block; ``selected_scenario`` names the
+    offered option (empty: the cheapest that meets the requirement).
+    """
 
     block_length_m: float = 100_000.0
     block_width_m: float = 60_000.0
@@ -64,7 +70,25 @@ class BidInputs:
     mobilisation: float = 40_000.0
     reduction_rate_per_km2: float = 10.0
     contingency_pct: float = 10.0
+    demobilisation: float = 0.0
+    crew_people: float = 0.0
+    crew_days: float = 0.0
+    per_diem: float = 0.0
+    standby_days: float = 0.0
+    standby_day_rate: float = 0.0
+    qa_pm_pct: float = 0.0
+    margin_pct: float = 0.0
+    tax_pct: float = 0.0
     currency: str = "USD"
+    client: str = ""
+    project_reference: str = ""
+    revision: str = ""
+    date: str = ""
+    validity: str = ""
+    prepared_by: str = ""
+    selected_scenario: str = ""
+    assumptions: str = ""
+    exclusions: str = ""
 
     @property
     def block(self) -> Block:
@@ -73,8 +97,34 @@ class BidInputs:
 
 
 @dataclass(frozen=True)
+class LineItem:
+    """One line of the bid: ``amount = quantity × rate`` (``unit`` says what one quantity is)."""
+
+    key: str
+    label: str
+    quantity: float
+    unit: str
+    rate: float
+
+    @property
+    def amount(self) -> float:
+        return self.quantity * self.rate
+
+
+# The line items in the order a bid lists them (keys of `BidCost.items`).
+LINE_ITEM_KEYS = ("mobilisation", "demobilisation", "transit", "on_line", "turns", "crew", "standby",
+                  "data_reduction", "qa_pm")
+COLLECTION_ITEMS = ("mobilisation", "demobilisation", "transit", "on_line", "turns", "crew", "standby")
+
+
+@dataclass(frozen=True)
 class BidCost:
-    """A scenario's bid in money, with the quantities it is built from."""
+    """A scenario's bid in money, with the quantities it is built from (SPEC §14).
+
+    ``collection`` is the sum of the items that fly the block (mobilisation to
+    standby), ``reduction`` the data reduction, ``qa_pm`` the QA/PM share of
+    both; ``total`` = subtotal + contingency, the price before margin and tax.
+    """
 
     lines: int
     line_km: float
@@ -84,10 +134,34 @@ class BidCost:
     contingency: float
     models_per_km2: float
     area_km2: float
+    items: tuple[LineItem, ...] = ()
+    margin_pct: float = 0.0
+    tax_pct: float = 0.0
+
+    @property
+    def qa_pm(self) -> float:
+        return sum(item.amount for item in self.items if item.key == "qa_pm")
+
+    @property
+    def subtotal(self) -> float:
+        return self.collection + self.reduction + self.qa_pm
 
     @property
     def total(self) -> float:
-        return self.collection + self.reduction + self.contingency
+        return self.subtotal + self.contingency
+
+    @property
+    def price(self) -> float:
+        """(subtotal + contingency) × (1 + margin)."""
+        return self.total * (1.0 + self.margin_pct / 100.0)
+
+    @property
+    def tax(self) -> float:
+        return self.price * self.tax_pct / 100.0
+
+    @property
+    def grand_total(self) -> float:
+        return self.price + self.tax
 
 
 def block_plan(geometry: StereoGeometry, bid: BidInputs) -> BlockPlan:
@@ -96,22 +170,43 @@ def block_plan(geometry: StereoGeometry, bid: BidInputs) -> BlockPlan:
 
 
 def bid_cost(geometry: StereoGeometry, bid: BidInputs) -> BidCost:
-    """Money cost of flying and reducing the block with one scenario.
+    """Money cost of flying and reducing the block with one scenario (SPEC §5 and §14).
 
     - lines and line-km: the mode's line sets, the rule its `block_plan` lays
       out (counted here without building every line);
     - line-km = Σ lines × (length + run-in) / 1000;
     - flight hours = line-km / ground speed + lines × turn time + transit time;
-    - collection = hours × hourly rate + mobilisation;
-    - reduction = rate per km² per model × block area × k/2 models per km²
-      (k images reduced, as in the relative cost);
-    - contingency = contingency % of collection + reduction.
+    - line items, each quantity × rate: mobilisation and demobilisation (1 lot
+      each), transit hours, hours on line and turn hours at the hourly rate,
+      crew (people × days) at the per diem, standby days at the day rate,
+      data reduction (block area × k/2 models per km² at the rate per km² per
+      model) and QA/PM (QA/PM % of all the others);
+    - subtotal = Σ items; contingency = contingency % × subtotal;
+      price = (subtotal + contingency) × (1 + margin %); tax = tax % × price;
+      grand total = price + tax.
     """
     lines, line_km = plan_totals(viewing_mode(geometry).line_sets(geometry), bid.block)
-    hours = line_km / bid.ground_speed_kmh + lines * bid.turn_time_min / 60.0 + bid.transit_time_h
-    collection = hours * bid.hourly_rate + bid.mobilisation
+    on_line_h = line_km / bid.ground_speed_kmh
+    turn_h = lines * bid.turn_time_min / 60.0
+    hours = on_line_h + turn_h + bid.transit_time_h
     area_km2 = bid.block_length_m * bid.block_width_m / 1e6
     models = images_reduced(geometry) / 2.0
-    reduction = bid.reduction_rate_per_km2 * area_km2 * models
-    contingency = bid.contingency_pct / 100.0 * (collection + reduction)
-    return BidCost(lines, line_km, hours, collection, reduction, contingency, models, area_km2)
+    items = [
+        LineItem("mobilisation", "Mobilisation", 1.0, "lot", bid.mobilisation),
+        LineItem("demobilisation", "Demobilisation", 1.0, "lot", bid.demobilisation),
+        LineItem("transit", "Transit (ferry)", bid.transit_time_h, "h", bid.hourly_rate),
+        LineItem("on_line", "Hours on line", on_line_h, "h", bid.hourly_rate),
+        LineItem("turns", "Turns", turn_h, "h", bid.hourly_rate),
+        LineItem("crew", "Crew per diem", bid.crew_people * bid.crew_days, "person-days", bid.per_diem),
+        LineItem("standby", "Standby / weather", bid.standby_days, "days", bid.standby_day_rate),
+        LineItem("data_reduction", "Data reduction", area_km2 * models, "km² × models",
+                 bid.reduction_rate_per_km2),
+    ]
+    collection = sum(item.amount for item in items if item.key in COLLECTION_ITEMS)
+    reduction = items[-1].amount
+    items.append(LineItem("qa_pm", "QA / project management", collection + reduction, "of the above",
+                          bid.qa_pm_pct / 100.0))
+    subtotal = collection + reduction + items[-1].amount
+    contingency = bid.contingency_pct / 100.0 * subtotal
+    return BidCost(lines, line_km, hours, collection, reduction, contingency, models, area_km2,
+                   tuple(items), bid.margin_pct, bid.tax_pct)

@@ -10,15 +10,16 @@ from ..core.cost import BidInputs
 from ..core.plan_error import PlanError
 from . import fields as check
 from .scenario import Scenario
-from .schema import BID_FIELDS_SPEC
+from .schema import BID_FIELDS_SPEC, MAX_PARAGRAPHS_LENGTH, TEXT_KINDS
 
 BID_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(BidInputs))
 
 # Label, unit, least and most value of each number of the bid (from the schema).
 BID_FIELD_INFO: dict[str, tuple[str, str, float]] = {
-    f.name: (f.label, f.unit, float(f.minimum or 0.0)) for f in BID_FIELDS_SPEC if f.kind != "text"
+    f.name: (f.label, f.unit, float(f.minimum or 0.0)) for f in BID_FIELDS_SPEC if f.kind not in TEXT_KINDS
 }
-BID_FIELD_MAX: dict[str, float] = {f.name: float(f.maximum or 0.0) for f in BID_FIELDS_SPEC if f.kind != "text"}
+BID_FIELD_MAX: dict[str, float] = {f.name: float(f.maximum or 0.0) for f in BID_FIELDS_SPEC if f.kind not in TEXT_KINDS}
+BID_FIELD_KIND: dict[str, str] = {f.name: f.kind for f in BID_FIELDS_SPEC}
 MAX_CONTINGENCY_PCT = BID_FIELD_MAX["contingency_pct"]
 
 
@@ -31,9 +32,23 @@ def validate_bid(bid: BidInputs) -> BidInputs:
             raise PlanError(name, getattr(bid, name), f"must be at least {least:g} {unit}")
         if number > BID_FIELD_MAX[name]:
             raise PlanError(name, getattr(bid, name), f"must be at most {BID_FIELD_MAX[name]:,.0f} {unit}")
+        if BID_FIELD_KIND[name] == "count":
+            number = float(check.whole_number(name, number))
         values[name] = number
-    values["currency"] = check.text("currency", bid.currency, max_length=12)
+    for spec in BID_FIELDS_SPEC:
+        if spec.kind in TEXT_KINDS:
+            values[spec.name] = bid_text(spec.name, getattr(bid, spec.name))
     return BidInputs(**values)
+
+
+def bid_text(name: str, value: Any) -> str:
+    """A bid text field checked by its kind: currency 1 to 12 characters; the others may be empty."""
+    spec = next(f for f in BID_FIELDS_SPEC if f.name == name)
+    if name == "currency":
+        return check.text(name, value, max_length=12)
+    if spec.kind == "paragraphs":
+        return check.paragraphs(name, value, max_length=MAX_PARAGRAPHS_LENGTH)
+    return check.text(name, value, allow_empty=spec.optional)
 
 
 @dataclass

@@ -21,8 +21,9 @@ MAX_LENGTH_M = 10_000_000.0  # 10 000 km: larger is a typing slip, and overflows
 class FieldSpec:
     """One field: its file name, what a person reads, its unit, kind and limits.
 
-    ``kind`` is ``text``, ``choice``, ``length``, ``angle``, ``count``,
-    ``speed``, ``minutes``, ``hours``, ``money`` or ``percent``: it says how
+    ``kind`` is ``text``, ``paragraphs`` (text of several lines), ``choice``,
+    ``length``, ``angle``, ``count``, ``speed``, ``minutes``, ``hours``,
+    ``days``, ``money`` or ``percent``: it says how
     typing is parsed and how a number is shown.  ``minimum``/``maximum`` are
     the field's own limits (rules between fields live in the validation and
     in the modes); ``above_minimum`` makes the minimum exclusive.
@@ -110,8 +111,43 @@ BID_FIELDS_SPEC: tuple[FieldSpec, ...] = (
               "Reducing one stereo model of one km²", minimum=0.0, maximum=1e9),
     FieldSpec("contingency_pct", "Contingency", "%", "percent", "A share of collection and reduction",
               minimum=0.0, maximum=100.0),
+    FieldSpec("demobilisation", "Demobilisation", "money", "money", "Taking the aircraft and crew home after the project",
+              minimum=0.0, maximum=1e12),
+    FieldSpec("crew_people", "Crew on per diem", "people", "count", "People paid a per diem while on the project",
+              minimum=0.0, maximum=1_000.0),
+    FieldSpec("crew_days", "Crew days", "days", "days", "Days each of them is on the project",
+              minimum=0.0, maximum=10_000.0),
+    FieldSpec("per_diem", "Per diem", "money/person/day", "money", "Living costs of one person for one day",
+              minimum=0.0, maximum=1e9),
+    FieldSpec("standby_days", "Standby / weather days", "days", "days", "Days waiting for weather or permission",
+              minimum=0.0, maximum=10_000.0),
+    FieldSpec("standby_day_rate", "Standby day rate", "money/day", "money", "Aircraft and crew standing by, per day",
+              minimum=0.0, maximum=1e9),
+    FieldSpec("qa_pm_pct", "QA / project management", "%", "percent",
+              "A share of every other line item, for quality assurance and project management",
+              minimum=0.0, maximum=100.0),
+    FieldSpec("margin_pct", "Margin", "%", "percent", "Added to subtotal + contingency: the price",
+              minimum=0.0, maximum=1_000.0),
+    FieldSpec("tax_pct", "Tax", "%", "percent", "Sales tax or VAT on the price", minimum=0.0, maximum=100.0),
     FieldSpec("currency", "Currency", "", "text", "The money unit shown with every figure", "up to 12 characters"),
+    FieldSpec("client", "Client", "", "text", "Who the bid is for", "one line", optional=True),
+    FieldSpec("project_reference", "Project reference", "", "text", "The client's or the tender's reference",
+              "one line", optional=True),
+    FieldSpec("revision", "Revision", "", "text", "The bid's revision, such as A or 2", "one line", optional=True),
+    FieldSpec("date", "Date", "", "text", "The bid's date, such as 2026-12-15", "one line", optional=True),
+    FieldSpec("validity", "Valid for", "", "text", "How long the price holds, such as 90 days", "one line",
+              optional=True),
+    FieldSpec("prepared_by", "Prepared by", "", "text", "Who wrote the bid", "one line", optional=True),
+    FieldSpec("selected_scenario", "Offered option", "", "text",
+              "The name of the scenario offered; empty: the cheapest that meets the requirement over the block",
+              "empty or a scenario's name", optional=True),
+    FieldSpec("assumptions", "Assumptions", "", "paragraphs", "What the price assumes, one per line",
+              "text of up to 4000 characters", optional=True),
+    FieldSpec("exclusions", "Exclusions", "", "paragraphs", "What the price does not include, one per line",
+              "text of up to 4000 characters", optional=True),
 )
+TEXT_KINDS = ("text", "paragraphs")
+MAX_PARAGRAPHS_LENGTH = 4000
 BID_FIELD: dict[str, FieldSpec] = {f.name: f for f in BID_FIELDS_SPEC}
 
 

@@ -16,8 +16,9 @@ from typing import Any
 
 from ..core.plan_error import PlanError
 from . import fields as check
+from .project import bid_text
 from .scenario import CHOICE_FIELDS
-from .schema import BID_FIELDS_SPEC, SCENARIO_FIELDS
+from .schema import BID_FIELDS_SPEC, SCENARIO_FIELDS, TEXT_KINDS
 
 LENGTH_UNITS: dict[str, float] = {
     "m": 1.0, "metre": 1.0, "metres": 1.0, "meter": 1.0, "meters": 1.0,
@@ -37,11 +38,14 @@ SPEED_UNITS: dict[str, float] = {"km/h": 1.0, "kmh": 1.0, "kph": 1.0, "m/s": 3.6
 MINUTE_UNITS: dict[str, float] = {"min": 1.0, "mins": 1.0, "minutes": 1.0, "s": 1 / 60.0, "h": 60.0}
 HOUR_UNITS: dict[str, float] = {"h": 1.0, "hr": 1.0, "hrs": 1.0, "hours": 1.0, "min": 1 / 60.0}
 MONEY_UNITS: dict[str, float] = {}
-PERCENT_UNITS: dict[str, float] = {"%": 1.0}
+DAY_UNITS: dict[str, float] = {"days": 1.0, "day": 1.0, "d": 1.0}
+# Per cent is the stored unit: "10 %", "10%" and "10" are ten per cent (never 0.1 %).
+PERCENT_UNITS: dict[str, float] = {"%": 1.0, "percent": 1.0, "per cent": 1.0, "pct": 1.0}
 
 UNITS_OF_KIND: dict[str, dict[str, float]] = {
     "length": LENGTH_UNITS, "angle": ANGLE_UNITS, "count": COUNT_UNITS, "speed": SPEED_UNITS,
     "minutes": MINUTE_UNITS, "hours": HOUR_UNITS, "money": MONEY_UNITS, "percent": PERCENT_UNITS,
+    "days": DAY_UNITS,
 }
 # The unit each stored number is in, and what else a person may type for it (from the schema).
 SCENARIO_UNITS: dict[str, tuple[str, dict[str, float]]] = {
@@ -51,6 +55,7 @@ BID_UNITS: dict[str, tuple[str, dict[str, float]]] = {
     f.name: ("" if f.kind == "money" else f.unit, UNITS_OF_KIND[f.kind])
     for f in BID_FIELDS_SPEC if f.kind in UNITS_OF_KIND
 }
+BID_TEXT_FIELDS = frozenset(f.name for f in BID_FIELDS_SPEC if f.kind in TEXT_KINDS)
 OPTIONAL_FIELDS = frozenset(f.name for f in SCENARIO_FIELDS if f.optional)
 
 CHOICE_ALIASES: dict[str, str] = {
@@ -194,8 +199,8 @@ def parse_bid_field(field: str, text: Any) -> Any:
     """The value to store in a bid input for what a person typed (see `parse_field`)."""
     if not isinstance(text, str):
         return text
-    if field == "currency":
-        return check.text("currency", text, max_length=12)
+    if field in BID_TEXT_FIELDS:
+        return bid_text(field, text)
     if field not in BID_UNITS:
         raise PlanError(field, text, "is not a bid input")
     unit, units = BID_UNITS[field]
