@@ -50,7 +50,7 @@ from openpyxl.worksheet.datavalidation import DataValidation
 from openpyxl.worksheet.hyperlink import Hyperlink
 from openpyxl.worksheet.worksheet import Worksheet
 
-from ..core.cost import CEIL_DECIMALS, block_plan
+from ..core.cost import CEIL_DECIMALS, bid_cost, block_plan
 from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.modes import viewing_mode
@@ -58,7 +58,7 @@ from ..core.plan_error import PlanError
 from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
-from ..project.schema import SCENARIO_FIELD
+from ..project.schema import BID_FIELD, SCENARIO_FIELD
 from .heatmap import color_scale_hex, image_size, render_sigma_png
 
 Progress = Callable[[int, int], None]
@@ -71,6 +71,7 @@ PROFILE_CAP = 1024
 
 SCENARIOS_SHEET = "Scenarios"
 INPUTS_SHEET = "Inputs"
+SUMMARY_SHEET = "Summary"
 CHART_SHEET = "Cost vs accuracy"
 LINES_SHEET = "Lines"
 MODEL_SHEET = "Model"
@@ -105,11 +106,15 @@ GROUP_FILLS = {
     "accuracy": PatternFill("solid", fgColor="C9C9C9"),
     "money": PatternFill("solid", fgColor="A9D08E"),
 }
-INPUT_FONT = Font(color="1F3FBF", bold=True)
-TITLE_FONT = Font(size=14, bold=True)
-BOLD = Font(bold=True)
-NOTE_FONT = Font(italic=True, color="595959")
-LINK_FONT = Font(color="0563C1", underline="single")
+# One font family for every cell, headings and body alike (the workbook's default font).
+FONT_NAME = "Calibri"
+INPUT_FONT = Font(name=FONT_NAME, color="1F3FBF", bold=True)
+TITLE_FONT = Font(name=FONT_NAME, size=14, bold=True)
+BOLD = Font(name=FONT_NAME, bold=True)
+NOTE_FONT = Font(name=FONT_NAME, italic=True, color="595959")
+LINK_FONT = Font(name=FONT_NAME, color="0563C1", underline="single")
+FLAG_FONT = Font(name=FONT_NAME, color="C00000", bold=True)
+ABOVE_REQUIREMENT_FONT = Font(name=FONT_NAME, color="C00000", bold=True)
 THIN = Side(style="thin", color="BFBFBF")
 BOX = Border(left=THIN, right=THIN, top=THIN, bottom=THIN)
 UNDERLINE = Border(bottom=THIN)
@@ -122,8 +127,12 @@ METRES = "#,##0"
 INPUT_FORMATS = {"m": "#,##0", "km/h": "#,##0", "min": "0.0", "h": "0.0", "%": "0.0"}
 METRES_1 = "0.0"
 KM_1 = "0.0"
-MONEY = "#,##0"
-SHARE = "0%"
+MONEY = '#,##0;-#,##0;0'
+SHARE = "0.0%"
+PERCENT = "0.0%"
+CHECK_INPUTS = "check the inputs"
+"""What a money formula shows instead of a number while a bid input is blank or out of range."""
+INPUT_PROBLEMS_NAME = "input_problems"
 _FORMULA_TRIGGERS = ("=", "+", "-", "@", "\t", "\r", "\n")
 
 
@@ -141,6 +150,13 @@ def put_text(cell: Cell, text: str) -> Cell:
     if text.startswith(_FORMULA_TRIGGERS):
         cell.quotePrefix = True
     return cell
+
+
+def share_down(value: float | None) -> float | None:
+    """A share rounded down to 0.1 % (0.9996 is 99.9 %, never 100 %), or None for NaN / missing."""
+    if value is None or not math.isfinite(value):
+        return None
+    return math.floor(float(value) * 1000.0 + 1e-9) / 1000.0
 
 
 def _number(value: float | None) -> float | None:
@@ -200,6 +216,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("flight_hours", "Flight hours (h)", "money", 8, "0.0", "formula"),
     Column("collection", "Collection", "money", 12, MONEY, "formula"),
     Column("reduction_cost", "Data reduction", "money", 12, MONEY, "formula"),
+    Column("qa_pm", "QA / PM", "money", 11, MONEY, "formula"),
     Column("contingency", "Contingency", "money", 12, MONEY, "formula"),
     Column("total", "Total", "money", 13, MONEY, "formula"),
     Column("viewing_mode", "Viewing mode", "plan", 16),
@@ -241,24 +258,29 @@ def scenario_formulas(row: int) -> dict[str, str]:
     the planner): lines per strip × ⌈extent / strip⌉ + extra lines, the extent
     being the block's width for set A and its length for the crossing set B.
     Only functions every Excel since 2007 and LibreOffice know: IF, N, ROUND,
-    ROUNDUP, MIN, MAX.
+    ROUNDUP, MIN, MAX.  Percentages are fractions (contingency_pct 0.1 is 10 %),
+    and every formula shows `CHECK_INPUTS` while an input is out of range.
     """
     c = {key: f"{letter}{row}" for key, letter in COLUMN_LETTER.items()}
     strips_a = _ceil(f"block_width_m/{c['strip_a']}")
     strips_b = _ceil(f"block_length_m/{c['strip_b']}")
-    return {
-        "lines_along_length": f"={c['per_strip_a']}*{strips_a}+{c['extra_a']}",
-        "lines_across": f"=IF(N({c['strip_b']})=0,0,{c['per_strip_b']}*{strips_b}+{c['extra_b']})",
-        "lines": f"={c['lines_along_length']}+{c['lines_across']}",
-        "line_km": f"=({c['lines_along_length']}*(block_length_m+run_in_m)"
+    formulas = {
+        "lines_along_length": f"{c['per_strip_a']}*{strips_a}+{c['extra_a']}",
+        "lines_across": f"IF(N({c['strip_b']})=0,0,{c['per_strip_b']}*{strips_b}+{c['extra_b']})",
+        "lines": f"{c['lines_along_length']}+{c['lines_across']}",
+        "line_km": f"({c['lines_along_length']}*(block_length_m+run_in_m)"
                    f"+{c['lines_across']}*(block_width_m+run_in_m))/1000",
-        "flight_hours": f"={c['line_km']}/ground_speed_kmh+{c['lines']}*turn_time_min/60+transit_time_h",
-        "collection": f"={c['flight_hours']}*hourly_rate+mobilisation",
-        "reduction_cost": f"=reduction_rate_per_km2*(block_length_m*block_width_m/1000000)"
+        "flight_hours": f"{c['line_km']}/ground_speed_kmh+{c['lines']}*turn_time_min/60+transit_time_h",
+        "collection": f"{c['flight_hours']}*hourly_rate+mobilisation+demobilisation"
+                      "+crew_people*crew_days*per_diem+standby_days*standby_day_rate",
+        "reduction_cost": f"reduction_rate_per_km2*(block_length_m*block_width_m/1000000)"
                           f"*({c['images_reduced']}/2)",
-        "contingency": f"=contingency_pct/100*({c['collection']}+{c['reduction_cost']})",
-        "total": f"={c['collection']}+{c['reduction_cost']}+{c['contingency']}",
+        "qa_pm": f"qa_pm_pct*({c['collection']}+{c['reduction_cost']})",
+        "contingency": f"contingency_pct*({c['collection']}+{c['reduction_cost']}+{c['qa_pm']})",
+        "total": f"{c['collection']}+{c['reduction_cost']}+{c['qa_pm']}+{c['contingency']}",
     }
+    # A blank or out-of-range input shows a word, not #DIV/0! or a silently wrong number.
+    return {key: f'=IF({INPUT_PROBLEMS_NAME}>0,"{CHECK_INPUTS}",{formula})' for key, formula in formulas.items()}
 
 
 def grid_sheet_title(index: int) -> str:
@@ -273,6 +295,7 @@ def export_workbook(
     path: str | os.PathLike[str],
     resolution: int = 64,
     progress: Progress | None = None,
+    offered: int | None = None,
 ) -> None:
     """Write the project's bid workbook (.xlsx), atomically.
 
@@ -289,6 +312,9 @@ def export_workbook(
     progress : callable, optional
         Called as ``progress(done, total)`` as scenarios are written (from the
         calling thread; the GUI runs this in a worker).
+    offered : int, optional
+        The scenario (0-based) the Summary offers, such as the app's selected
+        row; by default `offered_scenario` picks it.
 
     Raises
     ------
@@ -303,8 +329,9 @@ def export_workbook(
     report(0, total_steps)
 
     workbook = Workbook()
-    scenarios_ws = workbook.active
-    scenarios_ws.title = SCENARIOS_SHEET
+    summary_ws = workbook.active
+    summary_ws.title = SUMMARY_SHEET
+    scenarios_ws = workbook.create_sheet(SCENARIOS_SHEET)
     inputs_ws = workbook.create_sheet(INPUTS_SHEET)
     chart_ws = workbook.create_sheet(CHART_SHEET)
     lines_ws = workbook.create_sheet(LINES_SHEET)
@@ -312,14 +339,18 @@ def export_workbook(
     _write_inputs(workbook, inputs_ws, project)
 
     evaluations: list[Evaluation] = []
+    scale = GridScale.of(scenarios)
     for index, scenario in enumerate(scenarios):
         evaluation = evaluate(scenario, resolution)
         evaluations.append(evaluation)
         grid_ws = workbook.create_sheet(grid_sheet_title(index))
-        _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution)
+        _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution, scale)
         report(index + 1, total_steps)
 
     _write_scenarios(scenarios_ws, project, evaluations)
+    chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
+        project, evaluations)
+    _write_summary(workbook, summary_ws, project, evaluations, chosen)
     _write_chart_sheet(chart_ws, project)
     _write_lines_sheet(lines_ws, project)
     _write_model_sheet(model_ws, resolution)
@@ -370,7 +401,7 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
     ws["A2"] = ("Edit the yellow cells: every money figure on the Scenarios sheet is a live formula "
                 "over these named cells. Defaults are placeholders, not quotes.")
     ws["A2"].font = NOTE_FONT
-    for column, header in enumerate(("Bid input", "Value", "Unit", "Defined name", "Allowed"), 1):
+    for column, header in enumerate(("Bid input", "Value", "Unit", "Defined name", "Allowed", "Check"), 1):
         cell = ws.cell(4, column, header)
         cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
 
@@ -378,30 +409,39 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
     row = FIRST_INPUT_ROW
     for name, (label, unit, least) in BID_FIELD_INFO.items():
         ws.cell(row, 1, label).border = BOX
-        value = ws.cell(row, 2, float(getattr(bid, name)))
-        value.number_format = INPUT_FORMATS.get(unit, "#,##0.00")
+        is_percent = unit == "%"
+        if is_percent:  # a percent cell holds the fraction: 10 % is 0.1, and typing "10%" gives 0.1
+            least, most = least / 100.0, BID_FIELD_MAX[name] / 100.0
+        else:
+            most = BID_FIELD_MAX[name]
+        value = ws.cell(row, 2, float(getattr(bid, name)) / (100.0 if is_percent else 1.0))
+        value.number_format = PERCENT if is_percent else INPUT_FORMATS.get(unit, "#,##0.00")
         unit_formula = _unit_formula(unit)
         unit_cell = ws.cell(row, 3, unit_formula or unit)
         unit_cell.border = BOX
         if unit_formula:
             unit_cell.fill = FORMULA_FILL
         ws.cell(row, 4, name).border = BOX
-        most = BID_FIELD_MAX[name]
-        rule = f"{_plain_number(least)} to {_plain_number(most)}"
+        rule = (f"{_plain_number(least * 100)} % to {_plain_number(most * 100)} %" if is_percent
+                else f"{_plain_number(least)} to {_plain_number(most)}")
         ws.cell(row, 5, rule).border = BOX
+        flag = ws.cell(row, 6, f'=IF(AND(ISNUMBER(B{row}),B{row}>={_formula_number(least)},'
+                               f'B{row}<={_formula_number(most)}),"","blank or out of range")')
+        flag.font, flag.border = FLAG_FONT, BOX
         shown_unit = ILLEGAL_CHARACTERS_RE.sub("\ufffd", unit.replace("money", bid.currency))
         validation = DataValidation(
             type="decimal", operator="between", formula1=_formula_number(least),
             formula2=_formula_number(most),
             allow_blank=False, showErrorMessage=True, showInputMessage=True,
-            errorTitle="Bid input", error=f"{label}: a number from {rule} {shown_unit}"[:225],
-            promptTitle=label[:32], prompt=f"{rule} {shown_unit}"[:255],
+            errorTitle="Bid input", error=f"{label}: a number from {rule} {'' if is_percent else shown_unit}"[:225],
+            promptTitle=label[:32], prompt=f"{rule} {'' if is_percent else shown_unit}"[:255],
         )
         ws.add_data_validation(validation)
         validation.add(value)
         _style_input(value)
         workbook.defined_names[name] = DefinedName(name, attr_text=input_cell(name))
         row += 1
+    last_number_row = row - 1
 
     ws.cell(row, 1, "Currency (shown with every money figure)").border = BOX
     currency = put_text(ws.cell(row, 2), bid.currency)
@@ -417,6 +457,15 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
     workbook.defined_names[CURRENCY_NAME] = DefinedName(CURRENCY_NAME, attr_text=input_cell(CURRENCY_NAME))
 
     row += 2
+    ws.cell(row, 1, "Inputs blank or out of range").border = BOX
+    problems = ws.cell(row, 2, f'=SUMPRODUCT(--(LEN(F{FIRST_INPUT_ROW}:F{last_number_row})>0))'
+                               f'+IF(LEN(B{last_number_row + 1})=0,1,0)')
+    problems.number_format, problems.fill, problems.border = "0", FORMULA_FILL, BOX
+    ws.cell(row, 4, INPUT_PROBLEMS_NAME).border = BOX
+    ws.cell(row, 5, "formula: 0 when every input is in range").border = BOX
+    workbook.defined_names[INPUT_PROBLEMS_NAME] = DefinedName(
+        INPUT_PROBLEMS_NAME, attr_text=f"{quote_sheetname(INPUTS_SHEET)}!$B${row}")
+    row += 1
     ws.cell(row, 1, "Block area").border = BOX
     area = ws.cell(row, 2, "=block_length_m*block_width_m/1000000")
     area.number_format, area.fill, area.border = "#,##0", FORMULA_FILL, BOX
@@ -425,7 +474,7 @@ def _write_inputs(workbook: Workbook, ws: Worksheet, project: Project) -> None:
     row += 2
     _legend(ws, row)
 
-    for letter, width in zip("ABCDE", (46, 14, 12, 24, 24)):
+    for letter, width in zip("ABCDEF", (46, 14, 16, 24, 24, 20)):
         ws.column_dimensions[letter].width = width
     ws.freeze_panes = "A5"
     _protect(ws)
@@ -468,6 +517,8 @@ def _protect(ws: Worksheet) -> None:
     protection.formatRows = False
     protection.selectLockedCells = False
     protection.selectUnlockedCells = False
+    protection.sort = False  # False: allowed under protection
+    protection.autoFilter = False
 
 
 def _page_setup(ws: Worksheet, landscape: bool = True, pages_wide: int = 1) -> None:
@@ -512,9 +563,9 @@ def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> 
         "min": _number(evaluation.min_sigma_z_m),
         "max": _number(evaluation.max_sigma_z_m),
         "le90": _number(evaluation.le90_m),
-        "stereo_share": _number(evaluation.block.stereo_share),
-        "share": _number(evaluation.block.share_within_requirement),
-        "region_share": _number(evaluation.share_within_requirement),
+        "stereo_share": share_down(evaluation.block.stereo_share),
+        "share": share_down(evaluation.block.share_within_requirement),
+        "region_share": share_down(evaluation.share_within_requirement),
         "no_geometry": _number(evaluation.no_geometry_share),
         "relative_cost": _number(evaluation.relative_cost.total),
         "strip_a": sets[0].strip_m, "per_strip_a": sets[0].per_strip, "extra_a": sets[0].extra,
@@ -542,7 +593,7 @@ SCENARIO_ROWS_PER_PAGE = 45  # rows on a landscape A4 page at the money block's 
 def _title_font(text: str) -> Font:
     """The sheet title: smaller for a long project name, so that it prints whole on page 1."""
     size = 14 if len(text) <= 80 else 12 if len(text) <= 100 else 10
-    return Font(size=size, bold=True)
+    return Font(name=FONT_NAME, size=size, bold=True)
 
 
 def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation]) -> None:
@@ -620,6 +671,7 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
     legend_row = last_row + 5
     _legend(ws, legend_row, column=COLUMNS.index(_column("name")) + 1)
     ws.freeze_panes = f"C{FIRST_SCENARIO_ROW}"
+    ws.auto_filter.ref = f"A{FIRST_SCENARIO_ROW - 1}:{get_column_letter(len(COLUMNS))}{last_row}"
     _protect(ws)
     _print_scenarios(ws, last_row, legend_row + 2)
     ws.sheet_view.zoomScale = 90
@@ -739,7 +791,7 @@ def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
         put_text(ws.cell(row, key_col + 1), scenario.name)
         colour, label = _mode_colour(scenario)
         kind = ws.cell(row, key_col + 2, label)
-        kind.font = Font(color=colour, bold=True)
+        kind.font = Font(name=FONT_NAME, color=colour, bold=True)
     ws.column_dimensions[get_column_letter(key_col)].width = 4.5
     ws.column_dimensions[get_column_letter(key_col + 1)].width = 60
     ws.column_dimensions[get_column_letter(key_col + 2)].width = 24
@@ -802,8 +854,28 @@ def _capped(scenario: Scenario, evaluation: Evaluation, resolution: int) -> Eval
     return evaluation if resolution <= cap else evaluate(scenario, cap)
 
 
+@dataclass(frozen=True)
+class GridScale:
+    """One colour scale for every grid sheet and picture, in metres of σz.
+
+    From 0 through the requirement (the middle colour) to twice the
+    requirement and beyond (the last colour), the largest requirement when
+    scenarios differ; cells above their own scenario's requirement are red too.
+    """
+
+    low: float
+    middle: float
+    high: float
+
+    @classmethod
+    def of(cls, scenarios: Sequence[Scenario]) -> "GridScale":
+        required = max((float(s.required_sigma_z_m) for s in scenarios), default=1.0)
+        return cls(0.0, required, 2.0 * required)
+
+
 def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation: Evaluation,
-                      resolution: int) -> None:
+                      resolution: int, scale: GridScale | None = None) -> None:
+    scale = scale or GridScale.of([scenario])
     grid = _capped(scenario, evaluation, resolution)
     region = evaluation.mode.region(scenario)
     x_km = (region.start_m / 1000.0, region.stop_m / 1000.0)
@@ -851,36 +923,60 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
         value_cell.number_format, value_cell.border = number_format, BOX
         row += 1
 
-    png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None)
+    required = float(scenario.required_sigma_z_m)
+    png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None,
+                           levels=(scale.low, scale.high), required_m=required)
     picture = SheetImage(io.BytesIO(png))
     picture.width, picture.height = image_size(png)
     ws.add_image(picture, picture_at)
-    picture_rows = math.ceil(picture.height / 20) + 4
-    top = max(row + 2, 4 + picture_rows)
+    picture_rows = math.ceil(picture.height / 20) + 2
+    # The printed page: figures, picture (and the profile chart); the raw grid below it, unprinted.
     if grid.is_2d:
-        _write_grid_2d(ws, top, grid)
+        print_bottom, print_right = max(row, 4 + picture_rows), "U"
+        appendix = print_bottom + 3
+        _write_grid_2d(ws, appendix + 2, grid, scale, required)
     else:
-        _write_profile(ws, top, grid)
+        chart_top = max(row + 1, 4 + picture_rows)
+        print_bottom, print_right = chart_top + PROFILE_CHART_ROWS, "K"
+        appendix = print_bottom + 3
+        _write_profile(ws, appendix + 1, grid, scale, required, chart_at=f"A{chart_top}")
+    note = ws.cell(appendix, 1, "Appendix: σz at every sample (below the printed page, not printed). "
+                                "Red: above the requirement.")
+    note.font = BOLD
     _page_setup(ws, landscape=True)
+    ws.page_setup.fitToHeight = 1
+    ws.print_area = f"A1:{print_right}{print_bottom}"
 
 
 NO_GEOMETRY_FILL = PatternFill("solid", bgColor="C8C8C8")  # the pictures' grey
 
 
-def _colour_scale(ws: Worksheet, cell_range: str) -> None:
-    """Viridis-like colours for σz; an empty cell (no stereo geometry) grey, as in the picture."""
+PROFILE_CHART_ROWS = 19  # the profile chart's height (9 cm) in default rows, and a little room
+
+
+def _colour_scale(ws: Worksheet, cell_range: str, scale: GridScale | None = None,
+                  required_m: float | None = None) -> None:
+    """Viridis-like colours for σz on `GridScale`; no stereo geometry (empty) grey, as in the picture;
+    σz above the requirement in red."""
     start, middle, end = color_scale_hex()
     top_left = cell_range.split(":")[0]
     ws.conditional_formatting.add(cell_range, FormulaRule(
         formula=[f"LEN({top_left})=0"], fill=NO_GEOMETRY_FILL, stopIfTrue=True))
-    ws.conditional_formatting.add(cell_range, ColorScaleRule(
-        start_type="min", start_color=start,
-        mid_type="percentile", mid_value=50, mid_color=middle,
-        end_type="max", end_color=end,
-    ))
+    if required_m is not None:
+        ws.conditional_formatting.add(cell_range, FormulaRule(
+            formula=[f"{top_left}>{_formula_number(required_m)}"], font=ABOVE_REQUIREMENT_FONT))
+    if scale is None:
+        rule = ColorScaleRule(start_type="min", start_color=start, mid_type="percentile", mid_value=50,
+                              mid_color=middle, end_type="max", end_color=end)
+    else:
+        rule = ColorScaleRule(start_type="num", start_value=scale.low, start_color=start,
+                              mid_type="num", mid_value=scale.middle, mid_color=middle,
+                              end_type="num", end_value=scale.high, end_color=end)
+    ws.conditional_formatting.add(cell_range, rule)
 
 
-def _write_grid_2d(ws: Worksheet, top: int, grid: Evaluation) -> None:
+def _write_grid_2d(ws: Worksheet, top: int, grid: Evaluation, scale: GridScale | None = None,
+                   required_m: float | None = None) -> None:
     assert grid.y_m is not None
     ws.cell(top - 1, 1, "σz (m): rows y (km) ↓, columns x (km) →").font = BOLD
     corner = ws.cell(top, 1, "y \\ x")
@@ -896,14 +992,15 @@ def _write_grid_2d(ws: Worksheet, top: int, grid: Evaluation) -> None:
         for j, value in enumerate(sigma[i].tolist(), 2):
             ws.cell(row, j, value if math.isfinite(value) else None).number_format = "0"
     last_col = get_column_letter(1 + len(grid.x_m))
-    _colour_scale(ws, f"B{top + 1}:{last_col}{top + len(grid.y_m)}")
+    _colour_scale(ws, f"B{top + 1}:{last_col}{top + len(grid.y_m)}", scale, required_m)
     ws.column_dimensions["A"].width = 8
     for j in range(2, 2 + max(len(grid.x_m), 8)):
         ws.column_dimensions[get_column_letter(j)].width = 5.5
     ws.freeze_panes = "B1"
 
 
-def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
+def _write_profile(ws: Worksheet, top: int, grid: Evaluation, scale: GridScale | None = None,
+                   required_m: float | None = None, chart_at: str | None = None) -> None:
     headers = ["x (km)", "σz (m)"] + [f"{SOURCE_LABELS[s]} (m)" for s in SOURCES]
     for j, header in enumerate(headers, 1):
         cell = ws.cell(top, j, header)
@@ -921,7 +1018,7 @@ def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
             cell = ws.cell(row, j, value if math.isfinite(value) else None)
             cell.number_format = KM_1 if j == 1 else METRES_1
     last = top + len(table)
-    _colour_scale(ws, f"B{top + 1}:B{last}")
+    _colour_scale(ws, f"B{top + 1}:B{last}", scale, required_m)
     ws.column_dimensions["A"].width = 8
     ws.column_dimensions["B"].width = 9
     for letter in "CDEF":
@@ -945,7 +1042,7 @@ def _write_profile(ws: Worksheet, top: int, grid: Evaluation) -> None:
         series.graphicalProperties.line.solidFill = colour
         series.graphicalProperties.line.width = 28575 if j == 2 else 15875
         chart.series.append(series)
-    ws.add_chart(chart, f"H{top}")
+    ws.add_chart(chart, chart_at or f"H{top}")
 
 
 MODEL_COLUMN_WIDTH = 72
@@ -1022,3 +1119,225 @@ def _write_model_sheet(ws: Worksheet, resolution: int) -> None:
         row += 1
     ws.column_dimensions["A"].width = MODEL_COLUMN_WIDTH
     _page_setup(ws, landscape=False)
+
+
+# --- Summary ------------------------------------------------------------------------------------------------
+
+def offered_scenario(project: Project, evaluations: Sequence[Evaluation]) -> int | None:
+    """The scenario (0-based) the bid offers by default, or None for a project without scenarios.
+
+    The project's ``selected_scenario`` when it names one; otherwise the
+    cheapest (lowest Total) that meets the requirement over the whole block
+    (`BlockFigures.share_within_requirement` = 1); otherwise the cheapest.
+    """
+    scenarios = list(project.scenarios)
+    if not scenarios:
+        return None
+    wanted = project.bid.selected_scenario.strip()
+    for index, scenario in enumerate(scenarios):
+        if wanted and scenario.name == wanted:
+            return index
+    totals = [bid_cost(scenario, project.bid).total for scenario in scenarios]
+    meeting = [i for i, e in enumerate(evaluations) if e.block.share_within_requirement >= 1.0]
+    candidates = meeting or list(range(len(scenarios)))
+    return min(candidates, key=lambda i: (totals[i] if math.isfinite(totals[i]) else math.inf, i))
+
+
+SUMMARY_WIDTHS = (34, 14, 16, 14, 17)
+OFFER_NAME = "selected_scenario"
+OFFER_ROW_NAME = "offered_row"
+BID_OK_NAME = "bid_ok"
+CLIENT_ROWS = ("client", "project_reference", "revision", "date", "validity", "prepared_by")
+ACCURACY_ROWS = (
+    ("Viewing mode", "viewing_mode", "General"),
+    ("Required σz (m, 1σ)", "required_sigma_z_m", METRES_1),
+    ("Mean σz over the region (m, 1σ)", "mean", METRES_1),
+    ("LE90 (m)", "le90", METRES_1),
+    ("Block within the requirement", "share", SHARE),
+    ("Block with stereo", "stereo_share", SHARE),
+)
+# (label, quantity formula, unit, rate formula, key of the core's `LineItem`)
+SUMMARY_ITEMS = (
+    ("Mobilisation", "1", "lot", "mobilisation", "mobilisation"),
+    ("Demobilisation", "1", "lot", "demobilisation", "demobilisation"),
+    ("Transit (ferry)", "transit_time_h", "h", "hourly_rate", "transit"),
+    ("Hours on line", "{line_km}/ground_speed_kmh", "h", "hourly_rate", "on_line"),
+    ("Turns", "{lines}*turn_time_min/60", "h", "hourly_rate", "turns"),
+    ("Crew per diem (people × days)", "crew_people*crew_days", "person-days", "per_diem", "crew"),
+    ("Standby / weather days", "standby_days", "days", "standby_day_rate", "standby"),
+    ("Data reduction (km² × stereo models)", "block_length_m*block_width_m/1000000*{images_reduced}/2",
+     "km² × models", "reduction_rate_per_km2", "data_reduction"),
+)
+
+
+def _lookup(key: str, last_row: int) -> str:
+    """The offered scenario's value in Scenarios column ``key`` (INDEX over the rows by `offered_row`)."""
+    letter = COLUMN_LETTER[key]
+    column = f"{quote_sheetname(SCENARIOS_SHEET)}!${letter}${FIRST_SCENARIO_ROW}:${letter}${last_row}"
+    return f"INDEX({column},{OFFER_ROW_NAME})"
+
+
+def _paragraph_height(text: str, chars_per_line: int = 95, least_lines: int = 3) -> float:
+    lines = sum(max(1, math.ceil(len(part) / chars_per_line)) for part in (text or "").split("\n"))
+    return 15.0 * max(least_lines, lines) + 4
+
+
+def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluations: Sequence[Evaluation],
+                   offered: int | None) -> None:
+    """The bid a client receives (SPEC §14): client block, offered option, line items, totals, signature."""
+    bid = project.bid
+    scenarios = list(project.scenarios)
+    last_row = FIRST_SCENARIO_ROW + max(len(scenarios), 1) - 1
+    for letter, width in zip("ABCDE", SUMMARY_WIDTHS):
+        ws.column_dimensions[letter].width = width
+    put_text(ws["A1"], f"Proposal: {project.name}").font = _title_font(project.name)
+    ws["A2"] = "Stereo radar mapping: the offered flight plan, its accuracy and its price."
+    ws["A3"] = "Yellow cells are editable; every figure follows the Inputs and Scenarios sheets."
+    ws["A3"].font = NOTE_FONT
+    ws["A2"].font = NOTE_FONT
+
+    row = 5
+    for name in CLIENT_ROWS:
+        ws.cell(row, 1, BID_FIELD[name].label).font = BOLD
+        _style_input(put_text(ws.cell(row, 2), getattr(bid, name)))
+        ws.cell(row, 2).font = INPUT_FONT
+        row += 1
+
+    row += 1
+    ws.cell(row, 1, "Offered option").font = BOLD
+    choice = put_text(ws.cell(row, 2), scenarios[offered].name if offered is not None else "")
+    _style_input(choice)
+    if scenarios:
+        names = f"{quote_sheetname(SCENARIOS_SHEET)}!$B${FIRST_SCENARIO_ROW}:$B${last_row}"
+        pick = DataValidation(type="list", formula1=names, allow_blank=False, showErrorMessage=True,
+                              errorTitle="Offered option", error="Pick a scenario from the list")
+        ws.add_data_validation(pick)
+        pick.add(choice)
+    workbook.defined_names[OFFER_NAME] = DefinedName(
+        OFFER_NAME, attr_text=f"{quote_sheetname(SUMMARY_SHEET)}!$B${row}")
+    row += 1
+    ws.cell(row, 1, "Scenario # on the Scenarios sheet")
+    names_range = f"{quote_sheetname(SCENARIOS_SHEET)}!$B${FIRST_SCENARIO_ROW}:$B${last_row}"
+    number = ws.cell(row, 2, f"=IF(ISNA(MATCH({OFFER_NAME},{names_range},0)),0,MATCH({OFFER_NAME},{names_range},0))")
+    number.number_format, number.fill = "0", FORMULA_FILL
+    workbook.defined_names[OFFER_ROW_NAME] = DefinedName(
+        OFFER_ROW_NAME, attr_text=f"{quote_sheetname(SUMMARY_SHEET)}!$B${row}")
+    ok = ws.cell(row, 5, f"=IF(AND({INPUT_PROBLEMS_NAME}=0,{OFFER_ROW_NAME}>0),1,0)")
+    ok.font, ok.number_format = NOTE_FONT, '"yes";"yes";"no"'
+    workbook.defined_names[BID_OK_NAME] = DefinedName(
+        BID_OK_NAME, attr_text=f"{quote_sheetname(SUMMARY_SHEET)}!$E${row}")
+    ws.cell(row, 4, "Bid complete").font = NOTE_FONT
+    row += 1
+    flag = ws.cell(row, 1, f'=IF({INPUT_PROBLEMS_NAME}>0,"⚠ "&{INPUT_PROBLEMS_NAME}&" bid input(s) blank or out '
+                           f'of range: see the Check column of the Inputs sheet",IF({OFFER_ROW_NAME}=0,'
+                           f'"⚠ Pick the offered option from the list",""))')
+    flag.font = FLAG_FONT
+    flag_row = row
+
+    row += 2
+    ws.cell(row, 1, "Accuracy of the offered option (from the planner)").font = BOLD
+    row += 1
+    for label, key, number_format in ACCURACY_ROWS:
+        ws.cell(row, 1, label).border = UNDERLINE
+        cell = ws.cell(row, 2, f'=IF({OFFER_ROW_NAME}=0,"",{_lookup(key, last_row)})')
+        cell.number_format, cell.fill, cell.border = number_format, FORMULA_FILL, BOX
+        cell.alignment = Alignment(horizontal="left" if key == "viewing_mode" else "right")
+        row += 1
+    ws.cell(row, 1, "Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model.").font = (
+        NOTE_FONT)
+
+    row += 2
+    headers = ("Line item", "Quantity", "Unit", None, None)
+    for column, header in enumerate(headers, 1):
+        cell = ws.cell(row, column, header)
+        cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
+    ws.cell(row, 4).value = f'="Rate ("&{CURRENCY_NAME}&")"'
+    ws.cell(row, 5).value = f'="Amount ("&{CURRENCY_NAME}&")"'
+    row += 1
+    first_item = row
+    lookups = {key: _lookup(key, last_row) for key in ("line_km", "lines", "images_reduced")}
+    for label, quantity, unit, rate, _key in SUMMARY_ITEMS:
+        row = _summary_item(ws, row, label, quantity.format(**lookups), unit, rate, MONEY)
+    qa_row = row
+    _summary_item(ws, row, "QA / project management (% of the above)", f"SUM(E{first_item}:E{row - 1})",
+                  "", "qa_pm_pct", PERCENT)
+    ws.cell(qa_row, 2).number_format = MONEY
+    row += 1
+
+    def total_row(label: str, formula: str, name: str | None = None, pct: str | None = None,
+                  bold: bool = False) -> int:
+        nonlocal row
+        ws.cell(row, 1, label).font = BOLD if bold else Font(name=FONT_NAME)
+        if pct:
+            shown = ws.cell(row, 4, f"={pct}")
+            shown.number_format, shown.fill, shown.border = PERCENT, FORMULA_FILL, BOX
+        cell = ws.cell(row, 5, f'=IF({BID_OK_NAME}=1,{formula},"{CHECK_INPUTS}")')
+        cell.number_format, cell.fill, cell.border = MONEY, FORMULA_FILL, BOX
+        cell.alignment = Alignment(horizontal="right")
+        if bold:
+            cell.font = BOLD
+        if name:
+            workbook.defined_names[name] = DefinedName(
+                name, attr_text=f"{quote_sheetname(SUMMARY_SHEET)}!$E${row}")
+        row += 1
+        return row - 1
+
+    subtotal = total_row("Subtotal", f"SUM(E{first_item}:E{qa_row})", "subtotal", bold=True)
+    contingency = total_row("Contingency", f"E{subtotal}*contingency_pct", pct="contingency_pct")
+    before = total_row("Subtotal + contingency (the Scenarios sheet's Total)", f"E{subtotal}+E{contingency}")
+    margin = total_row("Margin", f"E{before}*margin_pct", pct="margin_pct")
+    price = total_row("Price", f"E{before}+E{margin}", "price", bold=True)
+    tax = total_row("Tax", f"E{price}*tax_pct", pct="tax_pct")
+    grand = total_row("Grand total", f"E{price}+E{tax}", "grand_total", bold=True)
+    ws.cell(grand, 1).font = TITLE_FONT
+    ws.cell(grand, 5).font = TITLE_FONT
+    ws.cell(grand, 5).border = Border(left=THIN, right=THIN, top=THIN, bottom=Side(style="double"))
+    currency_note = ws.cell(grand, 3, f"={CURRENCY_NAME}")
+    currency_note.font = BOLD
+
+    for kind, name in (("Assumptions", "assumptions"), ("Exclusions", "exclusions")):
+        row += 1
+        ws.cell(row, 1, kind).font = BOLD
+        row += 1
+        text = getattr(bid, name)
+        cell = put_text(ws.cell(row, 1), text)
+        _style_input(cell)
+        cell.alignment = WRAP_TOP
+        ws.merge_cells(start_row=row, start_column=1, end_row=row, end_column=5)
+        ws.row_dimensions[row].height = _paragraph_height(text)
+        row += 1
+
+    row += 1
+    ws.cell(row, 1, "For the contractor").font = BOLD
+    ws.cell(row, 3, "Accepted for the client").font = BOLD
+    for label in ("Signature", "Name", "Date"):
+        row += 1
+        ws.row_dimensions[row].height = 24
+        ws.cell(row, 1, label).alignment = Alignment(vertical="bottom")
+        ws.cell(row, 2).border = UNDERLINE
+        ws.cell(row, 3, label).alignment = Alignment(vertical="bottom")
+        ws.cell(row, 4).border = UNDERLINE
+        ws.cell(row, 5).border = UNDERLINE
+    ws.conditional_formatting.add(f"A{flag_row}", FormulaRule(formula=[f"LEN(A{flag_row})>0"],
+                                                              fill=PatternFill("solid", bgColor="FFDCDC")))
+    _protect(ws)
+    _page_setup(ws, landscape=False)
+    ws.page_setup.fitToHeight = 1
+    ws.print_area = f"A1:E{row}"
+
+
+def _summary_item(ws: Worksheet, row: int, label: str, quantity: str, unit: str, rate: str,
+                  rate_format: str) -> int:
+    """One line item: quantity × rate, each a live formula (empty / a word while the bid is incomplete)."""
+    ws.cell(row, 1, label).border = BOX
+    cells = (
+        (2, f'=IF({BID_OK_NAME}=1,{quantity},"")', "#,##0.0"),
+        (4, f"={rate}", rate_format),
+        (5, f'=IF({BID_OK_NAME}=1,B{row}*D{row},"{CHECK_INPUTS}")', MONEY),
+    )
+    for column, formula, number_format in cells:
+        cell = ws.cell(row, column, formula)
+        cell.number_format, cell.fill, cell.border = number_format, FORMULA_FILL, BOX
+        cell.alignment = Alignment(horizontal="right")
+    ws.cell(row, 3, unit).border = BOX
+    return row + 1

@@ -107,6 +107,8 @@ def render_sigma_png(
     x_km: tuple[float, float],
     y_km: tuple[float, float] | None = None,
     size_px: int = 320,
+    levels: tuple[float, float] | None = None,
+    required_m: float | None = None,
 ) -> bytes:
     """A PNG of σz with a colour bar and axis extents.
 
@@ -119,6 +121,11 @@ def render_sigma_png(
         Extent of the region along x (and y for 2-D), kilometres.
     size_px : int
         Width of the plot area in pixels.
+    levels : (low, high), optional
+        σz (m) at the two ends of the colour map (one scale for many pictures);
+        by default the picture's own least and greatest σz.
+    required_m : float, optional
+        The requirement, marked on the colour bar.
 
     Returns
     -------
@@ -126,7 +133,7 @@ def render_sigma_png(
         The PNG file.
     """
     sigma = np.asarray(sigma_z_m, dtype=float)
-    low, high = _levels(sigma)
+    low, high = levels if levels is not None and levels[1] > levels[0] else _levels(sigma)
     has_no_geometry = bool(np.isnan(sigma).any())
     # More samples than pixels add nothing to the picture: keep about two per pixel.
     stride = max(1, sigma.shape[-1] // (2 * size_px))
@@ -166,6 +173,10 @@ def render_sigma_png(
     image.paste(Image.fromarray(np.ascontiguousarray(ramp), "RGB"), (bar_x, margin_t))
     draw.text((bar_x + bar_w + 4, margin_t - 2), _label(high), fill=TEXT_RGB, font=small)
     draw.text((bar_x + bar_w + 4, margin_t + bar_h - 12), _label(low), fill=TEXT_RGB, font=small)
+    if required_m is not None and low <= required_m <= high:
+        mark_y = margin_t + (high - required_m) / (high - low) * (bar_h - 1)
+        draw.line((bar_x - 4, mark_y, bar_x + bar_w + 2, mark_y), fill=(200, 0, 0), width=2)
+        draw.text((bar_x + bar_w + 4, mark_y - 7), f"req. {_label(required_m)}", fill=(200, 0, 0), font=small)
     if has_no_geometry:
         draw.rectangle((margin_l, bottom + 36, margin_l + 10, bottom + 44), fill=NO_GEOMETRY_RGB)
         draw.text((margin_l + 14, bottom + 32), "no stereo geometry", fill=TEXT_RGB, font=small)

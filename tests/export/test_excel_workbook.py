@@ -34,7 +34,8 @@ from .conftest import CURRENCY, INJECTION_NAMES, NO_GEOMETRY, PART_NO_GEOMETRY, 
 MONEY_KEYS = ("lines_along_length", "lines_across", "lines", "line_km",
               "flight_hours", "collection", "reduction_cost", "contingency", "total")
 # Functions that Excel 2007 and every LibreOffice know; nothing newer (no IFS, CEILING.MATH, LET...).
-PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUND", "ROUNDUP", "SUM", "N"}
+PORTABLE_FUNCTIONS = {"IF", "AND", "OR", "MIN", "MAX", "ROUND", "ROUNDUP", "SUM", "N",
+                      "INDEX", "MATCH", "ISNA", "ISNUMBER", "LEN", "SUMPRODUCT"}
 
 
 @pytest.fixture(scope="module")
@@ -59,20 +60,25 @@ def header_columns(ws) -> dict[str, str]:
 def test_every_bid_input_is_a_defined_name_on_an_unlocked_validated_cell(workbook, project):
     inputs = workbook["Inputs"]
     validations = inputs.data_validations.dataValidation
-    for name, (_label, _unit, least) in BID_FIELD_INFO.items():
+    for name, (_label, unit, least) in BID_FIELD_INFO.items():
         (sheet, coordinate), = list(workbook.defined_names[name].destinations)
         assert sheet == "Inputs"
         cell = inputs[coordinate.replace("$", "")]
-        assert cell.value == pytest.approx(getattr(project.bid, name), rel=0, abs=0)
+        # Percent cells hold fractions (12.5 % is 0.125) in a percent format.
+        scale = 100.0 if unit == "%" else 1.0
+        most = BID_FIELD_MAX[name]
+        assert cell.value == pytest.approx(getattr(project.bid, name) / scale, rel=1e-15, abs=0)
+        if unit == "%":
+            assert cell.number_format.endswith("%")
         assert cell.protection.locked is False
         rules = [v for v in validations if cell.coordinate in v.sqref]
         assert len(rules) == 1, name
         assert (rules[0].type, rules[0].operator) == ("decimal", "between")
-        assert (float(rules[0].formula1), float(rules[0].formula2)) == (least, BID_FIELD_MAX[name])
+        assert (float(rules[0].formula1), float(rules[0].formula2)) == (least / scale, most / scale)
         assert re.fullmatch(r"-?[0-9.]+", rules[0].formula2), rules[0].formula2  # no 1e+12
         # The "Allowed" column says both bounds as a bid manager reads them.
         allowed = inputs.cell(cell.row, 5).value
-        assert allowed == f"{least:,.0f} to {BID_FIELD_MAX[name]:,.0f}"
+        assert allowed == (f"{least:,.0f} % to {most:,.0f} %" if unit == "%" else f"{least:,.0f} to {most:,.0f}")
         assert rules[0].prompt.startswith(allowed)
         # The unit is on the row, and money units show the currency (a formula over its name).
         unit = inputs.cell(cell.row, cell.column + 1).value
@@ -97,7 +103,7 @@ def test_contingency_is_validated_up_to_100_percent(workbook):
     (_sheet, coordinate), = list(workbook.defined_names["contingency_pct"].destinations)
     rule = next(v for v in workbook["Inputs"].data_validations.dataValidation
                 if coordinate.replace("$", "") in v.sqref)
-    assert (rule.operator, float(rule.formula1), float(rule.formula2)) == ("between", 0.0, 100.0)
+    assert (rule.operator, float(rule.formula1), float(rule.formula2)) == ("between", 0.0, 1.0)  # 0 to 100 %
 
 
 def test_scenario_rows_in_project_order_with_the_headers_a_bid_manager_reads(workbook, project):
@@ -128,12 +134,13 @@ def test_accuracy_columns_are_the_core_values(workbook, project):
                 assert value == pytest.approx(expected, rel=1e-12), header
         assert ws[f"{headers['No stereo geometry (%)']}{row}"].value == pytest.approx(
             result.no_geometry_share, abs=1e-15)
+        # Shares are shown to 0.1 % and rounded down, never up to 100 %.
         assert ws[f"{headers['Within requirement (% of region)']}{row}"].value == pytest.approx(
-            result.share_within_requirement, abs=1e-15)
+            math.floor(result.share_within_requirement * 1000) / 1000, abs=1e-15)
         assert ws[f"{headers['Within requirement (% of block)']}{row}"].value == pytest.approx(
-            result.block.share_within_requirement, abs=1e-15)
+            math.floor(result.block.share_within_requirement * 1000) / 1000, abs=1e-15)
         assert ws[f"{headers['Stereo (% of block)']}{row}"].value == pytest.approx(
-            result.block.stereo_share, abs=1e-15)
+            math.floor(result.block.stereo_share * 1000) / 1000, abs=1e-15)
         assert ws[f"{headers['Relative cost']}{row}"].value == pytest.approx(result.relative_cost.total,
                                                                               rel=1e-12)
 
@@ -300,7 +307,7 @@ def test_an_empty_project_still_writes_a_workbook(tmp_path, project):
     empty = Project(name="empty", bid=project.bid, scenarios=[])
     export_workbook(empty, tmp_path / "empty.xlsx")
     wb = openpyxl.load_workbook(tmp_path / "empty.xlsx")
-    assert wb.sheetnames == ["Scenarios", "Inputs", "Cost vs accuracy", "Lines", "Model"]
+    assert wb.sheetnames == ["Summary", "Scenarios", "Inputs", "Cost vs accuracy", "Lines", "Model"]
 
 
 def test_the_export_command_writes_the_bundled_example(tmp_path, capsys):
