@@ -78,7 +78,8 @@ def edit_inputs(source: Path, target: Path, changes: dict[str, float]) -> None:
     wb = openpyxl.load_workbook(source)
     for name, value in changes.items():
         (sheet, coordinate), = list(wb.defined_names[name].destinations)
-        wb[sheet][coordinate.replace("$", "")].value = value
+        # A percent cell holds the fraction: 5 % is typed as 5 % and stored as 0.05.
+        wb[sheet][coordinate.replace("$", "")].value = value / 100 if name.endswith("_pct") else value
     wb.save(target)
 
 
@@ -319,4 +320,5 @@ def test_libreoffice_keeps_both_bounds_of_every_bid_input(recalculated):
         cell = coordinate.replace("$", "")
         rule, = [v for v in inputs.data_validations.dataValidation if cell in v.sqref]
         assert (rule.operator or "between") == "between", name
-        assert (float(rule.formula1), float(rule.formula2)) == (least, BID_FIELD_MAX[name]), name
+        scale = 100.0 if name.endswith("_pct") else 1.0  # percent cells hold fractions
+        assert (float(rule.formula1), float(rule.formula2)) == (least / scale, BID_FIELD_MAX[name] / scale), name
