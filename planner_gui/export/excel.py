@@ -40,11 +40,15 @@ from openpyxl.cell.cell import ILLEGAL_CHARACTERS_RE, Cell
 from openpyxl.chart import Reference, ScatterChart, Series
 from openpyxl.chart.label import DataLabelList
 from openpyxl.chart.marker import Marker
+from openpyxl.chart.data_source import StrData, StrRef, StrVal
 from openpyxl.chart.shapes import GraphicalProperties
+from openpyxl.chart.text import Text
+from openpyxl.chart.title import Title
 from openpyxl.drawing.image import Image as SheetImage
 from openpyxl.formatting.rule import ColorScaleRule, FormulaRule
 from openpyxl.styles import Alignment, Border, Font, PatternFill, Protection, Side
 from openpyxl.utils import get_column_letter, quote_sheetname
+from openpyxl.utils.cell import coordinate_from_string
 from openpyxl.workbook.defined_name import DefinedName
 from openpyxl.worksheet.datavalidation import DataValidation
 from openpyxl.worksheet.hyperlink import Hyperlink
@@ -55,6 +59,7 @@ from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.modes import viewing_mode
 from ..core.plan_error import PlanError
+from ..project.fields import replace_unsafe
 from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
@@ -142,9 +147,10 @@ def put_text(cell: Cell, text: str) -> Cell:
     openpyxl makes any string starting with ``=`` a formula; forcing the data
     type writes a shared string, and the quote prefix keeps Excel and
     LibreOffice from turning it into a formula when the cell is edited.
-    Characters XML cannot hold are replaced by U+FFFD.
+    Characters XML cannot hold (`project.fields.unsafe_character`) are
+    replaced by U+FFFD: loading and editing refuse them, this is the last net.
     """
-    text = ILLEGAL_CHARACTERS_RE.sub("\ufffd", str(text))
+    text = replace_unsafe(ILLEGAL_CHARACTERS_RE.sub("\ufffd", str(text)))
     cell.value = text
     cell.data_type = "s"
     if text.startswith(_FORMULA_TRIGGERS):
@@ -370,7 +376,7 @@ def _save_atomically(workbook: Workbook, path: Path) -> None:
 
 def _set_properties(workbook: Workbook, project: Project) -> None:
     props = workbook.properties
-    props.title = ILLEGAL_CHARACTERS_RE.sub("\ufffd", f"Radar stereo mapping bid: {project.name}")
+    props.title = replace_unsafe(ILLEGAL_CHARACTERS_RE.sub("\ufffd", f"Radar stereo mapping bid: {project.name}"))
     props.subject = "Radar stereo mapping flight plan and bid (Graham 1975 error model)"
     props.creator = APP_NAME
     props.lastModifiedBy = APP_NAME
@@ -538,7 +544,7 @@ def _page_setup(ws: Worksheet, landscape: bool = True, pages_wide: int = 1) -> N
 
 def _page_header(ws: Worksheet, text: str) -> None:
     """The project name at the top left of every printed page (``&`` starts a header code: doubled)."""
-    text = ILLEGAL_CHARACTERS_RE.sub("\ufffd", text).replace("&", "&&")
+    text = replace_unsafe(ILLEGAL_CHARACTERS_RE.sub("\ufffd", text)).replace("&", "&&")
     ws.oddHeader.left.text = text[:200]
     ws.oddHeader.left.size = 8  # no colour code: "&K595959" runs into a name starting with hex digits
 
@@ -770,6 +776,18 @@ def _scatter(ws: Worksheet, project: Project, x_key: str, title: str, x_title: s
     return chart
 
 
+CHART_TITLE_CELL = "Z1"
+CHART_AXIS_CELL = "Z2"
+
+
+def _cell_title(ws: Worksheet, coordinate: str, shown: str) -> Title:
+    """A chart or axis title that shows a cell's text (and follows it); ``shown`` is its text today."""
+    column, row = coordinate_from_string(coordinate)
+    ref = f"{quote_sheetname(ws.title)}!${column}${row}"
+    cache = StrData(ptCount=1, pt=[StrVal(idx=0, v=ILLEGAL_CHARACTERS_RE.sub("\ufffd", shown))])
+    return Title(tx=Text(strRef=StrRef(f=ref, strCache=cache)), overlay=False)
+
+
 def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
     ws["A1"] = "Accuracy against cost (Graham 1975, Fig. 6)"
     ws["A1"].font = TITLE_FONT
@@ -779,8 +797,18 @@ def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
     if project.scenarios:
         ws.add_chart(_scatter(ws, project, "relative_cost", "Mean σz against relative cost (Table 1)",
                               "Relative cost (normal stereo = 1)", "0.0"), "A4")
-        ws.add_chart(_scatter(ws, project, "total", "Mean σz against the total bid",
-                              f"Total bid ({project.bid.currency})", "#,##0"), "A27")
+        money_chart = _scatter(ws, project, "total", "Mean σz against the total bid",
+                               f"Total bid ({project.bid.currency})", "#,##0")
+        # The title and the axis read cells that follow the currency cell (a fixed "USD" went stale).
+        ws[CHART_TITLE_CELL] = f'="Mean σz against the total bid ("&{CURRENCY_NAME}&")"'
+        ws[CHART_AXIS_CELL] = f'="Total bid ("&{CURRENCY_NAME}&")"'
+        for key in (CHART_TITLE_CELL, CHART_AXIS_CELL):
+            ws[key].font = Font(name=FONT_NAME, color="FFFFFF")  # kept for the chart, not for reading
+        currency = project.bid.currency
+        money_chart.title = _cell_title(ws, CHART_TITLE_CELL,
+                                        f"Mean σz against the total bid ({currency})")
+        money_chart.x_axis.title = _cell_title(ws, CHART_AXIS_CELL, f"Total bid ({currency})")
+        ws.add_chart(money_chart, "A27")
     key_col = 14
     ws.cell(4, key_col, "#").font = BOLD
     ws.cell(4, key_col + 1, "Scenario").font = BOLD
@@ -796,6 +824,8 @@ def _write_chart_sheet(ws: Worksheet, project: Project) -> None:
     ws.column_dimensions[get_column_letter(key_col + 1)].width = 60
     ws.column_dimensions[get_column_letter(key_col + 2)].width = 24
     _page_setup(ws, landscape=True)
+    # The chart titles' cells (column Z) stay off the page.
+    ws.print_area = f"A1:{get_column_letter(key_col + 2)}{max(50, 5 + len(project.scenarios))}"
 
 
 # --- Lines ------------------------------------------------------------------------------------------------

@@ -51,6 +51,11 @@ def unsafe_character(value: str) -> str | None:
     return None if match is None else f"U+{ord(match.group()):04X}"
 
 
+def replace_unsafe(value: str, replacement: str = "\ufffd") -> str:
+    """``value`` with every character `unsafe_character` names replaced (for writers: the last net)."""
+    return _XML_UNSAFE.sub(replacement, value)
+
+
 def _refuse_unsafe(field: str, value: str) -> None:
     bad = unsafe_character(value)
     if bad is not None:

@@ -263,6 +263,8 @@ def test_charts_pictures_and_properties(workbook_path, workbook, project):
 
 
 def chart_text(title) -> str:
+    if title.tx.strRef is not None:  # a title that reads a cell: the text it shows until recalculated
+        return "".join(point.v for point in title.tx.strRef.strCache.pt)
     return "".join(r.t for p in title.tx.rich.p for r in (p.r or []))
 
 
@@ -427,3 +429,35 @@ def test_grid_cells_without_stereo_geometry_are_empty_and_grey(workbook, project
     assert blank.priority < next(r for r in rules if r.type == "colorScale").priority
     summary = {ws.cell(r, 1).value: ws.cell(r, 4).value for r in range(4, 20)}
     assert summary["No stereo geometry (share of region)"] == pytest.approx(expected.no_geometry_share)
+
+
+def test_every_part_of_the_workbook_is_well_formed_xml_even_with_hostile_text(tmp_path, project):
+    """Every part parses with a strict XML parser (expat refuses what XML 1.0 cannot hold)."""
+    import dataclasses
+    import xml.parsers.expat
+    import zipfile
+
+    bid = dataclasses.replace(project.bid, client="Client & <Co> \"quoted\" ☺", assumptions="One.\nTwo < three.",
+                              exclusions="=1+1", prepared_by="@SUM(A1)")
+    # Past the validation (a project built in code): U+FFFF, a lone surrogate, U+2028 in names.
+    names = ["A\uffffB", "C\ud800D", "E\u2028F\u202eG"]
+    scenarios = [dataclasses.replace(s, name=names[i]) if i < len(names) else s
+                 for i, s in enumerate(project.scenarios)]
+    hostile = Project(name=project.name, bid=bid, scenarios=scenarios)
+    path = tmp_path / "hostile.xlsx"
+    export_workbook(hostile, path, resolution=4)
+    with zipfile.ZipFile(path) as archive:
+        parts = [n for n in archive.namelist() if n.endswith((".xml", ".rels"))]
+        assert "xl/worksheets/sheet1.xml" in parts
+        for name in parts:
+            parser = xml.parsers.expat.ParserCreate()
+            parser.Parse(archive.read(name), True)  # raises ExpatError on any ill-formed part
+
+
+def test_chart_and_axis_titles_of_the_money_chart_read_the_currency_cell(workbook):
+    ws = workbook["Cost vs accuracy"]
+    money_chart = ws._charts[1]
+    for title in (money_chart.title, money_chart.x_axis.title):
+        ref = title.tx.strRef.f
+        sheet, coordinate = ref.rsplit("!", 1)
+        assert "currency" in ws[coordinate.replace("$", "")].value
