@@ -126,6 +126,26 @@ else
     skip "export (planner_gui/export/excel.py is not in the repository yet)"
 fi
 
+# 5b. export -o BID.pdf: the proposal (reportlab, no Qt), a PDF of at least the Summary page.
+if [[ -f "$ROOT/planner_gui/export/pdf.py" ]]; then
+    pdf="$tmp/bid.pdf"
+    if bare "$CLI" export "$EXAMPLE" -o "$pdf" >"$tmp/pdf.out" 2>"$tmp/pdf.err"; then
+        if [[ ! -s "$pdf" || "$(head -c 5 "$pdf")" != "%PDF-" ]]; then
+            fail "export -o bid.pdf: no PDF written" "$tmp/pdf.err"
+        elif ! grep -aq "/Type /Page" "$pdf"; then
+            fail "export -o bid.pdf: the PDF has no page"
+        elif command -v pdftotext >/dev/null 2>&1 && ! pdftotext "$pdf" - 2>/dev/null | grep -q "Grand total"; then
+            fail "export -o bid.pdf: no grand total in the proposal's text"
+        else
+            pass "export -o bid.pdf: $(stat -c %s "$pdf") bytes"
+        fi
+    else
+        fail "export -o bid.pdf exited non-zero" "$tmp/pdf.err"
+    fi
+else
+    skip "export -o bid.pdf (planner_gui/export/pdf.py is not in the repository yet)"
+fi
+
 # A PNG of at least 320 x 200 pixels and 8 kB (an empty or black window compresses to far less).
 check_png() {
     local png="$1" what="$2" log="$3"
@@ -188,6 +208,7 @@ fi
 if command -v strace >/dev/null 2>&1 && strace -qq -o /dev/null true 2>/dev/null; then
     traced=("$CLI evaluate $EXAMPLE --json")
     [[ -f "$ROOT/planner_gui/export/excel.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.xlsx")
+    [[ -f "$ROOT/planner_gui/export/pdf.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.pdf")
     [[ -f "$ROOT/planner_gui/qt/app.py" ]] && traced+=("$GUI --screenshot $tmp/traced.png")
     for command in "${traced[@]}"; do
         # shellcheck disable=SC2086  # the command is split into words on purpose (no spaces in the paths)

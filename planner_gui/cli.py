@@ -55,9 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--json", action="store_true", help="print JSON instead of a table")
     ev.add_argument("--resolution", type=_resolution, default=DEFAULT_RESOLUTION,
                     help=f"samples per axis of each region (default {DEFAULT_RESOLUTION})")
-    ex = commands.add_parser("export", help="write the Excel bid workbook")
+    ex = commands.add_parser("export", help="write the Excel bid workbook (.xlsx) or the PDF proposal (.pdf)")
     ex.add_argument("project", type=Path, help="project file (.json)")
-    ex.add_argument("-o", "--output", type=Path, required=True, help="workbook to write (.xlsx)")
+    ex.add_argument("-o", "--output", type=Path, required=True, help="workbook (.xlsx) or proposal (.pdf) to write")
     ex.add_argument("--resolution", type=_resolution, default=DEFAULT_RESOLUTION,
                     help=f"samples per axis of each region for the statistics and pictures (default "
                          f"{DEFAULT_RESOLUTION}); the grid tables hold at most 64 × 64")
@@ -156,12 +156,16 @@ def _run_command(args: argparse.Namespace) -> int:
         else:
             write_output(evaluation_table(project, evaluations))
         return 0
-    from .export.excel import export_workbook
-
-    if args.output.suffix.lower() != ".xlsx":
-        raise PlanError("--output", str(args.output), "the bid workbook's name must end in .xlsx")
+    suffix = args.output.suffix.lower()
+    if suffix not in (".xlsx", ".pdf"):
+        raise PlanError("--output", str(args.output), "the bid's name must end in .xlsx (the workbook) or .pdf "
+                                                      "(the proposal)")
+    if suffix == ".pdf":
+        from .export.pdf import export_proposal as export
+    else:
+        from .export.excel import export_workbook as export
     try:
-        export_workbook(project, args.output, resolution=args.resolution)
+        export(project, args.output, resolution=args.resolution)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")

@@ -163,7 +163,7 @@ def test_the_command_line_alone_runs_only_commands():
 
 def test_export_refuses_a_name_that_is_not_xlsx(tmp_path):
     result = run("export", str(example_project_path()), "-o", str(tmp_path / "bid.csv"))
-    assert result.returncode == 1 and "must end in .xlsx" in result.stderr
+    assert result.returncode == 1 and "must end in .xlsx" in result.stderr  # or .pdf
     assert not (tmp_path / "bid.csv").exists()
 
 

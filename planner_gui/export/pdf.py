@@ -1,0 +1,436 @@
+"""The PDF proposal a client receives (reportlab; no Qt): the Summary, the offered option, the options compared.
+
+Pages, A4:
+
+1. **Summary** (SPEC §14): the client block, the offered option and its
+   accuracy statement, the line items as quantity × unit × rate, subtotal,
+   contingency, margin, price, tax and the grand total, the assumptions and
+   exclusions, a signature block.
+2. **The offered option**: its σz picture (`heatmap.render_sigma_png`, the
+   workbook's colour scale), σz across the region (profile) and the block's
+   flight lines to scale (plan).
+3. **The options compared**: every scenario's accuracy and price.
+
+Every figure is the planner's (`core.cost.bid_cost`, `core.evaluation.evaluate`),
+the same as the workbook's live formulas give for the same inputs.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from pathlib import Path
+from typing import Callable, Sequence
+from xml.sax.saxutils import escape
+
+from reportlab.graphics.charts.lineplots import LinePlot
+from reportlab.graphics.shapes import Drawing, Line, Rect, String
+from reportlab.lib import colors
+from reportlab.lib.enums import TA_RIGHT
+from reportlab.lib.pagesizes import A4
+from reportlab.lib.styles import ParagraphStyle
+from reportlab.lib.units import mm
+from reportlab.pdfbase import pdfmetrics
+from reportlab.pdfbase.ttfonts import TTFont
+from reportlab.platypus import (Image, KeepTogether, PageBreak, Paragraph, SimpleDocTemplate, Spacer, Table,
+                                TableStyle)
+
+from ..core.cost import BidCost, bid_cost, block_plan
+from ..core.evaluation import Evaluation, evaluate
+from ..core.plan_error import PlanError
+from ..project.atomic import write_bytes_atomically
+from ..project.fields import replace_unsafe
+from ..project.project import Project
+from ..project.scenario import Scenario
+from .excel import APP_NAME, CITATION, GridScale, offered_scenario, share_down
+from .heatmap import image_size, render_sigma_png
+
+Progress = Callable[[int, int], None]
+
+# A font with σ, ≤ and ² (reportlab's built-in Helvetica has none of them), looked for where systems keep it.
+FONT_FILES = (
+    ("DejaVuSans.ttf", "DejaVuSans-Bold.ttf"),
+    ("LiberationSans-Regular.ttf", "LiberationSans-Bold.ttf"),
+    ("arial.ttf", "arialbd.ttf"),
+    ("Arial.ttf", "Arial Bold.ttf"),
+)
+FONT_FOLDERS = (
+    "/usr/share/fonts", "/usr/local/share/fonts", "/Library/Fonts", "/System/Library/Fonts",
+    os.path.join(os.environ.get("WINDIR", r"C:\Windows"), "Fonts"),
+)
+BODY_FONT = "PlannerSans"
+BOLD_FONT = "PlannerSans-Bold"
+INK = colors.HexColor("#1E1E1E")
+RULE = colors.HexColor("#BFBFBF")
+HEADER = colors.HexColor("#D9E1F2")
+FLAG = colors.HexColor("#C00000")
+
+
+def _find_font(name: str) -> str | None:
+    for folder in FONT_FOLDERS:
+        if not os.path.isdir(folder):
+            continue
+        for root, _dirs, files in os.walk(folder):
+            if name in files:
+                return os.path.join(root, name)
+    return None
+
+
+_FONTS: tuple[str, str] | None = None
+
+
+def _fonts() -> tuple[str, str]:
+    """(body, bold) font names: a system TrueType font with σ when there is one, else Helvetica."""
+    global _FONTS
+    if _FONTS is None:
+        _FONTS = ("Helvetica", "Helvetica-Bold")
+        for regular, bold in FONT_FILES:
+            regular_path, bold_path = _find_font(regular), _find_font(bold)
+            if regular_path and bold_path:
+                try:
+                    pdfmetrics.registerFont(TTFont(BODY_FONT, regular_path))
+                    pdfmetrics.registerFont(TTFont(BOLD_FONT, bold_path))
+                except Exception:  # noqa: BLE001 - a damaged font file: try the next
+                    continue
+                _FONTS = (BODY_FONT, BOLD_FONT)
+                break
+    return _FONTS
+
+
+def _text(value: str) -> str:
+    """User text for a Paragraph: XML-escaped, line breaks kept; sigma spelt out without a Unicode font."""
+    text = escape(replace_unsafe(str(value))).replace("\n", "<br/>")
+    if _fonts()[0] == "Helvetica":
+        text = text.replace("σ", "sigma ").replace("≤", "<=").replace("²", "2").replace("×", "x")
+    return text
+
+
+def _styles() -> dict[str, ParagraphStyle]:
+    body, bold = _fonts()
+    base = ParagraphStyle("body", fontName=body, fontSize=9, leading=11.5, textColor=INK)
+    return {
+        "body": base,
+        "small": ParagraphStyle("small", parent=base, fontSize=7.5, leading=9.5, textColor=colors.HexColor("#595959")),
+        "title": ParagraphStyle("title", parent=base, fontName=bold, fontSize=15, leading=19, spaceAfter=2),
+        "heading": ParagraphStyle("heading", parent=base, fontName=bold, fontSize=10.5, leading=14, spaceBefore=6,
+                                  spaceAfter=2),
+        "bold": ParagraphStyle("bold", parent=base, fontName=bold),
+        "right": ParagraphStyle("right", parent=base, alignment=TA_RIGHT),
+        "flag": ParagraphStyle("flag", parent=base, fontName=bold, textColor=FLAG),
+    }
+
+
+def _money(value: float) -> str:
+    return f"{value:,.0f}" if math.isfinite(value) else "—"
+
+
+def _metres(value: float) -> str:
+    return f"{value:,.1f}" if math.isfinite(value) else "—"
+
+
+def _share(value: float) -> str:
+    shown = share_down(value)
+    return "—" if shown is None else f"{shown * 100:.1f} %"
+
+
+def _pct(value: float) -> str:
+    return f"{value:g}\u00a0%"
+
+
+def export_proposal(
+    project: Project,
+    path: str | os.PathLike[str],
+    resolution: int = 64,
+    progress: Progress | None = None,
+    offered: int | None = None,
+) -> None:
+    """Write the project's bid as a PDF proposal, atomically.
+
+    Parameters
+    ----------
+    project : Project
+        The scenarios and the bid inputs (the texts of the client block too).
+    path : path-like
+        The PDF to write; replaced only once the new file is complete.
+    resolution : int
+        Samples per axis of each scenario's evaluation region.
+    progress : callable, optional
+        Called as ``progress(done, total)`` as scenarios are evaluated.
+    offered : int, optional
+        The scenario (0-based) offered, such as the app's selected row; by
+        default `excel.offered_scenario` picks it.
+
+    Raises
+    ------
+    PlanError
+        The project has no scenario to offer.
+    OSError
+        The file cannot be written.
+    """
+    scenarios = list(project.scenarios)
+    if not scenarios:
+        raise PlanError("scenarios", 0, "a proposal needs at least one scenario to offer")
+    report = progress or (lambda _done, _total: None)
+    total_steps = len(scenarios) + 1
+    evaluations: list[Evaluation] = []
+    for index, scenario in enumerate(scenarios):
+        evaluations.append(evaluate(scenario, resolution))
+        report(index + 1, total_steps)
+    chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
+        project, evaluations)
+    assert chosen is not None
+    data = proposal_bytes(project, evaluations, chosen)
+    write_bytes_atomically(Path(path), data)
+    report(total_steps, total_steps)
+
+
+def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered: int) -> bytes:
+    """The proposal's PDF file for already evaluated scenarios (see `export_proposal`)."""
+    styles = _styles()
+    buffer = io.BytesIO()
+    title = replace_unsafe(f"Proposal: {project.name}")
+    document = SimpleDocTemplate(buffer, pagesize=A4, leftMargin=16 * mm, rightMargin=16 * mm, topMargin=16 * mm,
+                                 bottomMargin=16 * mm, title=title, author=APP_NAME,
+                                 subject="Radar stereo mapping flight plan and bid", creator=APP_NAME)
+    scenario = project.scenarios[offered]
+    evaluation = evaluations[offered]
+    cost = bid_cost(scenario, project.bid)
+    story: list = []
+    story += _summary_page(project, scenario, evaluation, cost, styles)
+    story.append(PageBreak())
+    story += _option_page(project, offered, scenario, evaluation, styles, document.width)
+    story.append(PageBreak())
+    story += _comparison_page(project, evaluations, offered, styles)
+    footer_font = _fonts()[0]
+
+    def decorate(canvas, doc) -> None:  # noqa: ANN001 - reportlab's callback
+        canvas.saveState()
+        canvas.setFont(footer_font, 7.5)
+        canvas.setFillColor(colors.HexColor("#595959"))
+        name = replace_unsafe(project.name)
+        canvas.drawString(doc.leftMargin, A4[1] - 10 * mm, name[:120])
+        canvas.drawRightString(A4[0] - doc.rightMargin, 9 * mm, f"page {doc.page}")
+        canvas.restoreState()
+
+    document.build(story, onFirstPage=decorate, onLaterPages=decorate)
+    return buffer.getvalue()
+
+
+def _grid_style(header_rows: int = 1, right_from: int = 1) -> TableStyle:
+    body, bold = _fonts()
+    return TableStyle([
+        ("FONTNAME", (0, 0), (-1, -1), body),
+        ("FONTSIZE", (0, 0), (-1, -1), 8.5),
+        ("FONTNAME", (0, 0), (-1, header_rows - 1), bold),
+        ("BACKGROUND", (0, 0), (-1, header_rows - 1), HEADER),
+        ("ALIGN", (right_from, 0), (-1, -1), "RIGHT"),
+        ("LINEBELOW", (0, 0), (-1, -1), 0.3, RULE),
+        ("VALIGN", (0, 0), (-1, -1), "MIDDLE"),
+        ("TOPPADDING", (0, 0), (-1, -1), 1.6),
+        ("BOTTOMPADDING", (0, 0), (-1, -1), 1.6),
+    ])
+
+
+def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, cost: BidCost,
+                  styles: dict[str, ParagraphStyle]) -> list:
+    bid = project.bid
+    currency = _text(bid.currency)
+    story: list = [Paragraph(_text(f"Proposal: {project.name}"), styles["title"]),
+                   Paragraph("Stereo radar mapping: the offered flight plan, its accuracy and its price.",
+                             styles["small"]), Spacer(1, 4 * mm)]
+    client_rows = [("Client", bid.client), ("Project reference", bid.project_reference), ("Revision", bid.revision),
+                   ("Date", bid.date), ("Valid for", bid.validity), ("Prepared by", bid.prepared_by)]
+    client = Table([[Paragraph(k, styles["bold"]), Paragraph(_text(v) or "—", styles["body"])]
+                    for k, v in client_rows], colWidths=[38 * mm, 140 * mm], hAlign="LEFT")
+    client.setStyle(TableStyle([("TOPPADDING", (0, 0), (-1, -1), 0.5), ("BOTTOMPADDING", (0, 0), (-1, -1), 0.5)]))
+    story.append(client)
+
+    story.append(Paragraph("Offered option", styles["heading"]))
+    story.append(Paragraph(_text(f"{project.scenarios.index(scenario) + 1}. {scenario.name}"), styles["bold"]))
+    block = evaluation.block
+    accuracy = [
+        ["Viewing mode", _text(evaluation.mode.label)],
+        ["Required σz (1σ)", f"{_metres(scenario.required_sigma_z_m)} m"],
+        ["Mean σz over the region (1σ)", f"{_metres(evaluation.mean_sigma_z_m)} m"],
+        ["LE90", f"{_metres(evaluation.le90_m)} m"],
+        ["Block within the requirement", _share(block.share_within_requirement)],
+        ["Block with stereo", _share(block.stereo_share)],
+    ]
+    table = Table([[Paragraph(_text(a), styles["body"]), Paragraph(b, styles["right"])] for a, b in accuracy],
+                  colWidths=[70 * mm, 45 * mm], hAlign="LEFT")
+    table.setStyle(_grid_style(header_rows=0))
+    story.append(table)
+    if block.share_within_requirement < 1.0:
+        story.append(Paragraph("The offered option does not meet the requirement over the whole block.",
+                               styles["flag"]))
+    story.append(Paragraph("Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model.",
+                           styles["small"]))
+
+    story.append(Paragraph("Price", styles["heading"]))
+    rows = [["Line item", "Quantity", "Unit", f"Rate ({currency})", f"Amount ({currency})"]]
+    for item in cost.items:
+        if item.key == "qa_pm":
+            rows.append([item.label, _money(item.quantity), "of the above", _pct(bid.qa_pm_pct), _money(item.amount)])
+        else:
+            quantity = f"{item.quantity:,.0f}" if item.unit == "km² × models" else f"{item.quantity:,.1f}"
+            rows.append([item.label, quantity, item.unit, _money(item.rate), _money(item.amount)])
+    totals = [
+        ("Subtotal", "", cost.subtotal), ("Contingency", _pct(bid.contingency_pct), cost.contingency),
+        ("Subtotal + contingency", "", cost.total), ("Margin", _pct(bid.margin_pct), cost.price - cost.total),
+        ("Price", "", cost.price), ("Tax", _pct(bid.tax_pct), cost.tax),
+        (f"Grand total ({currency})", "", cost.grand_total),
+    ]
+    first_total = len(rows)
+    rows += [[label, "", "", pct, _money(amount)] for label, pct, amount in totals]
+    body, bold = _fonts()
+    items = Table([[Paragraph(_text(c), styles["body"]) if j in (0, 2) and i else c for j, c in enumerate(row)]
+                   for i, row in enumerate(rows)],
+                  colWidths=[62 * mm, 24 * mm, 28 * mm, 28 * mm, 36 * mm], hAlign="LEFT", repeatRows=1)
+    style = _grid_style()
+    style.add("ALIGN", (2, 0), (2, -1), "LEFT")
+    for index, (label, _pct_text, _amount) in enumerate(totals):
+        if label in ("Subtotal", "Price") or label.startswith("Grand total"):
+            style.add("FONTNAME", (0, first_total + index), (-1, first_total + index), bold)
+    style.add("LINEABOVE", (0, first_total), (-1, first_total), 0.8, INK)
+    style.add("FONTSIZE", (0, len(rows) - 1), (-1, len(rows) - 1), 10.5)
+    style.add("LINEBELOW", (0, len(rows) - 1), (-1, len(rows) - 1), 1.2, INK)
+    items.setStyle(style)
+    story.append(items)
+
+    for heading, text in (("Assumptions", bid.assumptions), ("Exclusions", bid.exclusions)):
+        story.append(Paragraph(heading, styles["heading"]))
+        story.append(Paragraph(_text(text) if text.strip() else "—", styles["body"]))
+
+    signature = Table(
+        [[Paragraph("For the contractor", styles["bold"]), "", Paragraph("Accepted for the client", styles["bold"]), ""]]
+        + [[label, "", label, ""] for label in ("Signature", "Name", "Date")],
+        colWidths=[22 * mm, 64 * mm, 22 * mm, 64 * mm], rowHeights=[14] + [22] * 3, hAlign="LEFT")
+    signature.setStyle(TableStyle([
+        ("SPAN", (0, 0), (1, 0)), ("SPAN", (2, 0), (3, 0)),
+        ("FONTNAME", (0, 1), (-1, -1), body), ("FONTSIZE", (0, 1), (-1, -1), 8.5),
+        ("VALIGN", (0, 0), (-1, -1), "BOTTOM"),
+        ("LINEBELOW", (1, 1), (1, -1), 0.4, INK), ("LINEBELOW", (3, 1), (3, -1), 0.4, INK),
+    ]))
+    story += [Spacer(1, 5 * mm), KeepTogether([signature])]
+    return story
+
+
+def _option_page(project: Project, offered: int, scenario: Scenario, evaluation: Evaluation,
+                 styles: dict[str, ParagraphStyle], width: float) -> list:
+    story: list = [Paragraph(_text(f"The offered option: {offered + 1}. {scenario.name}"), styles["title"])]
+    region = evaluation.mode.region(scenario)
+    x_km = (region.start_m / 1000.0, region.stop_m / 1000.0)
+    scale = GridScale.of(project.scenarios)
+    png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None,
+                           levels=(scale.low, scale.high), required_m=scenario.required_sigma_z_m)
+    pixels_w, pixels_h = image_size(png)
+    shown_w = min(width, 120 * mm)
+    story.append(Paragraph("σz over the evaluation region (m, 1σ), the workbook's colour scale; the red mark "
+                           "on the bar is the requirement.", styles["small"]))
+    story.append(Image(io.BytesIO(png), width=shown_w, height=shown_w * pixels_h / pixels_w, hAlign="LEFT"))
+    story.append(Paragraph("Profile: σz across the region", styles["heading"]))
+    story.append(_profile_drawing(evaluation, scenario.required_sigma_z_m, width))
+    story.append(Paragraph("Plan: the block's flight lines", styles["heading"]))
+    story.append(_plan_drawing(scenario, project, width, styles))
+    return story
+
+
+def _profile_drawing(evaluation: Evaluation, required_m: float, width: float) -> Drawing:
+    """σz (m) against the ground range (km) across the region: for right angle along its middle row."""
+    x_km = evaluation.x_m / 1000.0
+    sigma = evaluation.sigma_z_m[len(evaluation.sigma_z_m) // 2] if evaluation.is_2d else evaluation.sigma_z_m
+    finite = [(float(x), float(s)) for x, s in zip(x_km, sigma) if math.isfinite(s)]
+    height = 55 * mm
+    drawing = Drawing(width, height)
+    body = _fonts()[0]
+    if len(finite) < 2:
+        drawing.add(String(0, height / 2, "No stereo geometry across the region.", fontName=body, fontSize=9))
+        return drawing
+    plot = LinePlot()
+    plot.x, plot.y, plot.width, plot.height = 38, 26, width - 60, height - 40
+    top = max(max(s for _x, s in finite), required_m) * 1.1
+    plot.data = [finite, [(finite[0][0], required_m), (finite[-1][0], required_m)]]
+    plot.lines[0].strokeColor, plot.lines[0].strokeWidth = INK, 1.4
+    plot.lines[1].strokeColor, plot.lines[1].strokeWidth = FLAG, 0.9
+    plot.lines[1].strokeDashArray = (4, 2)
+    plot.yValueAxis.valueMin, plot.yValueAxis.valueMax = 0, top
+    plot.xValueAxis.valueMin, plot.xValueAxis.valueMax = finite[0][0], finite[-1][0]
+    for axis in (plot.xValueAxis, plot.yValueAxis):
+        axis.labels.fontName, axis.labels.fontSize = body, 7.5
+    plot.xValueAxis.labelTextFormat = "%.0f"
+    plot.yValueAxis.labelTextFormat = "%.0f"
+    drawing.add(plot)
+    drawing.add(String(plot.x + plot.width / 2, 4, "x (km): ground range across track" +
+                       (", middle row of the region" if evaluation.is_2d else " from line 1"),
+                       fontName=body, fontSize=7.5, textAnchor="middle"))
+    drawing.add(String(2, plot.y + plot.height + 4, "σz (m)" if body != "Helvetica" else "sigma z (m)",
+                       fontName=body, fontSize=7.5))
+    drawing.add(String(plot.x + plot.width, plot.y + plot.height * required_m / top + 2, "requirement",
+                       fontName=body, fontSize=7, fillColor=FLAG, textAnchor="end"))
+    return drawing
+
+
+def _plan_drawing(scenario: Scenario, project: Project, width: float,
+                  styles: dict[str, ParagraphStyle]) -> Drawing | Paragraph:
+    """The block (L along the lines, B across) and every flight line to scale, as seen from above."""
+    try:
+        plan = block_plan(scenario, project.bid)
+    except PlanError as error:
+        return Paragraph(_text(f"No plan: {error.rule}"), styles["body"])
+    bid = project.bid
+    length_km, width_km = bid.block_length_m / 1000.0, bid.block_width_m / 1000.0
+    height = 80 * mm
+    drawing = Drawing(width, height)
+    body = _fonts()[0]
+    margin = 22
+    run_km = bid.run_in_m / 1000.0
+    across = [line.across_m / 1000.0 for line in plan.lines]
+    span_x = max([width_km, *across]) - min([0.0, *across])
+    span_y = length_km + 2 * run_km
+    unit = min((width - 2 * margin) / max(span_x, 1e-9), (height - 2 * margin) / max(span_y, 1e-9))
+    left = margin - min([0.0, *across]) * unit
+    bottom = margin + run_km * unit
+    drawing.add(Rect(left, bottom, width_km * unit, length_km * unit, fillColor=colors.HexColor("#EEF3E6"),
+                     strokeColor=INK, strokeWidth=0.6))
+    if len(plan.lines) <= 400:
+        for line in plan.lines:
+            start, end = sorted((line.start_m / 1000.0, line.end_m / 1000.0))
+            colour = colors.HexColor("#2A788E") if line.set == "A" else colors.HexColor("#D9822B")
+            if line.set == "A":  # along the block's length, at ``across`` from its edge
+                x = left + line.across_m / 1000.0 * unit
+                drawing.add(Line(x, bottom + start * unit, x, bottom + end * unit, strokeColor=colour,
+                                 strokeWidth=0.9))
+            else:  # the crossing set runs across the block, at ``across`` along its length
+                y = bottom + line.across_m / 1000.0 * unit
+                drawing.add(Line(left + start * unit, y, left + end * unit, y, strokeColor=colour, strokeWidth=0.9))
+    drawing.add(String(left, 6, f"{len(plan.lines)} lines; block {length_km:,.1f} km along the lines × "
+                                f"{width_km:,.1f} km across", fontName=body, fontSize=7.5))
+    return drawing
+
+
+def _comparison_page(project: Project, evaluations: Sequence[Evaluation], offered: int,
+                     styles: dict[str, ParagraphStyle]) -> list:
+    currency = _text(project.bid.currency)
+    story: list = [Paragraph("The options compared", styles["title"]),
+                   Paragraph("Every scenario of the project with the same bid inputs; the offered option is marked. "
+                             "Grand total includes margin and tax.", styles["small"]), Spacer(1, 2 * mm)]
+    rows = [["#", "Scenario", "Mean σz (m)", "LE90 (m)", "Within req. (block)", "Stereo (block)",
+             "Rel. cost", f"Grand total ({currency})"]]
+    for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
+        cost = bid_cost(scenario, project.bid)
+        mark = "▶ " if index == offered and _fonts()[0] != "Helvetica" else ("> " if index == offered else "")
+        rows.append([str(index + 1), Paragraph(mark + _text(scenario.name), styles["small"]),
+                     _metres(evaluation.mean_sigma_z_m), _metres(evaluation.le90_m),
+                     _share(evaluation.block.share_within_requirement), _share(evaluation.block.stereo_share),
+                     f"{evaluation.relative_cost.total:.2f}", _money(cost.grand_total)])
+    header = [Paragraph(_text(h), styles["bold"]) for h in rows[0]]
+    table = Table([header] + rows[1:], colWidths=[8 * mm, 64 * mm, 16 * mm, 15 * mm, 18 * mm, 18 * mm, 14 * mm,
+                                                 25 * mm], repeatRows=1, hAlign="LEFT")
+    style = _grid_style(right_from=2)
+    style.add("BACKGROUND", (0, offered + 1), (-1, offered + 1), colors.HexColor("#FFF2CC"))
+    style.add("FONTSIZE", (0, 1), (-1, -1), 7.5)
+    table.setStyle(style)
+    story.append(table)
+    story += [Spacer(1, 4 * mm), Paragraph(_text(f"Written by the {APP_NAME}. Model: {CITATION}"), styles["small"])]
+    return story
