@@ -5,13 +5,14 @@ from __future__ import annotations
 import math
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QKeyEvent
-from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QLineEdit, QVBoxLayout, QWidget, QToolTip
+from PySide6.QtGui import QFocusEvent, QKeyEvent
+from PySide6.QtWidgets import (QFormLayout, QGroupBox, QLabel, QLineEdit, QPlainTextEdit, QVBoxLayout, QWidget,
+                               QToolTip)
 
 from ..core.cost import bid_cost
 from ..core.plan_error import PlanError
 from ..project import commands as cmd
-from ..project.project import BID_FIELD_INFO
+from ..project.schema import BID_FIELD, BID_FIELDS_SPEC, TEXT_KINDS
 from ..project.scenario import Scenario
 from ..project.units import edit_text, format_number, parse_bid_field
 from .messages import describe, field_title
@@ -33,6 +34,39 @@ class BidLineEdit(QLineEdit):
         super().keyPressEvent(event)
 
 
+class ParagraphEdit(QPlainTextEdit):
+    """A bid text of several lines (assumptions, exclusions): committed when focus leaves, Escape restores."""
+
+    editingFinished = Signal()  # noqa: N815 - QLineEdit's name, so the form treats both alike
+    escaped = Signal()
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.setTabChangesFocus(True)
+        self.setFixedHeight(64)
+
+    def text(self) -> str:
+        return self.toPlainText()
+
+    def setText(self, text: str) -> None:  # noqa: N802
+        if text != self.toPlainText():
+            self.setPlainText(text)
+
+    def setCursorPosition(self, _position: int) -> None:  # noqa: N802
+        pass
+
+    def keyPressEvent(self, event: QKeyEvent) -> None:  # noqa: N802
+        if event.key() == Qt.Key.Key_Escape:
+            self.escaped.emit()
+            event.accept()
+            return
+        super().keyPressEvent(event)
+
+    def focusOutEvent(self, event: QFocusEvent) -> None:  # noqa: N802
+        super().focusOutEvent(event)
+        self.editingFinished.emit()
+
+
 class BidInputsEditor(QWidget):
     """A form of the bid inputs; each accepted change is one undo step."""
 
@@ -40,7 +74,7 @@ class BidInputsEditor(QWidget):
         super().__init__(parent)
         self.editor = editor
         self.status = lambda text: None
-        self.fields: dict[str, QLineEdit] = {}
+        self.fields: dict[str, QLineEdit | ParagraphEdit] = {}
         self.labels: dict[str, QLabel] = {}
         self._refused: set[QLineEdit] = set()
         self._scenario: Scenario | None = None
@@ -52,10 +86,17 @@ class BidInputsEditor(QWidget):
         self.name_edit.escaped.connect(lambda: self._restore(self.name_edit))
         form.addRow(QLabel("Project name"))
         form.addRow(self.name_edit)  # a row of its own: names are long, the numbers' column is narrow
-        for field in (*BID_FIELD_INFO, "currency"):
-            self.fields[field] = self._line_edit(field)
-            self.labels[field] = QLabel()
-            form.addRow(self.labels[field], self.fields[field])
+        for spec in BID_FIELDS_SPEC:  # every bid input, in the schema's order
+            if spec.name == "client":
+                form.addRow(QLabel("<b>The bid's client block</b>"))
+            self.fields[spec.name] = self._line_edit(spec.name)
+            self.labels[spec.name] = QLabel()
+            self.labels[spec.name].setToolTip(spec.describe())
+            if spec.kind == "paragraphs":
+                form.addRow(self.labels[spec.name])
+                form.addRow(self.fields[spec.name])
+            else:
+                form.addRow(self.labels[spec.name], self.fields[spec.name])
 
         self.result_box = QGroupBox("Bid of the selected scenario")
         self.result = QLabel()
@@ -72,9 +113,11 @@ class BidInputsEditor(QWidget):
         document.reset.connect(lambda: self.refresh(keep_refused=False))
         self.refresh()
 
-    def _line_edit(self, field: str) -> QLineEdit:
-        edit = BidLineEdit()
-        edit.setAlignment(Qt.AlignmentFlag.AlignRight)
+    def _line_edit(self, field: str) -> QLineEdit | ParagraphEdit:
+        kind = BID_FIELD[field].kind
+        edit: QLineEdit | ParagraphEdit = ParagraphEdit() if kind == "paragraphs" else BidLineEdit()
+        if kind not in TEXT_KINDS:
+            edit.setAlignment(Qt.AlignmentFlag.AlignRight)
         edit.editingFinished.connect(lambda f=field: self._commit(f))
         edit.escaped.connect(lambda e=edit: self._restore(e))
         return edit
@@ -123,7 +166,7 @@ class BidInputsEditor(QWidget):
             if was_refused:
                 self.status(f"Bid: {field_title(field, currency)} kept at {self._shown(field, old)}")
             return
-        label = BID_FIELD_INFO[field][0] if field in BID_FIELD_INFO else "Currency"
+        label = BID_FIELD[field].label
         error = self.editor.submit(cmd.SetBid(field, old, new, label=f"Edit {label}"))
         if error is not None:
             self._refuse(edit, self.editor.describe(error))
@@ -173,10 +216,16 @@ class BidInputsEditor(QWidget):
             ("Flight lines", f"{cost.lines}"),
             ("Line-km", f"{cost.line_km:,.0f} km"),
             ("Flight hours", f"{cost.flight_hours:,.1f} h"),
-            ("Collection", money(cost.collection)),
-            ("Reduction", money(cost.reduction)),
+        ]
+        rows += [(item.label, money(item.amount)) for item in cost.items if item.amount or item.key in (
+            "on_line", "data_reduction")]
+        rows += [
+            ("Subtotal", money(cost.subtotal)),
             ("Contingency", money(cost.contingency)),
             ("<b>Total</b>", f"<b>{money(cost.total)}</b>"),
+            (f"Margin {format_number(bid.margin_pct)} %", money(cost.price - cost.total)),
+            (f"Tax {format_number(bid.tax_pct)} %", money(cost.tax)),
+            ("<b>Grand total</b>", f"<b>{money(cost.grand_total)}</b>"),
         ]
         name = scenario.name.replace("&", "&amp;").replace("<", "&lt;")
         self.result.setText(

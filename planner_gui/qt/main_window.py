@@ -39,6 +39,7 @@ from .files import Dialogs, ProjectFiles
 from .help import ABOUT_HTML, HelpDialog
 from .models.scenario_table import ScenarioTableModel
 from .models.undo import ProjectEditor
+from .proposal_export import ProposalExporter
 from .table_view import ScenarioTableView
 from ..textformat import percent
 from .views.cost_chart import CostAccuracyChart
@@ -207,6 +208,9 @@ class MainWindow(QMainWindow):
                                            "Save the project under another name")
         self.export_action = self._action("&Export Bid to Excel…", self.export_bid, "Ctrl+E",
                                           "Write the bid workbook (live formulas) for all scenarios")
+        self.proposal_exporter = ProposalExporter(self)
+        self.export_pdf_action = self._action("Export Bid as &PDF…", self.proposal_exporter.export, None,
+                                              "Write the proposal (Summary, offered option, options compared)")
         self.quit_action = self._action("&Quit", self.close, keys.Quit, "Close the planner")
         self.undo_action = self.undo_stack.createUndoAction(self, "&Undo")
         self.undo_action.setShortcut(QKeySequence(keys.Undo))
@@ -253,6 +257,7 @@ class MainWindow(QMainWindow):
         file_menu.addActions([self.save_action, self.save_as_action])
         file_menu.addSeparator()
         file_menu.addAction(self.export_action)
+        file_menu.addAction(self.export_pdf_action)
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)
 
@@ -572,6 +577,7 @@ class MainWindow(QMainWindow):
         if not path.lower().endswith(".xlsx"):
             path += ".xlsx"
         project = copy.deepcopy(self.document.project)  # the worker reads a snapshot, never the live project
+        offered = self.current_row()  # the Summary offers the selected row
         progress = QProgressDialog("Writing the bid workbook…", "", 0, max(1, len(project.scenarios)), self)
         progress.setWindowTitle("Export bid to Excel")
         progress.setCancelButton(None)
@@ -594,7 +600,8 @@ class MainWindow(QMainWindow):
 
         def work() -> None:
             try:
-                export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=relay.progress.emit)
+                export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=relay.progress.emit,
+                                offered=offered)
             except PlanError as error:
                 relay.finished.emit(error.message)
             except OSError as error:

@@ -14,6 +14,7 @@ from typing import Any
 
 from ..core.plan_error import PlanError
 from ..project.project import BID_FIELD_INFO
+from ..project.schema import BID_FIELD
 from ..project.table import COLUMNS
 
 COLUMN_TITLES: dict[str, str] = {c.key: c.title for c in COLUMNS}
@@ -44,8 +45,8 @@ def field_title(field: str, currency: str = "money") -> str:
     if key in BID_FIELD_INFO:
         label, unit, _least = BID_FIELD_INFO[key]
         return f"{label} ({with_currency(unit, currency)})"
-    if key == "currency":
-        return "Currency"
+    if key in BID_FIELD:  # the bid's texts (currency, client, …)
+        return BID_FIELD[key].label
     return key
 
 

@@ -1,0 +1,82 @@
+"""File ▸ Export Bid as PDF: the proposal (`planner_gui.export.pdf`) written off the UI thread."""
+
+from __future__ import annotations
+
+import copy
+import threading
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtWidgets import QFileDialog
+
+from ..core.evaluation import DEFAULT_RESOLUTION
+from ..core.plan_error import PlanError
+
+if TYPE_CHECKING:
+    from .main_window import MainWindow
+
+
+class ProposalExporter(QObject):
+    """Writes the window's project as a PDF proposal offering the selected row (or the default option)."""
+
+    finished = Signal(str)  # empty: success; else the reason
+
+    def __init__(self, window: "MainWindow") -> None:
+        super().__init__(window)
+        self.window = window
+        self.thread: threading.Thread | None = None
+        self._path = ""
+        self.finished.connect(self._finished)
+
+    def export(self, path: str | None = None) -> bool:
+        """Ask for a file (unless ``path``), then write the proposal in a worker; False if nothing started."""
+        window = self.window
+        try:
+            from ..export.pdf import export_proposal
+        except (ImportError, SyntaxError) as error:  # a build without reportlab, or a broken install
+            window.dialogs.error("PDF export is not available",
+                                 f"This build of the planner cannot write PDF files ({error}).")
+            return False
+        if self.thread is not None and self.thread.is_alive():
+            window.show_status("A PDF export is already running")
+            return False
+        project = copy.deepcopy(window.document.project)  # the worker reads a snapshot
+        if not project.scenarios:
+            window.dialogs.error("Cannot export the bid", "Add a scenario first: a proposal offers one.")
+            return False
+        if path is None:
+            files = window.files
+            suggested = str(files.path.with_suffix(".pdf") if files.path and not files.is_example
+                            else Path.home() / "bid.pdf")
+            path, _ = QFileDialog.getSaveFileName(window, "Export bid as PDF", suggested, "PDF proposal (*.pdf)")
+            if not path:
+                return False
+        if not path.lower().endswith(".pdf"):
+            path += ".pdf"
+        self._path = path
+        offered = window.current_row()
+        window.show_status("Writing the PDF proposal…")
+
+        def work() -> None:
+            try:
+                export_proposal(project, path, resolution=DEFAULT_RESOLUTION, offered=offered)
+            except PlanError as error:
+                self.finished.emit(error.message)
+            except OSError as error:
+                self.finished.emit(error.strerror or str(error))
+            except Exception as error:  # the worker must always report back
+                self.finished.emit(f"{type(error).__name__}: {error}")
+            else:
+                self.finished.emit("")
+
+        self.thread = threading.Thread(target=work, name="pdf-export", daemon=True)
+        self.thread.start()
+        return True
+
+    def _finished(self, reason: str) -> None:
+        if reason:
+            self.window.dialogs.error("Cannot export the bid", f"{self._path}\n\n{reason}")
+            self.window.show_status("PDF export failed")
+        else:
+            self.window.show_status(f"Exported the proposal to {self._path}")

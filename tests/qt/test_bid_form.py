@@ -1,0 +1,49 @@
+"""The bid form shows every bid input of the schema; File ▸ Export Bid as PDF writes the proposal."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from planner_gui.project.schema import BID_FIELDS_SPEC
+
+
+def test_the_bid_form_has_every_input_of_the_schema_and_edits_are_undoable(window, qtbot) -> None:
+    form = window.bid_editor
+    assert set(form.fields) == {spec.name for spec in BID_FIELDS_SPEC}
+    margin = form.fields["margin_pct"]
+    margin.setText("12.5 %")
+    margin.editingFinished.emit()
+    assert window.document.project.bid.margin_pct == 12.5  # "12.5 %" is twelve and a half per cent
+    client = form.fields["client"]
+    client.setText("Ministry of Lands")
+    client.editingFinished.emit()
+    assert window.document.project.bid.client == "Ministry of Lands"
+    client.setText("Bad\uffffname")
+    client.editingFinished.emit()
+    assert window.document.project.bid.client == "Ministry of Lands"
+    assert "Refused" in client.toolTip() and "U+FFFF" in client.toolTip()
+    notes = form.fields["assumptions"]
+    notes.setPlainText("One.\nTwo.")
+    notes.editingFinished.emit()
+    assert window.document.project.bid.assumptions == "One.\nTwo."
+    window.undo_stack.undo()
+    assert window.document.project.bid.assumptions == ""
+
+
+def test_export_bid_as_pdf_offers_the_selected_row(window, qtbot, dialogs, tmp_path: Path) -> None:
+    assert "Export Bid as &PDF…" in [a.text() for a in window.menuBar().actions()[0].menu().actions()]
+    window.table.setCurrentIndex(window.model.index(3, 0))
+    target = tmp_path / "bid.pdf"
+    assert window.proposal_exporter.export(str(target))
+    qtbot.waitUntil(lambda: "Exported the proposal" in window.statusBar().currentMessage()
+                    or bool(dialogs.errors), timeout=60_000)
+    assert not dialogs.errors
+    assert target.read_bytes().startswith(b"%PDF")
+    if shutil.which("pdftotext"):
+        text = subprocess.run(["pdftotext", "-layout", str(target), "-"], capture_output=True, text=True).stdout
+        name = window.model.scenario(3).name
+        assert f"4. {name}"[:40] in " ".join(text.split("\f")[0].split())
