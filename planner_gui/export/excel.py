@@ -1123,10 +1123,15 @@ def _write_model_sheet(ws: Worksheet, resolution: int) -> None:
                    "lines, the Scenarios sheet's Strip, Lines per strip and Extra lines columns."),
         ("bullet", "Line-km = Σ lines × (line length + run-in/run-out) / 1000."),
         ("bullet", "Flight hours = line-km / ground speed + lines × turn time + transit time."),
-        ("bullet", "Collection = flight hours × aircraft hourly rate + mobilisation."),
+        ("bullet", "Collection = flight hours × aircraft hourly rate + mobilisation + demobilisation + crew × "
+                   "days × per diem + standby days × standby day rate."),
         ("bullet", "Data reduction = rate per km² per stereo model × block area (km²) × k/2 models per km²."),
-        ("bullet", "Contingency = contingency % × (collection + data reduction); Total = collection + data "
-                   "reduction + contingency."),
+        ("bullet", "QA / PM = QA/PM % × (collection + data reduction); subtotal = collection + data reduction "
+                   "+ QA / PM."),
+        ("bullet", "Contingency = contingency % × subtotal; Total = subtotal + contingency (the price before "
+                   "margin and tax)."),
+        ("bullet", "Summary: price = Total × (1 + margin %); tax = tax % × price; grand total = price + tax. "
+                   "Percent cells hold fractions (10 % is 0.1)."),
         ("heading", "Grid sheets"),
         ("text", f"Each Grid sheet lists σz at cell centres of the region: up to {GRID_CAP_2D} × {GRID_CAP_2D} "
                  f"for right angle, up to {PROFILE_CAP} points across track for parallel modes (evaluated "
