@@ -219,11 +219,12 @@ def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered:
 
 def _grid_style(header_rows: int = 1, right_from: int = 1) -> TableStyle:
     body, bold = _fonts()
+    header = [("FONTNAME", (0, 0), (-1, header_rows - 1), bold),
+              ("BACKGROUND", (0, 0), (-1, header_rows - 1), HEADER)] if header_rows else []
     return TableStyle([
         ("FONTNAME", (0, 0), (-1, -1), body),
         ("FONTSIZE", (0, 0), (-1, -1), 8.5),
-        ("FONTNAME", (0, 0), (-1, header_rows - 1), bold),
-        ("BACKGROUND", (0, 0), (-1, header_rows - 1), HEADER),
+        *header,
         ("ALIGN", (right_from, 0), (-1, -1), "RIGHT"),
         ("LINEBELOW", (0, 0), (-1, -1), 0.3, RULE),
         ("VALIGN", (0, 0), (-1, -1), "MIDDLE"),
