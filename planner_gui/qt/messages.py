@@ -15,7 +15,7 @@ from typing import Any
 from ..core.modes import REGISTRY
 from ..core.plan_error import PlanError
 from ..project.project import BID_FIELD_INFO
-from ..project.schema import SCENARIO_FIELD, applicable_modes
+from ..project.schema import BID_FIELD, SCENARIO_FIELD, applicable_modes
 from ..project.table import COLUMNS, Column
 from ..project.units import format_field, format_number
 
@@ -47,8 +47,8 @@ def field_title(field: str, currency: str = "money") -> str:
     if key in BID_FIELD_INFO:
         label, unit, _least = BID_FIELD_INFO[key]
         return f"{label} ({with_currency(unit, currency)})"
-    if key == "currency":
-        return "Currency"
+    if key in BID_FIELD:  # the bid's texts (currency, client, …)
+        return BID_FIELD[key].label
     return key
 
 
