@@ -45,6 +45,18 @@ class Reduction(Word):
     BEST_PAIR = "best-pair"
 
 
+class Combination(Word):
+    """``combination`` in the file (same side): how the images of redundant lines are combined.
+
+    ``paper``: the nearest line's pairs by inverse variance, as if independent
+    (Graham 1975; reproduces Table 2).  ``rigorous``: the least-squares
+    intersection of all the images at once (SPEC §15).
+    """
+
+    PAPER = "paper"
+    RIGOROUS = "rigorous"
+
+
 # The file's words, for code that still reads them as constants.
 PARALLEL, RIGHT_ANGLE = Mode.PARALLEL, Mode.RIGHT_ANGLE
 SAME_SIDE, OPPOSITE_SIDE = Look.SAME_SIDE, Look.OPPOSITE_SIDE
@@ -52,6 +64,7 @@ ALL_PAIRS, BEST_PAIR = Reduction.ALL, Reduction.BEST_PAIR
 MODES: tuple[str, ...] = tuple(m.value for m in Mode)
 LOOKS: tuple[str, ...] = tuple(m.value for m in Look)
 REDUCTIONS: tuple[str, ...] = tuple(m.value for m in Reduction)
+COMBINATIONS: tuple[str, ...] = tuple(m.value for m in Combination)
 
 
 class StereoGeometry(Protocol):

@@ -146,6 +146,22 @@ class ParallelMode(ViewingMode):
         g1 = np.asarray(ground_range_m, dtype=float)
         return g1, g1 + self.far_sign * lines_apart * geometry.spacing_m
 
+    def images_at(self, geometry: StereoGeometry, ground_range_m: np.ndarray,
+                  heights_m: tuple[float, float] | None = None) -> tuple[list[np.ndarray], list[float]]:
+        """Signed offsets gᵢ (m) and heights vᵢ (m) of every image the mode uses at the points.
+
+        The nearest line first, then the farther line of each of `lines_apart`'s
+        pairs: the images the rigorous estimate (`planner_gui.core.rigorous`)
+        intersects at once.
+        """
+        h_near, h_far = heights_m if heights_m is not None else height_above_terrain(geometry)
+        g1 = np.asarray(ground_range_m, dtype=float)
+        offsets, heights = [g1], [h_near]
+        for k in self.lines_apart(geometry):
+            offsets.append(self.pair_offsets(geometry, g1, k)[1])
+            heights.append(h_far)
+        return offsets, heights
+
     def pair_variances_at(self, geometry: StereoGeometry, ground_range_m: np.ndarray,
                           budget: ErrorBudget, heights_m: tuple[float, float] | None = None
                           ) -> dict[str, np.ndarray]:
