@@ -226,6 +226,8 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
         "contributions_m": {k: _number(v) for k, v in evaluation.mean_contributions_m.items()},
         "le90_m": _number(evaluation.le90_m),
         "le95_m": _number(evaluation.le95_m),
+        "combination": str(evaluation.combination),
+        "rigorous": _rigorous_json(evaluation),
         "no_geometry_points": evaluation.no_geometry_points,
         "samples": int(evaluation.sigma_z_m.size),
         "block": {
@@ -245,6 +247,19 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
             "contingency": _number(bid.contingency),
             "total": _number(bid.total),
         },
+    }
+
+
+def _rigorous_json(evaluation: Evaluation) -> dict[str, Any] | None:
+    """The rigorous combination's region figures (SPEC §15); None for right angle (Eq. 11 has no other)."""
+    figures = evaluation.rigorous
+    if figures is None:
+        return None
+    return {
+        "mean_sigma_z_m": _number(figures.mean_sigma_z_m),
+        "le90_m": _number(figures.le90_m),
+        "share_within_requirement": figures.share_within_requirement,
+        "contributions_m": {k: _number(v) for k, v in figures.mean_contributions_m.items()},
     }
 
 

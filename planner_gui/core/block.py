@@ -17,6 +17,7 @@ from .elevation_error import ErrorBudget, total_variance
 from .geometry import Interval, sample_points
 from ..textformat import percent
 from .modes import ParallelMode, ViewingMode
+from .rigorous import combined_variances_at
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,8 @@ def block_figures(spec, mode: ViewingMode, budget: ErrorBudget, resolution: int,
     Lines every d (same side, two altitudes offset) give each point a nearest
     line at G ∈ [near, near + d), uniformly: σz is sampled at ``resolution``
     cell centres of that strip for each of the mode's `BlockPart`s, and points
-    without stereo count as failing the requirement.
+    without stereo count as failing the requirement.  σz is the scenario's
+    combination's (``paper`` or ``rigorous``, SPEC §15).
     """
     parts = mode.block_parts(spec)
     if parts is None or not isinstance(mode, ParallelMode):
@@ -67,7 +69,7 @@ def block_figures(spec, mode: ViewingMode, budget: ErrorBudget, resolution: int,
         covered = min(max(part.stereo_stop_m - part.start_m, 0.0), strip)
         gap = strip - covered
         ground_range = sample_points(Interval(part.start_m, part.stop_m), resolution)
-        sigma = np.sqrt(total_variance(mode.pair_variances_at(spec, ground_range, budget, part.heights_m)))
+        sigma = np.sqrt(total_variance(combined_variances_at(mode, spec, ground_range, budget, part.heights_m)))
         meets = (ground_range <= part.stereo_stop_m) & (sigma <= spec.required_sigma_z_m)
         stereo += part.weight * covered / strip
         within += part.weight * np.count_nonzero(meets) / ground_range.size

@@ -11,8 +11,9 @@ import numpy as np
 from .block import BlockFigures, block_figures
 from .cost import RelativeCost, relative_cost
 from .elevation_error import SOURCES, ErrorBudget, right_angle_variances, total_variance
-from .geometry import StereoGeometry, height_above_terrain, sample_points
+from .geometry import Combination, StereoGeometry, height_above_terrain, sample_points
 from .modes import ParallelMode, ViewingMode, viewing_mode
+from .rigorous import combination_of, rigorous_variances_at
 from .standards import linear_error_of_region
 
 DEFAULT_RESOLUTION = 256
@@ -51,6 +52,22 @@ def error_budget(spec: ScenarioSpec) -> ErrorBudget:
 
 
 @dataclass(frozen=True)
+class RegionFigures:
+    """One combination's figures over a parallel scenario's region (SPEC §15).
+
+    ``sigma_z_m`` is σz at the evaluation's ``x_m`` (NaN without stereo
+    geometry); the share is of the region's samples, the contributions are the
+    region means of the σz each source alone gives.
+    """
+
+    sigma_z_m: np.ndarray = field(repr=False)
+    mean_sigma_z_m: float
+    le90_m: float
+    share_within_requirement: float
+    mean_contributions_m: dict[str, float]
+
+
+@dataclass(frozen=True)
 class Evaluation:
     """σz of one scenario over its evaluation region.
 
@@ -69,6 +86,15 @@ class Evaluation:
         requirement in ``share_within_requirement``.
     min_sigma_z_m, max_sigma_z_m : float
         Extremes over the region, its edges included (not only the samples).
+    sigma_z_m, mean_sigma_z_m, min/max, le90_m, le95_m, mean_contributions_m
+        The paper's combination (Table 2): pairs combined as if independent.
+    share_within_requirement : float
+        Share of the region's samples within the requirement by the
+        scenario's ``combination`` (paper or rigorous), as the block figures.
+    paper, rigorous : RegionFigures or None
+        Parallel modes: each combination's region figures (equal for the
+        two-image modes); None for right angle, which has no rigorous variant
+        (Eq. 11 already uses its two images).
     """
 
     x_m: np.ndarray
@@ -87,6 +113,14 @@ class Evaluation:
     block: BlockFigures
     mode: ViewingMode
     variances_at: VarianceFunction = field(repr=False)
+    combination: Combination = Combination.PAPER
+    paper: RegionFigures | None = None
+    rigorous: RegionFigures | None = None
+
+    @property
+    def rigorous_mean_sigma_z_m(self) -> float:
+        """The rigorous estimate's region mean; right angle: Eq. 11's mean (it has no other)."""
+        return self.mean_sigma_z_m if self.rigorous is None else self.rigorous.mean_sigma_z_m
 
     @property
     def is_2d(self) -> bool:
@@ -155,18 +189,22 @@ def parallel_variances(spec: ScenarioSpec, ground_range_m: np.ndarray) -> dict[s
     return _parallel_variances(spec, mode, error_budget(spec), np.asarray(ground_range_m, dtype=float))
 
 
+def _paper_variances_at(mode: ParallelMode, spec, ground_range_m, budget) -> dict[str, np.ndarray]:
+    return mode.pair_variances_at(spec, ground_range_m, budget)
+
+
 def _parallel_variances(spec: ScenarioSpec, mode: ParallelMode, budget: ErrorBudget,
-                        ground_range_m: np.ndarray) -> dict[str, np.ndarray]:
+                        ground_range_m: np.ndarray, combine=_paper_variances_at) -> dict[str, np.ndarray]:
     if ground_range_m.size > PARALLEL_CHUNK:
         # Blocks that stay in the processor's cache are several times faster on long strips.
         flat = ground_range_m.ravel()
-        blocks = [mode.pair_variances_at(spec, flat[i : i + PARALLEL_CHUNK], budget)
+        blocks = [combine(mode, spec, flat[i : i + PARALLEL_CHUNK], budget)
                   for i in range(0, flat.size, PARALLEL_CHUNK)]
         joined = {s: np.concatenate([b[s] for b in blocks]).reshape(ground_range_m.shape)
                   for s in ("range", "across", "vertical")}
         joined["orthogonality"] = np.zeros(())
         return joined
-    return mode.pair_variances_at(spec, ground_range_m, budget)
+    return combine(mode, spec, ground_range_m, budget)
 
 
 def _evaluate_parallel(spec: ScenarioSpec, mode: ParallelMode, resolution: int) -> Evaluation:
@@ -189,9 +227,13 @@ def _evaluate_parallel(spec: ScenarioSpec, mode: ParallelMode, resolution: int) 
     with_edges = np.concatenate([sigma, edges])
     extremes = ((float(np.nanmin(with_edges)), float(np.nanmax(with_edges)))
                 if np.isfinite(with_edges).any() else None)
+    rigorous_at = None
+    if mode.combines_pairs(spec):
+        def rigorous_at(xs, _ys):
+            return _parallel_variances(spec, mode, budget, np.asarray(xs, dtype=float), rigorous_variances_at)
     return _summarise(spec, mode, x, None, sigma, mean_contributions,
                       lambda xs, _ys: _parallel_variances(spec, mode, budget, np.asarray(xs, dtype=float)),
-                      extremes=extremes)
+                      extremes=extremes, rigorous_at=rigorous_at)
 
 
 def _evaluate_right_angle(spec: ScenarioSpec, mode: ViewingMode, resolution: int) -> Evaluation:
@@ -240,6 +282,7 @@ def _summarise(
     variances_at: VarianceFunction,
     extremes: tuple[float, float] | None = None,
     within: int | None = None,
+    rigorous_at: VarianceFunction | None = None,
 ) -> Evaluation:
     finite_count = int(np.count_nonzero(np.isfinite(sigma))) if y is None else sigma.size
     no_geometry = sigma.size - finite_count
@@ -258,6 +301,13 @@ def _summarise(
     else:
         le_axis = sample_points(region, LINEAR_ERROR_SAMPLES_PER_AXIS)
         le_sigma = np.sqrt(total_variance(variances_at(le_axis, le_axis[:, None])))
+    le90 = linear_error_of_region(le_sigma, 0.90)
+    combination = combination_of(spec)
+    paper = rigorous = None
+    if y is None:
+        paper = RegionFigures(sigma, mean, le90, share, mean_contributions)
+        rigorous = paper if rigorous_at is None else _region_figures(spec, x, le_x, rigorous_at)
+        share = (rigorous if combination == Combination.RIGOROUS else paper).share_within_requirement
     return Evaluation(
         x_m=x,
         y_m=y,
@@ -267,7 +317,7 @@ def _summarise(
         min_sigma_z_m=low,
         max_sigma_z_m=high,
         share_within_requirement=share,
-        le90_m=linear_error_of_region(le_sigma, 0.90),
+        le90_m=le90,
         le95_m=linear_error_of_region(le_sigma, 0.95),
         mean_contributions_m=mean_contributions,
         no_geometry_points=no_geometry,
@@ -275,4 +325,29 @@ def _summarise(
         block=block_figures(spec, mode, error_budget(spec), min(len(x), BLOCK_SAMPLES_CAP), share),
         mode=mode,
         variances_at=variances_at,
+        combination=combination,
+        paper=paper,
+        rigorous=rigorous,
+    )
+
+
+def _region_figures(spec: ScenarioSpec, x: np.ndarray, le_x: np.ndarray,
+                    variances_at: VarianceFunction) -> RegionFigures:
+    """A combination's figures over the region from its per-source σz² function."""
+    variances = variances_at(x, None)
+    sigma = np.sqrt(total_variance(variances))
+    finite = np.isfinite(sigma)
+
+    def region_mean(values: np.ndarray) -> float:
+        if np.ndim(values) == 0:
+            return float(values)
+        return float(np.mean(values[finite])) if finite.any() else math.nan
+
+    le_sigma = np.sqrt(total_variance(variances_at(le_x, None)))
+    return RegionFigures(
+        sigma_z_m=sigma,
+        mean_sigma_z_m=region_mean(sigma),
+        le90_m=linear_error_of_region(le_sigma, 0.90),
+        share_within_requirement=int(np.count_nonzero(sigma <= spec.required_sigma_z_m)) / sigma.size,
+        mean_contributions_m={s: region_mean(np.sqrt(variances[s])) for s in SOURCES},
     )

@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..core.geometry import Look, Mode, Reduction, has_two_altitudes
+from ..core.geometry import Combination, Look, Mode, Reduction, has_two_altitudes
 from ..core.modes import not_applicable, viewing_mode
 from ..core.plan_error import PlanError
 from . import fields as check
@@ -19,7 +19,7 @@ MAX_COVERAGE = int(SCENARIO_FIELD["coverage"].maximum or 0)
 MAX_SIGMA_ORTHO_DEG = SCENARIO_FIELD["sigma_ortho_deg"].maximum
 
 NUMBER_FIELDS = tuple(f.name for f in SCENARIO_FIELDS if f.kind in ("length", "angle") and not f.optional)
-_WORDS = {"mode": Mode, "look": Look, "reduction": Reduction}
+_WORDS = {"mode": Mode, "look": Look, "reduction": Reduction, "combination": Combination}
 CHOICE_FIELDS: dict[str, tuple[str, ...]] = {f.name: f.choices for f in SCENARIO_FIELDS if f.kind == "choice"}
 # A file must say how its scenario is flown: these keys are never filled with a default.
 REQUIRED_KEYS = ("mode", "altitude_m", "near_range_m", "swath_m", "spacing_m")
@@ -45,6 +45,7 @@ class Scenario:
     spacing_m: float = 15_000.0
     coverage: int = 2
     reduction: Reduction = Reduction.ALL
+    combination: Combination = Combination.PAPER
     sigma_range_m: float = 15.0
     sigma_across_m: float = 30.0
     sigma_vertical_m: float = 30.0
@@ -93,7 +94,7 @@ assert set(FIELD_NAMES) == set(SCENARIO_FIELD), "the schema and the Scenario mus
 
 
 def _plain(value: Any) -> Any:
-    return value.value if isinstance(value, (Mode, Look, Reduction)) else value
+    return value.value if isinstance(value, (Mode, Look, Reduction, Combination)) else value
 
 
 def reset_inapplicable(scenario: Scenario, keep: set[str] = frozenset()) -> Scenario:  # type: ignore[assignment]

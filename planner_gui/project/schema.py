@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..core.geometry import LOOKS, MODES, REDUCTIONS, StereoGeometry
+from ..core.geometry import COMBINATIONS, LOOKS, MODES, REDUCTIONS, StereoGeometry
 from ..core.modes import REGISTRY, ViewingMode, viewing_mode
 from ..core.plan_error import PlanError
 
@@ -77,6 +77,10 @@ SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
     FieldSpec("reduction", "Reduction", "", "choice",
               "Same side: all (every pair combined by inverse variance) or best-pair (the widest pair only)",
               choices=REDUCTIONS),
+    FieldSpec("combination", "Combination", "", "choice",
+              "Same side: paper (the pairs combined as if independent, Table 2) or rigorous (every image "
+              "intersected at once by least squares); chooses the figures of the block and the requirement",
+              choices=COMBINATIONS),
     FieldSpec("sigma_range_m", "σ range", "m", "length", "Slant-range error σR, 1σ", "0 or more", minimum=0.0),
     FieldSpec("sigma_across_m", "σ across", "m", "length", "Navigation error across the line, 1σ",
               "0 or more", minimum=0.0),

@@ -190,3 +190,28 @@ def test_file_errors_name_the_file_once(tmp_path):
     result = run("evaluate", str(path))
     assert result.stderr.count(str(path)) == 1
     assert result.stderr.startswith(f"planner-gui: {path}: cannot read")
+
+
+def test_evaluate_json_gives_the_rigorous_figures(tmp_path):
+    project = json.loads(example_project_path().read_text(encoding="utf-8"))
+    base = dict(project["scenarios"][0])
+    base.update(name="n3 rigorous", coverage=3, spacing_m=37_000 / 3, combination="rigorous")
+    right = dict(project["scenarios"][0])
+    right.update(name="right", mode="right-angle", spacing_m=37_000)
+    for key in ("look", "coverage", "reduction", "altitude2_m", "combination"):
+        right.pop(key, None)
+    project["scenarios"] = [project["scenarios"][0], base, right]
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps(project), encoding="utf-8")
+    result = run("evaluate", str(path), "--json", "--resolution", "64")
+    assert result.returncode == 0, result.stderr
+    first, rigorous, right_angle = json.loads(result.stdout)["scenarios"]
+    assert set(first["rigorous"]) >= {"mean_sigma_z_m", "le90_m", "share_within_requirement"}
+    assert first["rigorous"]["mean_sigma_z_m"] == pytest.approx(first["mean_sigma_z_m"], rel=1e-12)  # n = 2
+    assert first["combination"] == "paper"
+    # n = 3, d = W/3, realistic: the paper says 94 m; all three images intersected at once give ~114 m.
+    assert rigorous["mean_sigma_z_m"] == pytest.approx(94, rel=0.03)
+    assert rigorous["rigorous"]["mean_sigma_z_m"] == pytest.approx(114, rel=0.02)
+    assert rigorous["share_within_requirement"] == rigorous["rigorous"]["share_within_requirement"]
+    assert rigorous["block"]["share_within_requirement"] < 0.5
+    assert right_angle["rigorous"] is None

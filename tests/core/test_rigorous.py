@@ -203,3 +203,75 @@ def test_agrees_with_a_monte_carlo_of_all_images(n, g1):
     model = math.sqrt(float(total_variance(rigorous_variances_at(viewing_mode(scenario), scenario,
                                                                  np.array([g1]), BUDGET))[0]))
     assert float(np.std(heights)) == pytest.approx(model, rel=0.03)
+
+
+# -- the scenario's combination (SPEC §15) -----------------------------------------------------
+
+def _explicit_sigma(scenario: Scenario, ground: np.ndarray) -> np.ndarray:
+    n, d, h = scenario.coverage, scenario.spacing_m, scenario.altitude_m - scenario.terrain_m
+    return np.array([math.sqrt(explicit_least_squares([g + k * d for k in range(n)], [h] * n, scenario.sigma_range_m,
+                                                      scenario.sigma_across_m, scenario.sigma_vertical_m)["total"])
+                     for g in ground])
+
+
+def test_evaluation_has_the_rigorous_region_figures():
+    from planner_gui.core.evaluation import evaluate
+
+    scenario = Scenario.create(coverage=3, spacing_m=37_000 / 3)
+    evaluation = evaluate(scenario, 200)
+    region = viewing_mode(scenario).region(scenario)
+    ground = region.start_m + (np.arange(200) + 0.5) * region.width_m / 200
+    explicit = _explicit_sigma(scenario, ground)
+    assert evaluation.rigorous.mean_sigma_z_m == pytest.approx(float(np.mean(explicit)), rel=1e-9)
+    assert evaluation.rigorous.share_within_requirement == float(np.mean(explicit <= 100.0))
+    # The paper's figures stay as they were (Table 2, realistic h = 12 km, n = 3: 94 m).
+    assert evaluation.mean_sigma_z_m == pytest.approx(94, rel=0.03)
+    assert evaluation.rigorous.mean_sigma_z_m > 1.1 * evaluation.mean_sigma_z_m
+
+
+def test_two_line_modes_have_one_figure_for_both_combinations():
+    from planner_gui.core.evaluation import evaluate
+
+    for scenario in (Scenario.create(), Scenario.create(look="opposite-side", spacing_m=55_000),
+                     Scenario.create(altitude2_m=8_000, spacing_m=10_000),
+                     Scenario.create(coverage=4, spacing_m=9_000, reduction="best-pair")):
+        evaluation = evaluate(scenario, 64)
+        assert evaluation.rigorous.mean_sigma_z_m == pytest.approx(evaluation.mean_sigma_z_m, rel=1e-12)
+        assert evaluation.rigorous.le90_m == pytest.approx(evaluation.le90_m, rel=1e-12)
+
+
+def test_right_angle_has_no_rigorous_variant():
+    from planner_gui.core.evaluation import evaluate
+
+    evaluation = evaluate(Scenario.create(mode="right-angle", spacing_m=37_000), 32)
+    assert evaluation.rigorous is None
+    assert evaluation.rigorous_mean_sigma_z_m == evaluation.mean_sigma_z_m
+
+
+def test_the_combination_chooses_the_block_and_requirement_figures():
+    from planner_gui.core.evaluation import evaluate
+
+    paper = Scenario.create(coverage=3, spacing_m=37_000 / 3)
+    rigorous = paper.with_changes(combination="rigorous")
+    by_paper, by_rigorous = evaluate(paper, 256), evaluate(rigorous, 256)
+    # Lines every d: the block's nearest-line ranges fill [near, near + d), all with stereo (d = W/3).
+    strip = 9_000 + (np.arange(256) + 0.5) * paper.spacing_m / 256
+    assert by_rigorous.block.share_within_requirement == float(np.mean(_explicit_sigma(paper, strip) <= 100.0))
+    assert by_rigorous.share_within_requirement == by_rigorous.rigorous.share_within_requirement
+    assert by_paper.share_within_requirement == by_paper.paper.share_within_requirement
+    assert by_rigorous.block.share_within_requirement < by_paper.block.share_within_requirement
+    # The paper's figures are the paper's whichever drives the requirement.
+    assert by_rigorous.mean_sigma_z_m == by_paper.mean_sigma_z_m
+
+
+def test_combination_is_a_same_side_field():
+    from planner_gui.core.plan_error import PlanError
+
+    with pytest.raises(PlanError, match="combination"):
+        Scenario.create(look="opposite-side", spacing_m=55_000, combination="rigorous")
+    with pytest.raises(PlanError, match="combination"):
+        Scenario.create(combination="exact")
+    switched = Scenario.create(coverage=3, spacing_m=12_000, combination="rigorous").with_changes(
+        mode="right-angle", spacing_m=30_000)
+    assert switched.combination == "paper"
+    assert Scenario.create(combination="rigorous").to_dict()["combination"] == "rigorous"

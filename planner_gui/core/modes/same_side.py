@@ -11,11 +11,12 @@ from .base import COMMON_FIELDS, BlockPart, ParallelMode, check_positive_spacing
 class SameSide(ParallelMode):
     key = "same-side"
     label = "Parallel, same side"
-    fields = COMMON_FIELDS | {"look", "altitude2_m", "coverage", "reduction"}
+    fields = COMMON_FIELDS | {"look", "altitude2_m", "coverage", "reduction", "combination"}
     region_rule = ("n lines every d: the ground every line sees, G from near to near + W − (n − 1)·d "
                    "(n = 2, d = 15 km: 9–31 km, Figure 4).")
     pairs_rule = ("the nearest line paired with each farther one (spacings d, 2d, … (n − 1)·d); "
-                  "\"all\" combines them by inverse variance, \"best-pair\" keeps the widest.")
+                  "\"all\" combines them by inverse variance, \"best-pair\" keeps the widest; "
+                  "combination \"rigorous\" intersects all the images used at once by least squares instead.")
     lines_rule = "⌈B/d⌉ + (n − 1) lines along the block, every d, all looking the same way."
     cost_rule = "collection W/(4d); reduction n/4 for \"all\", 2/4 for \"best-pair\"."
     block_rule = ("a block point's nearest line sees it at G from near to near + d; it has stereo only "
