@@ -1,4 +1,4 @@
-"""The commands ``evaluate``, ``export`` and ``reproduce``: no window, and Qt is never imported.
+"""The commands ``evaluate``, ``export``, ``reproduce`` and ``check``: no window, and Qt is never imported.
 
 ``planner-gui`` itself is :mod:`planner_gui.launcher`, which hands a command word to :func:`main` here and
 opens the desktop app otherwise.
@@ -18,11 +18,12 @@ from typing import Any, Iterable, Sequence
 from .core.cost import bid_cost
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
+from .core.simulation import DEFAULT_TRIALS, MAX_TRIALS, MIN_TRIALS, SimulationCheck, check_by_simulation
 from .project import fileformat
 from .project.project import Project
 from .textformat import percent, format_table
 
-COMMANDS = ("evaluate", "export", "reproduce")
+COMMANDS = ("evaluate", "export", "reproduce", "check")
 MAX_RESOLUTION = 4096
 MAX_WORK_SAMPLES = 10_000 * 256**2
 """The most work one command takes on: scenarios × resolution² (10,000 scenarios at the default 256)."""
@@ -47,6 +48,16 @@ def _resolution(text: str) -> int:
     return value
 
 
+def _trials(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--trials = {text!r}: must be a whole number") from None
+    if not MIN_TRIALS <= value <= MAX_TRIALS:
+        raise argparse.ArgumentTypeError(f"--trials = {value}: must be from {MIN_TRIALS:,} to {MAX_TRIALS:,}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="planner-gui", description="Stereo Radar Flight Planner (Graham 1975).")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
@@ -62,6 +73,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"samples per axis of each region for the statistics and pictures (default "
                          f"{DEFAULT_RESOLUTION}); the grid tables hold at most 64 × 64")
     commands.add_parser("reproduce", help="print Table 2 and Figure 4 beside the paper's values")
+    ch = commands.add_parser("check", help="check one scenario's σz by a Monte Carlo of the exact geometry")
+    ch.add_argument("project", type=Path, help="project file (.json)")
+    ch.add_argument("--scenario", default="1",
+                    help="the scenario to check: its number in the project (from 1) or its name (default 1)")
+    ch.add_argument("--trials", type=_trials, default=DEFAULT_TRIALS,
+                    help=f"error draws per sample point (default {DEFAULT_TRIALS:,})")
+    ch.add_argument("--json", action="store_true", help="print JSON instead of a table")
     return parser
 
 
@@ -146,6 +164,11 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.command == "export":
         _refuse_overwriting_the_input(args.project, args.output)
     project = _load(args.project)
+    if args.command == "check":
+        scenario = _pick_scenario(project, args.scenario)
+        result = check_by_simulation(scenario, args.trials)
+        write_output(json.dumps(check_json(result), indent=2, allow_nan=False) if args.json else check_table(result))
+        return 0
     check_work(project, args.resolution)
     if args.command == "evaluate":
         # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
@@ -178,6 +201,64 @@ def check_work(project: Project, resolution: int) -> None:
             f"takes on ({MAX_WORK_SAMPLES:,}, e.g. 10,000 scenarios at --resolution 256): lower --resolution "
             "or split the project",
         )
+
+
+def _pick_scenario(project: Project, key: str):
+    """The scenario ``--scenario`` names: a number from 1, or a name."""
+    count = len(project.scenarios)
+    if key.strip().isdigit():
+        number = int(key)
+        if 1 <= number <= count:
+            return project.scenarios[number - 1]
+    else:
+        for scenario in project.scenarios:
+            if scenario.name == key:
+                return scenario
+    raise PlanError("--scenario", key, f"names no scenario: give a number from 1 to {count} or a scenario's name")
+
+
+def check_json(result: SimulationCheck) -> dict[str, Any]:
+    """The ``check --json`` object (SPEC §15) and a few more keys."""
+    return {
+        "scenario": result.scenario,
+        "trials": result.trials,
+        "seed": result.seed,
+        "differing_points": len(result.differing),
+        "summary": result.summary_words(),
+        "points": [
+            {
+                "ground_range_m": p.ground_range_m,
+                **({} if p.cross_range_m is None else {"cross_range_m": p.cross_range_m}),
+                "paper_sigma_z_m": _number(p.paper_sigma_z_m),
+                "rigorous_sigma_z_m": _number(p.rigorous_sigma_z_m),
+                "monte_carlo_sigma_z_m": _number(p.monte_carlo_sigma_z_m),
+                "monte_carlo_standard_error_m": _number(p.monte_carlo_standard_error_m),
+                "monte_carlo_bias_m": _number(p.monte_carlo_bias_m),
+                "failed_trials": p.failed_trials,
+                "differs": p.differs,
+            }
+            for p in result.points
+        ],
+    }
+
+
+def check_table(result: SimulationCheck) -> str:
+    """The check command's table, one row a sample point."""
+    headers = ("G (km)", "Paper σz", "Rigorous σz", "Simulated σz", "± s.e.", "Sim./rig.", "Failed", "Note")
+    rows = []
+    for p in result.points:
+        difference = p.relative_difference
+        where = f"{p.ground_range_m / 1000:.2f}" + ("" if p.cross_range_m is None else f" × {p.cross_range_m / 1000:.2f}")
+        rows.append((
+            where, _metres(p.paper_sigma_z_m), _metres(p.rigorous_sigma_z_m), _metres(p.monte_carlo_sigma_z_m),
+            _metres(p.monte_carlo_standard_error_m),
+            "—" if not math.isfinite(difference) else f"{difference:+.1%}",
+            str(p.failed_trials), "differs" if p.differs else "",
+        ))
+    lines = [f"{result.scenario}: Monte Carlo check, {result.trials:,} trials a point (seed {result.seed})",
+             "σz in metres, 1σ; simulated: every image's errors drawn, the exact circles of all images solved", ""]
+    lines += format_table(headers, rows)
+    return "\n".join(lines + ["", result.summary_words()])
 
 
 def _refuse_overwriting_the_input(project: Path, output: Path) -> None:

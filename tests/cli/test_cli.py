@@ -215,3 +215,33 @@ def test_evaluate_json_gives_the_rigorous_figures(tmp_path):
     assert rigorous["share_within_requirement"] == rigorous["rigorous"]["share_within_requirement"]
     assert rigorous["block"]["share_within_requirement"] < 0.5
     assert right_angle["rigorous"] is None
+
+
+def test_check_prints_the_monte_carlo_check_as_json():
+    result = run("check", str(example_project_path()), "--scenario", "1", "--trials", "2000", "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    project = json.loads(example_project_path().read_text(encoding="utf-8"))
+    assert data["scenario"] == project["scenarios"][0]["name"] and data["trials"] == 2000
+    assert len(data["points"]) == 25
+    keys = {"ground_range_m", "paper_sigma_z_m", "rigorous_sigma_z_m", "monte_carlo_sigma_z_m",
+            "monte_carlo_standard_error_m"}
+    for point in data["points"]:
+        assert keys <= set(point)
+        # 2,000 trials: a standard error of 1.6 %; within 6 % (4 s.e. and the linearisation).
+        assert point["monte_carlo_sigma_z_m"] == pytest.approx(point["rigorous_sigma_z_m"], rel=0.06)
+    # Figure 4's overlap, 9-31 km: the first point is a cell centre 22/50 km in.
+    assert data["points"][0]["ground_range_m"] == pytest.approx(9_440.0)
+
+
+def test_check_prints_a_table_and_refuses_bad_input(tmp_path):
+    result = run("check", str(example_project_path()), "--trials", "500")
+    assert result.returncode == 0, result.stderr
+    assert "Simulated σz" in result.stdout and len(result.stdout.splitlines()) > 25
+    for args, words in ((["--scenario", "0"], "--scenario"), (["--scenario", "no such"], "--scenario"),
+                        (["--trials", "10"], "--trials"), (["--trials", "many"], "--trials")):
+        bad = run("check", str(example_project_path()), *args)
+        assert bad.returncode in (1, 2) and words in bad.stderr
+        assert len(bad.stderr.strip().splitlines()) == 1 and "Traceback" not in bad.stderr
+    missing = run("check", str(tmp_path / "none.json"))
+    assert missing.returncode == 1 and len(missing.stderr.strip().splitlines()) == 1
