@@ -66,12 +66,17 @@ class BlockView:
 
 @dataclass(frozen=True)
 class ProfileData:
-    """σz along one line across the region: per source and the total (m)."""
+    """σz along one line across the region: per source and the total (m).
+
+    ``rigorous_m`` is the rigorous combination's σz (SPEC §15) where it differs
+    from the paper's (same side with three or more images), else None.
+    """
 
     distance_km: np.ndarray
     total_m: np.ndarray
     sources_m: dict[str, np.ndarray]
     axis_label: str
+    rigorous_m: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -208,7 +213,11 @@ def _profile(evaluation: Evaluation) -> ProfileData:
         variance = np.asarray(variances[source], dtype=float)
         shape = np.broadcast_shapes(variance.shape, x.shape)
         sources[source] = np.sqrt(np.broadcast_to(variance, shape)).ravel()
-    return ProfileData(x / 1000.0, np.asarray(total, dtype=float), sources, label)
+    rigorous = evaluation.rigorous
+    rigorous_m = None
+    if rigorous is not None and rigorous is not evaluation.paper:
+        rigorous_m = np.asarray(rigorous.sigma_z_m, dtype=float)
+    return ProfileData(x / 1000.0, np.asarray(total, dtype=float), sources, label, rigorous_m)
 
 
 def block_view(scenario: Scenario, evaluation: Evaluation, block: Block) -> BlockView:

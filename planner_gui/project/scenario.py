@@ -45,12 +45,12 @@ class Scenario:
     spacing_m: float = 15_000.0
     coverage: int = 2
     reduction: Reduction = Reduction.ALL
-    combination: Combination = Combination.PAPER
     sigma_range_m: float = 15.0
     sigma_across_m: float = 30.0
     sigma_vertical_m: float = 30.0
     sigma_ortho_deg: float = 0.1
     required_sigma_z_m: float = 100.0
+    combination: Combination = Combination.PAPER
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod

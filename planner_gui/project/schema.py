@@ -77,10 +77,6 @@ SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
     FieldSpec("reduction", "Reduction", "", "choice",
               "Same side: all (every pair combined by inverse variance) or best-pair (the widest pair only)",
               choices=REDUCTIONS),
-    FieldSpec("combination", "Combination", "", "choice",
-              "Same side: paper (the pairs combined as if independent, Table 2) or rigorous (every image "
-              "intersected at once by least squares); chooses the figures of the block and the requirement",
-              choices=COMBINATIONS),
     FieldSpec("sigma_range_m", "σ range", "m", "length", "Slant-range error σR, 1σ", "0 or more", minimum=0.0),
     FieldSpec("sigma_across_m", "σ across", "m", "length", "Navigation error across the line, 1σ",
               "0 or more", minimum=0.0),
@@ -90,6 +86,10 @@ SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
               "0 to 45°", minimum=0.0, maximum=45.0),
     FieldSpec("required_sigma_z_m", "Required σz", "m", "length", "The client's 1σ elevation accuracy",
               "greater than 0", minimum=0.0, above_minimum=True),
+    FieldSpec("combination", "Combination", "", "choice",
+              "Same side: paper (the pairs combined as if independent, Table 2) or rigorous (every image "
+              "intersected at once by least squares); chooses the figures of the block and the requirement",
+              choices=COMBINATIONS),
 )
 SCENARIO_FIELD: dict[str, FieldSpec] = {f.name: f for f in SCENARIO_FIELDS}
 

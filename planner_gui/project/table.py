@@ -43,6 +43,10 @@ INPUT_COLUMNS: tuple[Column, ...] = tuple(
 )
 COMPUTED_COLUMNS: tuple[Column, ...] = (
     Column("mean_sigma_z_m", "Mean σz", "m", True, "Mean σz over the evaluation region (computed)"),
+    Column("rigorous_mean_sigma_z_m", "Rigorous mean σz", "m", True,
+           "Mean σz over the region with all the images intersected at once by least squares (SPEC §15): "
+           "the paper's combination treats pairs sharing the nearest image as independent, which is "
+           "optimistic for coverage 3 or more; two-line modes have one figure; right angle: Eq. 11 (computed)"),
     Column("max_sigma_z_m", "Max σz", "m", True, "Largest σz over the region (computed)"),
     Column("stereo_share", "Stereo", "% of block", True,
            "Share of the block with the scenario's stereo combination: below 100 % the lines are too far "
@@ -61,6 +65,7 @@ class ScenarioSummary:
     """The computed columns of one scenario (NaN where there is no stereo geometry)."""
 
     mean_sigma_z_m: float
+    rigorous_mean_sigma_z_m: float
     max_sigma_z_m: float
     stereo_share: float
     share_within_requirement: float
@@ -115,7 +120,8 @@ class SummaryCache:
                 self._columns.move_to_end(scenario)
         if found is None:
             result = self.statistics(scenario)
-            found = (result.mean_sigma_z_m, result.max_sigma_z_m, result.block.stereo_share,
+            found = (result.mean_sigma_z_m, result.rigorous_mean_sigma_z_m, result.max_sigma_z_m,
+                     result.block.stereo_share,
                      result.block.share_within_requirement, result.relative_cost.total,
                      tuple(result.warnings()))
             with self._lock:

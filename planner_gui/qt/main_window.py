@@ -237,6 +237,9 @@ class MainWindow(QMainWindow):
         self.requirement_action = self._action(
             "Set &Requirement From a Standard…", self.ask_requirement, None,
             "Set the required σz of the selected rows from a contour interval, RMSEz, LE90 or LE95")
+        self.check_action = self._action(
+            "Check by &Simulation…", self.check_by_simulation, None,
+            "Check the current scenario's σz by a Monte Carlo of the exact geometry (SPEC §15)")
         self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
@@ -271,6 +274,7 @@ class MainWindow(QMainWindow):
         presets = scenario_menu.addMenu("Error Budget &Preset")
         presets.addActions(list(self.preset_actions.values()))
         scenario_menu.addAction(self.requirement_action)
+        scenario_menu.addAction(self.check_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -540,6 +544,20 @@ class MainWindow(QMainWindow):
         dialog = RequirementDialog(self)
         if dialog.exec() == RequirementDialog.DialogCode.Accepted and dialog.sigma_m() is not None:
             self.apply_requirement(dialog.sigma_m())
+
+    def check_by_simulation(self) -> None:
+        """Run the Monte Carlo check of the current scenario in a dialog; its result goes on the profile."""
+        from .check_dialog import CheckDialog
+
+        row = self.current_row()
+        if row is None:
+            self.show_status("Select a scenario to check")
+            return
+        dialog = CheckDialog(self.document.scenarios[row], self)
+        dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        dialog.checked.connect(self.views_panel.profile.show_check)
+        self.check_dialog = dialog
+        dialog.show()
 
     def apply_requirement(self, sigma_m: float) -> None:
         """Set the required σz of the selected rows (one undo step)."""

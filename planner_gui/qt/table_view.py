@@ -182,6 +182,7 @@ class ScenarioTableView(QTableView):
         "sigma_range_m": "88.8", "sigma_across_m": "88.8", "sigma_vertical_m": "88.8", "sigma_ortho_deg": "0.88",
         "required_sigma_z_m": "8,888", "mean_sigma_z_m": "8,888", "max_sigma_z_m": "8,888",
         "share_within_requirement": "100", "relative_cost": "1.000", "bid_total": "888,888",
+        "combination": "rigorous",
     }
 
     def _size_columns(self) -> None:

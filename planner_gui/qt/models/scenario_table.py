@@ -37,6 +37,8 @@ HEADER_LINES: dict[str, tuple[str, str]] = {
     "share_within_requirement": ("Within", "req. (%)"),
     "stereo_share": ("Stereo", "(%)"),
     "altitude2_m": ("Altitude", "2 (m)"),
+    "rigorous_mean_sigma_z_m": ("Rigorous", "σz (m)"),
+    "combination": ("Combi-", "nation"),
 }
 WARNING_FOREGROUND = QColor(190, 30, 30)
 NOT_APPLICABLE_TEXT = "n/a"

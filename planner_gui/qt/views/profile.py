@@ -1,4 +1,9 @@
-"""σz across track, one curve per error source and the total (Graham's Figure 4)."""
+"""σz across track, one curve per error source and the total (Graham's Figure 4).
+
+Same side with three or more images adds the rigorous combination (SPEC §15)
+dashed; a Monte Carlo check (Scenario ▸ Check by Simulation) is drawn over it
+as points with error bars.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +12,14 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 
 from ...core.elevation_error import SOURCES
+from ...core.simulation import SimulationCheck
 from ..compute import ViewData
 from .style import REQUIREMENT_COLOR, SOURCE_COLORS, SOURCE_LABELS, SOURCE_STYLES, axis_label, paper_plot, set_title
+
+
+CHECK_COLOR = "#7F3C8D"
+RIGOROUS_LABEL = "total, rigorous (all images)"
+CHECK_LABEL = "simulated σz ± 2 s.e."
 
 
 class SigmaProfile(pg.PlotWidget):
@@ -36,8 +47,20 @@ class SigmaProfile(pg.PlotWidget):
             labelOpts={"color": REQUIREMENT_COLOR, "position": 0.98, "anchors": [(1, 1), (1, 1)]},
         )
         self.plot.addItem(self.requirement)
+        self.rigorous_curve = self.plot.plot(
+            [], [], pen=pg.mkPen(SOURCE_COLORS["total"], width=2.2, style=Qt.PenStyle.DashLine),
+            connect="finite")
+        # The simulated σz of a check: points, their ±2 standard errors, and a note where they differ.
+        self.check_bars = pg.ErrorBarItem(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0), beam=0.25,
+                                          pen=pg.mkPen(CHECK_COLOR, width=1.5))
+        self.check_points = pg.ScatterPlotItem(size=7, pen=pg.mkPen(CHECK_COLOR), brush=pg.mkBrush(CHECK_COLOR))
+        self.check_note = pg.TextItem("", color=REQUIREMENT_COLOR, anchor=(0, 0))
+        for item in (self.check_bars, self.check_points, self.check_note):
+            self.plot.addItem(item)
+        self.check: SimulationCheck | None = None
+        self._check_scenario = None
         axis_label(self.plot, "left", "σz (m)")
-        self._legend_2d: bool | None = None
+        self._legend_2d: tuple[bool, bool, bool] | None = None
 
     def show_data(self, data: ViewData) -> None:
         profile = data.profile
@@ -49,15 +72,22 @@ class SigmaProfile(pg.PlotWidget):
                 curve.setData(profile.distance_km, profile.sources_m[source])
             else:
                 curve.setData([], [])
-        if self._legend_2d is not is_2d:
-            self._fill_legend(is_2d)
-            self._legend_2d = is_2d
+        if self.check is not None and data.scenario != self._check_scenario:
+            self.clear_check()
+        rigorous = profile.rigorous_m
+        self.rigorous_curve.setData([] if rigorous is None else profile.distance_km,
+                                    [] if rigorous is None else rigorous)
+        legend = (is_2d, rigorous is not None, self.check is not None)
+        if self._legend_2d != legend:
+            self._fill_legend(*legend)
+            self._legend_2d = legend
         self.curves["total"].setData(profile.distance_km, profile.total_m)
         self.requirement.setValue(data.scenario.required_sigma_z_m)
         axis_label(self.plot, "bottom", profile.axis_label)
         set_title(self.plot, "σz profile along x at mid y (Eq. 11)" if is_2d
                   else "σz profile across track (Fig. 4)")
-        finite = profile.total_m[np.isfinite(profile.total_m)]
+        shown = profile.total_m if rigorous is None else np.concatenate([profile.total_m, rigorous])
+        finite = shown[np.isfinite(shown)]
         top = max(float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
                            yRange=(0.0, top * 1.45), padding=0.02)
@@ -65,11 +95,45 @@ class SigmaProfile(pg.PlotWidget):
     def clear_data(self) -> None:
         for curve in self.curves.values():
             curve.setData([], [])
+        self.rigorous_curve.setData([], [])
+        self.clear_check()
         set_title(self.plot, "σz profile: no scenario")
 
-    def _fill_legend(self, with_orthogonality: bool) -> None:
+    def show_check(self, check: SimulationCheck, scenario) -> None:
+        """Draw a Monte Carlo check of ``scenario`` over the profile (kept until another scenario is shown)."""
+        self.check, self._check_scenario = check, scenario
+        x = np.array([p.ground_range_m / 1000.0 for p in check.points])
+        sigma = np.array([p.monte_carlo_sigma_z_m for p in check.points])
+        error = np.array([p.monte_carlo_standard_error_m for p in check.points])
+        good = np.isfinite(sigma) & np.isfinite(error)
+        self.check_bars.setData(x=x[good], y=sigma[good], height=4.0 * error[good])
+        brushes = [pg.mkBrush(REQUIREMENT_COLOR if p.differs else CHECK_COLOR) for p, ok in zip(check.points, good) if ok]
+        self.check_points.setData(x=x[good], y=sigma[good], brush=brushes)
+        differing = check.differing
+        if differing:
+            self.check_note.setText(check.summary_words())
+            (x_low, _), (_, y_high) = self.plot.viewRange()
+            self.check_note.setPos(x_low, y_high * 0.86)  # below the legend's two rows
+        else:
+            self.check_note.setText("")
+        if self._legend_2d is not None:
+            self._fill_legend(self._legend_2d[0], self._legend_2d[1], True)
+            self._legend_2d = (self._legend_2d[0], self._legend_2d[1], True)
+
+    def clear_check(self) -> None:
+        """Remove a check's points from the profile."""
+        self.check = self._check_scenario = None
+        self.check_bars.setData(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0))
+        self.check_points.setData(x=[], y=[])
+        self.check_note.setText("")
+
+    def _fill_legend(self, with_orthogonality: bool, with_rigorous: bool = False, with_check: bool = False) -> None:
         # Rebuilt rather than hidden: a hidden legend row still takes its space.
         self.legend.clear()
         for source in ("total", *SOURCES):
             if source != "orthogonality" or with_orthogonality:
                 self.legend.addItem(self.curves[source], SOURCE_LABELS[source])
+        if with_rigorous:
+            self.legend.addItem(self.rigorous_curve, RIGOROUS_LABEL)
+        if with_check:
+            self.legend.addItem(self.check_points, CHECK_LABEL)
