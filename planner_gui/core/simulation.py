@@ -103,6 +103,15 @@ class SimulationCheck:
     def differing(self) -> tuple[CheckPoint, ...]:
         return tuple(p for p in self.points if p.differs)
 
+    def short_words(self) -> str:
+        """Where they differ, short enough for a plot ("" when they agree)."""
+        differing = self.differing
+        if not differing:
+            return ""
+        ranges = [p.ground_range_m for p in differing]
+        return (f"simulation ≠ first order (> {DIFFERENCE_LIMIT:.0%}) at {len(differing)} of {len(self.points)} "
+                f"points, {min(ranges) / 1000:,.1f}–{max(ranges) / 1000:,.1f} km")
+
     def summary_words(self) -> str:
         """Where simulation and first order differ, in one sentence."""
         differing = self.differing

@@ -96,7 +96,7 @@ def test_a_check_near_the_convergence_limit_says_where_it_differs(window, qtbot)
     with qtbot.waitSignal(dialog.checked, timeout=30_000):
         pass
     assert "differ by more than 10%" in dialog.verdict.text()
-    assert "differ by more than 10%" in window.views_panel.profile.check_note.toPlainText()
+    assert "simulation ≠ first order (> 10%)" in window.views_panel.profile.check_note.toPlainText()
 
 
 def test_the_check_can_be_cancelled(window, qtbot) -> None:

@@ -54,7 +54,7 @@ class SigmaProfile(pg.PlotWidget):
         self.check_bars = pg.ErrorBarItem(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0), beam=0.25,
                                           pen=pg.mkPen(CHECK_COLOR, width=1.5))
         self.check_points = pg.ScatterPlotItem(size=7, pen=pg.mkPen(CHECK_COLOR), brush=pg.mkBrush(CHECK_COLOR))
-        self.check_note = pg.TextItem("", color=REQUIREMENT_COLOR, anchor=(0, 0))
+        self.check_note = pg.TextItem("", color=REQUIREMENT_COLOR, anchor=(1, 0), fill=pg.mkBrush(255, 255, 255, 220))
         for item in (self.check_bars, self.check_points, self.check_note):
             self.plot.addItem(item)
         self.check: SimulationCheck | None = None
@@ -111,9 +111,9 @@ class SigmaProfile(pg.PlotWidget):
         self.check_points.setData(x=x[good], y=sigma[good], brush=brushes)
         differing = check.differing
         if differing:
-            self.check_note.setText(check.summary_words())
-            (x_low, _), (_, y_high) = self.plot.viewRange()
-            self.check_note.setPos(x_low, y_high * 0.86)  # below the legend's two rows
+            self.check_note.setText(check.short_words())
+            (_, x_high), (_, y_high) = self.plot.viewRange()
+            self.check_note.setPos(x_high, y_high * 0.74)  # right-aligned, below the legend's rows
         else:
             self.check_note.setText("")
         if self._legend_2d is not None:
