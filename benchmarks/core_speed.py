@@ -6,7 +6,9 @@ Right angle: ``evaluate()`` on N×N grids (256², 1024², 2048²) against (a) on
 plain numpy evaluation of Graham's Eq. 11 on a meshgrid of the same size, the
 cheapest way to get the σz field alone, and (b) a per-point Python loop over
 Eq. 11 timed on a subsample.  Parallel: a 10⁵-point strip (n = 4, all pairs)
-against a per-point Python loop over the pair formulas.  The machines are
+against a per-point Python loop over the pair formulas.  The rigorous
+combination (SPEC §15) against the paper's over the same points (goal ≤ 3×),
+and the Monte Carlo check of 20,000 trials at 25 points.  The machines are
 noisy: read the ratios, not the milliseconds.
 """
 
@@ -19,7 +21,11 @@ import time
 
 import numpy as np
 
-from planner_gui.core.evaluation import evaluate
+from planner_gui.core.evaluation import error_budget, evaluate
+from planner_gui.core.geometry import sample_points
+from planner_gui.core.modes import viewing_mode
+from planner_gui.core.rigorous import rigorous_variances_at
+from planner_gui.core.simulation import check_by_simulation
 from planner_gui.project.scenario import Scenario
 
 LOOP_SAMPLE = 20_000
@@ -102,6 +108,23 @@ def main() -> None:
     speedup = (loop_time / LOOP_SAMPLE) / (ours / points)
     print(f"\nParallel strip n = 4 all pairs, {points} points: evaluate {ours * 1e3:.2f} ms; "
           f"per point {speedup:.0f}× faster than a Python loop (timed on {LOOP_SAMPLE} points)")
+    rigorous_against_paper(args.repeats)
+    started = time.perf_counter()
+    check_by_simulation(strip, trials=20_000, points=25)
+    print(f"Monte Carlo check, n = 4, 20,000 trials × 25 points: {time.perf_counter() - started:.2f} s")
+
+
+def rigorous_against_paper(repeats: int, points: int = 8192) -> None:
+    """The rigorous estimate's cost against the paper's combination over the same points (goal ≤ 3×)."""
+    print(f"\nRigorous combination against the paper's, {points} points, median of {repeats} (goal ≤ 3×)")
+    for n in (3, 4, 8, 20):
+        scenario = Scenario.create(coverage=n, spacing_m=37_000 / n * 0.95)
+        mode, budget = viewing_mode(scenario), error_budget(scenario)
+        x = sample_points(mode.region(scenario), points)
+        paper = best_of(lambda: mode.pair_variances_at(scenario, x, budget), repeats * 5)
+        rigorous = best_of(lambda: rigorous_variances_at(mode, scenario, x, budget), repeats * 5)
+        print(f"  n = {n:>2}: paper {paper * 1e3:7.3f} ms, rigorous {rigorous * 1e3:7.3f} ms, "
+              f"ratio {rigorous / paper:4.2f}")
 
 
 if __name__ == "__main__":

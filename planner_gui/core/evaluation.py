@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable, Protocol
 
 import numpy as np
@@ -57,14 +58,20 @@ class RegionFigures:
 
     ``sigma_z_m`` is σz at the evaluation's ``x_m`` (NaN without stereo
     geometry); the share is of the region's samples, the contributions are the
-    region means of the σz each source alone gives.
+    region means of the σz each source alone gives.  ``le90_m`` is solved when
+    first read (an iterative quantile: the table never needs the rigorous one).
     """
 
     sigma_z_m: np.ndarray = field(repr=False)
     mean_sigma_z_m: float
-    le90_m: float
     share_within_requirement: float
     mean_contributions_m: dict[str, float]
+    solve_le90: Callable[[], float] = field(repr=False, compare=False)
+
+    @cached_property
+    def le90_m(self) -> float:
+        """The region's LE90 (m): 90 % of its points' vertical errors are within it."""
+        return self.solve_le90()
 
 
 @dataclass(frozen=True)
@@ -305,7 +312,7 @@ def _summarise(
     combination = combination_of(spec)
     paper = rigorous = None
     if y is None:
-        paper = RegionFigures(sigma, mean, le90, share, mean_contributions)
+        paper = RegionFigures(sigma, mean, share, mean_contributions, lambda: le90)
         rigorous = paper if rigorous_at is None else _region_figures(spec, x, le_x, rigorous_at)
         share = (rigorous if combination == Combination.RIGOROUS else paper).share_within_requirement
     return Evaluation(
@@ -343,11 +350,13 @@ def _region_figures(spec: ScenarioSpec, x: np.ndarray, le_x: np.ndarray,
             return float(values)
         return float(np.mean(values[finite])) if finite.any() else math.nan
 
-    le_sigma = np.sqrt(total_variance(variances_at(le_x, None)))
+    def solve_le90() -> float:
+        return linear_error_of_region(np.sqrt(total_variance(variances_at(le_x, None))), 0.90)
+
     return RegionFigures(
         sigma_z_m=sigma,
         mean_sigma_z_m=region_mean(sigma),
-        le90_m=linear_error_of_region(le_sigma, 0.90),
         share_within_requirement=int(np.count_nonzero(sigma <= spec.required_sigma_z_m)) / sigma.size,
         mean_contributions_m={s: region_mean(np.sqrt(variances[s])) for s in SOURCES},
+        solve_le90=solve_le90,
     )
