@@ -122,3 +122,17 @@ def test_the_menu_action_checks_the_current_scenario(window, qtbot) -> None:
     assert dialog.result.trials == 20_000 and len(dialog.result.points) == 25
     assert len(panel.profile.check_points.getData()[0]) == 25
     dialog.close()
+
+
+def test_the_error_budget_follows_the_combination(window, qtbot) -> None:
+    panel, model = window.views_panel, window.model
+    window.select_row(N3_ALL)
+    wait_for_scenario(qtbot, panel, model.scenario(N3_ALL))
+    assert panel.budget.heights["total"] == pytest.approx(94, rel=0.03)
+    assert model.setData(model.index(N3_ALL, model.column_of("combination")), "rigorous")
+    wait_for_scenario(qtbot, panel, model.scenario(N3_ALL))
+    assert panel.budget.heights["total"] == pytest.approx(114, rel=0.02)
+    sources = [panel.budget.heights[s] for s in ("range", "across", "vertical")]
+    # Region means of each source alone: each below the total, together at least the total (means of roots).
+    assert all(0 < s < panel.budget.heights["total"] for s in sources)
+    assert sum(s * s for s in sources) ** 0.5 == pytest.approx(panel.budget.heights["total"], rel=0.1)

@@ -8,6 +8,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 
 from ...core.elevation_error import SOURCES
+from ...core.geometry import Combination
 from ..compute import ViewData
 from .style import REQUIREMENT_COLOR, SHORT_LABELS, SOURCE_COLORS, axis_label, paper_plot, set_title
 
@@ -41,8 +42,11 @@ class ErrorBudgetBar(pg.PlotWidget):
 
     def show_data(self, data: ViewData) -> None:
         ev = data.statistics  # the table's numbers, whatever the heatmap's resolution
-        values = dict(ev.mean_contributions_m)
-        values["total"] = ev.mean_sigma_z_m
+        # The scenario's combination (SPEC §15): the rigorous one's sources when it drives the figures.
+        rigorous = ev.rigorous if ev.combination == Combination.RIGOROUS and ev.rigorous is not ev.paper else None
+        figures = ev if rigorous is None else rigorous
+        values = dict(figures.mean_contributions_m)
+        values["total"] = figures.mean_sigma_z_m
         self.heights = {b: (v if math.isfinite(v) else 0.0) for b, v in values.items()}
         heights = [self.heights[b] for b in BARS]
         self.bars.setOpts(height=heights)
@@ -56,7 +60,7 @@ class ErrorBudgetBar(pg.PlotWidget):
         top = max(max(heights), data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(-0.6, len(BARS) - 0.4), yRange=(0, top * 1.18), padding=0)
         req = data.scenario.required_sigma_z_m
-        set_title(self.plot, f"Error budget (region means) "
+        set_title(self.plot, f"Error budget (region means{', rigorous' if rigorous is not None else ''}) "
                              f"<span style='color:{REQUIREMENT_COLOR}'>┄ {req:g} m</span>")
 
     def clear_data(self) -> None:
