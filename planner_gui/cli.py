@@ -1,4 +1,4 @@
-"""The commands ``evaluate``, ``export`` and ``reproduce``: no window, and Qt is never imported.
+"""The commands ``evaluate``, ``export``, ``reproduce`` and ``check``: no window, and Qt is never imported.
 
 ``planner-gui`` itself is :mod:`planner_gui.launcher`, which hands a command word to :func:`main` here and
 opens the desktop app otherwise.
@@ -20,11 +20,12 @@ from .project.flight_lines import write_flight_lines
 from .project.bidding import block_result, scenario_bid
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
+from .core.simulation import DEFAULT_TRIALS, MAX_TRIALS, MIN_TRIALS, SimulationCheck, check_by_simulation
 from .project import fileformat
 from .project.project import Project
 from .textformat import percent, format_table
 
-COMMANDS = ("evaluate", "export", "reproduce", "lines", "block")
+COMMANDS = ("evaluate", "export", "reproduce", "lines", "block", "check")
 LINE_FORMATS = (".geojson", ".kml", ".kmz", ".shp", ".csv", ".gpx")  # geo.formats.FORMATS, without loading it
 MAX_RESOLUTION = 4096
 MAX_WORK_SAMPLES = 10_000 * 256**2
@@ -47,6 +48,16 @@ def _resolution(text: str) -> int:
         raise argparse.ArgumentTypeError(f"--resolution = {text!r}: must be a whole number") from None
     if not 1 <= value <= MAX_RESOLUTION:
         raise argparse.ArgumentTypeError(f"--resolution = {value}: must be from 1 to {MAX_RESOLUTION}")
+    return value
+
+
+def _trials(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--trials = {text!r}: must be a whole number") from None
+    if not MIN_TRIALS <= value <= MAX_TRIALS:
+        raise argparse.ArgumentTypeError(f"--trials = {value}: must be from {MIN_TRIALS:,} to {MAX_TRIALS:,}")
     return value
 
 
@@ -79,6 +90,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the lines' grid bearing, clockwise from grid north (default: the polygon's long axis)")
     bl.add_argument("--crs", default=None, help="the planning CRS (default: the UTM zone of the centroid)")
     bl.add_argument("-o", "--output", type=Path, required=True, help="project file to write (.json)")
+    ch = commands.add_parser("check", help="check one scenario's σz by a Monte Carlo of the exact geometry")
+    ch.add_argument("project", type=Path, help="project file (.json)")
+    ch.add_argument("--scenario", default="1",
+                    help="the scenario to check: its number in the project (from 1) or its name (default 1)")
+    ch.add_argument("--trials", type=_trials, default=DEFAULT_TRIALS,
+                    help=f"error draws per sample point (default {DEFAULT_TRIALS:,})")
+    ch.add_argument("--json", action="store_true", help="print JSON instead of a table")
     return parser
 
 
@@ -167,6 +185,11 @@ def _run_command(args: argparse.Namespace) -> int:
         return _write_lines(project, args)
     if args.command == "block":
         return _set_block(project, args)
+    if args.command == "check":
+        scenario = _pick_scenario(project, args.scenario)
+        result = check_by_simulation(scenario, args.trials)
+        write_output(json.dumps(check_json(result), indent=2, allow_nan=False) if args.json else check_table(result))
+        return 0
     check_work(project, args.resolution)
     if args.command == "evaluate":
         # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
@@ -246,6 +269,64 @@ def check_work(project: Project, resolution: int) -> None:
         )
 
 
+def _pick_scenario(project: Project, key: str):
+    """The scenario ``--scenario`` names: a number from 1, or a name."""
+    count = len(project.scenarios)
+    if key.strip().isdigit():
+        number = int(key)
+        if 1 <= number <= count:
+            return project.scenarios[number - 1]
+    else:
+        for scenario in project.scenarios:
+            if scenario.name == key:
+                return scenario
+    raise PlanError("--scenario", key, f"names no scenario: give a number from 1 to {count} or a scenario's name")
+
+
+def check_json(result: SimulationCheck) -> dict[str, Any]:
+    """The ``check --json`` object (SPEC §15) and a few more keys."""
+    return {
+        "scenario": result.scenario,
+        "trials": result.trials,
+        "seed": result.seed,
+        "differing_points": len(result.differing),
+        "summary": result.summary_words(),
+        "points": [
+            {
+                "ground_range_m": p.ground_range_m,
+                **({} if p.cross_range_m is None else {"cross_range_m": p.cross_range_m}),
+                "paper_sigma_z_m": _number(p.paper_sigma_z_m),
+                "rigorous_sigma_z_m": _number(p.rigorous_sigma_z_m),
+                "monte_carlo_sigma_z_m": _number(p.monte_carlo_sigma_z_m),
+                "monte_carlo_standard_error_m": _number(p.monte_carlo_standard_error_m),
+                "monte_carlo_bias_m": _number(p.monte_carlo_bias_m),
+                "failed_trials": p.failed_trials,
+                "differs": p.differs,
+            }
+            for p in result.points
+        ],
+    }
+
+
+def check_table(result: SimulationCheck) -> str:
+    """The check command's table, one row a sample point."""
+    headers = ("G (km)", "Paper σz", "Rigorous σz", "Simulated σz", "± s.e.", "Sim./rig.", "Failed", "Note")
+    rows = []
+    for p in result.points:
+        difference = p.relative_difference
+        where = f"{p.ground_range_m / 1000:.2f}" + ("" if p.cross_range_m is None else f" × {p.cross_range_m / 1000:.2f}")
+        rows.append((
+            where, _metres(p.paper_sigma_z_m), _metres(p.rigorous_sigma_z_m), _metres(p.monte_carlo_sigma_z_m),
+            _metres(p.monte_carlo_standard_error_m),
+            "—" if not math.isfinite(difference) else f"{difference:+.1%}",
+            str(p.failed_trials), "differs" if p.differs else "",
+        ))
+    lines = [f"{result.scenario}: Monte Carlo check, {result.trials:,} trials a point (seed {result.seed})",
+             "σz in metres, 1σ; simulated: every image's errors drawn, the exact circles of all images solved", ""]
+    lines += format_table(headers, rows)
+    return "\n".join(lines + ["", result.summary_words()])
+
+
 def _refuse_overwriting_the_input(project: Path, output: Path) -> None:
     same = os.path.abspath(project) == os.path.abspath(output)
     if not same:
@@ -293,6 +374,8 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
         "contributions_m": {k: _number(v) for k, v in evaluation.mean_contributions_m.items()},
         "le90_m": _number(evaluation.le90_m),
         "le95_m": _number(evaluation.le95_m),
+        "combination": str(evaluation.combination),
+        "rigorous": _rigorous_json(evaluation),
         "no_geometry_points": evaluation.no_geometry_points,
         "samples": int(evaluation.sigma_z_m.size),
         "block": {
@@ -322,6 +405,19 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
             "tax": _number(bid.tax),
             "grand_total": _number(bid.grand_total),
         },
+    }
+
+
+def _rigorous_json(evaluation: Evaluation) -> dict[str, Any] | None:
+    """The rigorous combination's region figures (SPEC §15); None for right angle (Eq. 11 has no other)."""
+    figures = evaluation.rigorous
+    if figures is None:
+        return None
+    return {
+        "mean_sigma_z_m": _number(figures.mean_sigma_z_m),
+        "le90_m": _number(figures.le90_m),
+        "share_within_requirement": figures.share_within_requirement,
+        "contributions_m": {k: _number(v) for k, v in figures.mean_contributions_m.items()},
     }
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..core.geometry import LOOKS, MODES, REDUCTIONS, StereoGeometry
+from ..core.geometry import COMBINATIONS, LOOKS, MODES, REDUCTIONS, StereoGeometry
 from ..core.modes import REGISTRY, ViewingMode, viewing_mode
 from ..core.plan_error import PlanError
 
@@ -87,6 +87,10 @@ SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
               "0 to 45°", minimum=0.0, maximum=45.0),
     FieldSpec("required_sigma_z_m", "Required σz", "m", "length", "The client's 1σ elevation accuracy",
               "greater than 0", minimum=0.0, above_minimum=True),
+    FieldSpec("combination", "Combination", "", "choice",
+              "Same side: paper (the pairs combined as if independent, Table 2) or rigorous (every image "
+              "intersected at once by least squares); chooses the figures of the block and the requirement",
+              choices=COMBINATIONS),
 )
 SCENARIO_FIELD: dict[str, FieldSpec] = {f.name: f for f in SCENARIO_FIELDS}
 

@@ -34,17 +34,25 @@ class Column:
     unit: str
     computed: bool = False
     tip: str = ""
+    extra: bool = False
+    """A column beyond the main ones (the rigorous combination): last, and it may scroll out of view."""
 
     @property
     def title(self) -> str:
         return f"{self.header} ({self.unit})" if self.unit else self.header
 
 
+EXTRA_KEYS = ("combination", "rigorous_mean_sigma_z_m")
 INPUT_COLUMNS: tuple[Column, ...] = tuple(
-    Column(f.name, f.label, f.unit, tip=f.describe()) for f in SCENARIO_FIELDS
+    Column(f.name, f.label, f.unit, tip=f.describe(), extra=f.name in EXTRA_KEYS) for f in SCENARIO_FIELDS
 )
 COMPUTED_COLUMNS: tuple[Column, ...] = (
     Column("mean_sigma_z_m", "Mean σz", "m", True, "Mean σz over the evaluation region (computed)"),
+    Column("rigorous_mean_sigma_z_m", "Rigorous mean σz", "m", True,
+           "Mean σz over the region with all the images intersected at once by least squares (SPEC §15): "
+           "the paper's combination treats pairs sharing the nearest image as independent, which is "
+           "optimistic for coverage 3 or more; two-line modes have one figure; right angle: Eq. 11 (computed)",
+           extra=True),
     Column("max_sigma_z_m", "Max σz", "m", True, "Largest σz over the region (computed)"),
     Column("stereo_share", "Stereo", "% of block", True,
            "Share of the block with the scenario's stereo combination: below 100 % the lines are too far "
@@ -54,7 +62,9 @@ COMPUTED_COLUMNS: tuple[Column, ...] = (
     Column("relative_cost", "Rel. cost", "", True, "Cost relative to normal stereo = 1 (Table 1; computed)"),
     Column("bid_total", "Bid total", "", True, "Bid in money with the project's bid inputs (computed)"),
 )
-COLUMNS: tuple[Column, ...] = INPUT_COLUMNS + COMPUTED_COLUMNS
+# The main columns first, the extra ones (the rigorous combination) after the bid total.
+COLUMNS: tuple[Column, ...] = tuple(c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if not c.extra) + tuple(
+    c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if c.extra)
 COLUMN_INDEX: dict[str, int] = {c.key: i for i, c in enumerate(COLUMNS)}
 
 
@@ -63,6 +73,7 @@ class ScenarioSummary:
     """The computed columns of one scenario (NaN where there is no stereo geometry)."""
 
     mean_sigma_z_m: float
+    rigorous_mean_sigma_z_m: float
     max_sigma_z_m: float
     stereo_share: float
     share_within_requirement: float
@@ -120,7 +131,8 @@ class SummaryCache:
                 self._columns.move_to_end(scenario)
         if found is None:
             result = self.statistics(scenario)
-            found = (result.mean_sigma_z_m, result.max_sigma_z_m, result.block.stereo_share,
+            found = (result.mean_sigma_z_m, result.rigorous_mean_sigma_z_m, result.max_sigma_z_m,
+                     result.block.stereo_share,
                      result.block.share_within_requirement, result.relative_cost.total,
                      tuple(result.warnings()))
             with self._lock:
@@ -134,7 +146,8 @@ class SummaryCache:
         result = self.statistics(scenario)
         figures = block_result(scenario, result, bid, block)
         total = scenario_bid(scenario, bid, block).total
-        return ScenarioSummary(result.mean_sigma_z_m, result.max_sigma_z_m, figures.stereo_share,
+        return ScenarioSummary(result.mean_sigma_z_m, result.rigorous_mean_sigma_z_m, result.max_sigma_z_m,
+                               figures.stereo_share,
                                figures.share_within_requirement, result.relative_cost.total, figures.warnings,
                                bid_total=total if math.isfinite(total) else math.nan)
 

@@ -317,6 +317,7 @@ class ScenarioTableView(QTableView):
         "sigma_range_m": "88.8", "sigma_across_m": "88.8", "sigma_vertical_m": "88.8", "sigma_ortho_deg": "0.88",
         "required_sigma_z_m": "8,888", "mean_sigma_z_m": "8,888", "max_sigma_z_m": "8,888",
         "share_within_requirement": "100", "relative_cost": "1.000", "bid_total": "888,888",
+        "combination": "rigorous",
     }
 
     def _size_columns(self) -> None:
@@ -344,7 +345,9 @@ class ScenarioTableView(QTableView):
     def _fit_name_column(self) -> None:
         if not self._name_fitted or self.model().columnCount() == 0:
             return
-        others = sum(self.columnWidth(c) for c in range(1, self.model().columnCount()))
+        # The extra columns (after the bid total) may scroll into view; the main ones fit beside the name.
+        main = [c for c in range(1, self.model().columnCount()) if not self.table_model.columns[c].extra]
+        others = sum(self.columnWidth(c) for c in main)
         width = max(MIN_NAME_WIDTH, min(self._name_width, self.viewport().width() - others))
         if width != self.columnWidth(0):
             self._fitting = True

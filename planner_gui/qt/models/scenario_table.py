@@ -40,6 +40,8 @@ HEADER_LINES: dict[str, tuple[str, str]] = {
     "relative_cost": ("Rel.", "cost"),
     "coverage": ("Cover-", "age (n)"),
     "altitude2_m": ("Altitude", "2 (m)"),
+    "rigorous_mean_sigma_z_m": ("Rigorous", "σz (m)"),
+    "combination": ("Combi-", "nation"),
 }
 WARNING_FOREGROUND = QColor(190, 30, 30)
 NOT_APPLICABLE_TEXT = "n/a"

@@ -1,4 +1,9 @@
-"""σz across track, one curve per error source and the total (Graham's Figure 4)."""
+"""σz across track, one curve per error source and the total (Graham's Figure 4).
+
+Same side with three or more images adds the rigorous combination (SPEC §15)
+dashed; a Monte Carlo check (Scenario ▸ Check by Simulation) is drawn over it
+as points with error bars.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +12,14 @@ import pyqtgraph as pg
 from PySide6.QtCore import QPointF, Qt, Signal
 
 from ...core.elevation_error import SOURCES
+from ...core.simulation import SimulationCheck
 from ..compute import ViewData
 from .style import REQUIREMENT_COLOR, SOURCE_COLORS, SOURCE_LABELS, SOURCE_STYLES, axis_label, paper_plot, set_title
+
+
+CHECK_COLOR = "#7F3C8D"
+RIGOROUS_LABEL = "total, rigorous (all images)"
+CHECK_LABEL = "simulated σz ± 2 s.e."
 
 
 class SigmaProfile(pg.PlotWidget):
@@ -43,14 +54,26 @@ class SigmaProfile(pg.PlotWidget):
         self.requirement = pg.InfiniteLine(angle=0, pen=requirement_pen)
         self.plot.addItem(self.requirement)
         self.requirement_key = pg.PlotDataItem([], [], pen=requirement_pen)  # the legend's sample of the line
-        axis_label(self.plot, "left", "σz (m)")
-        self._legend_key: tuple[bool, str] | None = None
         self.data: ViewData | None = None
         self.cursor = pg.InfiniteLine(angle=90, movable=False,
                                       pen=pg.mkPen(120, 120, 120, 160, width=1, style=Qt.PenStyle.DashLine))
         self.cursor.hide()
         self.plot.addItem(self.cursor, ignoreBounds=True)
         self.scene().sigMouseMoved.connect(self._on_mouse_moved)
+        self.rigorous_curve = self.plot.plot(
+            [], [], pen=pg.mkPen(SOURCE_COLORS["total"], width=2.2, style=Qt.PenStyle.DashLine),
+            connect="finite")
+        # The simulated σz of a check: points, their ±2 standard errors, and a note where they differ.
+        self.check_bars = pg.ErrorBarItem(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0), beam=0.25,
+                                          pen=pg.mkPen(CHECK_COLOR, width=1.5))
+        self.check_points = pg.ScatterPlotItem(size=7, pen=pg.mkPen(CHECK_COLOR), brush=pg.mkBrush(CHECK_COLOR))
+        self.check_note = pg.TextItem("", color=REQUIREMENT_COLOR, anchor=(1, 0), fill=pg.mkBrush(255, 255, 255, 220))
+        for item in (self.check_bars, self.check_points, self.check_note):
+            self.plot.addItem(item)
+        self.check: SimulationCheck | None = None
+        self._check_scenario = None
+        axis_label(self.plot, "left", "σz (m)")
+        self._legend_key: tuple[bool, bool, bool, str] | None = None
 
     def show_data(self, data: ViewData) -> None:
         self.data = data
@@ -64,7 +87,13 @@ class SigmaProfile(pg.PlotWidget):
                 curve.setData(profile.distance_km, profile.sources_m[source])
             else:
                 curve.setData([], [])
-        key = (is_2d, self.requirement_text(data.scenario.required_sigma_z_m))
+        if self.check is not None and data.scenario != self._check_scenario:
+            self.clear_check()
+        rigorous = profile.rigorous_m
+        self.rigorous_curve.setData([] if rigorous is None else profile.distance_km,
+                                    [] if rigorous is None else rigorous)
+        key = (is_2d, rigorous is not None, self.check is not None,
+               self.requirement_text(data.scenario.required_sigma_z_m))
         if self._legend_key != key:
             self._fill_legend(*key)
             self._legend_key = key
@@ -73,7 +102,8 @@ class SigmaProfile(pg.PlotWidget):
         axis_label(self.plot, "bottom", profile.axis_label)
         set_title(self.plot, "σz profile along x at mid y (Eq. 11)" if is_2d
                   else "σz profile across track (Fig. 4)")
-        finite = profile.total_m[np.isfinite(profile.total_m)]
+        shown = profile.total_m if rigorous is None else np.concatenate([profile.total_m, rigorous])
+        finite = shown[np.isfinite(shown)]
         top = max(float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
                            yRange=(0.0, top * 1.7), padding=0.02)
@@ -125,14 +155,49 @@ class SigmaProfile(pg.PlotWidget):
         self.cursor.hide()
         for curve in self.curves.values():
             curve.setData([], [])
+        self.rigorous_curve.setData([], [])
+        self.clear_check()
         set_title(self.plot, "σz profile: no scenario")
 
-    def _fill_legend(self, with_orthogonality: bool, requirement: str) -> None:
+    def show_check(self, check: SimulationCheck, scenario) -> None:
+        """Draw a Monte Carlo check of ``scenario`` over the profile (kept until another scenario is shown)."""
+        self.check, self._check_scenario = check, scenario
+        x = np.array([p.ground_range_m / 1000.0 for p in check.points])
+        sigma = np.array([p.monte_carlo_sigma_z_m for p in check.points])
+        error = np.array([p.monte_carlo_standard_error_m for p in check.points])
+        good = np.isfinite(sigma) & np.isfinite(error)
+        self.check_bars.setData(x=x[good], y=sigma[good], height=4.0 * error[good])
+        brushes = [pg.mkBrush(REQUIREMENT_COLOR if p.differs else CHECK_COLOR) for p, ok in zip(check.points, good) if ok]
+        self.check_points.setData(x=x[good], y=sigma[good], brush=brushes)
+        differing = check.differing
+        if differing:
+            self.check_note.setText(check.short_words())
+            (_, x_high), (_, y_high) = self.plot.viewRange()
+            self.check_note.setPos(x_high, y_high * 0.74)  # right-aligned, below the legend's rows
+        else:
+            self.check_note.setText("")
+        if self._legend_key is not None:
+            with_orthogonality, with_rigorous, _check, requirement = self._legend_key
+            self._legend_key = (with_orthogonality, with_rigorous, True, requirement)
+            self._fill_legend(*self._legend_key)
+
+    def clear_check(self) -> None:
+        """Remove a check's points from the profile."""
+        self.check = self._check_scenario = None
+        self.check_bars.setData(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0))
+        self.check_points.setData(x=[], y=[])
+        self.check_note.setText("")
+
+    def _fill_legend(self, with_orthogonality: bool, with_rigorous: bool, with_check: bool, requirement: str) -> None:
         # Rebuilt rather than hidden: a hidden legend row still takes its space.
         self.legend.clear()
         for source in ("total", *SOURCES):
             if source != "orthogonality" or with_orthogonality:
                 self.legend.addItem(self.curves[source], SOURCE_LABELS[source])
+        if with_rigorous:
+            self.legend.addItem(self.rigorous_curve, RIGOROUS_LABEL)
+        if with_check:
+            self.legend.addItem(self.check_points, CHECK_LABEL)
         self.legend.addItem(self.requirement_key, requirement)
 
     def legend_texts(self) -> list[str]:
