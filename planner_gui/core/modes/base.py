@@ -47,6 +47,8 @@ class ViewingMode:
     key: str = ""
     label: str = ""
     is_2d: bool = False
+    sigma_grows_with_range: bool = False
+    """True when σz never decreases with the ground range from the lines (the search counts rows by bisection)."""
     fields: frozenset[str] = COMMON_FIELDS
     # The model in words, one sentence each (the Help, the README and the workbook read them).
     region_rule: str = ""

@@ -15,6 +15,7 @@ class RightAngle(ViewingMode):
     key = "right-angle"
     label = "Right angle"
     is_2d = True
+    sigma_grows_with_range = True  # Eq. 11 grows with x and y (x, y ≥ 0)
     fields = COMMON_FIELDS | {"sigma_ortho_deg"}
     region_rule = "lines every d in both directions: x, y from near to near + d (d = W: single coverage)."
     pairs_rule = "the nearest line of each set (Eq. 11); coverage and reduction do not apply."

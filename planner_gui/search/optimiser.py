@@ -1,0 +1,778 @@
+"""The cheapest plan that meets the client's accuracy over the whole block (SPEC §13).
+
+From a base scenario (its sensor's near range and swath, its error budget, its
+terrain and requirement) and the project's bid inputs, the search tries every
+registered viewing mode with every coverage n and reduction that applies,
+every altitude (and second altitude) of the bounds and spacings on a grid no
+coarser than 0.5 % of the swath, plus the exact spacings where the plan's line
+count changes.  A plan is feasible when the block's share within the
+requirement (SPEC §10, as `evaluate` computes it) reaches ``within``; its cost
+is the bid total in money (`bid_cost`).
+
+How it is organised:
+
+- a *configuration* is a mode with its coverage and reduction; its spacings
+  are validated once (at the bounds' altitudes) and costed once: cost does not
+  depend on the altitude, and the altitude rules do not depend on the
+  spacing, so each candidate's rules are those two checks of
+  `Scenario.with_changes`;
+- a *lane* is a configuration at one altitude (or pair of altitudes); its
+  spacings are grouped by bid total (whole lines) and tried from the cheapest
+  group up, until a group has a feasible spacing: that group is the lane's
+  cheapest plan, the feasible spacing with the lowest mean σz its plan;
+- every round evaluates the next groups of all open lanes at once: the block
+  strips of all candidates form one 2-D array (candidates × samples) given to
+  the mode's own pair formula (`ParallelMode.pair_variances_at`, which
+  broadcasts), split into chunks over two threads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+
+from ..core.cost import BidInputs, bid_cost
+from ..core.elevation_error import ErrorBudget, total_variance
+from ..core.evaluation import BLOCK_SAMPLES_CAP, DEFAULT_RESOLUTION, error_budget
+from ..core.geometry import Look, Mode, Reduction, height_above_terrain, sample_points
+from ..core.modes import REGISTRY, BlockPart, ParallelMode, ViewingMode, viewing_mode
+from ..core.pareto import non_dominated
+from ..core.plan_error import PlanError
+from ..core.standards import sigma_from_le90
+from ..project.scenario import MIN_HEIGHT_M, Scenario
+from ..textformat import percent
+
+DEFAULT_ALTITUDE_ABOVE_TERRAIN_M = 3_000.0
+DEFAULT_ALTITUDE_STEP_M = 500.0
+DEFAULT_MAX_COVERAGE = 6
+SPACING_STEP_SHARE = 0.005
+"""The spacing grid's step as a share of the swath (0.5 %)."""
+BOUNDARY_TOLERANCE_M = 0.1
+"""Where the line count changes between two grid spacings, the spacing is found to this (bisection on cost)."""
+MEAN_GRID_2D = 64
+"""Samples per axis for a 2-D mode's mean σz while searching (the reported plans are evaluated in full)."""
+CHUNK_SAMPLES = 1 << 17
+MAX_CANDIDATES_PER_LANE_ROUND = 64
+REQUIREMENT_KINDS = ("sigma", "le90")
+_SHARE_SLACK = 1e-12
+
+ProgressCallback = Callable[[float], None]
+CancelFlag = Callable[[], bool]
+
+
+class SearchCancelled(Exception):
+    """The cancel flag was raised: the search stopped and returned nothing."""
+
+
+@dataclass(frozen=True)
+class SearchBounds:
+    """What the search may try, and what a plan must reach.
+
+    ``None`` means the default: every registered mode; altitudes from 3 km
+    above the terrain up to the base scenario's altitude; the base scenario's
+    requirement.
+    """
+
+    modes: tuple[str, ...] | None = None
+    altitude_min_m: float | None = None
+    altitude_max_m: float | None = None
+    altitude_step_m: float = DEFAULT_ALTITUDE_STEP_M
+    max_coverage: int = DEFAULT_MAX_COVERAGE
+    min_depression_deg: float = 0.0
+    """Smallest depression angle at the far edge of the swath, atan(h / (near + W)), degrees."""
+    within: float = 1.0
+    """Share of the block (0–1) that must meet the requirement."""
+    required_sigma_z_m: float | None = None
+    requirement_as: str = "sigma"
+    """``"sigma"``: the requirement is a 1σ σz; ``"le90"``: a 90 % linear error (σz = LE90 / 1.6449)."""
+    resolution: int = DEFAULT_RESOLUTION
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One feasible plan: the scenario (validated), its bid total and its block figures.
+
+    ``mean_sigma_z_m`` is the mean σz over the block's points that have stereo
+    (sampled as the block figures are).
+    """
+
+    scenario: Scenario
+    bid_total: float
+    lines: int
+    block_share_within_requirement: float
+    stereo_share: float
+    mean_sigma_z_m: float
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """What the search found.
+
+    Attributes
+    ----------
+    plans : tuple of Plan
+        The cheapest feasible plan of every mode, coverage, reduction and
+        altitude, cheapest first (ties: the lower mean σz first).
+    pareto : tuple of Plan
+        The plans no other beats in both money and mean σz, cheapest first.
+    binding : str or None
+        What stops the best plan from being cheaper: ``"requirement"`` (the next
+        fewer lines miss the accuracy), ``"coverage"`` (they leave part of the
+        block without stereo), ``"altitude-max"``/``"altitude-min"`` (an
+        altitude beyond the bound would give a cheaper plan) or ``"geometry"``
+        (the mode allows no fewer lines).  None without a plan.
+    reason : str
+        Without a plan, what could not be met and the best share reached.
+    """
+
+    candidates: int
+    seconds: float
+    plans: tuple[Plan, ...]
+    pareto: tuple[Plan, ...]
+    required_sigma_z_m: float
+    within: float
+    best_share: float
+    binding: str | None = None
+    binding_words: str = ""
+    reason: str = ""
+
+    @property
+    def best(self) -> Plan | None:
+        return self.plans[0] if self.plans else None
+
+
+@dataclass(frozen=True)
+class _Template:
+    """One way of flying, in the file's words; the registry says which mode it is."""
+
+    mode: Mode
+    look: Look
+    second_altitude: bool
+    stacked: bool
+
+
+TEMPLATES: tuple[_Template, ...] = (
+    _Template(Mode.PARALLEL, Look.SAME_SIDE, False, False),
+    _Template(Mode.PARALLEL, Look.SAME_SIDE, True, True),
+    _Template(Mode.PARALLEL, Look.SAME_SIDE, True, False),
+    _Template(Mode.PARALLEL, Look.OPPOSITE_SIDE, False, False),
+    _Template(Mode.PARALLEL, Look.OPPOSITE_SIDE, True, False),
+    _Template(Mode.RIGHT_ANGLE, Look.SAME_SIDE, False, False),
+)
+
+
+def template_mode(template: _Template) -> ViewingMode | None:
+    """The registered mode that claims ``template`` (None if none does)."""
+    probe = SimpleNamespace(mode=template.mode, look=template.look, altitude_m=2_000.0,
+                            altitude2_m=1_000.0 if template.second_altitude else None, terrain_m=0.0,
+                            spacing_m=0.0 if template.stacked else 1_000.0, coverage=2, reduction=Reduction.ALL)
+    try:
+        return viewing_mode(probe)
+    except PlanError:
+        return None
+
+
+@dataclass
+class _Config:
+    mode: ViewingMode
+    template: _Template
+    changes: dict[str, Any]
+    spacings: np.ndarray
+    costs: np.ndarray
+    lines: np.ndarray
+    prototypes: list[Scenario]
+    classes: list[np.ndarray] = field(default_factory=list)
+
+
+@dataclass
+class _Lane:
+    config: _Config
+    altitudes: tuple[float, float | None]
+    next_class: int = 0
+    take: int = 4
+    done: bool = False
+    found: tuple[int, float, float, float] | None = None  # spacing index, share, stereo share, mean σz
+    last_failed: tuple[float, float] | None = None  # best share and its stereo share, the class before
+    best_share: float = -1.0
+    best_share_spacing: int = -1
+
+
+def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds(),
+           progress: ProgressCallback | None = None, cancelled: CancelFlag | None = None,
+           workers: int | None = None) -> SearchResult:
+    """The cheapest plans that meet the requirement over the block, ranked, with the Pareto front.
+
+    Parameters
+    ----------
+    base : Scenario
+        Its near range, swath, terrain, error budget and (unless the bounds
+        give one) requirement are kept; everything else is searched.
+    bid : BidInputs
+        The project's bid inputs (the block and the money).
+    bounds : SearchBounds
+        What may be tried and what must be reached.
+    progress : callable, optional
+        Called with the fraction done (0–1) after every round.
+    cancelled : callable, optional
+        Returns True to stop: the search raises `SearchCancelled`.
+    workers : int, optional
+        Threads for the numerical work (default: up to 2).
+
+    Returns
+    -------
+    SearchResult
+        ``best`` is None when no plan within the bounds is feasible; ``reason``
+        says what could not be met and the best share reached.
+
+    Raises
+    ------
+    PlanError
+        A bound is out of range (named by its `SearchBounds` field).
+    """
+    started = time.perf_counter()
+    required = _requirement(base, bounds)
+    altitudes = altitude_levels(base, bounds)
+    configs = _configs(base, bid, bounds, altitudes)
+    lanes = _lanes(configs, altitudes)
+    engine = _Engine(base, required, bounds, workers)
+    try:
+        candidates = engine.run(lanes, progress, cancelled)
+        plans = _plans(base, engine, lanes, required)
+        binding, binding_words = _binding(base, bid, bounds, engine, lanes, plans, altitudes) \
+            if plans else (None, "")
+    finally:
+        engine.close()
+    best_share, reason = _best_share_and_reason(base, bounds, lanes, required, plans, altitudes)
+    pareto = _pareto(plans)
+    return SearchResult(candidates + engine.extra_candidates, time.perf_counter() - started, tuple(plans),
+                        pareto, required, bounds.within, best_share, binding, binding_words, reason)
+
+
+# -- bounds ------------------------------------------------------------------------------------------------
+
+def _requirement(base: Scenario, bounds: SearchBounds) -> float:
+    if bounds.requirement_as not in REQUIREMENT_KINDS:
+        raise PlanError("requirement_as", bounds.requirement_as, "must be " + " or ".join(REQUIREMENT_KINDS))
+    value = base.required_sigma_z_m if bounds.required_sigma_z_m is None else bounds.required_sigma_z_m
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise PlanError("required_sigma_z_m", value, "must be a number greater than 0 (metres)")
+    if not (math.isfinite(bounds.within) and 0 < bounds.within <= 1):
+        raise PlanError("within", bounds.within, "must be a share of the block greater than 0 and at most 1 "
+                                                 "(0.95 for 95 %)")
+    if not 1 <= bounds.resolution <= 4096:
+        raise PlanError("resolution", bounds.resolution, "must be from 1 to 4096")
+    return float(sigma_from_le90(value) if bounds.requirement_as == "le90" else value)
+
+
+def altitude_levels(base: Scenario, bounds: SearchBounds) -> np.ndarray:
+    """The altitudes the search flies, metres: the bounds' range in steps, the top included.
+
+    Default: from 3 km above the terrain to the base scenario's altitude in
+    500 m steps.  Altitudes below the smallest depression angle at far range
+    are left out.
+
+    Raises
+    ------
+    PlanError
+        The range is empty or a bound is not a number.
+    """
+    terrain = base.terrain_m
+    low = terrain + DEFAULT_ALTITUDE_ABOVE_TERRAIN_M if bounds.altitude_min_m is None else bounds.altitude_min_m
+    high = base.altitude_m if bounds.altitude_max_m is None else bounds.altitude_max_m
+    step = bounds.altitude_step_m
+    for name, value in (("altitude_min_m", low), ("altitude_max_m", high), ("altitude_step_m", step)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise PlanError(name, value, "must be a number (metres)")
+    if not step > 0:
+        raise PlanError("altitude_step_m", step, "must be greater than 0")
+    if not low >= terrain + MIN_HEIGHT_M:
+        raise PlanError("altitude_min_m", low, f"must be at least {MIN_HEIGHT_M:g} m above the terrain "
+                                               f"({terrain:g} m)")
+    if not high >= low:
+        raise PlanError("altitude_max_m", high, f"must be at least the lowest altitude ({low:,.0f} m)")
+    count = int(math.floor((high - low) / step + 1e-9)) + 1
+    if count > 400:
+        raise PlanError("altitude_step_m", step, f"gives {count} altitudes: at most 400 (use a larger step)")
+    levels = low + step * np.arange(count)
+    if high - levels[-1] > 1e-6:
+        levels = np.append(levels, high)
+    if not (math.isfinite(bounds.min_depression_deg) and 0 <= bounds.min_depression_deg < 90):
+        raise PlanError("min_depression_deg", bounds.min_depression_deg, "must be from 0 to less than 90°")
+    far = base.near_range_m + base.swath_m
+    lowest = terrain + far * math.tan(math.radians(bounds.min_depression_deg))
+    return levels[levels >= lowest - 1e-9]
+
+
+def _allowed_modes(bounds: SearchBounds) -> list[ViewingMode]:
+    if bounds.modes is None:
+        return list(REGISTRY)
+    keys = [m.key for m in REGISTRY]
+    for key in bounds.modes:
+        if key not in keys:
+            raise PlanError("modes", key, "is not a viewing mode: use " + ", ".join(keys))
+    if not bounds.modes:
+        raise PlanError("modes", "", "name at least one viewing mode: " + ", ".join(keys))
+    return [m for m in REGISTRY if m.key in bounds.modes]
+
+
+# -- configurations and lanes ------------------------------------------------------------------------------
+
+def _configs(base: Scenario, bid: BidInputs, bounds: SearchBounds, altitudes: np.ndarray) -> list[_Config]:
+    if not isinstance(bounds.max_coverage, int) or not 2 <= bounds.max_coverage <= 20:
+        raise PlanError("max_coverage", bounds.max_coverage, "must be a whole number from 2 to 20")
+    allowed = _allowed_modes(bounds)
+    configs: list[_Config] = []
+    seen: set[tuple] = set()
+    if len(altitudes) == 0:
+        return configs
+    for template in TEMPLATES:
+        mode = template_mode(template)
+        if mode is None or mode not in allowed:
+            continue
+        if template.second_altitude and len(altitudes) < 2:
+            continue
+        coverages = range(2, bounds.max_coverage + 1) if mode.applies("coverage") else [None]
+        reductions = list(Reduction) if mode.applies("reduction") else [None]
+        for n in coverages:
+            for reduction in reductions:
+                changes: dict[str, Any] = {"mode": template.mode, "look": template.look}
+                if n is not None:
+                    changes["coverage"] = n
+                if reduction is not None:
+                    changes["reduction"] = reduction
+                # A configuration that pairs and reduces the same images as another is the same plan
+                # (best-pair of 2 lines is "all"): search it once.
+                probe = SimpleNamespace(**{**vars(base), **changes})
+                pairs = (tuple(mode.lines_apart(probe)), mode.lines_per_point(probe)) \
+                    if isinstance(mode, ParallelMode) else ()
+                key = (mode.key, template, pairs, mode.images_reduced(probe))
+                if key in seen:
+                    continue
+                seen.add(key)
+                config = _config(base, bid, mode, template, changes, altitudes)
+                if config is not None:
+                    configs.append(config)
+    return configs
+
+
+def _prototype_altitudes(template: _Template, altitudes: np.ndarray) -> dict[str, Any]:
+    if template.second_altitude:
+        return {"altitude_m": float(altitudes[-1]), "altitude2_m": float(altitudes[0])}
+    return {"altitude_m": float(altitudes[-1]), "altitude2_m": None}
+
+
+def _spacing_grid(base: Scenario, template: _Template) -> np.ndarray:
+    if template.stacked:
+        return np.array([0.0])
+    step = SPACING_STEP_SHARE * base.swath_m
+    top = 2.0 * (base.near_range_m + base.swath_m)
+    return step * np.arange(1, int(top / step) + 1, dtype=float)
+
+
+def _config(base: Scenario, bid: BidInputs, mode: ViewingMode, template: _Template, changes: dict[str, Any],
+            altitudes: np.ndarray) -> _Config | None:
+    heights = _prototype_altitudes(template, altitudes)
+    spacings, costs, lines, protos = [], [], [], []
+
+    quick = SimpleNamespace(**{**vars(base), **changes, **heights})
+
+    def add(spacing: float) -> float | None:
+        # The mode's own rules first (cheap, and they refuse most of the grid), then the whole validation.
+        quick.spacing_m = float(spacing)
+        try:
+            if viewing_mode(quick) is not mode:
+                return None
+            mode.check(quick)
+            proto = base.with_changes(**changes, **heights, spacing_m=float(spacing))
+        except PlanError:
+            return None
+        if viewing_mode(proto) is not mode:
+            return None
+        bid_figures = bid_cost(proto, bid)
+        spacings.append(float(spacing))
+        costs.append(bid_figures.total)
+        lines.append(bid_figures.lines)
+        protos.append(proto)
+        return bid_figures.total
+
+    grid_costs = [add(s) for s in _spacing_grid(base, template)]
+    grid = _spacing_grid(base, template)
+    # Where the line count changes between two valid grid spacings, find the spacing to 0.1 m.
+    for i in range(len(grid) - 1):
+        low_cost, high_cost = grid_costs[i], grid_costs[i + 1]
+        if low_cost is None or high_cost is None or low_cost == high_cost:
+            continue
+        low, high = float(grid[i]), float(grid[i + 1])
+        probe = protos[spacings.index(low)]
+        while high - low > BOUNDARY_TOLERANCE_M:
+            middle = 0.5 * (low + high)
+            if bid_cost(dataclasses.replace(probe, spacing_m=middle), bid).total == low_cost:
+                low = middle
+            else:
+                high = middle
+        for edge in (low, high):
+            if edge not in (float(grid[i]), float(grid[i + 1])):
+                add(edge)
+    if not spacings:
+        return None
+    order = np.argsort(spacings, kind="stable")
+    config = _Config(mode, template, changes, np.asarray(spacings)[order], np.asarray(costs)[order],
+                     np.asarray(lines)[order], [protos[i] for i in order])
+    unique = np.unique(config.costs)
+    config.classes = [np.flatnonzero(config.costs == c) for c in unique]
+    return config
+
+
+def _lanes(configs: list[_Config], altitudes: np.ndarray) -> list[_Lane]:
+    lanes = []
+    levels = [float(a) for a in altitudes]
+    for config in configs:
+        if config.template.second_altitude:
+            # The block figures and the cost are the same whichever line of a pair flies higher
+            # (the pair formula is symmetric, the block holds both orders): the higher is altitude_m.
+            pairs = [(high, low) for high in levels for low in levels if low < high]
+        else:
+            pairs = [(a, None) for a in levels]
+        lanes.extend(_Lane(config, p) for p in pairs)
+    return lanes
+
+
+def _changes(config: _Config, altitudes: tuple[float, float | None], spacing: float) -> dict[str, Any]:
+    return {**config.changes, "altitude_m": altitudes[0], "altitude2_m": altitudes[1], "spacing_m": spacing}
+
+
+# -- the vectorised evaluation -----------------------------------------------------------------------------
+
+class _Engine:
+    """Block figures of many candidates at once (share within, stereo share, mean σz)."""
+
+    def __init__(self, base: Scenario, required: float, bounds: SearchBounds, workers: int | None) -> None:
+        self.required = required
+        self.within = bounds.within
+        self.resolution = bounds.resolution
+        self.budget: ErrorBudget = error_budget(base)
+        self.terrain = base.terrain_m
+        count = workers if workers is not None else min(2, os.cpu_count() or 1)
+        self.pool = ThreadPoolExecutor(max_workers=count) if count > 1 else None
+        self.extra_candidates = 0
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+
+    def _map(self, function, items):
+        if self.pool is None or len(items) < 2:
+            return [function(item) for item in items]
+        return list(self.pool.map(function, items))
+
+    def run(self, lanes: list[_Lane], progress: ProgressCallback | None, cancelled: CancelFlag | None) -> int:
+        """Try every open lane's cheapest untried spacing groups until each has a plan or none is left."""
+        total = sum(len(lane.config.spacings) for lane in lanes) or 1
+        done_candidates = 0
+        while True:
+            if cancelled is not None and cancelled():
+                raise SearchCancelled()
+            open_lanes = [lane for lane in lanes if not lane.done]
+            if not open_lanes:
+                break
+            requests: dict[int, list[tuple[_Lane, list[np.ndarray]]]] = {}
+            for lane in open_lanes:
+                classes, taken = [], 0
+                while lane.next_class + len(classes) < len(lane.config.classes) and taken < lane.take:
+                    cls = lane.config.classes[lane.next_class + len(classes)]
+                    classes.append(cls)
+                    taken += len(cls)
+                lane.take = min(2 * lane.take, MAX_CANDIDATES_PER_LANE_ROUND)
+                requests.setdefault(id(lane.config), []).append((lane, classes))
+            for group in requests.values():
+                config = group[0][0].config
+                items = [(lane.altitudes, int(i)) for lane, classes in group for cls in classes for i in cls]
+                share, stereo, mean = self.figures(config, items)
+                done_candidates += len(items)
+                at = 0
+                for lane, classes in group:
+                    for cls in classes:
+                        part = slice(at, at + len(cls))
+                        at += len(cls)
+                        if lane.done:
+                            continue
+                        self._judge(lane, cls, share[part], stereo[part], mean[part])
+                    if not lane.done and lane.next_class >= len(lane.config.classes):
+                        lane.done = True
+            if progress is not None:
+                progress(min(done_candidates / total, 1.0))
+        if progress is not None:
+            progress(1.0)
+        return done_candidates
+
+    def _judge(self, lane: _Lane, cls: np.ndarray, share: np.ndarray, stereo: np.ndarray,
+               mean: np.ndarray) -> None:
+        best = int(np.argmax(share))
+        if share[best] > lane.best_share:
+            lane.best_share, lane.best_share_spacing = float(share[best]), int(cls[best])
+        feasible = share >= self.within - _SHARE_SLACK
+        if feasible.any():
+            ranked = np.where(feasible, np.nan_to_num(mean, nan=np.inf), np.inf)
+            pick = int(np.argmin(ranked))
+            lane.found = (int(cls[pick]), float(share[pick]), float(stereo[pick]), float(mean[pick]))
+            lane.done = True
+        else:
+            lane.last_failed = (float(share[best]), float(stereo[best]))
+            lane.next_class += 1
+
+    def figures(self, config: _Config, items: Sequence[tuple[tuple[float, float | None], int]]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Block share within the requirement, stereo share and mean σz of (altitudes, spacing index) items."""
+        # The prototypes are validated scenarios; a candidate differs only in its altitudes, whose rules
+        # were checked lane by lane, so a plain copy of its fields is enough for the mode to read.
+        second = config.template.second_altitude
+        fields = [vars(p) for p in config.prototypes]
+        geometries = [SimpleNamespace(**{**fields[i], "altitude_m": alt[0],
+                                         "altitude2_m": alt[1] if second else fields[i]["altitude2_m"]})
+                      for alt, i in items]
+        mode = config.mode
+        if isinstance(mode, ParallelMode):
+            return self._parallel(mode, geometries)
+        return self._two_dimensional(mode, geometries)
+
+    def _parallel(self, mode: ParallelMode, geometries: list[Scenario]
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rows: list[tuple[int, BlockPart]] = []
+        samples = min(self.resolution, BLOCK_SAMPLES_CAP)
+        for k, g in enumerate(geometries):
+            parts = mode.block_parts(g)
+            if parts is None:  # the block as the region: every point of it has the pair
+                region = mode.region(g)
+                parts = (BlockPart(1.0, region.start_m, region.stop_m, region.stop_m, height_above_terrain(g)),)
+                samples = self.resolution
+            rows.extend((k, p) for p in parts)
+        owner = np.array([k for k, _ in rows])
+        weight = np.array([p.weight for _, p in rows])
+        start = np.array([p.start_m for _, p in rows])
+        stop = np.array([p.stop_m for _, p in rows])
+        stereo_stop = np.array([p.stereo_stop_m for _, p in rows])
+        h_near = np.array([p.heights_m[0] for _, p in rows])
+        h_far = np.array([p.heights_m[1] for _, p in rows])
+        spacing = np.array([geometries[k].spacing_m for k, _ in rows])
+        u = (np.arange(samples, dtype=float) + 0.5) / samples
+        common = vars(geometries[0])
+        required = self.required
+        budget = self.budget
+
+        def chunk(part: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            ground = start[part, None] + (stop - start)[part, None] * u[None, :]
+            batch = SimpleNamespace(**{**common, "spacing_m": spacing[part, None]})
+            variances = mode.pair_variances_at(batch, ground, budget, (h_near[part, None], h_far[part, None]))
+            sigma = np.sqrt(total_variance(variances))
+            has_stereo = ground <= stereo_stop[part, None]
+            within = np.count_nonzero(has_stereo & (sigma <= required), axis=1) / samples
+            good = has_stereo & np.isfinite(sigma)
+            return within, np.where(good, sigma, 0.0).sum(axis=1) / samples, good.sum(axis=1) / samples
+
+        per_chunk = max(1, CHUNK_SAMPLES // samples)
+        slices = [slice(i, min(i + per_chunk, len(rows))) for i in range(0, len(rows), per_chunk)]
+        results = self._map(chunk, slices)
+        within = np.concatenate([r[0] for r in results])
+        sigma_sum = np.concatenate([r[1] for r in results])
+        good = np.concatenate([r[2] for r in results])
+        strip = stop - start
+        covered = np.minimum(np.maximum(stereo_stop - start, 0.0), strip)
+        count = len(geometries)
+        share = np.bincount(owner, weight * within, count)
+        stereo = np.minimum(np.bincount(owner, weight * covered / strip, count), 1.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.bincount(owner, weight * sigma_sum, count) / np.bincount(owner, weight * good, count)
+        return share, stereo, mean
+
+    def _two_dimensional(self, mode: ViewingMode, geometries: list[Scenario]
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A 2-D mode: share on the resolution² grid of its region, as `evaluate` counts it."""
+        n = self.resolution
+        regions = [mode.region(g) for g in geometries]
+        start = np.array([r.start_m for r in regions])
+        step = np.array([r.width_m for r in regions]) / n
+        altitude = np.array([g.altitude_m for g in geometries])
+        common = vars(geometries[0])
+        required, budget = self.required, self.budget
+        grows = getattr(mode, "sigma_grows_with_range", False)
+
+        def sigma_at(part: slice, x: np.ndarray, y: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+            batch = SimpleNamespace(**{**common, "altitude_m": altitude[part].reshape(shape)})
+            return np.sqrt(total_variance(mode.variances(batch, x, y, budget)))
+
+        def chunk(part: slice) -> tuple[np.ndarray, np.ndarray]:
+            s0, st = start[part, None], step[part, None]
+            rows_y = s0 + st * (np.arange(n) + 0.5)[None, :]
+            if grows:
+                # σz grows along every row: count each row's samples within by bisection (9 steps for 256).
+                low = np.zeros(rows_y.shape, dtype=int)
+                high = np.full(rows_y.shape, n)
+                while True:
+                    active = low < high
+                    if not active.any():
+                        break
+                    middle = np.minimum((low + high) // 2, n - 1)
+                    ok = sigma_at(part, s0 + st * (middle + 0.5), rows_y, (-1, 1)) <= required
+                    low = np.where(active & ok, middle + 1, low)
+                    high = np.where(active & ~ok, middle, high)
+                within = low.sum(axis=1) / (n * n)
+            else:
+                x = rows_y[:, None, :]
+                within = np.count_nonzero(sigma_at(part, x, rows_y[:, :, None], (-1, 1, 1)) <= required,
+                                          axis=(1, 2)) / (n * n)
+            m = min(n, MEAN_GRID_2D)
+            st_m = (st * n / m)
+            axis = s0 + st_m * (np.arange(m) + 0.5)[None, :]
+            sigma = sigma_at(part, axis[:, None, :], axis[:, :, None], (-1, 1, 1))
+            return within, np.nanmean(sigma.reshape(len(axis), -1), axis=1)
+
+        per_chunk = max(1, CHUNK_SAMPLES // (n * (9 if grows else n)))
+        slices = [slice(i, min(i + per_chunk, len(geometries))) for i in range(0, len(geometries), per_chunk)]
+        results = self._map(chunk, slices)
+        share = np.concatenate([r[0] for r in results])
+        mean = np.concatenate([r[1] for r in results])
+        return share, np.ones(len(geometries)), mean
+
+
+# -- the results -------------------------------------------------------------------------------------------
+
+def plan_name(scenario: Scenario) -> str:
+    """A short name that says how the plan is flown: mode, n, reduction, altitudes, spacing."""
+    mode = viewing_mode(scenario)
+    words = [mode.label]
+    if mode.applies("coverage"):
+        words.append(f"n = {scenario.coverage}")
+    if mode.applies("reduction") and mode.applies("coverage") and scenario.coverage > 2:
+        words.append(str(scenario.reduction))
+    altitude = f"{scenario.altitude_m:,.0f} m"
+    if scenario.altitude2_m is not None and scenario.altitude2_m != scenario.altitude_m:
+        altitude += f" and {scenario.altitude2_m:,.0f} m"
+    words.append(altitude)
+    if scenario.spacing_m > 0:
+        words.append(f"d = {scenario.spacing_m:,.0f} m")
+    return ", ".join(words)
+
+
+def _plans(base: Scenario, engine: _Engine, lanes: list[_Lane], required: float) -> list[Plan]:
+    plans = []
+    for lane in lanes:
+        if lane.found is None:
+            continue
+        index, share, stereo, mean = lane.found
+        config = lane.config
+        scenario = base.with_changes(**_changes(config, lane.altitudes, float(config.spacings[index])),
+                                     required_sigma_z_m=required)
+        scenario = scenario.with_changes(name=plan_name(scenario))
+        plans.append(Plan(scenario, float(config.costs[index]), int(config.lines[index]), share, stereo, mean))
+    plans.sort(key=lambda p: (p.bid_total, p.mean_sigma_z_m, -p.scenario.altitude_m))
+    # 2-D modes were ranked on a coarse mean while searching: their reported mean is the full evaluation's.
+    return [_exact_mean(p) for p in plans]
+
+
+def _exact_mean(plan: Plan) -> Plan:
+    if not viewing_mode(plan.scenario).is_2d:
+        return plan
+    from ..core.evaluation import evaluate
+
+    return dataclasses.replace(plan, mean_sigma_z_m=float(evaluate(plan.scenario).mean_sigma_z_m))
+
+
+def _pareto(plans: list[Plan]) -> tuple[Plan, ...]:
+    if not plans:
+        return ()
+    cost = np.array([p.bid_total for p in plans])
+    sigma = np.array([p.mean_sigma_z_m for p in plans])
+    front = non_dominated(cost, sigma)
+    chosen = [p for p, keep in zip(plans, front) if keep]
+    return tuple(sorted(chosen, key=lambda p: (p.bid_total, p.mean_sigma_z_m)))
+
+
+def _lane_of(lanes: list[_Lane], plan: Plan) -> _Lane:
+    for lane in lanes:
+        if lane.found is not None:
+            s = plan.scenario
+            if (lane.altitudes[0] == s.altitude_m and viewing_mode(s) is lane.config.mode
+                    and lane.config.spacings[lane.found[0]] == s.spacing_m
+                    and (lane.altitudes[1] == s.altitude2_m)
+                    and all(getattr(s, k) == v for k, v in lane.config.changes.items())):
+                return lane
+    raise LookupError(plan.scenario.name)
+
+
+def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engine, lanes: list[_Lane],
+             plans: list[Plan], altitudes: np.ndarray) -> tuple[str, str]:
+    best = plans[0]
+    lane = _lane_of(lanes, best)
+    # Would an altitude beyond a bound give a cheaper plan of the same configuration?
+    step = bounds.altitude_step_m
+    low, high = float(altitudes[0]), float(altitudes[-1])
+    for bound, beyond, key, word in ((high, step, "altitude-max", "highest"), (low, -step, "altitude-min", "lowest")):
+        if bound not in lane.altitudes:
+            continue
+        moved = tuple(None if a is None else (a + beyond if a == bound else a) for a in lane.altitudes)
+        if moved[0] < base.terrain_m + MIN_HEIGHT_M or (moved[1] is not None and
+                                                        moved[1] < base.terrain_m + MIN_HEIGHT_M):
+            continue
+        if moved[1] is not None and moved[1] >= moved[0]:
+            continue
+        probe = _Lane(lane.config, moved)  # type: ignore[arg-type]
+        engine.extra_candidates += engine.run([probe], None, None)
+        if probe.found is not None and lane.config.costs[probe.found[0]] < best.bid_total:
+            return key, (f"the {word} altitude allowed ({bound:,.0f} m): at {bound + beyond:,.0f} m the same mode "
+                         f"would cost {lane.config.costs[probe.found[0]]:,.0f}")
+    if lane.next_class == 0 or lane.last_failed is None:
+        return "geometry", "the mode's own geometry: no spacing it allows flies fewer lines"
+    share, stereo = lane.last_failed
+    if stereo < bounds.within - _SHARE_SLACK:
+        return "coverage", (f"the coverage: one line fewer leaves {percent(1 - stereo)} of the block "
+                            "without stereo")
+    return "requirement", (f"the requirement: one line fewer meets σz ≤ {engine.required:,.1f} m over only "
+                           f"{percent(share)} of the block")
+
+
+def _best_share_and_reason(base: Scenario, bounds: SearchBounds, lanes: list[_Lane], required: float,
+                           plans: list[Plan], altitudes: np.ndarray) -> tuple[float, str]:
+    tried = [lane for lane in lanes if lane.best_share >= 0]
+    best_lane = max(tried, key=lambda lane: lane.best_share, default=None)
+    best_share = best_lane.best_share if best_lane is not None else 0.0
+    if plans:
+        return max(best_share, plans[0].block_share_within_requirement), ""
+    asked = f"σz ≤ {required:,.1f} m" if bounds.requirement_as == "sigma" else \
+        f"LE90 ≤ {bounds.required_sigma_z_m or base.required_sigma_z_m:,.1f} m (σz ≤ {required:,.1f} m)"
+    if best_lane is None:
+        why = ("no altitude within the bounds" if len(altitudes) == 0 else
+               "no mode within the bounds has a spacing its rules allow")
+        return 0.0, f"no plan meets {asked} over {percent(bounds.within)} of the block: {why}"
+    config = best_lane.config
+    scenario = base.with_changes(**_changes(config, best_lane.altitudes,
+                                            float(config.spacings[best_lane.best_share_spacing])))
+    return best_share, (f"no plan within the bounds meets {asked} over {percent(bounds.within)} of the block: "
+                        f"the best reached {percent(best_share)} ({plan_name(scenario)})")
+
+
+def plan_json(plan: Plan) -> dict[str, Any]:
+    """A plan as SPEC §13's JSON: every scenario field, then its bid total and block figures."""
+    return {**plan.scenario.to_dict(), "bid_total": plan.bid_total,
+            "block_share_within_requirement": plan.block_share_within_requirement,
+            "mean_sigma_z_m": plan.mean_sigma_z_m if math.isfinite(plan.mean_sigma_z_m) else None}
+
+
+def result_json(result: SearchResult) -> dict[str, Any]:
+    """The ``optimise --json`` object (SPEC §13)."""
+    data: dict[str, Any] = {"candidates": result.candidates, "seconds": round(result.seconds, 3),
+                            "best": None if result.best is None else plan_json(result.best)}
+    if result.best is None:
+        data["reason"] = result.reason
+    else:
+        data["binding"] = result.binding
+    data["pareto"] = [plan_json(p) for p in result.pareto]
+    return data
