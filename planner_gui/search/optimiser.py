@@ -61,7 +61,9 @@ BOUNDARY_TOLERANCE_M = 0.1
 MEAN_GRID_2D = 64
 """Samples per axis for a 2-D mode's mean σz while searching (the reported plans are evaluated in full)."""
 CHUNK_SAMPLES = 1 << 17
-MAX_CANDIDATES_PER_LANE_ROUND = 64
+MAX_CANDIDATES_PER_LANE_ROUND = 32
+SCREEN_STRIDE = 8
+REASON_LANES = 32
 REQUIREMENT_KINDS = ("sigma", "le90")
 _SHARE_SLACK = 1e-12
 
@@ -201,7 +203,6 @@ class _Lane:
     take: int = 4
     done: bool = False
     found: tuple[int, float, float, float] | None = None  # spacing index, share, stereo share, mean σz
-    last_failed: tuple[float, float] | None = None  # best share and its stereo share, the class before
     best_share: float = -1.0
     best_share_spacing: int = -1
 
@@ -249,9 +250,9 @@ def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds()
         plans = _plans(base, engine, lanes, required)
         binding, binding_words = _binding(base, bid, bounds, engine, lanes, plans, altitudes) \
             if plans else (None, "")
+        best_share, reason = _best_share_and_reason(base, bounds, engine, lanes, required, plans, altitudes)
     finally:
         engine.close()
-    best_share, reason = _best_share_and_reason(base, bounds, lanes, required, plans, altitudes)
     pareto = _pareto(plans)
     return SearchResult(candidates + engine.extra_candidates, time.perf_counter() - started, tuple(plans),
                         pareto, required, bounds.within, best_share, binding, binding_words, reason)
@@ -526,12 +527,15 @@ class _Engine:
             lane.found = (int(cls[pick]), float(share[pick]), float(stereo[pick]), float(mean[pick]))
             lane.done = True
         else:
-            lane.last_failed = (float(share[best]), float(stereo[best]))
             lane.next_class += 1
 
-    def figures(self, config: _Config, items: Sequence[tuple[tuple[float, float | None], int]]
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Block share within the requirement, stereo share and mean σz of (altitudes, spacing index) items."""
+    def figures(self, config: _Config, items: Sequence[tuple[tuple[float, float | None], int]],
+                exact: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Block share within the requirement, stereo share and mean σz of (altitudes, spacing index) items.
+
+        Unless ``exact``, a candidate that a screen on a subset of its samples proves infeasible gets the
+        screen's share (an estimate, below ``within``) and a NaN mean.
+        """
         # The prototypes are validated scenarios; a candidate differs only in its altitudes, whose rules
         # were checked lane by lane, so a plain copy of its fields is enough for the mode to read.
         second = config.template.second_altitude
@@ -541,10 +545,10 @@ class _Engine:
                       for alt, i in items]
         mode = config.mode
         if isinstance(mode, ParallelMode):
-            return self._parallel(mode, geometries)
+            return self._parallel(mode, geometries, exact)
         return self._two_dimensional(mode, geometries)
 
-    def _parallel(self, mode: ParallelMode, geometries: list[Scenario]
+    def _parallel(self, mode: ParallelMode, geometries: list[Scenario], exact: bool
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rows: list[tuple[int, BlockPart]] = []
         samples = min(self.resolution, BLOCK_SAMPLES_CAP)
@@ -568,30 +572,50 @@ class _Engine:
         required = self.required
         budget = self.budget
 
-        def chunk(part: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-            ground = start[part, None] + (stop - start)[part, None] * u[None, :]
-            batch = SimpleNamespace(**{**common, "spacing_m": spacing[part, None]})
-            variances = mode.pair_variances_at(batch, ground, budget, (h_near[part, None], h_far[part, None]))
-            sigma = np.sqrt(total_variance(variances))
-            has_stereo = ground <= stereo_stop[part, None]
-            within = np.count_nonzero(has_stereo & (sigma <= required), axis=1) / samples
-            good = has_stereo & np.isfinite(sigma)
-            return within, np.where(good, sigma, 0.0).sum(axis=1) / samples, good.sum(axis=1) / samples
+        def strips(rows_at: np.ndarray, fractions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            """Share within, Σσ and points with stereo per row (each over ``samples``) at ``fractions``."""
 
-        per_chunk = max(1, CHUNK_SAMPLES // samples)
-        slices = [slice(i, min(i + per_chunk, len(rows))) for i in range(0, len(rows), per_chunk)]
-        results = self._map(chunk, slices)
-        within = np.concatenate([r[0] for r in results])
-        sigma_sum = np.concatenate([r[1] for r in results])
-        good = np.concatenate([r[2] for r in results])
+            def chunk(part: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                ground = start[part, None] + (stop - start)[part, None] * fractions[None, :]
+                batch = SimpleNamespace(**{**common, "spacing_m": spacing[part, None]})
+                variances = mode.pair_variances_at(batch, ground, budget, (h_near[part, None], h_far[part, None]))
+                sigma = np.sqrt(total_variance(variances))
+                has_stereo = ground <= stereo_stop[part, None]
+                within = np.count_nonzero(has_stereo & (sigma <= required), axis=1)
+                good = has_stereo & np.isfinite(sigma)
+                return within, np.where(good, sigma, 0.0).sum(axis=1), good.sum(axis=1)
+
+            per_chunk = max(1, CHUNK_SAMPLES // len(fractions))
+            parts = [rows_at[i : i + per_chunk] for i in range(0, len(rows_at), per_chunk)]
+            results = self._map(chunk, parts) if parts else [(np.zeros(0),) * 3]
+            return tuple(np.concatenate([r[k] for r in results]).astype(float) for k in range(3))  # type: ignore
+
+        count = len(geometries)
+        all_rows = np.arange(len(rows))
+        within_count = np.zeros(len(rows))
+        sigma_sum = np.zeros(len(rows))
+        good = np.zeros(len(rows))
+        full_rows = all_rows
+        screened_share = np.zeros(count)
+        if not exact and samples >= 8 * SCREEN_STRIDE:
+            # Screen on every SCREEN_STRIDE-th of the same samples: a candidate whose share could not reach
+            # ``within`` even if every unscreened sample passed is infeasible for certain.
+            sub = u[SCREEN_STRIDE // 2 :: SCREEN_STRIDE]
+            ok_sub = strips(all_rows, sub)[0]
+            upper = np.bincount(owner, weight * (ok_sub + samples - len(sub)) / samples, count)
+            screened_share = np.bincount(owner, weight * ok_sub / len(sub), count)
+            passed = upper >= self.within - _SHARE_SLACK
+            full_rows = all_rows[passed[owner]]
+        within_count[full_rows], sigma_sum[full_rows], good[full_rows] = strips(full_rows, u)
         strip = stop - start
         covered = np.minimum(np.maximum(stereo_stop - start, 0.0), strip)
-        count = len(geometries)
-        share = np.bincount(owner, weight * within, count)
+        evaluated = np.zeros(count, dtype=bool)
+        evaluated[owner[full_rows]] = True
+        share = np.where(evaluated, np.bincount(owner, weight * within_count / samples, count), screened_share)
         stereo = np.minimum(np.bincount(owner, weight * covered / strip, count), 1.0)
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = np.bincount(owner, weight * sigma_sum, count) / np.bincount(owner, weight * good, count)
-        return share, stereo, mean
+        return share, stereo, np.where(evaluated, mean, np.nan)
 
     def _two_dimensional(self, mode: ViewingMode, geometries: list[Scenario]
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -729,9 +753,13 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
         if probe.found is not None and lane.config.costs[probe.found[0]] < best.bid_total:
             return key, (f"the {word} altitude allowed ({bound:,.0f} m): at {bound + beyond:,.0f} m the same mode "
                          f"would cost {lane.config.costs[probe.found[0]]:,.0f}")
-    if lane.next_class == 0 or lane.last_failed is None:
+    if lane.next_class == 0:
         return "geometry", "the mode's own geometry: no spacing it allows flies fewer lines"
-    share, stereo = lane.last_failed
+    cheaper = lane.config.classes[lane.next_class - 1]
+    shares, stereos, _ = engine.figures(lane.config, [(lane.altitudes, int(i)) for i in cheaper], exact=True)
+    engine.extra_candidates += len(cheaper)
+    pick = int(np.argmax(shares))
+    share, stereo = float(shares[pick]), float(stereos[pick])
     if stereo < bounds.within - _SHARE_SLACK:
         return "coverage", (f"the coverage: one line fewer leaves {percent(1 - stereo)} of the block "
                             "without stereo")
@@ -739,13 +767,19 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
                            f"{percent(share)} of the block")
 
 
-def _best_share_and_reason(base: Scenario, bounds: SearchBounds, lanes: list[_Lane], required: float,
-                           plans: list[Plan], altitudes: np.ndarray) -> tuple[float, str]:
-    tried = [lane for lane in lanes if lane.best_share >= 0]
-    best_lane = max(tried, key=lambda lane: lane.best_share, default=None)
-    best_share = best_lane.best_share if best_lane is not None else 0.0
+def _best_share_and_reason(base: Scenario, bounds: SearchBounds, engine: _Engine, lanes: list[_Lane],
+                           required: float, plans: list[Plan], altitudes: np.ndarray) -> tuple[float, str]:
     if plans:
-        return max(best_share, plans[0].block_share_within_requirement), ""
+        return plans[0].block_share_within_requirement, ""
+    tried = sorted((lane for lane in lanes if lane.best_share >= 0), key=lambda lane: -lane.best_share)
+    # Screened candidates carry an estimate of their share: the best few lanes' are evaluated in full.
+    best_lane, best_share = None, 0.0
+    for lane in tried[:REASON_LANES]:
+        share = float(engine.figures(lane.config, [(lane.altitudes, lane.best_share_spacing)], exact=True)[0][0])
+        engine.extra_candidates += 1
+        if best_lane is None or share > best_share:
+            best_lane, best_share = lane, share
+        lane.best_share = share
     asked = f"σz ≤ {required:,.1f} m" if bounds.requirement_as == "sigma" else \
         f"LE90 ≤ {bounds.required_sigma_z_m or base.required_sigma_z_m:,.1f} m (σz ≤ {required:,.1f} m)"
     if best_lane is None:
