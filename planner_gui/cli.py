@@ -1,4 +1,4 @@
-"""The commands ``evaluate``, ``export`` and ``reproduce``: no window, and Qt is never imported.
+"""The commands ``evaluate``, ``export``, ``reproduce`` and ``optimise``: no window, and Qt is never imported.
 
 ``planner-gui`` itself is :mod:`planner_gui.launcher`, which hands a command word to :func:`main` here and
 opens the desktop app otherwise.
@@ -22,7 +22,7 @@ from .project import fileformat
 from .project.project import Project
 from .textformat import percent, format_table
 
-COMMANDS = ("evaluate", "export", "reproduce")
+COMMANDS = ("evaluate", "export", "reproduce", "optimise")
 MAX_RESOLUTION = 4096
 MAX_WORK_SAMPLES = 10_000 * 256**2
 """The most work one command takes on: scenarios × resolution² (10,000 scenarios at the default 256)."""
@@ -62,7 +62,92 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"samples per axis of each region for the statistics and pictures (default "
                          f"{DEFAULT_RESOLUTION}); the grid tables hold at most 64 × 64")
     commands.add_parser("reproduce", help="print Table 2 and Figure 4 beside the paper's values")
+    add_optimise_parser(commands)
     return parser
+
+
+def _positive_metres(option: str) -> Any:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be a number of metres") from None
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"{option} = {text}: must be a number of metres greater than 0")
+        return value
+
+    return parse
+
+
+def _share(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--within = {text!r}: must be a share of the block, e.g. 0.95") from None
+    if not (math.isfinite(value) and 0 < value <= 1):
+        raise argparse.ArgumentTypeError(f"--within = {text}: must be a share of the block greater than 0 and "
+                                         "at most 1 (0.95 for 95 %)")
+    return value
+
+
+def _whole(option: str, low: int, high: int) -> Any:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r}: must be a whole number") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{option} = {value}: must be from {low} to {high}")
+        return value
+
+    return parse
+
+
+def _mode_list(text: str) -> tuple[str, ...]:
+    from .core.modes import REGISTRY
+
+    keys = [m.key for m in REGISTRY]
+    chosen = tuple(word.strip() for word in text.split(",") if word.strip())
+    for word in chosen:
+        if word not in keys:
+            raise argparse.ArgumentTypeError(f"{word!r} is not a viewing mode: use a comma-separated "
+                                             f"list of {', '.join(keys)}")
+    if not chosen:
+        raise argparse.ArgumentTypeError(f"name at least one viewing mode: {', '.join(keys)}")
+    return chosen
+
+
+def add_optimise_parser(commands: Any) -> None:
+    """The ``optimise`` command's options (SPEC §13)."""
+    op = commands.add_parser("optimise", help="find the cheapest plan that meets the requirement over the block")
+    op.add_argument("project", type=Path, help="project file (.json)")
+    op.add_argument("--scenario", type=_whole("--scenario", 1, 10**9), default=1, metavar="K",
+                    help="the base scenario (1-based, default 1): its sensor, error budget, terrain and requirement")
+    op.add_argument("--within", type=_share, default=1.0, metavar="P",
+                    help="share of the block that must meet the requirement (default 1: everywhere)")
+    op.add_argument("--require-sigma-z", type=_positive_metres("--require-sigma-z"), metavar="M",
+                    help="the 1σ requirement in metres (default: the base scenario's)")
+    op.add_argument("--modes", type=_mode_list, metavar="LIST",
+                    help="comma-separated viewing modes to try (default: every mode)")
+    op.add_argument("--altitude-min", type=_positive_metres("--altitude-min"), metavar="M",
+                    help="lowest altitude (default: 3,000 m above the terrain)")
+    op.add_argument("--altitude-max", type=_positive_metres("--altitude-max"), metavar="M",
+                    help="highest altitude (default: the base scenario's)")
+    op.add_argument("--altitude-step", type=_positive_metres("--altitude-step"), default=500.0, metavar="M",
+                    help="altitude step (default 500 m)")
+    op.add_argument("--max-coverage", type=_whole("--max-coverage", 2, 20), default=6, metavar="N",
+                    help="largest coverage n tried (default 6)")
+    op.add_argument("--json", action="store_true", help="print JSON instead of text")
+    op.add_argument("-o", "--output", type=Path, metavar="OUT.json",
+                    help="write the project with the best and the Pareto plans appended as scenarios")
+
+
+# The search's bounds as the command line names them (for its one-line messages).
+OPTION_OF_BOUND = {
+    "altitude_min_m": "--altitude-min", "altitude_max_m": "--altitude-max", "altitude_step_m": "--altitude-step",
+    "max_coverage": "--max-coverage", "within": "--within", "required_sigma_z_m": "--require-sigma-z",
+    "modes": "--modes",
+}
 
 
 class OutputError(Exception):
@@ -70,7 +155,7 @@ class OutputError(Exception):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command (``evaluate``, ``export``, ``reproduce``) and return the exit status.
+    """Run one command (``evaluate``, ``export``, ``reproduce``, ``optimise``) and return the exit status.
 
     Bad input gives one line on stderr and status 1; a usage error one line and status 2.
     """
@@ -143,6 +228,8 @@ def _run_command(args: argparse.Namespace) -> int:
 
         write_output(reproduction_report())
         return 0
+    if args.command == "optimise":
+        return _optimise(args)
     if args.command == "export":
         _refuse_overwriting_the_input(args.project, args.output)
     project = _load(args.project)
@@ -166,6 +253,74 @@ def _run_command(args: argparse.Namespace) -> int:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")
     return 0
+
+
+def _optimise(args: argparse.Namespace) -> int:
+    from .search.optimiser import SearchBounds, result_json, search
+
+    if args.output is not None and args.output.suffix.lower() != ".json":
+        raise PlanError("--output", str(args.output), "the project file's name must end in .json")
+    project = _load(args.project)
+    if not project.scenarios:
+        raise PlanError("", None, f"{args.project}: the project has no scenario to start the search from")
+    if args.scenario > len(project.scenarios):
+        raise PlanError("--scenario", args.scenario, f"must be from 1 to {len(project.scenarios)} "
+                                                     "(the project's scenarios)")
+    bounds = SearchBounds(modes=args.modes, altitude_min_m=args.altitude_min, altitude_max_m=args.altitude_max,
+                          altitude_step_m=args.altitude_step, max_coverage=args.max_coverage, within=args.within,
+                          required_sigma_z_m=args.require_sigma_z)
+    try:
+        result = search(project.scenarios[args.scenario - 1], project.bid, bounds)
+    except PlanError as error:
+        option = OPTION_OF_BOUND.get(error.field)
+        if option is None:
+            raise
+        raise PlanError(option, error.value, error.rule) from None
+    if args.output is not None:
+        _write_optimised(project, result, args.output)
+    if args.json:
+        write_output(json.dumps(result_json(result), indent=2, allow_nan=False))
+    else:
+        write_output(optimise_text(project, result))
+    return 0
+
+
+def _write_optimised(project: Project, result: Any, output: Path) -> None:
+    """The project with the best and the Pareto plans appended as scenarios, written atomically."""
+    if result.best is None:
+        print(f"planner-gui: no plan meets the requirement: {output} not written", file=sys.stderr)
+        return
+    added = [result.best.scenario.with_changes(name=f"Cheapest: {result.best.scenario.name}")]
+    for number, plan in enumerate(result.pareto, start=1):
+        if plan is result.best:
+            continue
+        added.append(plan.scenario.with_changes(name=f"Pareto {number}: {plan.scenario.name}"))
+    out = Project(project.name, project.bid, list(project.scenarios) + added, dict(project.extra),
+                  dict(project.project_extra))
+    try:
+        fileformat.save(out, output)
+    except OSError as error:
+        raise PlanError("--output", str(output), f"cannot write: {error.strerror or error}") from None
+
+
+def optimise_text(project: Project, result: Any) -> str:
+    """The optimise command's report: the best plan, what binds it, and the Pareto front."""
+    currency = project.bid.currency
+    lines = [f"{project.name}",
+             f"{result.candidates:,} candidate plans in {result.seconds:.1f} s; a plan must meet σz ≤ "
+             f"{result.required_sigma_z_m:,.1f} m over {percent(result.within)} of the block", ""]
+    if result.best is None:
+        lines.append(f"No plan: {result.reason}")
+        return "\n".join(lines)
+    best = result.best
+    lines += [f"Cheapest: {best.scenario.name}",
+              f"  bid total {best.bid_total:,.0f} {currency}, {best.lines} lines, mean σz {best.mean_sigma_z_m:.1f} m "
+              f"over the block, {percent(best.block_share_within_requirement)} of it within the requirement",
+              f"  what stops it from being cheaper: {result.binding_words}", "",
+              "Pareto front (money against mean σz over the block):"]
+    rows = [(p.scenario.name, f"{p.bid_total:,.0f}", str(p.lines), f"{p.mean_sigma_z_m:.1f}") for p in result.pareto]
+    lines += format_table(("Plan", f"Bid total ({currency})", "Lines", "Mean σz (m)"), rows)
+    return "\n".join(lines)
 
 
 def check_work(project: Project, resolution: int) -> None:

@@ -421,6 +421,12 @@ def _config(base: Scenario, bid: BidInputs, mode: ViewingMode, template: _Templa
             else:
                 high = middle
         for edge in (low, high):
+            # A round number of the same line count reads better in a plan (48,000 m, not 48,000.0024 m).
+            target = bid_cost(dataclasses.replace(probe, spacing_m=edge), bid).total
+            for rounded in (round(edge), round(edge, 1), round(edge, 2)):
+                if bid_cost(dataclasses.replace(probe, spacing_m=float(rounded)), bid).total == target:
+                    edge = float(rounded)
+                    break
             if edge not in (float(grid[i]), float(grid[i + 1])):
                 add(edge)
     if not spacings:
@@ -789,8 +795,9 @@ def _best_share_and_reason(base: Scenario, bounds: SearchBounds, engine: _Engine
     config = best_lane.config
     scenario = base.with_changes(**_changes(config, best_lane.altitudes,
                                             float(config.spacings[best_lane.best_share_spacing])))
+    where = f"({plan_name(scenario)})" if best_share > 0 else "(no plan meets it anywhere in the block)"
     return best_share, (f"no plan within the bounds meets {asked} over {percent(bounds.within)} of the block: "
-                        f"the best reached {percent(best_share)} ({plan_name(scenario)})")
+                        f"the best reached {percent(best_share)} {where}")
 
 
 def plan_json(plan: Plan) -> dict[str, Any]:
