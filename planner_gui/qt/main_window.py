@@ -237,6 +237,9 @@ class MainWindow(QMainWindow):
         self.requirement_action = self._action(
             "Set &Requirement From a Standard…", self.ask_requirement, None,
             "Set the required σz of the selected rows from a contour interval, RMSEz, LE90 or LE95")
+        self.search_action = self._action(
+            "Find &Cheapest Plan…", self.find_cheapest_plan, None,
+            "Search modes, altitudes, spacings and coverage for the cheapest plan that meets the requirement")
         self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
@@ -271,6 +274,7 @@ class MainWindow(QMainWindow):
         presets = scenario_menu.addMenu("Error Budget &Preset")
         presets.addActions(list(self.preset_actions.values()))
         scenario_menu.addAction(self.requirement_action)
+        scenario_menu.addAction(self.search_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -549,6 +553,19 @@ class MainWindow(QMainWindow):
         if rows and self.model.set_cells({(row, column): sigma_m for row in rows},
                                          label=f"Set requirement ({len(rows)} scenario{plural})") is None:
             self.show_status(f"Required σz {sigma_m:.2f} m for {len(rows)} scenario{'s' if len(rows) > 1 else ''}")
+
+    def find_cheapest_plan(self) -> None:
+        """Scenario ▸ Find Cheapest Plan…: search from the current scenario (or the first)."""
+        from .search_dialog import SearchDialog
+
+        if not self.document.scenarios:
+            self.show_status("Add a scenario to search from")
+            return
+        current = self.current_row()
+        row = 0 if current is None else current
+        self.search_dialog = SearchDialog(self.document.scenarios[row], self.document.project.bid, self.editor,
+                                          row + 1, self)
+        self.search_dialog.show()
 
     # Export, help ----------------------------------------------------------------------
 
