@@ -43,7 +43,7 @@ import numpy as np
 from ..core.cost import BidInputs, bid_cost
 from ..core.elevation_error import ErrorBudget, total_variance
 from ..core.evaluation import BLOCK_SAMPLES_CAP, DEFAULT_RESOLUTION, error_budget
-from ..core.geometry import Look, Mode, Reduction, height_above_terrain, sample_points
+from ..core.geometry import Look, Mode, Reduction, height_above_terrain
 from ..core.modes import REGISTRY, BlockPart, ParallelMode, ViewingMode, viewing_mode
 from ..core.pareto import non_dominated
 from ..core.plan_error import PlanError
@@ -127,11 +127,14 @@ class SearchResult:
     pareto : tuple of Plan
         The plans no other beats in both money and mean σz, cheapest first.
     binding : str or None
-        What stops the best plan from being cheaper: ``"requirement"`` (the next
-        fewer lines miss the accuracy), ``"coverage"`` (they leave part of the
-        block without stereo), ``"altitude-max"``/``"altitude-min"`` (an
-        altitude beyond the bound would give a cheaper plan) or ``"geometry"``
-        (the mode allows no fewer lines).  None without a plan.
+        What stops the best plan from being cheaper, judged on the next cheaper
+        plan (the same mode and altitude with fewer lines; when the mode flies
+        no fewer, the next cheaper plan of any mode): ``"requirement"`` (it
+        misses the accuracy), ``"coverage"`` (it leaves part of the block
+        without stereo), ``"altitude-max"``/``"altitude-min"`` (an altitude
+        beyond the bound would give a cheaper plan of the same mode) or
+        ``"geometry"`` (nothing within the bounds flies fewer lines).  None
+        without a plan.
     reason : str
         Without a plan, what could not be met and the best share reached.
     """
@@ -205,6 +208,7 @@ class _Lane:
     found: tuple[int, float, float, float] | None = None  # spacing index, share, stereo share, mean σz
     best_share: float = -1.0
     best_share_spacing: int = -1
+    failed_shares: dict[int, float] = field(default_factory=dict)  # class index: best share (or estimate)
 
 
 def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds(),
@@ -533,6 +537,7 @@ class _Engine:
             lane.found = (int(cls[pick]), float(share[pick]), float(stereo[pick]), float(mean[pick]))
             lane.done = True
         else:
+            lane.failed_shares[lane.next_class] = float(share[best])
             lane.next_class += 1
 
     def figures(self, config: _Config, items: Sequence[tuple[tuple[float, float | None], int]],
@@ -759,17 +764,30 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
         if probe.found is not None and lane.config.costs[probe.found[0]] < best.bid_total:
             return key, (f"the {word} altitude allowed ({bound:,.0f} m): at {bound + beyond:,.0f} m the same mode "
                          f"would cost {lane.config.costs[probe.found[0]]:,.0f}")
-    if lane.next_class == 0:
-        return "geometry", "the mode's own geometry: no spacing it allows flies fewer lines"
-    cheaper = lane.config.classes[lane.next_class - 1]
-    shares, stereos, _ = engine.figures(lane.config, [(lane.altitudes, int(i)) for i in cheaper], exact=True)
+    if lane.next_class > 0:
+        # The same mode and altitude with the next fewer lines.
+        cheaper_lane, cheaper_class = lane, lane.next_class - 1
+    else:
+        # The mode allows no fewer lines: the next cheaper plan of any other mode, n or altitude.
+        tried = [(other.config.costs[other.config.classes[c][0]], other.failed_shares.get(c, 0.0), other, c)
+                 for other in lanes for c in other.failed_shares
+                 if other.config.costs[other.config.classes[c][0]] < best.bid_total]
+        if not tried:
+            return "geometry", "nothing: no mode within the bounds flies the block with fewer lines"
+        _cost, _share, cheaper_lane, cheaper_class = max(tried, key=lambda t: (t[0], t[1]))
+    config = cheaper_lane.config
+    cheaper = config.classes[cheaper_class]
+    shares, stereos, _ = engine.figures(config, [(cheaper_lane.altitudes, int(i)) for i in cheaper], exact=True)
     engine.extra_candidates += len(cheaper)
     pick = int(np.argmax(shares))
     share, stereo = float(shares[pick]), float(stereos[pick])
+    index = int(cheaper[pick])
+    what = plan_name(base.with_changes(**_changes(config, cheaper_lane.altitudes, float(config.spacings[index]))))
+    fewer = (f"the next cheaper plan ({what}: {int(config.lines[index])} lines, "
+             f"{float(config.costs[index]):,.0f})")
     if stereo < bounds.within - _SHARE_SLACK:
-        return "coverage", (f"the coverage: one line fewer leaves {percent(1 - stereo)} of the block "
-                            "without stereo")
-    return "requirement", (f"the requirement: one line fewer meets σz ≤ {engine.required:,.1f} m over only "
+        return "coverage", f"the coverage: {fewer} leaves {percent(1 - stereo)} of the block without stereo"
+    return "requirement", (f"the requirement: {fewer} meets σz ≤ {engine.required:,.1f} m over only "
                            f"{percent(share)} of the block")
 
 

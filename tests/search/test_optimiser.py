@@ -228,3 +228,14 @@ def test_bad_bounds_name_the_bound(example, base, bounds, field):
 def test_the_default_search_takes_under_5_s_and_at_least_2000_candidates_a_second(result):
     assert result.seconds < 5.0 * 2  # slack for a loaded test machine; benchmarks/search_speed.py measures
     assert result.candidates / result.seconds > 2_000
+
+
+def test_what_binds_the_example_is_the_coverage_of_three_lines(example, base, result):
+    # No mode flies the block with fewer than the best's four lines except same side with three
+    # (⌈60/d⌉ + 1 = 3 needs d ≥ 30 km), whose stereo share is (W − d)/d ≤ 7/30: 77 % without stereo (SPEC §10).
+    assert result.binding == "coverage"
+    assert "3 lines" in result.binding_words and "77 %" in result.binding_words
+    three = base.with_changes(spacing_m=30_000.0)
+    assert bid_cost(three, example.bid).lines == 3
+    assert bid_cost(three, example.bid).total < result.best.bid_total
+    assert evaluate(three).block.stereo_share == pytest.approx(7 / 30)
