@@ -8,7 +8,9 @@ generation is no longer the newest is dropped.
 
 from __future__ import annotations
 
-from PySide6.QtCore import QObject, QThreadPool, Signal
+import threading
+
+from PySide6.QtCore import QObject, Signal
 
 from ..core.cost import BidInputs
 from ..geo.located import LocatedBlock
@@ -47,9 +49,9 @@ class AsyncEvaluator(QObject):
 
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
-        # The pool is created before the relay, so Qt destroys it first and waits for its job.
-        self._pool = QThreadPool(self)
-        self._pool.setMaxThreadCount(1)
+        # A Python thread per job, not a QThreadPool: pyproj (the located block's map) crashed in a pool
+        # thread on its second job, when Qt reused the thread under a new Python thread state.
+        self._thread: threading.Thread | None = None
         self._relay = _Relay(self)
         self._relay.finished.connect(self._on_finished)
         self._generation = 0
@@ -84,7 +86,11 @@ class AsyncEvaluator(QObject):
 
     def wait(self, msecs: int = -1) -> bool:
         """Block until the worker is idle (shutdown, tests)."""
-        return self._pool.waitForDone(msecs)
+        thread = self._thread
+        if thread is None:
+            return True
+        thread.join(None if msecs < 0 else msecs / 1000.0)
+        return not thread.is_alive()
 
     def _start_pending(self) -> None:
         assert self._pending is not None
@@ -99,9 +105,13 @@ class AsyncEvaluator(QObject):
                                                    located)
             except Exception as exc:  # noqa: BLE001 - reported to the UI, never lost in the thread
                 result = exc
-            relay.finished.emit(generation, result)
+            try:
+                relay.finished.emit(generation, result)
+            except RuntimeError:  # the window is gone: nobody is waiting for the result
+                pass
 
-        self._pool.start(job)
+        self._thread = threading.Thread(target=job, name="planner-views", daemon=True)
+        self._thread.start()
 
     def _on_finished(self, generation: int, result: object) -> None:
         self._busy = False

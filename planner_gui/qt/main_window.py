@@ -273,6 +273,9 @@ class MainWindow(QMainWindow):
         self.check_action = self._action(
             "Check by &Simulation…", self.check_by_simulation, None,
             "Check the current scenario's σz by a Monte Carlo of the exact geometry (SPEC §15)")
+        self.search_action = self._action(
+            "Find &Cheapest Plan…", self.find_cheapest_plan, None,
+            "Search modes, altitudes, spacings and coverage for the cheapest plan that meets the requirement")
         self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
@@ -312,6 +315,7 @@ class MainWindow(QMainWindow):
         presets.addActions(list(self.preset_actions.values()))
         scenario_menu.addAction(self.requirement_action)
         scenario_menu.addAction(self.check_action)
+        scenario_menu.addAction(self.search_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -674,6 +678,19 @@ class MainWindow(QMainWindow):
         if rows and self.model.set_cells({(row, column): sigma_m for row in rows},
                                          label=f"Set requirement ({len(rows)} scenario{plural})") is None:
             self.show_status(f"Required σz {sigma_m:.2f} m for {len(rows)} scenario{'s' if len(rows) > 1 else ''}")
+
+    def find_cheapest_plan(self) -> None:
+        """Scenario ▸ Find Cheapest Plan…: search from the current scenario (or the first)."""
+        from .search_dialog import SearchDialog
+
+        if not self.document.scenarios:
+            self.show_status("Add a scenario to search from")
+            return
+        current = self.current_row()
+        row = 0 if current is None else current
+        self.search_dialog = SearchDialog(self.document.scenarios[row], self.document.project.bid, self.editor,
+                                          row + 1, self)
+        self.search_dialog.show()
 
     # Export, help ----------------------------------------------------------------------
 

@@ -108,3 +108,40 @@ def test_the_area_of_interest_typed_as_coordinates_with_a_heading(window):
     assert block.heading_deg == 40.0 and block.crs == "EPSG:32610" and len(block.polygon) == 4
     assert window.block_actions.remove_block()
     assert window.document.project.block is None
+
+
+def test_the_map_is_prepared_again_and_again_in_the_worker_without_crashing(tmp_path):
+    """pyproj in a reused Qt pool thread crashed on the second job (a segfault): the views' worker runs
+    each job in a Python thread of its own.  Run in a child process, so a crash fails the test only."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "repeat.py"
+    script.write_text('''
+import os
+os.environ["QT_QPA_PLATFORM"] = "offscreen"
+from planner_gui.qt.app import application
+app = application()
+from PySide6.QtCore import QEventLoop, QTimer
+from planner_gui.geo.located import make_block
+from planner_gui.project import fileformat
+from planner_gui.qt.compute import AsyncEvaluator
+from planner_gui.resources import example_project_path
+project = fileformat.load(example_project_path())
+evaluator = AsyncEvaluator()
+evaluator.bid = project.bid
+ready = []
+evaluator.ready.connect(ready.append)
+for i in range(8):
+    evaluator.located = make_block([(-122.61 + 0.01 * i, 47.02), (-122.1, 47.02), (-122.1, 47.35), (-122.61, 47.35)],
+                                   heading_deg=10.0 * i)
+    evaluator.request(project.scenarios[i % 5], 16)
+    loop = QEventLoop()
+    QTimer.singleShot(300, loop.quit)
+    loop.exec()
+evaluator.wait()
+print(sum(d.plan.map is not None for d in ready))
+''')
+    result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert int(result.stdout.strip().splitlines()[-1]) >= 6
