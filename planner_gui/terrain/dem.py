@@ -1,0 +1,337 @@
+"""Digital elevation models: ESRI ASCII grids and GeoTIFFs (SPEC §12), and sampling one in another CRS.
+
+A `Dem` is a north-up grid: row 0 is the northern edge, cell (i, j) has its centre at
+``(x0 + (j + ½)·dx, y0 − (i + ½)·dy)`` in the DEM's own CRS.  Heights are metres, NaN where the file
+says NODATA.  Every problem with a file is one `PlanError` naming the file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pyproj import CRS
+from pyproj.exceptions import CRSError
+
+from ..core.plan_error import PlanError
+from ..geo.crs import WGS84, transformer
+
+MAX_DEM_CELLS = 25_000_000
+"""The most cells the planner reads from one DEM (100 MB of float32 heights)."""
+MAX_HEADER_BYTES = 4096
+NODATA_OUT = -9999.0
+
+# TIFF compression codes tifffile reads without extra codecs.
+_READABLE_COMPRESSION = {1: "none", 8: "Deflate", 32946: "Deflate"}
+_COMPRESSION_NAMES = {5: "LZW", 7: "JPEG", 32773: "PackBits", 34887: "LERC", 50000: "ZSTD", 34925: "LZMA",
+                      50001: "WebP"}
+_MODEL_PIXEL_SCALE, _MODEL_TIEPOINT, _MODEL_TRANSFORMATION, _GEO_KEYS, _GDAL_NODATA = 33550, 33922, 34264, 34735, 42113
+_GT_RASTER_TYPE, _GEOGRAPHIC_TYPE, _PROJECTED_CS_TYPE = 1025, 2048, 3072
+_USER_DEFINED = 32767
+
+
+@dataclass(frozen=True)
+class Dem:
+    """Heights on a north-up grid in ``crs`` (see the module's docstring)."""
+
+    heights_m: np.ndarray
+    """(rows, columns) float32, NaN for NODATA."""
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    crs: str
+    """The DEM's CRS as pyproj takes it (``EPSG:4326``, WKT)."""
+    path: str = ""
+    notes: tuple[str, ...] = ()
+    """What was assumed in reading (no .prj: WGS 84 degrees)."""
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.heights_m.shape  # type: ignore[return-value]
+
+    @property
+    def is_geographic(self) -> bool:
+        return CRS.from_user_input(self.crs).is_geographic
+
+    def centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """x (columns,) and y (rows,) of the cell centres in the DEM's CRS."""
+        rows, cols = self.shape
+        return self.x0 + (np.arange(cols) + 0.5) * self.dx, self.y0 - (np.arange(rows) + 0.5) * self.dy
+
+    def sample(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bilinear heights at points ``x, y`` of the DEM's CRS, and where they fall outside the DEM.
+
+        Between the outer cell centres and the DEM's edge the edge cells' heights hold.  A NODATA cell
+        among the four around a point makes its height NaN.
+
+        Returns
+        -------
+        heights : float32 array, the points' shape, NaN outside and where NODATA reaches
+        outside : bool array, True where the point is outside the DEM's extent
+        """
+        rows, cols = self.shape
+        column = (np.asarray(x, dtype=float) - self.x0) / self.dx - 0.5
+        row = (self.y0 - np.asarray(y, dtype=float)) / self.dy - 0.5
+        with np.errstate(invalid="ignore"):
+            outside = ~((column >= -0.5) & (column <= cols - 0.5) & (row >= -0.5) & (row <= rows - 0.5))
+        column = np.clip(np.nan_to_num(column), 0.0, cols - 1.0)
+        row = np.clip(np.nan_to_num(row), 0.0, rows - 1.0)
+        j0 = np.minimum(column.astype(np.int64), max(cols - 2, 0))
+        i0 = np.minimum(row.astype(np.int64), max(rows - 2, 0))
+        j1 = np.minimum(j0 + 1, cols - 1)
+        i1 = np.minimum(i0 + 1, rows - 1)
+        fx = (column - j0).astype(np.float32)
+        fy = (row - i0).astype(np.float32)
+        z = self.heights_m
+        top = z[i0, j0] * (1 - fx) + z[i0, j1] * fx
+        bottom = z[i1, j0] * (1 - fx) + z[i1, j1] * fx
+        heights = (top * (1 - fy) + bottom * fy).astype(np.float32)
+        # A zero weight times NaN is NaN: NODATA propagates to every point it touches.
+        heights[outside] = np.nan
+        return heights, outside
+
+    def sample_in(self, crs: str, easting: np.ndarray, northing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`sample` at points given in another CRS (the planning CRS)."""
+        x, y = self.from_crs(crs, easting, northing)
+        return self.sample(x, y)
+
+    def from_crs(self, crs: str, easting, northing):
+        """Points of ``crs`` in the DEM's CRS."""
+        if _same_crs(crs, self.crs):
+            return np.asarray(easting, dtype=float), np.asarray(northing, dtype=float)
+        return transformer(crs, self.crs).transform(easting, northing)
+
+    def to_crs(self, crs: str, x, y):
+        """Points of the DEM's CRS in ``crs``."""
+        if _same_crs(crs, self.crs):
+            return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        return transformer(self.crs, crs).transform(x, y)
+
+
+def _same_crs(a: str, b: str) -> bool:
+    return a == b or CRS.from_user_input(a) == CRS.from_user_input(b)
+
+
+def read_dem(path: str | os.PathLike[str], max_cells: int = MAX_DEM_CELLS) -> Dem:
+    """The DEM in ``path``: ``.asc`` (ESRI ASCII grid) or ``.tif``/``.tiff`` (GeoTIFF).
+
+    Raises
+    ------
+    PlanError
+        One line naming the file: missing, unreadable, truncated, more than ``max_cells`` cells (refused
+        before the heights are read), a compression tifffile cannot read, no georeferencing.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".asc", ".tif", ".tiff"):
+        raise _error(path, "is not a DEM the planner reads: use an ESRI ASCII grid (.asc) or a GeoTIFF (.tif)")
+    if not path.is_file():
+        raise _error(path, "does not exist" if not path.exists() else "is not a file")
+    try:
+        return _read_ascii(path, max_cells) if suffix == ".asc" else _read_geotiff(path, max_cells)
+    except PlanError:
+        raise
+    except MemoryError:
+        raise _error(path, "is too large for the memory available") from None
+    except (OSError, ValueError, KeyError, IndexError, TypeError, EOFError) as error:
+        raise _error(path, f"cannot be read as a DEM ({error})") from None
+
+
+def _error(path: Path, rule: str) -> PlanError:
+    return PlanError("", str(path), f"{path}: {rule}")
+
+
+# -- ESRI ASCII grid ---------------------------------------------------------------------------------------
+_HEADER_KEYS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize", "dx", "dy",
+                "nodata_value")
+
+
+def _read_ascii(path: Path, max_cells: int) -> Dem:
+    with open(path, "rb") as stream:
+        head = stream.read(MAX_HEADER_BYTES)
+        header, offset = _ascii_header(path, head)
+        cols, rows = int(header["ncols"]), int(header["nrows"])
+        if cols * rows > max_cells:
+            raise _error(path, f"declares {rows:,} × {cols:,} = {rows * cols:,} cells: more than the "
+                               f"{max_cells:,} the planner holds; cut or resample the DEM to the block")
+        stream.seek(offset)
+        text = stream.read()
+    try:
+        values = np.array(text.split(), dtype=np.float64)
+    except ValueError:
+        raise _error(path, "holds something other than numbers after its header") from None
+    if values.size != rows * cols:
+        raise _error(path, f"holds {values.size:,} heights, its header declares {rows:,} × {cols:,} = "
+                           f"{rows * cols:,}: the file is truncated or damaged")
+    heights = values.reshape(rows, cols).astype(np.float32)
+    if "nodata_value" in header:
+        heights[values.reshape(rows, cols) == header["nodata_value"]] = np.nan
+    dx = header.get("cellsize", header.get("dx"))
+    dy = header.get("cellsize", header.get("dy"))
+    if dx is None or dy is None or not (dx > 0 and dy > 0):
+        raise _error(path, "needs a positive cellsize (or dx and dy) in its header")
+    x0 = header["xllcorner"] if "xllcorner" in header else header.get("xllcenter", math.nan) - dx / 2
+    y_low = header["yllcorner"] if "yllcorner" in header else header.get("yllcenter", math.nan) - dy / 2
+    if not (math.isfinite(x0) and math.isfinite(y_low)):
+        raise _error(path, "needs xllcorner (or xllcenter) and yllcorner (or yllcenter) in its header")
+    prj = path.with_suffix(".prj")
+    if not prj.exists():
+        prj = path.with_suffix(".PRJ")
+    notes: tuple[str, ...] = ()
+    if prj.exists():
+        crs = _crs_from_prj(prj)
+    else:
+        crs = WGS84
+        notes = (f"{path.name} has no .prj beside it: its coordinates are taken as WGS 84 longitude and "
+                 "latitude in degrees",)
+    return Dem(heights, float(x0), float(y_low + rows * dy), float(dx), float(dy), crs, str(path), notes)
+
+
+def _ascii_header(path: Path, head: bytes) -> tuple[dict[str, float], int]:
+    header: dict[str, float] = {}
+    offset = 0
+    for raw in head.splitlines(keepends=True):
+        words = raw.split()
+        if not words:
+            offset += len(raw)
+            continue
+        key = words[0].decode("ascii", "replace").lower()
+        if key not in _HEADER_KEYS:
+            break
+        if len(words) != 2:
+            raise _error(path, f"header line {raw.decode('ascii', 'replace').strip()!r} must be a key and a number")
+        try:
+            header[key] = float(words[1])
+        except ValueError:
+            raise _error(path, f"header {key} = {words[1].decode('ascii', 'replace')!r} is not a number") from None
+        offset += len(raw)
+    for key in ("ncols", "nrows"):
+        value = header.get(key)
+        if value is None:
+            raise _error(path, f"is not an ESRI ASCII grid: its header has no {key}")
+        if not (value >= 1 and float(value).is_integer()):
+            raise _error(path, f"header {key} = {value:g} must be a whole number of at least 1")
+    return header, offset
+
+
+def _crs_from_prj(prj: Path) -> str:
+    try:
+        text = prj.read_text(encoding="utf-8", errors="replace").strip()
+        CRS.from_user_input(text)
+    except (OSError, CRSError) as error:
+        raise _error(prj, f"cannot be read as a coordinate reference system ({error})") from None
+    return text
+
+
+# -- GeoTIFF -----------------------------------------------------------------------------------------------
+def _read_geotiff(path: Path, max_cells: int) -> Dem:
+    import tifffile
+
+    try:
+        tif = tifffile.TiffFile(path)
+    except (tifffile.TiffFileError, OSError, ValueError, struct.error) as error:
+        raise _error(path, f"cannot be read as a TIFF ({error})") from None
+    with tif:
+        if not tif.pages:
+            raise _error(path, "holds no image")
+        page = tif.pages.first
+        shape = page.shape
+        if len(shape) != 2:
+            raise _error(path, f"holds an image of shape {shape}: a DEM has one band")
+        rows, cols = shape
+        if rows * cols > max_cells:
+            raise _error(path, f"declares {rows:,} × {cols:,} = {rows * cols:,} cells: more than the "
+                               f"{max_cells:,} the planner holds; cut or resample the DEM to the block")
+        compression = int(page.compression)
+        if compression not in _READABLE_COMPRESSION:
+            name = _COMPRESSION_NAMES.get(compression, f"code {compression}")
+            raise _error(path, f"is compressed with {name}, which the planner does not read: re-save it "
+                               f"uncompressed or with Deflate, e.g. gdal_translate -co COMPRESS=DEFLATE "
+                               f"{path.name} {path.stem}-deflate.tif")
+        tags = {tag.code: tag.value for tag in page.tags.values()}
+        x0, y0, dx, dy = _geotiff_transform(path, tags)
+        crs = _geotiff_crs(path, tags)
+        try:
+            data = page.asarray()
+        except Exception as error:  # tifffile raises many kinds on a damaged file
+            raise _error(path, f"cannot be read: the file is truncated or damaged ({type(error).__name__}: "
+                               f"{error})") from None
+    heights = np.asarray(data, dtype=np.float32)
+    nodata = tags.get(_GDAL_NODATA)
+    if nodata is not None:
+        try:
+            value = float(str(nodata).strip("\x00 "))
+        except ValueError:
+            raise _error(path, f"has a NODATA value {nodata!r} that is not a number") from None
+        heights[np.asarray(data) == value] = np.nan
+    return Dem(heights, x0, y0, dx, dy, crs, str(path))
+
+
+def _geotiff_transform(path: Path, tags: dict) -> tuple[float, float, float, float]:
+    scale, tiepoint = tags.get(_MODEL_PIXEL_SCALE), tags.get(_MODEL_TIEPOINT)
+    if scale is None or tiepoint is None:
+        if _MODEL_TRANSFORMATION in tags:
+            raise _error(path, "is georeferenced by a ModelTransformation (rotated or sheared): re-save it "
+                               "north-up, e.g. gdal_warp")
+        raise _error(path, "has no georeferencing (ModelPixelScale and ModelTiepoint): it is not a GeoTIFF")
+    dx, dy = float(scale[0]), float(scale[1])
+    i, j, _k, x, y = (float(v) for v in tuple(tiepoint)[:5])
+    if not (dx > 0 and dy > 0):
+        raise _error(path, f"has a pixel scale {dx:g} × {dy:g}: both must be positive (north-up)")
+    keys = _geokeys(tags)
+    # PixelIsPoint: the tie point is the centre of the pixel, not its corner.
+    shift = 0.5 if keys.get(_GT_RASTER_TYPE) == 2 else 0.0
+    return x - (i + shift) * dx, y + (j + shift) * dy, dx, dy
+
+
+def _geokeys(tags: dict) -> dict[int, int]:
+    directory = tags.get(_GEO_KEYS)
+    if directory is None:
+        return {}
+    values = [int(v) for v in directory]
+    keys = {}
+    for n in range(values[3] if len(values) >= 4 else 0):
+        key, location, _count, value = values[4 + 4 * n: 8 + 4 * n]
+        if location == 0:
+            keys[key] = value
+    return keys
+
+
+def _geotiff_crs(path: Path, tags: dict) -> str:
+    keys = _geokeys(tags)
+    for key in (_PROJECTED_CS_TYPE, _GEOGRAPHIC_TYPE):
+        code = keys.get(key)
+        if code is not None and code != _USER_DEFINED:
+            try:
+                CRS.from_epsg(code)
+            except CRSError:
+                raise _error(path, f"names EPSG:{code}, which the planner does not know") from None
+            return f"EPSG:{code}"
+    raise _error(path, "has no EPSG code in its GeoKeys (ProjectedCSTypeGeoKey or GeographicTypeGeoKey): re-save "
+                       "it with one, e.g. gdal_translate -a_srs EPSG:32617")
+
+
+# -- writing -----------------------------------------------------------------------------------------------
+def ascii_grid_bytes(values: np.ndarray, dem: Dem, nodata: float, decimals: int) -> bytes:
+    """An ESRI ASCII grid of ``values`` (the DEM's shape, NaN → ``nodata``) on the DEM's grid."""
+    rows, cols = values.shape
+    header = (f"ncols {cols}\nnrows {rows}\nxllcorner {dem.x0!r}\nyllcorner {dem.y0 - rows * dem.dy!r}\n"
+              + (f"cellsize {dem.dx!r}\n" if dem.dx == dem.dy else f"dx {dem.dx!r}\ndy {dem.dy!r}\n")
+              + f"NODATA_value {nodata:g}\n")
+    filled = np.where(np.isfinite(values), values, nodata)
+    body = "\n".join(" ".join(row) for row in np.char.mod(f"%.{decimals}f", filled))
+    return (header + body + "\n").encode("ascii")
+
+
+def prj_text(dem: Dem) -> str:
+    """The WKT (ESRI flavour) of the DEM's CRS for a ``.prj``."""
+    crs = CRS.from_user_input(dem.crs)
+    try:
+        return crs.to_wkt("WKT1_ESRI")
+    except CRSError:
+        return crs.to_wkt()

@@ -1,0 +1,423 @@
+"""σz at every DEM cell of the block from the plan's real lines, with shadow and layover masked (SPEC §12).
+
+For each DEM cell inside the polygon: its block coordinates (x across, y along), its height z from the DEM,
+and per line the ground range toward the line's look and the line's height above the cell
+(``altitude − z``).  A line sees the cell geometrically where ``near ≤ G ≤ near + W`` and the cell is within
+the line's along-track extent.  The mode's pairs are then taken from the real lines:
+
+- parallel modes: the nearest line that sees the cell, paired with the line the mode puts ``k`` lines
+  apart (`ParallelMode.pair_offsets` says where; the real line there is used), for every ``k`` of the
+  mode's combination, each with the general pair formula and its own heights; inverse-variance combined;
+- two-dimensional modes (right angle): the nearest line of each set, Eq. 11 with the cell's h.
+
+Visibility (shadow, layover) is found per line along its range direction on a grid aligned with the block
+(DEM resampled bilinearly in the planning CRS at the DEM's own spacing) and looked up at each cell's
+nearest grid node.  A pair counts only where both of its images see the cell.
+
+Mask codes: 0 visible stereo, 1 shadow, 2 layover, 3 both, 4 no usable stereo pair for another reason
+(outside the swaths, convergence < 1°, no height in the DEM).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import shapely
+
+from ..core.elevation_error import parallel_pair_variances, right_angle_variances, total_variance
+from ..core.evaluation import error_budget
+from ..core.modes import ParallelMode, viewing_mode
+from ..core.plan import FlightLine
+from ..core.plan_error import PlanError
+from ..core.redundancy import combine_inverse_variance
+from ..core.standards import linear_error_of_region
+from ..geo.layout import located_plan
+from ..geo.located import LocatedBlock
+from .dem import Dem
+from .visibility import profile_visibility
+
+VISIBLE, SHADOW, LAYOVER, SHADOW_AND_LAYOVER, NO_STEREO = 0, 1, 2, 3, 4
+OUTSIDE = 255
+"""Mask value of DEM cells outside the block."""
+MASK_WORDS = {VISIBLE: "visible stereo", SHADOW: "shadow", LAYOVER: "layover", SHADOW_AND_LAYOVER:
+              "shadow and layover", NO_STEREO: "no usable stereo pair (outside the swaths, convergence < 1° or "
+              "no height)"}
+MAX_GRID_NODES = 40_000_000
+"""The most nodes of the block-aligned visibility grid (coarser than the DEM beyond this)."""
+_PARTNER_TOLERANCE_M = 1.0
+
+Progress = Callable[[float], None]
+Cancelled = Callable[[], bool]
+
+
+class TerrainCancelled(Exception):
+    """The caller's cancel flag was raised."""
+
+
+@dataclass(frozen=True)
+class TerrainFigures:
+    """Block statistics over the block's DEM cells (SPEC §12); masked cells fail the requirement and are
+    left out of the mean and LE90."""
+
+    mean_sigma_z_m: float
+    le90_m: float
+    share_within_requirement: float
+    share_shadow: float
+    share_layover: float
+    share_no_stereo: float
+    cells: int
+
+    def to_json(self) -> dict:
+        def number(value: float):
+            return float(value) if math.isfinite(value) else None
+
+        return {"mean_sigma_z_m": number(self.mean_sigma_z_m), "le90_m": number(self.le90_m),
+                "share_within_requirement": self.share_within_requirement, "share_shadow": self.share_shadow,
+                "share_layover": self.share_layover, "share_no_stereo": self.share_no_stereo, "cells": self.cells}
+
+
+@dataclass(frozen=True)
+class TerrainResult:
+    """σz and mask codes on the DEM's own grid, with the block's cells."""
+
+    dem: Dem
+    sigma_z_m: np.ndarray
+    """(rows, cols) float32: σz, NaN outside the block and where masked."""
+    mask: np.ndarray
+    """(rows, cols) uint8: mask codes 0–4, `OUTSIDE` (255) outside the block."""
+    variances: dict[str, np.ndarray]
+    """Per-source σz² (m²) at the block's cells (in the order of ``np.flatnonzero(mask != OUTSIDE)``)."""
+    lines: tuple[FlightLine, ...]
+    figures: TerrainFigures
+
+
+def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 0.0,
+                     progress: Progress | None = None, cancelled: Cancelled | None = None) -> TerrainResult:
+    """σz and the masks of ``scenario``'s lines over ``dem`` at every DEM cell of ``block``.
+
+    Parameters
+    ----------
+    scenario
+        A validated scenario (`planner_gui.project.scenario.Scenario`).
+    block : LocatedBlock
+        The polygon, heading and planning CRS.
+    dem : Dem
+        Heights in any CRS.
+    run_in_m : float
+        Run-in plus run-out (does not change σz; passed on to the located plan).
+    progress : callable, optional
+        Called with the fraction done, 0 … 1.
+    cancelled : callable, optional
+        Returns True to stop: `TerrainCancelled` is raised.
+
+    Raises
+    ------
+    PlanError
+        The DEM does not cover the block and the lines' swaths (how much is missing), or no cell of the DEM
+        lies inside the block.
+    TerrainCancelled
+        ``cancelled()`` returned True.
+    """
+    report = progress or (lambda fraction: None)
+    stop = cancelled or (lambda: False)
+
+    def step(fraction: float) -> None:
+        if stop():
+            raise TerrainCancelled()
+        report(fraction)
+
+    step(0.0)
+    mode = viewing_mode(scenario)
+    lines = located_plan(scenario, block, run_in_m).lines
+    cells, x, y = _block_cells(dem, block)
+    if cells.size == 0:
+        raise PlanError("", dem.path, f"{dem.path}: no cell of the DEM lies inside the block")
+    z = dem.heights_m.ravel()[cells].astype(np.float64)
+    step(0.1)
+    grid = _visibility_grid(dem, block, lines)
+    step(0.3)
+    seen_codes = []
+    for n, line in enumerate(lines):
+        seen_codes.append(grid.line_codes(line, x, y))
+        step(0.3 + 0.4 * (n + 1) / max(len(lines), 1))
+    budget = error_budget(scenario)
+    if mode.is_2d:
+        variances, geometric, bits = _crossing_pairs(lines, seen_codes, x, y, z, budget)
+    elif isinstance(mode, ParallelMode):
+        variances, geometric, bits = _parallel_pairs(scenario, mode, lines, seen_codes, x, y, z, budget)
+    else:
+        raise PlanError("mode", mode.label, "has no terrain evaluation")
+    step(0.9)
+    total = total_variance(variances)
+    sigma = np.sqrt(total)
+    has_stereo = geometric & np.isfinite(z) & np.isfinite(sigma)
+    codes = np.where(has_stereo, VISIBLE, NO_STEREO).astype(np.uint8)
+    blocked = geometric & np.isfinite(z) & ~np.isfinite(sigma)
+    codes[blocked] = np.where(bits[blocked] == 0, NO_STEREO, bits[blocked])
+    sigma[codes != VISIBLE] = np.nan
+    figures = _figures(sigma, codes, scenario.required_sigma_z_m)
+    grid_sigma = np.full(dem.heights_m.size, np.nan, dtype=np.float32)
+    grid_sigma[cells] = sigma
+    grid_mask = np.full(dem.heights_m.size, OUTSIDE, dtype=np.uint8)
+    grid_mask[cells] = codes
+    kept = {k: np.where(codes == VISIBLE, np.broadcast_to(v, codes.shape), np.nan).astype(np.float32)
+            for k, v in variances.items()}
+    step(1.0)
+    return TerrainResult(dem, grid_sigma.reshape(dem.shape), grid_mask.reshape(dem.shape), kept, lines, figures)
+
+
+def _figures(sigma: np.ndarray, codes: np.ndarray, required_m: float) -> TerrainFigures:
+    count = codes.size
+    visible = codes == VISIBLE
+    mean = float(np.mean(sigma[visible])) if visible.any() else math.nan
+    le90 = linear_error_of_region(sigma[visible], 0.90) if visible.any() else math.nan
+    within = np.count_nonzero(visible & (sigma <= required_m)) / count
+    shadow = np.count_nonzero((codes == SHADOW) | (codes == SHADOW_AND_LAYOVER)) / count
+    layover = np.count_nonzero((codes == LAYOVER) | (codes == SHADOW_AND_LAYOVER)) / count
+    no_stereo = np.count_nonzero(codes == NO_STEREO) / count
+    return TerrainFigures(mean, float(le90), within, shadow, layover, no_stereo, int(count))
+
+
+def _block_cells(dem: Dem, block: LocatedBlock) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flat indices of the DEM cells whose centres are inside the polygon, and their block x, y."""
+    frame = block.frame
+    xs, ys = dem.centres()
+    # Only the DEM's rows and columns near the polygon's extent are transformed.
+    e0, n0, e1, n1 = frame.polygon_en.bounds
+    ring_e = np.array([e0, e1, e1, e0, (e0 + e1) / 2, (e0 + e1) / 2, e0, e1])
+    ring_n = np.array([n0, n0, n1, n1, n0, n1, (n0 + n1) / 2, (n0 + n1) / 2])
+    bx, by = dem.from_crs(block.crs, ring_e, ring_n)
+    pad_x, pad_y = 2 * dem.dx + 0.02 * (np.ptp(bx)), 2 * dem.dy + 0.02 * (np.ptp(by))
+    columns = np.flatnonzero((xs >= bx.min() - pad_x) & (xs <= bx.max() + pad_x))
+    rows = np.flatnonzero((ys >= by.min() - pad_y) & (ys <= by.max() + pad_y))
+    if columns.size == 0 or rows.size == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0)
+    gx, gy = np.meshgrid(xs[columns], ys[rows])
+    e, n = dem.to_crs(block.crs, gx.ravel(), gy.ravel())
+    x, y = frame.to_block(e, n)
+    inside = shapely.contains_xy(frame.polygon_block, x, y)
+    flat = (rows[:, None] * dem.shape[1] + columns[None, :]).ravel()
+    return flat[inside], np.asarray(x)[inside], np.asarray(y)[inside]
+
+
+class _VisibilityGrid:
+    """The DEM resampled on a block-aligned grid (x across, y along), and each line's shadow/layover."""
+
+    def __init__(self, x0: float, y0: float, step: float, heights: np.ndarray) -> None:
+        self.x0, self.y0, self.step, self.heights = x0, y0, step, heights
+
+    def _index(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rows, cols = self.heights.shape
+        j = np.clip(np.rint((x - self.x0) / self.step).astype(np.int64), 0, cols - 1)
+        i = np.clip(np.rint((y - self.y0) / self.step).astype(np.int64), 0, rows - 1)
+        return i, j
+
+    def line_codes(self, line: FlightLine, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Shadow/layover bits of ``line`` at block points ``x, y`` (their nearest grid nodes)."""
+        rows, cols = self.heights.shape
+        across_axis = self.x0 + np.arange(cols) * self.step
+        along_axis = self.y0 + np.arange(rows) * self.step
+        heights = self.heights
+        if line.set != "A":  # set B flies along x at y = across: its range runs along y
+            across_axis, along_axis, heights = along_axis, across_axis, heights.T
+        ground = line.ground_look * (across_axis - line.across_m)
+        far = line.near_range_m + line.swath_m + self.step
+        in_range = np.flatnonzero((ground > 0) & (ground <= far))
+        lo, hi = sorted((line.start_m, line.end_m))
+        in_along = np.flatnonzero((along_axis >= lo - self.step) & (along_axis <= hi + self.step))
+        codes_grid = np.zeros(heights.shape, dtype=np.uint8)
+        if in_range.size and in_along.size:
+            order = in_range[np.argsort(ground[in_range])]
+            profiles = heights[in_along[0]:in_along[-1] + 1][:, order]
+            bits = profile_visibility(profiles, ground[order], line.altitude_m)
+            codes_grid[in_along[0]:in_along[-1] + 1, order] = bits
+        if line.set != "A":
+            codes_grid = codes_grid.T
+        i, j = self._index(x, y)
+        return codes_grid[i, j]
+
+
+def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...]) -> _VisibilityGrid:
+    """The block-aligned grid over the polygon, the swaths and the ground toward the lines; refuses a DEM
+    that does not cover the polygon and the swaths."""
+    frame = block.frame
+    min_x, min_y, max_x, max_y = frame.polygon_block.bounds
+    footprints = []
+    for line in lines:
+        s0, s1 = line.swath_across_m()
+        lo, hi = sorted((line.start_m, line.end_m))
+        footprints.append((s0, lo, s1, hi) if line.set == "A" else (lo, s0, hi, s1))
+        a = line.across_m
+        if line.set == "A":
+            min_x, max_x = min(min_x, a, s0), max(max_x, a, s1)
+        else:
+            min_y, max_y = min(min_y, a, s0), max(max_y, a, s1)
+    step = _dem_spacing_m(dem, block)
+    nodes = (max_x - min_x) / step * (max_y - min_y) / step
+    if nodes > MAX_GRID_NODES:
+        step *= math.sqrt(nodes / MAX_GRID_NODES)
+    cols = int(math.ceil((max_x - min_x) / step)) + 1
+    rows = int(math.ceil((max_y - min_y) / step)) + 1
+    gx = min_x + np.arange(cols) * step
+    gy = min_y + np.arange(rows) * step
+    mx, my = np.meshgrid(gx, gy)
+    e, n = frame.to_en(mx.ravel(), my.ravel())
+    heights, outside = dem.sample_in(block.crs, e, n)
+    heights = heights.reshape(rows, cols)
+    outside = outside.reshape(rows, cols)
+    needed = shapely.contains_xy(frame.polygon_block, mx, my)
+    for x0, y0, x1, y1 in footprints:
+        needed[np.ix_((gy >= y0) & (gy <= y1), (gx >= x0) & (gx <= x1))] = True
+    missing = np.count_nonzero(needed & outside)
+    if missing:
+        share = missing / max(np.count_nonzero(needed), 1)
+        km2 = missing * step * step / 1e6
+        raise PlanError("", dem.path, f"{dem.path}: the DEM does not cover the block and the lines' swaths: "
+                                      f"{share:.1%} of them ({km2:,.1f} km²) lies outside it; use a DEM that "
+                                      "covers the polygon and every line's swath")
+    return _VisibilityGrid(min_x, min_y, step, heights)
+
+
+def _dem_spacing_m(dem: Dem, block: LocatedBlock) -> float:
+    """The DEM's cell size in metres near the block (the smaller side of a cell)."""
+    cx, cy = block.frame.polygon_en.centroid.coords[0]
+    x, y = dem.from_crs(block.crs, np.array([cx]), np.array([cy]))
+    e, n = dem.to_crs(block.crs, np.array([x[0], x[0] + dem.dx, x[0]]), np.array([y[0], y[0], y[0] + dem.dy]))
+    return float(min(math.hypot(e[1] - e[0], n[1] - n[0]), math.hypot(e[2] - e[0], n[2] - n[0])))
+
+
+def _ground_range(line: FlightLine, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ground range of block points from ``line`` toward its look, and where the line sees them."""
+    across, along = (x, y) if line.set == "A" else (y, x)
+    ground = line.ground_look * (across - line.across_m)
+    lo, hi = sorted((line.start_m, line.end_m))
+    sees = ((ground >= line.near_range_m) & (ground <= line.near_range_m + line.swath_m)
+            & (along >= lo) & (along <= hi))
+    return ground, sees
+
+
+def _nearest_line(indices: list[int], lines, x, y, after_ground=None, after_index=None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Index (into ``lines``) of the nearest line among ``indices`` that sees each point (−1: none), its G.
+
+    With ``after_ground``/``after_index``: the nearest one farther than that (ground range, then index).
+    """
+    best = np.full(x.shape, -1, dtype=np.int64)
+    best_ground = np.full(x.shape, np.inf)
+    for index in indices:
+        ground, sees = _ground_range(lines[index], x, y)
+        if after_ground is not None:
+            sees &= (ground > after_ground) | ((ground == after_ground) & (index > after_index))
+        better = sees & (ground < best_ground)
+        best[better] = index
+        best_ground[better] = ground[better]
+    return best, best_ground
+
+
+class _ParallelLines:
+    """Set A of a parallel plan sorted across the block, as arrays."""
+
+    def __init__(self, lines) -> None:
+        self.lines = lines
+        self.set_a = sorted((i for i, line in enumerate(lines) if line.set == "A"), key=lambda i: lines[i].across_m)
+        self.ids = np.array(self.set_a, dtype=np.int64)
+        self.across = np.array([lines[i].across_m for i in self.set_a])
+        self.look = np.array([lines[i].ground_look for i in self.set_a], dtype=float)
+        self.altitude = np.array([lines[i].altitude_m for i in self.set_a])
+        self.along_lo = np.array([min(lines[i].start_m, lines[i].end_m) for i in self.set_a])
+        self.along_hi = np.array([max(lines[i].start_m, lines[i].end_m) for i in self.set_a])
+        self.position = np.zeros(len(lines) + 1, dtype=np.int64)
+        self.position[self.ids] = np.arange(self.ids.size)
+
+    def partner(self, scenario, mode: ParallelMode, near_pos, g1, x, y, k):
+        """Position of the line the mode pairs ``k`` lines apart with the near line, and where it is found
+        and sees the point."""
+        # Where the mode puts the partner, as a signed offset in the near line's look; the real line there.
+        _g1, expected = mode.pair_offsets(scenario, g1, k)
+        partner_across = x - self.look[near_pos] * expected
+        j = np.searchsorted(self.across, partner_across - _PARTNER_TOLERANCE_M)
+        j = np.where(j == near_pos, j + 1, j)  # two lines at one position (stacked): the other one
+        found = j < self.across.size
+        j = np.minimum(j, self.across.size - 1)
+        ground = self.look[j] * (x - self.across[j])
+        found &= ((np.abs(self.across[j] - partner_across) <= _PARTNER_TOLERANCE_M)
+                  & (ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
+                  & (y >= self.along_lo[j]) & (y <= self.along_hi[j]))
+        return j, found
+
+
+def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, budget):
+    """The mode's pairs from the real lines: the nearest line that sees a point and has every partner the
+    mode pairs it with (the next nearer one otherwise: opposite side pairs across the point)."""
+    plan = _ParallelLines(lines)
+    sources = ("range", "across", "vertical")
+    combined = {s: np.full(x.shape, np.nan) for s in sources}
+    geometric = np.zeros(x.shape, dtype=bool)
+    bits = np.zeros(x.shape, dtype=np.uint8)
+    if not plan.set_a:
+        combined["orthogonality"] = np.zeros(x.shape)
+        return combined, geometric, bits
+    codes = np.stack(seen_codes)
+    todo = np.arange(x.size)
+    after_ground = after_index = None
+    for _attempt in range(len(plan.set_a)):
+        tx, ty, tz = x[todo], y[todo], z[todo]
+        near, g1 = _nearest_line(plan.set_a, lines, tx, ty, after_ground, after_index)
+        has_near = near >= 0
+        near_pos = plan.position[near]
+        partners = [plan.partner(scenario, mode, near_pos, g1, tx, ty, k) for k in mode.lines_apart(scenario)]
+        complete = has_near.copy()
+        for _j, found in partners:
+            complete &= found
+        chosen = todo[complete]
+        if chosen.size:
+            near_pos_c, g1_c, z_c = near_pos[complete], g1[complete], tz[complete]
+            xc = x[chosen]
+            near_bits = codes[plan.ids[near_pos_c], chosen]
+            v1 = plan.altitude[near_pos_c] - z_c
+            pairs = []
+            all_convergent = np.ones(chosen.size, dtype=bool)
+            pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
+            for j, _found in partners:
+                jc = j[complete]
+                g2 = plan.look[near_pos_c] * (xc - plan.across[jc])
+                variances = parallel_pair_variances(g1_c, v1, g2, plan.altitude[jc] - z_c, budget)
+                convergent = np.isfinite(total_variance(variances))
+                all_convergent &= convergent
+                pair_bits = near_bits | codes[plan.ids[jc], chosen]
+                pair_bits_any |= np.where(convergent, pair_bits, 0).astype(np.uint8)
+                usable = convergent & (pair_bits == 0)
+                pairs.append({s: np.where(usable, variances[s], np.nan) for s in sources})
+            result = combine_inverse_variance(pairs)
+            for s in sources:
+                combined[s][chosen] = result[s]
+            geometric[chosen] = all_convergent
+            bits[chosen] = pair_bits_any
+        left = has_near & ~complete
+        if not left.any():
+            break
+        todo, after_ground, after_index = todo[left], g1[left], near[left]
+    combined["orthogonality"] = np.zeros(x.shape)
+    return combined, geometric, bits
+
+
+def _crossing_pairs(lines, seen_codes, x, y, z, budget):
+    set_a = [i for i, line in enumerate(lines) if line.set == "A"]
+    set_b = [i for i, line in enumerate(lines) if line.set != "A"]
+    near_a, range_a = _nearest_line(set_a, lines, x, y)
+    near_b, range_b = _nearest_line(set_b, lines, x, y)
+    geometric = (near_a >= 0) & (near_b >= 0)
+    index = np.arange(x.size)
+    codes = np.stack(seen_codes) if seen_codes else np.zeros((1, x.size), dtype=np.uint8)
+    pair_bits = codes[np.maximum(near_a, 0), index] | codes[np.maximum(near_b, 0), index]
+    altitude = np.array([line.altitude_m for line in lines] + [np.nan])
+    h = altitude[np.where(near_a >= 0, near_a, -1)] - z
+    usable = geometric & (pair_bits == 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        variances = right_angle_variances(np.where(geometric, range_a, 0.0), np.where(geometric, range_b, 0.0),
+                                          np.where(geometric, h, 1.0), budget)
+    variances = {s: np.where(usable, np.broadcast_to(v, x.shape), np.nan) for s, v in variances.items()}
+    return variances, geometric, np.where(geometric, pair_bits, 0).astype(np.uint8)

@@ -1,0 +1,91 @@
+"""Shadow and layover of one line over the terrain, along its range direction (SPEC §12).
+
+Along a range profile the sensor is at ground range 0 and height ``H``; a cell at ground range ``G > 0``
+and height ``z`` is seen under the depression angle ``atan((H − z)/G)`` at slant range
+``√(G² + (H − z)²)``.
+
+- *Shadow*: terrain nearer the line rises above the ray from the cell to the sensor.  A nearer cell
+  (G′, z′) is above that ray exactly when ``(H − z′)/G′ < (H − z)/G``, so the cell is in shadow where
+  ``tan(depression)`` exceeds its running minimum over the nearer cells (the ray's elevation angle seen
+  from the sensor below the horizon; a cumulative minimum along the profile).
+- *Layover*: the slant range does not increase with ground range: the cell's return arrives with or
+  before a nearer cell's, ``R ≤`` the running maximum of R over the nearer cells.
+
+Both are vectorised over many profiles at once (rows of an array).  Cells without a height (NaN) neither
+shadow nor lay over others and are themselves neither.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SHADOW = 1
+LAYOVER = 2
+# Float slack: flat ground at float32 heights must never shadow or lay over itself.
+_RELATIVE_TOLERANCE = 1e-9
+
+
+def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitude_m: float) -> np.ndarray:
+    """Shadow and layover bits along range profiles.
+
+    Parameters
+    ----------
+    heights_m : array, shape (profiles, cells)
+        Terrain heights along each profile, ordered by increasing ground range; NaN where unknown.
+    ground_range_m : array, shape (cells,)
+        Ground range of each column from the line's track (all > 0, increasing), m.
+    altitude_m : float
+        The sensor's height, m (same datum as the heights).
+
+    Returns
+    -------
+    uint8 array, shape (profiles, cells)
+        `SHADOW` (1) and `LAYOVER` (2) bits; 0 where the cell is seen cleanly.
+    """
+    z = np.asarray(heights_m, dtype=np.float64)
+    g = np.asarray(ground_range_m, dtype=np.float64)
+    above = altitude_m - z
+    tan_depression = above / g
+    slant_sq = g * g + above * above
+    # Exclusive running extremes: the nearer cells only.  fmin/fmax skip NaN (no height: no effect).
+    nearer_min = np.empty_like(tan_depression)
+    nearer_min[:, 0] = np.inf
+    np.fmin.accumulate(tan_depression[:, :-1], axis=1, out=nearer_min[:, 1:])
+    nearer_max = np.empty_like(slant_sq)
+    nearer_max[:, 0] = -np.inf
+    np.fmax.accumulate(slant_sq[:, :-1], axis=1, out=nearer_max[:, 1:])
+    with np.errstate(invalid="ignore"):
+        shadow = tan_depression > nearer_min * (1.0 + _RELATIVE_TOLERANCE)
+        layover = slant_sq <= nearer_max * (1.0 + _RELATIVE_TOLERANCE)
+    return (shadow.astype(np.uint8) * SHADOW) | (layover.astype(np.uint8) * LAYOVER)
+
+
+def local_incidence_deg(heights_m: np.ndarray, ground_range_m: np.ndarray, altitude_m: float,
+                        step_along_m: float) -> np.ndarray:
+    """Local incidence angle (degrees) between the ray to the sensor and the terrain's normal.
+
+    Parameters
+    ----------
+    heights_m : array, shape (profiles, cells)
+        As `profile_visibility`; profiles ``step_along_m`` apart along the track.
+    ground_range_m : array, shape (cells,)
+        Increasing ground range of each column, m.
+    altitude_m : float
+        The sensor's height, m.
+    step_along_m : float
+        Spacing of the profiles along the track, m.
+
+    Returns
+    -------
+    float32 array, shape (profiles, cells)
+        0° facing the sensor, 90° grazing, above 90° facing away (in shadow); NaN without heights.
+    """
+    z = np.asarray(heights_m, dtype=np.float64)
+    g = np.asarray(ground_range_m, dtype=np.float64)
+    slope_range = np.gradient(z, g, axis=1) if z.shape[1] > 1 else np.zeros_like(z)
+    slope_along = np.gradient(z, step_along_m, axis=0) if z.shape[0] > 1 else np.zeros_like(z)
+    # Normal (−∂z/∂G, −∂z/∂s, 1); toward the sensor (−G, 0, H − z).
+    to_sensor_g, to_sensor_z = -g, altitude_m - z
+    dot = slope_range * g + to_sensor_z
+    norm = np.sqrt(slope_range**2 + slope_along**2 + 1.0) * np.sqrt(to_sensor_g**2 + to_sensor_z**2)
+    return np.degrees(np.arccos(np.clip(dot / norm, -1.0, 1.0))).astype(np.float32)
