@@ -15,6 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+import numpy as np
+
 from .project import commands
 from .project.flight_lines import write_flight_lines
 from .project.bidding import block_result, scenario_bid
@@ -24,7 +26,7 @@ from .project import fileformat
 from .project.project import Project
 from .textformat import percent, format_table
 
-COMMANDS = ("evaluate", "export", "reproduce", "lines", "block")
+COMMANDS = ("evaluate", "export", "reproduce", "lines", "block", "terrain")
 LINE_FORMATS = (".geojson", ".kml", ".kmz", ".shp", ".csv", ".gpx")  # geo.formats.FORMATS, without loading it
 MAX_RESOLUTION = 4096
 MAX_WORK_SAMPLES = 10_000 * 256**2
@@ -70,6 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("--scenario", type=_positive, default=1, metavar="K", help="scenario number, 1-based (default 1)")
     li.add_argument("-o", "--output", type=Path, required=True,
                     help="file to write; the format follows its extension: " + ", ".join(LINE_FORMATS))
+    te = commands.add_parser("terrain", help="write a scenario's σz and mask codes over the project's DEM")
+    te.add_argument("project", type=Path, help="project file (.json) with a located block and a terrain")
+    te.add_argument("--scenario", type=_positive, default=1, metavar="K", help="scenario number, 1-based (default 1)")
+    te.add_argument("-o", "--output", type=Path, required=True,
+                    help="σz grid to write (.asc, on the DEM's grid and CRS, with a .prj)")
+    te.add_argument("--mask", type=Path, default=None,
+                    help="mask-code grid to write (.asc): 0 visible stereo, 1 shadow, 2 layover, 3 both, "
+                         "4 no usable stereo pair")
     bl = commands.add_parser("block", help="set the project's block from an area-of-interest file")
     bl.add_argument("project", type=Path, help="project file (.json)")
     bl.add_argument("--aoi", type=Path, required=True, help="area of interest: .kml, .kmz, .geojson/.json, .shp")
@@ -167,12 +177,17 @@ def _run_command(args: argparse.Namespace) -> int:
         return _write_lines(project, args)
     if args.command == "block":
         return _set_block(project, args)
+    if args.command == "terrain":
+        return _write_terrain(project, args)
     check_work(project, args.resolution)
     if args.command == "evaluate":
         # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
         evaluations = (evaluate(s, args.resolution) for s in project.scenarios)
         if args.json:
-            write_output(json.dumps(evaluation_json(project, evaluations, args.resolution), indent=2,
+            from .project.terrain import project_dem
+
+            dem = project_dem(project, args.project)
+            write_output(json.dumps(evaluation_json(project, evaluations, args.resolution, dem), indent=2,
                                     allow_nan=False))
         else:
             write_output(evaluation_table(project, evaluations))
@@ -230,6 +245,51 @@ def _set_block(project: Project, args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_terrain(project: Project, args: argparse.Namespace) -> int:
+    from .project.atomic import write_bytes_atomically
+    from .project.terrain import project_dem, scenario_terrain
+    from .terrain.dem import NODATA_OUT, ascii_grid_bytes, prj_text
+    from .terrain.evaluate import OUTSIDE
+
+    for output in [args.output] + ([args.mask] if args.mask else []):
+        _refuse_overwriting_the_input(args.project, output)
+        if output.suffix.lower() != ".asc":
+            raise PlanError("--output" if output == args.output else "--mask", str(output),
+                            "the grid's name must end in .asc (ESRI ASCII grid)")
+    if args.mask is not None and os.path.abspath(args.mask) == os.path.abspath(args.output):
+        raise PlanError("--mask", str(args.mask), "is the σz grid's file: give the mask another name")
+    if project.block is None:
+        raise PlanError("", str(args.project), f"{args.project}: the project has no located block: set one with "
+                                               "planner-gui block PROJECT --aoi FILE -o OUT.json")
+    dem = project_dem(project, args.project)
+    if dem is None:
+        raise PlanError("", str(args.project), f"{args.project}: the project has no terrain: add "
+                                               '"terrain": {"path": "DEM.asc"} to project.block')
+    if args.scenario > len(project.scenarios):
+        raise PlanError("--scenario", args.scenario, f"the project has {len(project.scenarios)} scenarios")
+    result = scenario_terrain(project, args.scenario - 1, dem)
+    grids = [(args.output, ascii_grid_bytes(result.sigma_z_m, dem, NODATA_OUT, 3))]
+    if args.mask is not None:
+        mask = result.mask.astype(np.float32)
+        mask[result.mask == OUTSIDE] = np.nan
+        grids.append((args.mask, ascii_grid_bytes(mask, dem, NODATA_OUT, 0)))
+    prj = prj_text(dem).encode("utf-8")
+    for path, data in grids:
+        try:
+            write_bytes_atomically(path, data)
+            write_bytes_atomically(path.with_suffix(".prj"), prj)
+        except OSError as error:
+            raise PlanError("--output", str(path), f"cannot write: {error.strerror or error}") from None
+    for note in dem.notes:
+        print(f"planner-gui: note: {note}", file=sys.stderr)
+    f = result.figures
+    write_output(f"wrote {', '.join(str(p) for p, _ in grids)}: {f.cells:,} cells of the block, mean σz "
+                 f"{_metres(f.mean_sigma_z_m)} m, LE90 {_metres(f.le90_m)} m, {percent(f.share_within_requirement)} "
+                 f"within the requirement, shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
+                 f"no stereo {percent(f.share_no_stereo)}")
+    return 0
+
+
 def check_work(project: Project, resolution: int) -> None:
     """Refuse more than `MAX_WORK_SAMPLES` (scenarios × resolution²) in one line."""
     work = len(project.scenarios) * resolution**2
@@ -267,12 +327,12 @@ def _number(value: float) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
 
 
-def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[str, Any]:
-    """One scenario's results under the SPEC's names (and a few more)."""
+def scenario_json(project: Project, index: int, evaluation: Evaluation, dem: Any = None) -> dict[str, Any]:
+    """One scenario's results under the SPEC's names (and a few more); ``terrain`` over ``dem`` when given."""
     scenario = project.scenarios[index]
     bid = scenario_bid(scenario, project.bid, project.block)
     block = block_result(scenario, evaluation, project.bid, project.block)
-    return {
+    result = {
         "name": scenario.name,
         "mode": str(scenario.mode),
         "look": str(scenario.look),
@@ -310,14 +370,21 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation) -> dict[
             "total": _number(bid.total),
         },
     }
+    if dem is not None:
+        from .project.terrain import scenario_terrain
+
+        result["terrain"] = scenario_terrain(project, index, dem).figures.to_json()
+    return result
 
 
-def evaluation_json(project: Project, evaluations: Iterable[Evaluation], resolution: int) -> dict[str, Any]:
-    """The ``evaluate --json`` object; ``evaluations`` is consumed one at a time (it may be a generator)."""
+def evaluation_json(project: Project, evaluations: Iterable[Evaluation], resolution: int,
+                    dem: Any = None) -> dict[str, Any]:
+    """The ``evaluate --json`` object; ``evaluations`` is consumed one at a time (it may be a generator);
+    each scenario gets ``terrain`` figures over ``dem`` (the project's DEM) when given."""
     return {
         "project": project.name,
         "resolution": resolution,
-        "scenarios": [scenario_json(project, i, e) for i, e in enumerate(evaluations)],
+        "scenarios": [scenario_json(project, i, e, dem) for i, e in enumerate(evaluations)],
     }
 
 

@@ -217,8 +217,21 @@ def _located_block(data: Any) -> LocatedBlock:
     if "polygon" not in data:
         raise PlanError("project.block.polygon", None, "is missing: a located block needs its polygon")
     extra = {k: v for k, v in data.items() if k not in ("polygon", "heading_deg", "crs", "holes")}
+    if "terrain" in extra:
+        _check_terrain(extra["terrain"])
     return make_block(data["polygon"], data.get("heading_deg"), data.get("crs"), data.get("holes", ()),
                       extra=extra, where="project.block")
+
+
+def _check_terrain(terrain: Any) -> None:
+    """``project.block.terrain``: ``{"path": DEM file, relative to the project file}`` (SPEC §12)."""
+    if not isinstance(terrain, dict):
+        raise PlanError("project.block.terrain", type(terrain).__name__,
+                        'must be a JSON object such as {"path": "dem.asc"}')
+    path = terrain.get("path")
+    if not isinstance(path, str) or not path.strip():
+        raise PlanError("project.block.terrain.path", path,
+                        "must name the DEM file (.asc or .tif), relative to the project file")
 
 
 def _project_block(block: Any) -> tuple[str, BidInputs, dict[str, Any]]:
