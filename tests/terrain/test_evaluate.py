@@ -1,0 +1,240 @@
+"""σz over a DEM from the plan's real lines: flat DEMs give the flat model; shadow, layover, holes, cover.
+
+Every expected σz is Graham's Eq. 3 or Eq. 11 typed from the paper (tests/support/paper_equations.py) at a
+ground range worked out here from the lines' positions; the masks come from the rays drawn by hand.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from paper_equations import equation_3, equation_11
+
+from planner_gui.core.plan_error import PlanError
+from planner_gui.geo.crs import to_planning
+from planner_gui.geo.layout import located_plan
+from planner_gui.geo.located import make_block
+from planner_gui.project.scenario import Scenario
+from planner_gui.terrain.dem import Dem
+from planner_gui.terrain.evaluate import (LAYOVER, NO_STEREO, OUTSIDE, SHADOW, VISIBLE, TerrainCancelled,
+                                          evaluate_terrain)
+
+CRS = "EPSG:32616"
+RING = [(-84.30, 36.55), (-84.20, 36.55), (-84.20, 36.63), (-84.30, 36.63)]
+TERRAIN = 250.0
+SAME_SIDE = dict(altitude_m=4000.0, terrain_m=TERRAIN, near_range_m=2000.0, swath_m=5000.0,
+                 sigma_range_m=3.0, sigma_across_m=5.0, sigma_vertical_m=5.0, required_sigma_z_m=20.0)
+
+
+def block():
+    return make_block(RING, heading_deg=0.0, crs=CRS)
+
+
+def utm_dem(heights=None, cell=50.0, margin=12_000.0, fill=TERRAIN) -> Dem:
+    """A north-up DEM in the planning CRS covering the block with ``margin`` around it."""
+    e, n = to_planning(CRS, np.array([p[0] for p in RING]), np.array([p[1] for p in RING]))
+    x0, y0 = math.floor(e.min() - margin), math.ceil(n.max() + margin)
+    cols, rows = int((e.max() - e.min() + 2 * margin) / cell), int((n.max() - n.min() + 2 * margin) / cell)
+    z = np.full((rows, cols), fill, dtype=np.float32)
+    if heights is not None:
+        xs = x0 + (np.arange(cols) + 0.5) * cell
+        z = heights(xs[None, :] + 0 * np.zeros((rows, 1))).astype(np.float32)
+    return Dem(z, float(x0), float(y0), cell, cell, CRS)
+
+
+def block_cells(result, the_block):
+    """Block x, y (m) and DEM index of every cell the result puts in the block."""
+    dem = result.dem
+    rows, cols = np.nonzero(result.mask != OUTSIDE)
+    xs, ys = dem.centres()
+    e, n = dem.to_crs(CRS, xs[cols], ys[rows])
+    x, y = the_block.frame.to_block(e, n)
+    return np.asarray(x), np.asarray(y), rows, cols
+
+
+def nearest_ground_range(x, positions, near, swath):
+    """Ground range from the nearest line (looking +x) that sees each x, NaN where none does."""
+    ground = x[:, None] - np.asarray(positions)[None, :]
+    ground = np.where((ground >= near) & (ground <= near + swath), ground, np.inf)
+    best = ground.min(axis=1)
+    return np.where(np.isfinite(best), best, np.nan)
+
+
+@pytest.mark.parametrize("coverage, spacing", [(2, 2000.0), (3, 1500.0), (2, 4000.0)])
+def test_flat_projected_dem_gives_eq3_at_every_cell(coverage, spacing):
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=spacing, coverage=coverage)
+    the_block = block()
+    result = evaluate_terrain(scenario, the_block, utm_dem())
+    x, _y, rows, cols = block_cells(result, the_block)
+    lines = located_plan(scenario, the_block, 0.0).lines
+    near, swath, h = 2000.0, 5000.0, 4000.0 - TERRAIN
+    g = nearest_ground_range(x, [line.across_m for line in lines], near, swath)
+    stereo = g + (coverage - 1) * spacing <= near + swath
+    expected = np.full(x.size, np.nan)
+    for i in np.flatnonzero(stereo):
+        information = sum(1.0 / equation_3(g[i], g[i] + k * spacing, h, 3.0, 5.0, 5.0) for k in range(1, coverage))
+        expected[i] = math.sqrt(1.0 / information)
+    sigma = result.sigma_z_m[rows, cols]
+    assert np.array_equal(np.isfinite(sigma), stereo)
+    np.testing.assert_allclose(sigma[stereo], expected[stereo], rtol=2e-6)  # float32 storage
+    mask = result.mask[rows, cols]
+    assert set(np.unique(mask[stereo])) == {VISIBLE} and (mask[~stereo] == NO_STEREO).all()
+    figures = result.figures
+    assert figures.share_shadow == figures.share_layover == 0.0
+    assert figures.share_no_stereo == pytest.approx(1.0 - stereo.mean(), abs=1e-12)
+    assert figures.mean_sigma_z_m == pytest.approx(np.mean(expected[stereo]), rel=1e-6)
+    # And the block figures of the flat model over the polygon (areas, not cells): each strip's band of
+    # cells within the requirement can be off by half a 50 m cell at either edge, cell/spacing of the share.
+    plan = located_plan(scenario, the_block, 0.0)
+    assert figures.share_within_requirement == pytest.approx(plan.share_within_requirement, abs=50.0 / spacing)
+    assert 1.0 - figures.share_no_stereo == pytest.approx(plan.stereo_share, abs=50.0 / spacing)
+
+
+def test_flat_geographic_dem_gives_the_flat_model():
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    the_block = block()
+    cell = 0.0005
+    west, east, south, north = -84.45, -84.05, 36.45, 36.73
+    rows, cols = round((north - south) / cell), round((east - west) / cell)
+    dem = Dem(np.full((rows, cols), TERRAIN, dtype=np.float32), west, north, cell, cell, "EPSG:4326")
+    result = evaluate_terrain(scenario, the_block, dem)
+    x, _y, r, c = block_cells(result, the_block)
+    lines = located_plan(scenario, the_block, 0.0).lines
+    g = nearest_ground_range(x, [line.across_m for line in lines], 2000.0, 5000.0)
+    stereo = g + 2000.0 <= 7000.0
+    expected = np.sqrt([equation_3(gi, gi + 2000.0, 4000.0 - TERRAIN, 3.0, 5.0, 5.0) for gi in g[stereo]])
+    np.testing.assert_allclose(result.sigma_z_m[r, c][stereo], expected, rtol=2e-6)
+    assert np.isnan(result.sigma_z_m[r, c][~stereo]).all()
+
+
+def test_flat_dem_right_angle_is_eq11_with_the_cells_height():
+    scenario = Scenario.create(mode="right-angle", altitude_m=4000.0, terrain_m=TERRAIN, near_range_m=2000.0,
+                               swath_m=5000.0, spacing_m=4000.0, sigma_range_m=3.0, sigma_across_m=5.0,
+                               sigma_vertical_m=5.0, sigma_ortho_deg=0.1)
+    the_block = block()
+    result = evaluate_terrain(scenario, the_block, utm_dem(fill=600.0))  # not at terrain_m: h = 3400 m
+    x, y, r, c = block_cells(result, the_block)
+    lines = located_plan(scenario, the_block, 0.0).lines
+    gx = nearest_ground_range(x, [line.across_m for line in lines if line.set == "A"], 2000.0, 5000.0)
+    gy = nearest_ground_range(y, [line.across_m for line in lines if line.set == "B"], 2000.0, 5000.0)
+    assert np.isfinite(gx).all() and np.isfinite(gy).all()
+    expected = [equation_11(a, b, 3400.0, 3.0, math.radians(0.1), 5.0, 5.0) for a, b in zip(gx, gy)]
+    np.testing.assert_allclose(result.sigma_z_m[r, c], expected, rtol=2e-6)
+
+
+def test_opposite_side_pairs_across_the_point_as_the_flat_model():
+    scenario = Scenario.create(look="opposite-side", altitude_m=4000.0, terrain_m=TERRAIN, near_range_m=2000.0,
+                               swath_m=5000.0, spacing_m=9000.0, sigma_range_m=3.0, sigma_across_m=5.0,
+                               sigma_vertical_m=5.0)
+    the_block = block()
+    result = evaluate_terrain(scenario, the_block, utm_dem())
+    plan = located_plan(scenario, the_block, 0.0)
+    assert plan.stereo_share == 1.0
+    assert result.figures.share_no_stereo == 0.0
+    x, _y, r, c = block_cells(result, the_block)
+    east = [line.across_m for line in plan.lines if line.ground_look > 0]
+    g = nearest_ground_range(x, east, 2000.0, 5000.0)
+    # The partner is 9 km on from the east-looking line, looking back: signed offset g − 9000.
+    expected = np.sqrt([equation_3(gi, gi - 9000.0, 4000.0 - TERRAIN, 3.0, 5.0, 5.0) for gi in g])
+    np.testing.assert_allclose(result.sigma_z_m[r, c], expected, rtol=2e-6)
+
+
+def test_a_plane_tilted_away_shadows_exactly_the_cells_the_far_line_sees_behind_its_edge():
+    # Same side, n = 2, d = 2 km, looking east (+x), lines at x = −4, −2, 0 and 2 km (block 4.5 km wide).
+    # The ground is flat at 0 up to the block's west edge x = 0, then falls to the east at 55°, so steep
+    # (tan 55° = 1.43) that only the edge matters: a line at −a sees the edge at depression
+    # atan(4000/a): 63.4° from −2 km (above 55°: the plane is lit), 45° from −4 km (below: all in shadow).
+    # The −4 km line is the partner of the cells x ∈ (0, 2 km) (near line −2 km): those are in shadow;
+    # every other cell's pair is two lines east of the edge, on the plane: seen.
+    scenario = Scenario.create(**{**SAME_SIDE, "altitude_m": 4000.0, "terrain_m": 0.0, "swath_m": 5000.0},
+                               spacing_m=2000.0, coverage=2)
+    the_block = make_block([(-84.30, 36.55), (-84.25, 36.55), (-84.25, 36.63), (-84.30, 36.63)],
+                           heading_deg=0.0, crs=CRS)
+    west_edge = the_block.frame.to_en(0.0, 0.0)[0]
+    slope = math.tan(math.radians(55.0))
+    dem = utm_dem(lambda e: np.where(e <= west_edge, 0.0, -slope * (e - west_edge)), cell=20.0, margin=9_000.0)
+    result = evaluate_terrain(scenario, the_block, dem)
+    x, _y, r, c = block_cells(result, the_block)
+    mask = result.mask[r, c]
+    lines = located_plan(scenario, the_block, 0.0).lines
+    assert sorted(line.across_m for line in lines)[:2] == pytest.approx([-4000.0, -2000.0])
+    g = nearest_ground_range(x, [line.across_m for line in lines], 2000.0, 5000.0)
+    stereo = g + 2000.0 <= 7000.0
+    cell = 20.0
+    inside = (x > 2 * cell) & (x < 2000.0 - 2 * cell)
+    outside = (x > 2000.0 + 2 * cell) & stereo
+    assert (mask[inside] == SHADOW).all()
+    assert (mask[outside] == VISIBLE).all()
+    assert np.isnan(result.sigma_z_m[r, c][inside]).all()
+    assert result.figures.share_shadow == pytest.approx(np.mean(mask == SHADOW))
+    assert result.figures.share_within_requirement <= 1.0 - result.figures.share_shadow
+
+
+def test_a_slope_facing_the_lines_steeper_than_the_look_angle_lays_over():
+    # Flat at 0 west of the block, then rising toward the east (facing the east-looking lines) at 70° up to
+    # 3 km.  Over the block (895 m wide, z ≤ 2.5 km) the look angle atan(G/(H − z)) stays below
+    # atan(7000/6500) = 47° < 70°: the slant range falls with ground range over the whole block in every
+    # image.  At 5°, below the smallest look angle (atan(2000/9000) = 12.5°), nothing lays over.
+    def run(slope_deg):
+        scenario = Scenario.create(**{**SAME_SIDE, "altitude_m": 9000.0, "terrain_m": 0.0},
+                                   spacing_m=2000.0, coverage=2)
+        the_block = make_block([(-84.30, 36.55), (-84.29, 36.55), (-84.29, 36.63), (-84.30, 36.63)],
+                               heading_deg=0.0, crs=CRS)
+        west_edge = the_block.frame.to_en(0.0, 0.0)[0]
+        rise = math.tan(math.radians(slope_deg))
+        dem = utm_dem(lambda e: np.clip(rise * (e - west_edge), 0.0, 3000.0), cell=20.0, margin=9_000.0)
+        result = evaluate_terrain(scenario, the_block, dem)
+        x, _y, r, c = block_cells(result, the_block)
+        return result, x, result.mask[r, c]
+
+    steep, x, mask = run(70.0)
+    assert ((mask[x > 40.0] & LAYOVER) > 0).all()
+    assert steep.figures.share_layover > 0.9
+    gentle, x, mask = run(5.0)
+    assert gentle.figures.share_layover == 0.0 and not (mask & LAYOVER).any()
+
+
+def test_nodata_holes_are_cells_without_stereo_and_leave_the_rest_flat():
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    the_block = block()
+    dem = utm_dem()
+    flat = evaluate_terrain(scenario, the_block, dem)
+    holed = dem.heights_m.copy()
+    rows, cols = holed.shape
+    holed[rows // 2 - 10: rows // 2 + 10, cols // 2 - 10: cols // 2 + 10] = np.nan
+    result = evaluate_terrain(scenario, the_block, Dem(holed, dem.x0, dem.y0, dem.dx, dem.dy, CRS))
+    hole = np.isnan(holed) & (result.mask != OUTSIDE)
+    assert hole.sum() == 400
+    assert (result.mask[hole] == NO_STEREO).all() and np.isnan(result.sigma_z_m[hole]).all()
+    rest = ~np.isnan(holed) & (result.mask != OUTSIDE)
+    np.testing.assert_array_equal(result.mask[rest], flat.mask[rest])
+    np.testing.assert_array_equal(result.sigma_z_m[rest], flat.sigma_z_m[rest])
+    assert result.figures.share_no_stereo == pytest.approx(flat.figures.share_no_stereo + 400 / result.figures.cells)
+
+
+def test_a_dem_that_does_not_cover_the_block_and_the_swaths_is_refused_saying_how_much_is_missing():
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    dem = utm_dem(margin=1_000.0)  # the swaths of the first lines reach 2 km west of the block
+    dem = Dem(dem.heights_m, dem.x0, dem.y0, dem.dx, dem.dy, CRS, path="small.asc")
+    with pytest.raises(PlanError) as caught:
+        evaluate_terrain(scenario, block(), dem)
+    message = caught.value.message
+    assert message.startswith("small.asc: the DEM does not cover the block and the lines' swaths")
+    assert "% of them (" in message and "km²) lies outside it" in message
+
+
+def test_progress_reaches_one_and_cancel_stops():
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    seen = []
+    evaluate_terrain(scenario, block(), utm_dem(), progress=seen.append)
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen)
+    calls = []
+
+    def cancel_later() -> bool:
+        calls.append(1)
+        return len(calls) > 2
+
+    with pytest.raises(TerrainCancelled):
+        evaluate_terrain(scenario, block(), utm_dem(), cancelled=cancel_later)
