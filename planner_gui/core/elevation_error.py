@@ -80,6 +80,8 @@ def parallel_pair_variances(
     g2 = np.asarray(g2, dtype=float)
     if np.ndim(v1) == 0 and np.ndim(v2) == 0 and float(v1) == float(v2):
         return _equal_altitude_pair_variances(g1, float(v1), g2, budget)
+    if v1 is v2:  # one array of heights for both paths (a DEM under lines at one altitude): Eq. 3 per point
+        return _equal_altitude_pair_variances(g1, np.asarray(v1, dtype=float), g2, budget)
     g1_sq, g2_sq = g1 * g1, g2 * g2
     v1_sq, v2_sq = np.square(v1), np.square(v2)
     r1_sq, r2_sq = g1_sq + v1_sq, g2_sq + v2_sq
@@ -93,7 +95,7 @@ def parallel_pair_variances(
 
 
 def _equal_altitude_pair_variances(
-    g1: np.ndarray, h: float, g2: np.ndarray, budget: ErrorBudget
+    g1: np.ndarray, h: float | np.ndarray, g2: np.ndarray, budget: ErrorBudget
 ) -> dict[str, np.ndarray]:
     """Eq. 3 and its companions, both paths at height h (S = |g1 − g2|)::
 

@@ -139,9 +139,9 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
     step(0.1)
     grid = _visibility_grid(dem, block, lines)
     step(0.3)
-    seen_codes = []
+    seen_codes = _LineCodes(grid, len(lines), x, y)
     for n, line in enumerate(lines):
-        seen_codes.append(grid.line_codes(line, x, y))
+        seen_codes.add(n, line)
         step(0.3 + 0.4 * (n + 1) / max(len(lines), 1))
     budget = error_budget(scenario)
     if mode.is_2d:
@@ -215,8 +215,9 @@ class _VisibilityGrid:
         i = np.clip(np.rint((y - self.y0) / self.step).astype(np.int64), 0, rows - 1)
         return i, j
 
-    def line_codes(self, line: FlightLine, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Shadow/layover bits of ``line`` at block points ``x, y`` (their nearest grid nodes)."""
+    def line_bits(self, line: FlightLine) -> tuple[tuple[slice, np.ndarray], np.ndarray] | None:
+        """Shadow/layover bits of ``line`` over the grid nodes its swath reaches: ((rows, columns) of the
+        grid, in the line's frame: along, across), bits; None where the line sees no node."""
         rows, cols = self.heights.shape
         across_axis = self.x0 + np.arange(cols) * self.step
         along_axis = self.y0 + np.arange(rows) * self.step
@@ -228,16 +229,35 @@ class _VisibilityGrid:
         in_range = np.flatnonzero((ground > 0) & (ground <= far))
         lo, hi = sorted((line.start_m, line.end_m))
         in_along = np.flatnonzero((along_axis >= lo - self.step) & (along_axis <= hi + self.step))
-        codes_grid = np.zeros(heights.shape, dtype=np.uint8)
-        if in_range.size and in_along.size:
-            order = in_range[np.argsort(ground[in_range])]
-            profiles = heights[in_along[0]:in_along[-1] + 1][:, order]
-            bits = profile_visibility(profiles, ground[order], line.altitude_m)
-            codes_grid[in_along[0]:in_along[-1] + 1, order] = bits
-        if line.set != "A":
-            codes_grid = codes_grid.T
-        i, j = self._index(x, y)
-        return codes_grid[i, j]
+        if not (in_range.size and in_along.size):
+            return None
+        order = in_range[np.argsort(ground[in_range])]
+        along = slice(in_along[0], in_along[-1] + 1)
+        return (along, order), profile_visibility(heights[along][:, order], ground[order], line.altitude_m)
+
+
+class _LineCodes:
+    """Every line's shadow/layover bits on the grid, read at the block's cells (their nearest nodes)."""
+
+    def __init__(self, grid: _VisibilityGrid, count: int, x: np.ndarray, y: np.ndarray) -> None:
+        self.grid = grid
+        self.codes = np.zeros((max(count, 1),) + grid.heights.shape, dtype=np.uint8)
+        i, j = grid._index(x, y)
+        self.nodes = grid.heights.size
+        self.node = i * grid.heights.shape[1] + j
+
+    def add(self, index: int, line: FlightLine) -> None:
+        found = self.grid.line_bits(line)
+        if found is None:
+            return
+        (along, order), bits = found
+        target = self.codes[index] if line.set == "A" else self.codes[index].T
+        target[along, order] = bits
+
+    def at(self, line_index: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
+        """Bits of line ``line_index[k]`` at cell ``cells[k]`` (all cells when None)."""
+        node = self.node if cells is None else self.node[cells]
+        return self.codes.ravel()[np.asarray(line_index, dtype=np.int64) * self.nodes + node]
 
 
 def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...]) -> _VisibilityGrid:
@@ -268,10 +288,12 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
     heights, outside = dem.sample_in(block.crs, e, n)
     heights = heights.reshape(rows, cols)
     outside = outside.reshape(rows, cols)
-    needed = shapely.contains_xy(frame.polygon_block, mx, my)
-    for x0, y0, x1, y1 in footprints:
-        needed[np.ix_((gy >= y0) & (gy <= y1), (gx >= x0) & (gx <= x1))] = True
-    missing = np.count_nonzero(needed & outside)
+    missing = 0
+    if outside.any():
+        needed = shapely.contains_xy(frame.polygon_block, mx, my)
+        for x0, y0, x1, y1 in footprints:
+            needed[np.ix_((gy >= y0) & (gy <= y1), (gx >= x0) & (gx <= x1))] = True
+        missing = np.count_nonzero(needed & outside)
     if missing:
         share = missing / max(np.count_nonzero(needed), 1)
         km2 = missing * step * step / 1e6
@@ -317,6 +339,35 @@ def _nearest_line(indices: list[int], lines, x, y, after_ground=None, after_inde
     return best, best_ground
 
 
+def _nearest_line_sorted(indices: list[int], lines, x, y) -> tuple[np.ndarray, np.ndarray]:
+    """As `_nearest_line`, by a binary search among the lines of each set and look (sorted across).
+
+    Lines are clipped to the polygon within their swath, so a point of the polygon within a line's swath
+    is within its along-track extent: only the across-track ground range decides.
+    """
+    best = np.full(x.shape, -1, dtype=np.int64)
+    best_ground = np.full(x.shape, np.inf)
+    groups: dict[tuple[str, int], list[int]] = {}
+    for index in indices:
+        groups.setdefault((lines[index].set, lines[index].ground_look), []).append(index)
+    for (set_name, look), members in groups.items():
+        members.sort(key=lambda i: lines[i].across_m)
+        across = np.array([lines[i].across_m for i in members])
+        near, swath = lines[members[0]].near_range_m, lines[members[0]].swath_m
+        point = x if set_name == "A" else y
+        if look > 0:  # G = p − a ≥ near: the largest a ≤ p − near
+            k = np.searchsorted(across, point - near, side="right") - 1
+        else:  # G = a − p ≥ near: the smallest a ≥ p + near
+            k = np.searchsorted(across, point + near, side="left")
+        valid = (k >= 0) & (k < across.size)
+        k = np.clip(k, 0, across.size - 1)
+        ground = look * (point - across[k])
+        better = valid & (ground >= near) & (ground <= near + swath) & (ground < best_ground)
+        best[better] = np.array(members)[k[better]]
+        best_ground[better] = ground[better]
+    return best, best_ground
+
+
 class _ParallelLines:
     """Set A of a parallel plan sorted across the block, as arrays."""
 
@@ -327,6 +378,7 @@ class _ParallelLines:
         self.across = np.array([lines[i].across_m for i in self.set_a])
         self.look = np.array([lines[i].ground_look for i in self.set_a], dtype=float)
         self.altitude = np.array([lines[i].altitude_m for i in self.set_a])
+        self.one_altitude = bool(self.altitude.size) and bool(np.all(self.altitude == self.altitude[0]))
         self.along_lo = np.array([min(lines[i].start_m, lines[i].end_m) for i in self.set_a])
         self.along_hi = np.array([max(lines[i].start_m, lines[i].end_m) for i in self.set_a])
         self.position = np.zeros(len(lines) + 1, dtype=np.int64)
@@ -360,12 +412,15 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
     if not plan.set_a:
         combined["orthogonality"] = np.zeros(x.shape)
         return combined, geometric, bits
-    codes = np.stack(seen_codes)
     todo = np.arange(x.size)
     after_ground = after_index = None
-    for _attempt in range(len(plan.set_a)):
+    # A point is seen by about lines_per_point lines of a kind: past that many tries no line can pair.
+    for attempt in range(min(len(plan.set_a), mode.lines_per_point(scenario) + 1)):
         tx, ty, tz = x[todo], y[todo], z[todo]
-        near, g1 = _nearest_line(plan.set_a, lines, tx, ty, after_ground, after_index)
+        if attempt == 0:
+            near, g1 = _nearest_line_sorted(plan.set_a, lines, tx, ty)
+        else:
+            near, g1 = _nearest_line(plan.set_a, lines, tx, ty, after_ground, after_index)
         has_near = near >= 0
         near_pos = plan.position[near]
         partners = [plan.partner(scenario, mode, near_pos, g1, tx, ty, k) for k in mode.lines_apart(scenario)]
@@ -376,7 +431,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
         if chosen.size:
             near_pos_c, g1_c, z_c = near_pos[complete], g1[complete], tz[complete]
             xc = x[chosen]
-            near_bits = codes[plan.ids[near_pos_c], chosen]
+            near_bits = seen_codes.at(plan.ids[near_pos_c], chosen)
             v1 = plan.altitude[near_pos_c] - z_c
             pairs = []
             all_convergent = np.ones(chosen.size, dtype=bool)
@@ -384,10 +439,11 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             for j, _found in partners:
                 jc = j[complete]
                 g2 = plan.look[near_pos_c] * (xc - plan.across[jc])
-                variances = parallel_pair_variances(g1_c, v1, g2, plan.altitude[jc] - z_c, budget)
+                v2 = v1 if plan.one_altitude else plan.altitude[jc] - z_c
+                variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
                 convergent = np.isfinite(total_variance(variances))
                 all_convergent &= convergent
-                pair_bits = near_bits | codes[plan.ids[jc], chosen]
+                pair_bits = near_bits | seen_codes.at(plan.ids[jc], chosen)
                 pair_bits_any |= np.where(convergent, pair_bits, 0).astype(np.uint8)
                 usable = convergent & (pair_bits == 0)
                 pairs.append({s: np.where(usable, variances[s], np.nan) for s in sources})
@@ -407,12 +463,10 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
 def _crossing_pairs(lines, seen_codes, x, y, z, budget):
     set_a = [i for i, line in enumerate(lines) if line.set == "A"]
     set_b = [i for i, line in enumerate(lines) if line.set != "A"]
-    near_a, range_a = _nearest_line(set_a, lines, x, y)
-    near_b, range_b = _nearest_line(set_b, lines, x, y)
+    near_a, range_a = _nearest_line_sorted(set_a, lines, x, y)
+    near_b, range_b = _nearest_line_sorted(set_b, lines, x, y)
     geometric = (near_a >= 0) & (near_b >= 0)
-    index = np.arange(x.size)
-    codes = np.stack(seen_codes) if seen_codes else np.zeros((1, x.size), dtype=np.uint8)
-    pair_bits = codes[np.maximum(near_a, 0), index] | codes[np.maximum(near_b, 0), index]
+    pair_bits = seen_codes.at(np.maximum(near_a, 0)) | seen_codes.at(np.maximum(near_b, 0))
     altitude = np.array([line.altitude_m for line in lines] + [np.nan])
     h = altitude[np.where(near_a >= 0, near_a, -1)] - z
     usable = geometric & (pair_bits == 0)

@@ -1,0 +1,137 @@
+"""Speed of σz over a DEM (issue 10, item 8): a 1000 × 1000 DEM, four lines per point.
+
+Run:  python benchmarks/terrain_speed.py [--size 1000] [--repeat 3]
+
+Prints, measured in the same run:
+
+- the terrain computation (`evaluate_terrain`: cells of the block, each line's shadow and layover, the
+  mode's three pairs per cell, the combination) and its ratio to one plain numpy pass of the pair formula
+  (`parallel_pair_variances` + total + sqrt) over the same number of cells (goal ≤ 10×);
+- end to end: reading the DEM from an ESRI ASCII grid and from a Deflate GeoTIFF, then the computation
+  (goal: a few seconds);
+- the peak memory the computation allocates (tracemalloc, numpy's arrays included).
+
+The DEM is synthetic relief (sums of sines, 0–900 m) on 30 m cells in UTM 16N; the block fills it but for
+the swaths' margins.  Same side, n = 4, "all": the nearest line paired with three farther ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from planner_gui.core.elevation_error import ErrorBudget, parallel_pair_variances, total_variance  # noqa: E402
+from planner_gui.geo.crs import to_wgs84  # noqa: E402
+from planner_gui.geo.located import make_block  # noqa: E402
+from planner_gui.project.scenario import Scenario  # noqa: E402
+from planner_gui.terrain.dem import Dem, ascii_grid_bytes, read_dem  # noqa: E402
+from planner_gui.terrain.evaluate import OUTSIDE, evaluate_terrain  # noqa: E402
+
+CRS = "EPSG:32616"
+GOAL_RATIO = 10.0
+
+
+def synthetic_dem(size: int, cell: float) -> Dem:
+    x0, y0 = 700_000.0, 4_050_000.0
+    u = np.linspace(0, 1, size, dtype=np.float64)
+    z = (450 + 250 * np.sin(2 * math.pi * 3 * u)[None, :] * np.cos(2 * math.pi * 2 * u)[:, None]
+         + 150 * np.sin(2 * math.pi * 11 * (u[None, :] + 0.3 * u[:, None])) + 50 * np.cos(2 * math.pi * 29 * u)[:, None])
+    return Dem(z.astype(np.float32), x0, y0, cell, cell, CRS)
+
+
+def scenario_and_block(dem: Dem):
+    scenario = Scenario.create(altitude_m=5000.0, terrain_m=450.0, near_range_m=1000.0, swath_m=3000.0,
+                               spacing_m=650.0, coverage=4, sigma_range_m=3.0, sigma_across_m=5.0,
+                               sigma_vertical_m=5.0, required_sigma_z_m=20.0)
+    rows, cols = dem.shape
+    # Margins: the first lines' swaths start (n − 1)·d west of the block; the last reach near + W east.
+    west, east = dem.x0 + 2_500.0, dem.x0 + cols * dem.dx - 4_500.0
+    south, north = dem.y0 - rows * dem.dy + 300.0, dem.y0 - 300.0
+    lon, lat = to_wgs84(CRS, np.array([west, east, east, west]), np.array([south, south, north, north]))
+    return scenario, make_block([[a, b] for a, b in zip(lon, lat)], heading_deg=0.0, crs=CRS)
+
+
+def plain_pair_pass(cells: int, budget: ErrorBudget) -> float:
+    g1 = np.linspace(1000.0, 2000.0, cells)
+    g2 = g1 + 650.0
+    start = time.perf_counter()
+    np.sqrt(total_variance(parallel_pair_variances(g1, 4550.0, g2, 4550.0, budget)))
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", type=int, default=1000)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    dem = synthetic_dem(args.size, 30.0)
+    scenario, block = scenario_and_block(dem)
+    budget = ErrorBudget(3.0, 5.0, 5.0)
+    evaluate_terrain(scenario, block, dem)  # warm up (pyproj, caches)
+    compute, plain, result = [], [], None
+    for _ in range(args.repeat):
+        start = time.perf_counter()
+        result = evaluate_terrain(scenario, block, dem)
+        compute.append(time.perf_counter() - start)
+    cells = int(np.count_nonzero(result.mask != OUTSIDE))
+    for _ in range(max(args.repeat, 5)):
+        plain.append(plain_pair_pass(cells, budget))
+    t_compute, t_plain = statistics.median(compute), statistics.median(plain)
+    ratio = t_compute / t_plain
+    print(f"DEM {args.size} × {args.size} (30 m), {cells:,} cells in the block, {len(result.lines)} lines, "
+          f"4 lines per point (3 pairs)")
+    print(f"  terrain computation          {t_compute:7.3f} s (median of {args.repeat})")
+    print(f"  one plain pair-formula pass  {t_plain:7.3f} s over {cells:,} cells")
+    print(f"  ratio                        {ratio:7.1f} ×   (goal ≤ {GOAL_RATIO:.0f} ×: "
+          f"{'met' if ratio <= GOAL_RATIO else 'NOT met'})")
+    f = result.figures
+    print(f"  figures: mean σz {f.mean_sigma_z_m:.2f} m, LE90 {f.le90_m:.2f} m, within {f.share_within_requirement:.1%},"
+          f" shadow {f.share_shadow:.1%}, layover {f.share_layover:.1%}, no stereo {f.share_no_stereo:.1%}")
+    with tempfile.TemporaryDirectory() as folder:
+        asc = Path(folder) / "dem.asc"
+        asc.write_bytes(ascii_grid_bytes(dem.heights_m, dem, -9999.0, 2))
+        asc.with_suffix(".prj").write_text(_prj())
+        tif = Path(folder) / "dem.tif"
+        _write_geotiff(tif, dem)
+        for path in (asc, tif):
+            start = time.perf_counter()
+            read = read_dem(path)
+            t_read = time.perf_counter() - start
+            evaluate_terrain(scenario, block, read)
+            total = time.perf_counter() - start
+            print(f"  end to end from {path.suffix} ({path.stat().st_size / 1e6:,.1f} MB): read {t_read:.2f} s, "
+                  f"total {total:.2f} s")
+    tracemalloc.start()
+    evaluate_terrain(scenario, block, dem)
+    _current, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(f"  peak memory of the computation {peak / 1e6:,.0f} MB ({peak / max(cells, 1):,.0f} bytes per cell)")
+
+
+def _prj() -> str:
+    from pyproj import CRS as ProjCRS
+
+    return ProjCRS.from_user_input(CRS).to_wkt("WKT1_ESRI")
+
+
+def _write_geotiff(path: Path, dem: Dem) -> None:
+    import tifffile
+
+    keys = [1, 1, 0, 2, 1025, 0, 1, 1, 3072, 0, 1, 32616]
+    tifffile.imwrite(path, dem.heights_m, compression="zlib", extratags=[
+        (33550, "d", 3, (dem.dx, dem.dy, 0.0), False), (33922, "d", 6, (0, 0, 0, dem.x0, dem.y0, 0), False),
+        (34735, "H", len(keys), keys, False)])
+
+
+if __name__ == "__main__":
+    main()
