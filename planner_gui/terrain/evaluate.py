@@ -48,6 +48,8 @@ MASK_WORDS = {VISIBLE: "visible stereo", SHADOW: "shadow", LAYOVER: "layover", S
 MAX_GRID_NODES = 40_000_000
 """The most nodes of the block-aligned visibility grid (coarser than the DEM beyond this)."""
 _PARTNER_TOLERANCE_M = 1.0
+CHUNK_CELLS = 131_072
+SOURCES = ("range", "across", "vertical", "orthogonality")
 
 Progress = Callable[[float], None]
 Cancelled = Callable[[], bool]
@@ -144,15 +146,24 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
         seen_codes.add(n, line)
         step(0.3 + 0.4 * (n + 1) / max(len(lines), 1))
     budget = error_budget(scenario)
-    if mode.is_2d:
-        variances, geometric, bits = _crossing_pairs(lines, seen_codes, x, y, z, budget)
-    elif isinstance(mode, ParallelMode):
-        variances, geometric, bits = _parallel_pairs(scenario, mode, lines, seen_codes, x, y, z, budget)
-    else:
+    if not (mode.is_2d or isinstance(mode, ParallelMode)):
         raise PlanError("mode", mode.label, "has no terrain evaluation")
-    step(0.9)
-    total = total_variance(variances)
-    sigma = np.sqrt(total)
+    # In chunks of cells: the pairs' temporaries stay a few tens of MB whatever the DEM.
+    variances = {s: np.empty(x.size, dtype=np.float32) for s in SOURCES}
+    geometric = np.empty(x.size, dtype=bool)
+    bits = np.empty(x.size, dtype=np.uint8)
+    for start in range(0, x.size, CHUNK_CELLS):
+        part = slice(start, min(start + CHUNK_CELLS, x.size))
+        if mode.is_2d:
+            found = _crossing_pairs(lines, seen_codes, x[part], y[part], z[part], budget, start)
+        else:
+            found = _parallel_pairs(scenario, mode, lines, seen_codes, x[part], y[part], z[part], budget, start)
+        for source in SOURCES:
+            variances[source][part] = found[0][source]
+        geometric[part], bits[part] = found[1], found[2]
+        step(0.7 + 0.2 * part.stop / x.size)
+    del seen_codes  # every line's bits on the grid: the largest array, not needed past the pairs
+    sigma = np.sqrt(total_variance(variances), dtype=np.float64)
     has_stereo = geometric & np.isfinite(z) & np.isfinite(sigma)
     codes = np.where(has_stereo, VISIBLE, NO_STEREO).astype(np.uint8)
     blocked = geometric & np.isfinite(z) & ~np.isfinite(sigma)
@@ -163,10 +174,11 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
     grid_sigma[cells] = sigma
     grid_mask = np.full(dem.heights_m.size, OUTSIDE, dtype=np.uint8)
     grid_mask[cells] = codes
-    kept = {k: np.where(codes == VISIBLE, np.broadcast_to(v, codes.shape), np.nan).astype(np.float32)
-            for k, v in variances.items()}
+    for values in variances.values():
+        values[codes != VISIBLE] = np.nan
     step(1.0)
-    return TerrainResult(dem, grid_sigma.reshape(dem.shape), grid_mask.reshape(dem.shape), kept, lines, figures)
+    return TerrainResult(dem, grid_sigma.reshape(dem.shape), grid_mask.reshape(dem.shape), variances, lines,
+                         figures)
 
 
 def _figures(sigma: np.ndarray, codes: np.ndarray, required_m: float) -> TerrainFigures:
@@ -283,19 +295,26 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
     rows = int(math.ceil((max_y - min_y) / step)) + 1
     gx = min_x + np.arange(cols) * step
     gy = min_y + np.arange(rows) * step
-    mx, my = np.meshgrid(gx, gy)
-    e, n = frame.to_en(mx.ravel(), my.ravel())
-    heights, outside = dem.sample_in(block.crs, e, n)
-    heights = heights.reshape(rows, cols)
-    outside = outside.reshape(rows, cols)
+    heights = np.empty((rows, cols), dtype=np.float32)
+    outside = np.empty((rows, cols), dtype=bool)
+    band = max(1, CHUNK_CELLS // cols)
+    for top in range(0, rows, band):
+        part = slice(top, min(top + band, rows))
+        e, n = frame.to_en(*np.meshgrid(gx, gy[part]))
+        heights[part], outside[part] = dem.sample_in(block.crs, e, n)
     missing = 0
     if outside.any():
-        needed = shapely.contains_xy(frame.polygon_block, mx, my)
+        # The polygon and the swaths' footprints; only nodes outside the DEM are tested against the polygon.
+        needed = np.zeros(outside.shape, dtype=bool)
         for x0, y0, x1, y1 in footprints:
             needed[np.ix_((gy >= y0) & (gy <= y1), (gx >= x0) & (gx <= x1))] = True
+        test = outside & ~needed
+        rows_test, cols_test = np.nonzero(test)
+        needed[test] = shapely.contains_xy(frame.polygon_block, gx[cols_test], gy[rows_test])
         missing = np.count_nonzero(needed & outside)
     if missing:
-        share = missing / max(np.count_nonzero(needed), 1)
+        needed_area = shapely.union_all([frame.polygon_block] + [shapely.box(*f) for f in footprints]).area
+        share = min(missing * step * step / needed_area, 1.0)
         km2 = missing * step * step / 1e6
         raise PlanError("", dem.path, f"{dem.path}: the DEM does not cover the block and the lines' swaths: "
                                       f"{share:.1%} of them ({km2:,.1f} km²) lies outside it; use a DEM that "
@@ -401,7 +420,7 @@ class _ParallelLines:
         return j, found
 
 
-def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, budget):
+def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, budget, offset: int = 0):
     """The mode's pairs from the real lines: the nearest line that sees a point and has every partner the
     mode pairs it with (the next nearer one otherwise: opposite side pairs across the point)."""
     plan = _ParallelLines(lines)
@@ -431,7 +450,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
         if chosen.size:
             near_pos_c, g1_c, z_c = near_pos[complete], g1[complete], tz[complete]
             xc = x[chosen]
-            near_bits = seen_codes.at(plan.ids[near_pos_c], chosen)
+            near_bits = seen_codes.at(plan.ids[near_pos_c], chosen + offset)
             v1 = plan.altitude[near_pos_c] - z_c
             pairs = []
             all_convergent = np.ones(chosen.size, dtype=bool)
@@ -443,7 +462,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
                 variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
                 convergent = np.isfinite(total_variance(variances))
                 all_convergent &= convergent
-                pair_bits = near_bits | seen_codes.at(plan.ids[jc], chosen)
+                pair_bits = near_bits | seen_codes.at(plan.ids[jc], chosen + offset)
                 pair_bits_any |= np.where(convergent, pair_bits, 0).astype(np.uint8)
                 usable = convergent & (pair_bits == 0)
                 pairs.append({s: np.where(usable, variances[s], np.nan) for s in sources})
@@ -460,13 +479,14 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
     return combined, geometric, bits
 
 
-def _crossing_pairs(lines, seen_codes, x, y, z, budget):
+def _crossing_pairs(lines, seen_codes, x, y, z, budget, offset: int = 0):
     set_a = [i for i, line in enumerate(lines) if line.set == "A"]
     set_b = [i for i, line in enumerate(lines) if line.set != "A"]
     near_a, range_a = _nearest_line_sorted(set_a, lines, x, y)
     near_b, range_b = _nearest_line_sorted(set_b, lines, x, y)
     geometric = (near_a >= 0) & (near_b >= 0)
-    pair_bits = seen_codes.at(np.maximum(near_a, 0)) | seen_codes.at(np.maximum(near_b, 0))
+    cells = np.arange(offset, offset + x.size)
+    pair_bits = seen_codes.at(np.maximum(near_a, 0), cells) | seen_codes.at(np.maximum(near_b, 0), cells)
     altitude = np.array([line.altitude_m for line in lines] + [np.nan])
     h = altitude[np.where(near_a >= 0, near_a, -1)] - z
     usable = geometric & (pair_bits == 0)
