@@ -3,7 +3,8 @@
     python packaging/make_terrain_example.py MATPLOTLIB_WHEEL.whl
 
 Reads ``matplotlib/mpl-data/sample_data/jacksboro_fault_dem.npz`` from the wheel (a zip) and writes
-``resources/examples/terrain/jacksboro.asc`` with a WGS 84 ``.prj``.  The source is public domain (USGS
+``resources/examples/terrain/jacksboro.asc`` with a WGS 84 ``.prj``, and the same heights as a Deflate
+GeoTIFF (``jacksboro.tif``, EPSG:4326 in its GeoKeys) that the bundle's smoke test reads.  The source is public domain (USGS
 National Elevation Dataset, 3 arc-seconds, the Jacksboro fault, Tennessee, via matplotlib's sample data).
 
 The npz's ``ymin`` is the latitude of its *first* row (the northern edge) and ``ymax`` that of the last
@@ -44,6 +45,12 @@ def main(wheel: str) -> None:
     body = "\n".join(" ".join(str(int(v)) for v in row) for row in heights)
     (out / "jacksboro.asc").write_text(header + body + "\n", encoding="ascii")
     (out / "jacksboro.prj").write_text(WGS84_PRJ + "\n", encoding="ascii")
+    import tifffile
+
+    keys = [1, 1, 0, 2, 1025, 0, 1, 1, 2048, 0, 1, 4326]  # PixelIsArea, GeographicTypeGeoKey = EPSG:4326
+    tifffile.imwrite(out / "jacksboro.tif", heights.astype(np.int16), compression="zlib", extratags=[
+        (33550, "d", 3, (dx, dy, 0.0), False), (33922, "d", 6, (0, 0, 0, west, north, 0), False),
+        (34735, "H", len(keys), keys, False), (42113, "s", 0, "-9999", False)])
     print(f"wrote {out / 'jacksboro.asc'}: {rows} × {cols}, {heights.min()}–{heights.max()} m")
 
 

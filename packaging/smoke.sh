@@ -204,11 +204,35 @@ else
     fail "block from $AOI" "$tmp/block.err"
 fi
 
+# 7b. Terrain (tifffile, zlib): the bundled terrain example over its ASCII grid, then over the same DEM as a
+#     Deflate GeoTIFF; both write σz and mask grids.
+TERRAIN="$BUNDLE/_internal/resources/examples/terrain-jacksboro.json"
+mkdir -p "$tmp/terrain"
+sed "s#\"terrain/jacksboro.asc\"#\"$BUNDLE/_internal/resources/examples/terrain/jacksboro.tif\"#" "$TERRAIN" \
+    >"$tmp/terrain/tif.json"
+for project in "$TERRAIN" "$tmp/terrain/tif.json"; do
+    name="$(basename "$project" .json)"
+    if bare "$CLI" terrain "$project" --scenario 4 -o "$tmp/terrain/$name-sigma.asc" --mask "$tmp/terrain/$name-mask.asc" \
+        >"$tmp/terrain.out" 2>"$tmp/terrain.err" && [[ -s "$tmp/terrain/$name-mask.asc" ]] \
+        && grep -q "layover" "$tmp/terrain.out"; then
+        pass "terrain ($name): $(cat "$tmp/terrain.out")"
+    else
+        fail "terrain ($name)" "$tmp/terrain.err"
+    fi
+done
+if bare "$CLI" evaluate "$TERRAIN" --json >"$tmp/terrain.json" 2>"$tmp/terrain.err" \
+    && grep -q '"share_layover"' "$tmp/terrain.json"; then
+    pass "evaluate --json over the terrain example: terrain figures present"
+else
+    fail "evaluate --json over the terrain example" "$tmp/terrain.err"
+fi
+
 # 8. No network: the bundled programs make no connect/sendto system call to an IPv4 or IPv6 address
 #    (tests/packaging/test_no_network.py proves the same for the source, and that the check can fail).
 if command -v strace >/dev/null 2>&1 && strace -qq -o /dev/null true 2>/dev/null; then
     traced=("$CLI evaluate $EXAMPLE --json")
     [[ -f "$located" ]] && traced+=("$CLI lines $located -o $tmp/traced.kml")
+    traced+=("$CLI terrain $tmp/terrain/tif.json -o $tmp/traced-sigma.asc")
     [[ -f "$ROOT/planner_gui/export/excel.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.xlsx")
     [[ -f "$ROOT/planner_gui/qt/app.py" ]] && traced+=("$GUI --screenshot $tmp/traced.png")
     for command in "${traced[@]}"; do

@@ -176,3 +176,17 @@ def test_truncated_and_garbage_geotiffs_are_refused_naming_the_file(tmp_path):
         with pytest.raises(PlanError) as caught:
             read_dem(bad)
         assert str(bad) in caught.value.message and "\n" not in caught.value.message
+
+
+def test_the_example_dem_as_ascii_grid_and_deflate_geotiff_is_the_same_grid():
+    from planner_gui.resources import resources_dir
+
+    folder = resources_dir() / "examples" / "terrain"
+    asc, tif = read_dem(folder / "jacksboro.asc"), read_dem(folder / "jacksboro.tif")
+    assert asc.shape == tif.shape == (344, 403)
+    np.testing.assert_array_equal(asc.heights_m, tif.heights_m)
+    for a, b in ((asc.x0, tif.x0), (asc.y0, tif.y0), (asc.dx, tif.dx)):
+        assert a == pytest.approx(b, abs=1e-9)
+    # matplotlib's sample data: xmin −84.41375, first row's (northern) latitude 36.73291667, 1/1200°.
+    assert (asc.x0, asc.y0) == (pytest.approx(-84.41375), pytest.approx(36.7329166667))
+    assert asc.is_geographic and tif.crs == "EPSG:4326"
