@@ -40,8 +40,8 @@ def main(wheel: str) -> None:
     assert abs(dx - dy) < 1e-12
     out = Path(__file__).resolve().parent.parent / "resources" / "examples" / "terrain"
     out.mkdir(parents=True, exist_ok=True)
-    header = (f"ncols {cols}\nnrows {rows}\nxllcorner {west:.8f}\nyllcorner {south:.8f}\n"
-              f"cellsize {dx:.12f}\nNODATA_value -9999\n")
+    header = (f"ncols {cols}\nnrows {rows}\nxllcorner {west!r}\nyllcorner {south!r}\n"
+              f"cellsize {dx!r}\nNODATA_value -9999\n")
     body = "\n".join(" ".join(str(int(v)) for v in row) for row in heights)
     (out / "jacksboro.asc").write_text(header + body + "\n", encoding="ascii")
     (out / "jacksboro.prj").write_text(WGS84_PRJ + "\n", encoding="ascii")
