@@ -33,6 +33,7 @@ from ..project import commands as cmd
 from ..project.project import Project
 from ..project.scenario import Scenario
 from ..project.table import ProjectDocument
+from ..project.terrain import terrain_path
 from ..resources import example_project_path
 from .bid_editor import BidInputsEditor
 from .files import Dialogs, ProjectFiles
@@ -44,6 +45,7 @@ from ..textformat import percent
 from .block_actions import BlockActions
 from .views.cost_chart import CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
+from .views.terrain_map import TerrainMapView
 
 ORGANISATION = "StereoRadarPlanner"
 APPLICATION = "planner-gui"
@@ -158,6 +160,9 @@ class MainWindow(QMainWindow):
         bid_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
         bid_scroll.setWidget(self.bid_editor)
         side.addTab(bid_scroll, "Bid")
+        self.terrain_map = TerrainMapView()
+        self.terrain_map.hovered.connect(self.show_status)
+        side.addTab(self.terrain_map, "Terrain")
         self.history = QUndoView(self.undo_stack)
         self.history.setEmptyLabel("Opened")
         side.addTab(self.history, "History")
@@ -349,6 +354,8 @@ class MainWindow(QMainWindow):
 
     def _after_open(self) -> None:
         self._update_title()
+        if terrain_path(self.document.project, self.files.path) is not None:  # a terrain project opens on its map
+            self.side_tabs.setCurrentWidget(self.terrain_map)
         if self.model.rowCount():
             self.table.setCurrentIndex(self.model.index(0, 0))
         self._update_actions()
@@ -403,6 +410,7 @@ class MainWindow(QMainWindow):
         self.files.release()
         self.save_layout()
         self.views_panel.shutdown()
+        self.terrain_map.shutdown()
         event.accept()
 
     def show_status(self, text: str) -> None:
@@ -450,6 +458,7 @@ class MainWindow(QMainWindow):
         self._shown = (row, scenario, bid, located)
         self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
+        self.terrain_map.show_scenario(self.document.project, self.files.path, row)
         self._refresh_chart()
 
     def _refresh_chart(self) -> None:

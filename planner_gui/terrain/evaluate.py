@@ -193,6 +193,12 @@ def _figures(sigma: np.ndarray, codes: np.ndarray, required_m: float) -> Terrain
     return TerrainFigures(mean, float(le90), within, shadow, layover, no_stereo, int(count))
 
 
+def _own_copy(geometry):
+    """A private copy of a shared geometry: shapely prepares a geometry in place for contains_xy, and two
+    threads preparing one geometry at once (the app's views and its terrain worker) crash GEOS."""
+    return shapely.from_wkb(shapely.to_wkb(geometry))
+
+
 def _block_cells(dem: Dem, block: LocatedBlock) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Flat indices of the DEM cells whose centres are inside the polygon, and their block x, y."""
     frame = block.frame
@@ -210,7 +216,7 @@ def _block_cells(dem: Dem, block: LocatedBlock) -> tuple[np.ndarray, np.ndarray,
     gx, gy = np.meshgrid(xs[columns], ys[rows])
     e, n = dem.to_crs(block.crs, gx.ravel(), gy.ravel())
     x, y = frame.to_block(e, n)
-    inside = shapely.contains_xy(frame.polygon_block, x, y)
+    inside = shapely.contains_xy(_own_copy(frame.polygon_block), x, y)
     flat = (rows[:, None] * dem.shape[1] + columns[None, :]).ravel()
     return flat[inside], np.asarray(x)[inside], np.asarray(y)[inside]
 
@@ -310,7 +316,7 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
             needed[np.ix_((gy >= y0) & (gy <= y1), (gx >= x0) & (gx <= x1))] = True
         test = outside & ~needed
         rows_test, cols_test = np.nonzero(test)
-        needed[test] = shapely.contains_xy(frame.polygon_block, gx[cols_test], gy[rows_test])
+        needed[test] = shapely.contains_xy(_own_copy(frame.polygon_block), gx[cols_test], gy[rows_test])
         missing = np.count_nonzero(needed & outside)
     if missing:
         needed_area = shapely.union_all([frame.polygon_block] + [shapely.box(*f) for f in footprints]).area

@@ -126,6 +126,7 @@ def make_window(qtbot, settings, dialogs, state_dir):
         window.files.autosave_soon_timer.stop()
         if window.views_panel is not None:
             window.views_panel.shutdown()
+        window.terrain_map.shutdown()
 
 
 @pytest.fixture

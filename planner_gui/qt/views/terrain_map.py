@@ -1,0 +1,239 @@
+"""The terrain map: σz over a hillshade of the project's DEM, the masks, the requirement contour, the lines.
+
+The computation (`planner_gui.project.terrain.scenario_terrain`) runs in a worker thread with a progress
+bar and a Cancel button; a new request cancels the one running (its cancel flag) and the latest wins.
+
+The worker is a Python thread, not a QThreadPool job: pyproj keeps a PROJ context per thread in a
+thread-local, and a pool thread entering Python once per job gets a new thread state each time, which left
+pyproj with a freed context on the second job (a crash in CRS()).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from pathlib import Path
+
+import pyqtgraph as pg
+from PySide6.QtCore import QObject, QRectF, Signal
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QVBoxLayout, QWidget
+
+from ...core.plan_error import PlanError
+from ...project.project import Project
+from ...project.terrain import scenario_terrain, terrain_path
+from ...terrain.dem import Dem, read_dem
+from ...terrain.evaluate import MASK_WORDS, TerrainCancelled
+from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data
+from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
+
+
+def _emit(signal, *args) -> None:
+    try:
+        signal.emit(*args)
+    except RuntimeError:  # the window closed meanwhile
+        pass
+
+
+class _Relay(QObject):
+    progress = Signal(int, float)
+    finished = Signal(int, object)
+
+
+class TerrainMapView(QWidget):
+    """The terrain tab.
+
+    Signals
+    -------
+    hovered(str)
+        The read-out under the mouse: position, height, σz and its sources' shares, the mask reason.
+    """
+
+    hovered = Signal(str)
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setObjectName("TerrainMap")
+        self._threads: list[threading.Thread] = []
+        self._relay = _Relay(self)
+        self._relay.progress.connect(self._on_progress)
+        self._relay.finished.connect(self._on_finished)
+        self._generation = 0
+        self._cancel: threading.Event | None = None
+        self._dem_cache: tuple[tuple[str, float], Dem] | None = None
+        self._dem_lock = threading.Lock()
+        self._request: tuple | None = None
+        self.data: TerrainViewData | None = None
+
+        self.status = QLabel("No terrain: add \"terrain\": {\"path\": \"DEM.asc\"} to the located block.")
+        self.status.setWordWrap(True)
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 100)
+        self.progress.setMaximumWidth(160)
+        self.progress.hide()
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.clicked.connect(self.cancel)
+        self.cancel_button.hide()
+        top = QHBoxLayout()
+        top.addWidget(self.status, 1)
+        top.addWidget(self.progress)
+        top.addWidget(self.cancel_button)
+        self.plot_widget = pg.PlotWidget()
+        self.plot = paper_plot(self.plot_widget, "")
+        self.plot.setMenuEnabled(False)
+        self.image = pg.ImageItem(axisOrder="row-major")
+        self.plot.addItem(self.image)
+        self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
+        self.plot.addItem(self.contour)
+        self._line_items: list[pg.GraphicsObject] = []
+        self.readout = QLabel("")
+        self.readout.setStyleSheet(f"color: {TEXT_COLOR};")
+        legend = "   ".join(f"<span style='color:rgb{colour}'>■</span> {MASK_WORDS[code].split(' (')[0]}"
+                           for code, colour in MASK_COLORS.items())
+        self.legend = QLabel(legend + f"   <span style='color:{REQUIREMENT_COLOR}'>━</span> requirement")
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addLayout(top)
+        layout.addWidget(self.plot_widget, 1)
+        layout.addWidget(self.legend)
+        layout.addWidget(self.readout)
+        self.plot_widget.scene().sigMouseMoved.connect(self._on_mouse_moved)
+
+    # -- requests ------------------------------------------------------------------------------
+    def show_scenario(self, project: Project, project_file: str | os.PathLike[str] | None, row: int | None) -> None:
+        """Compute (in the worker) and draw scenario ``row`` of ``project`` over its DEM, if it has one."""
+        path = terrain_path(project, project_file)
+        if path is None or row is None or not 0 <= row < len(project.scenarios):
+            self.cancel()
+            self._request = None
+            self.data = None
+            self.image.clear()
+            self.contour.setData([], [])
+            self._clear_lines()
+            self.status.setText("No terrain: add \"terrain\": {\"path\": \"DEM.asc\"} to the project's located "
+                                "block." if path is None else "No scenario selected.")
+            return
+        request = (path, project.scenarios[row], project.block, project.bid.run_in_m)
+        if request == self._request:
+            return
+        self.cancel()
+        self._request = request
+        self._generation += 1
+        generation, cancel = self._generation, threading.Event()
+        self._cancel = cancel
+        self.status.setText(f"Computing σz over {path.name} …")
+        self.progress.setValue(0)
+        self.progress.show()
+        self.cancel_button.show()
+        scenario, block = project.scenarios[row], project.block
+        relay = self._relay
+        snapshot = Project(name=project.name, bid=project.bid, scenarios=[scenario], block=block)
+
+        def job() -> None:
+            try:
+                dem = self._read_dem(path)
+                result = scenario_terrain(snapshot, 0, dem, lambda f: _emit(relay.progress, generation, f),
+                                          cancel.is_set)
+                outcome: object = terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
+            except TerrainCancelled:
+                outcome = None
+            except PlanError as error:
+                outcome = error
+            except Exception as error:  # noqa: BLE001 - shown in the tab, never lost in the thread
+                outcome = RuntimeError(f"{type(error).__name__}: {error}")
+            try:
+                relay.finished.emit(generation, outcome)
+            except RuntimeError:  # the window closed meanwhile
+                pass
+
+        self._threads = [t for t in self._threads if t.is_alive()]
+        thread = threading.Thread(target=job, name="terrain", daemon=True)
+        self._threads.append(thread)
+        thread.start()
+
+    def cancel(self) -> None:
+        """Raise the running computation's cancel flag."""
+        if self._cancel is not None:
+            self._cancel.set()
+            self._cancel = None
+            self._request = None
+            self.progress.hide()
+            self.cancel_button.hide()
+            self.status.setText("Cancelled.")
+
+    def shutdown(self) -> None:
+        """Stop the computation and wait for the worker (the window is closing)."""
+        self.cancel()
+        self.wait(5_000)
+
+    def wait(self, msecs: int = -1) -> bool:
+        """Block until the workers are idle (shutdown, tests); False if one is still running after ``msecs``."""
+        for thread in list(self._threads):
+            thread.join(None if msecs < 0 else msecs / 1000.0)
+        return not any(thread.is_alive() for thread in self._threads)
+
+    def _read_dem(self, path: Path) -> Dem:
+        key = (str(path), path.stat().st_mtime if path.exists() else 0.0)
+        with self._dem_lock:
+            if self._dem_cache is not None and self._dem_cache[0] == key:
+                return self._dem_cache[1]
+        dem = read_dem(path)
+        with self._dem_lock:
+            self._dem_cache = (key, dem)
+        return dem
+
+    # -- results -------------------------------------------------------------------------------
+    def _on_progress(self, generation: int, fraction: float) -> None:
+        if generation == self._generation:
+            self.progress.setValue(int(round(100 * fraction)))
+
+    def _on_finished(self, generation: int, outcome: object) -> None:
+        if generation != self._generation:
+            return
+        self.progress.hide()
+        self.cancel_button.hide()
+        self._cancel = None
+        if outcome is None:
+            return
+        if isinstance(outcome, BaseException):
+            self._request = None
+            self.status.setText(f"Terrain refused: {outcome}")
+            return
+        assert isinstance(outcome, TerrainViewData)
+        self.draw(outcome)
+
+    def draw(self, data: TerrainViewData) -> None:
+        """Show prepared terrain view data."""
+        self.data = data
+        self.image.setImage(data.rgba, autoLevels=False, levels=(0, 255))
+        self.image.setRect(QRectF(*data.rect))
+        self.plot.setAspectLocked(True, ratio=1.0 / data.aspect)
+        self.contour.setData(*data.contour)
+        self._clear_lines()
+        for number, x, y in data.lines:
+            item = pg.PlotDataItem(x, y, pen=pg.mkPen("#202020", width=1.5))
+            self.plot.addItem(item)
+            label = pg.TextItem(str(number), color="#202020", anchor=(0.5, 1.0))
+            label.setPos(float(x[0]), float(y[0]))
+            self.plot.addItem(label)
+            self._line_items += [item, label]
+        f = data.result.figures
+        set_title(self.plot, f"σz over the terrain ({f.cells:,} DEM cells)")
+        self.status.setText(
+            f"mean σz {f.mean_sigma_z_m:.1f} m, LE90 {f.le90_m:.1f} m; {f.share_within_requirement:.0%} within "
+            f"{data.required_m:g} m; shadow {f.share_shadow:.0%}, layover {f.share_layover:.0%}, no stereo "
+            f"{f.share_no_stereo:.0%}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
+        rect = data.rect
+        self.plot.setRange(xRange=(rect[0], rect[0] + rect[2]), yRange=(rect[1], rect[1] + rect[3]), padding=0.02)
+
+    def _clear_lines(self) -> None:
+        for item in self._line_items:
+            self.plot.removeItem(item)
+        self._line_items = []
+
+    def _on_mouse_moved(self, position) -> None:
+        if self.data is None or not self.plot.sceneBoundingRect().contains(position):
+            return
+        point = self.plot.vb.mapSceneToView(position)
+        text = self.data.describe(point.x(), point.y())
+        self.readout.setText(text)
+        self.hovered.emit(text)

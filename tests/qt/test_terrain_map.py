@@ -1,0 +1,66 @@
+"""The terrain map in the app: the example terrain project opens on it, computed in the worker."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+pytest.importorskip("PySide6")
+
+from planner_gui.resources import resources_dir  # noqa: E402
+from planner_gui.terrain.evaluate import OUTSIDE  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+EXAMPLES = resources_dir() / "examples"
+
+
+@pytest.fixture
+def terrain_project(tmp_path):
+    shutil.copytree(EXAMPLES / "terrain", tmp_path / "terrain")
+    path = tmp_path / "terrain-jacksboro.json"
+    shutil.copy(EXAMPLES / "terrain-jacksboro.json", path)
+    return path
+
+
+def test_the_terrain_project_opens_on_the_terrain_map(make_window, qtbot, terrain_project):
+    window = make_window(terrain_project)
+    view = window.terrain_map
+    assert window.side_tabs.currentWidget() is view
+    qtbot.waitUntil(lambda: view.data is not None, timeout=20_000)
+    data = view.data
+    rows, cols = data.result.dem.shape
+    assert data.rgba.shape == (rows, cols, 4) and data.rgba.dtype == np.uint8
+    assert len(data.lines) == len(data.result.lines) > 0
+    assert "within" in view.status.text() and "layover" in view.status.text()
+    # Hover over a block cell: position, height, σz or a mask reason.
+    i, j = np.argwhere(data.result.mask != OUTSIDE)[0]
+    dem = data.result.dem
+    text = data.describe(dem.x0 + (j + 0.5) * dem.dx, dem.y0 - (i + 0.5) * dem.dy)
+    assert "height" in text and "°" in text
+    assert data.describe(dem.x0 - 1.0, dem.y0) == ""
+    view.wait()
+
+
+def test_another_scenario_recomputes_and_cancel_stops(make_window, qtbot, terrain_project):
+    window = make_window(terrain_project)
+    view = window.terrain_map
+    qtbot.waitUntil(lambda: view.data is not None, timeout=20_000)
+    first = view.data
+    # Cancelled at once: the worker stops at its next progress step and nothing new is drawn.
+    view.show_scenario(window.document.project, window.files.path, 2)
+    view.cancel()
+    assert view.wait(20_000)
+    qtbot.wait(50)
+    assert view.data is first and view.status.text() == "Cancelled."
+    window.select_row(3)
+    qtbot.waitUntil(lambda: view.data is not first, timeout=20_000)
+    assert view.data.result.figures.share_layover > 0.05  # the steep look lays over on the facing slopes
+    assert view.wait(20_000)
+
+
+def test_a_project_without_terrain_says_how_to_add_one(window):
+    view = window.terrain_map
+    assert view.data is None and "terrain" in view.status.text()
