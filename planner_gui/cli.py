@@ -187,6 +187,8 @@ def _run_command(args: argparse.Namespace) -> int:
             from .project.terrain import project_dem
 
             dem = project_dem(project, args.project)
+            for note in dem.notes if dem is not None else ():
+                print(f"planner-gui: note: {note}", file=sys.stderr)
             write_output(json.dumps(evaluation_json(project, evaluations, args.resolution, dem), indent=2,
                                     allow_nan=False))
         else:

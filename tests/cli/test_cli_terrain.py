@@ -117,3 +117,14 @@ def test_terrain_path_survives_a_round_trip_and_is_relative_to_the_project_file(
         bad = tmp_path / "bad.json"
         bad.write_text(json.dumps(data))
         fileformat.load(bad)
+
+
+def test_a_dem_without_prj_is_taken_as_wgs84_and_the_commands_say_so(tmp_path):
+    shutil.copytree(EXAMPLE.parent / "terrain", tmp_path / "terrain")
+    (tmp_path / "terrain" / "jacksboro.prj").unlink()
+    project = tmp_path / "p.json"
+    project.write_text(EXAMPLE.read_text())
+    for args in (("terrain", str(project), "-o", str(tmp_path / "s.asc")), ("evaluate", str(project), "--json")):
+        result = run(*args)
+        assert result.returncode == 0, result.stderr
+        assert "jacksboro.asc has no .prj beside it" in result.stderr and "WGS 84" in result.stderr

@@ -40,7 +40,13 @@ def utm_dem(heights=None, cell=50.0, margin=12_000.0, fill=TERRAIN) -> Dem:
     z = np.full((rows, cols), fill, dtype=np.float32)
     if heights is not None:
         xs = x0 + (np.arange(cols) + 0.5) * cell
-        z = heights(xs[None, :] + 0 * np.zeros((rows, 1))).astype(np.float32)
+        ys = y0 - (np.arange(rows) + 0.5) * cell
+        e_grid, n_grid = np.meshgrid(xs, ys)
+        try:
+            z = heights(e_grid, n_grid)
+        except TypeError:
+            z = heights(e_grid)
+        z = np.asarray(z).astype(np.float32)
     return Dem(z, float(x0), float(y0), cell, cell, CRS)
 
 
@@ -238,3 +244,26 @@ def test_progress_reaches_one_and_cancel_stops():
 
     with pytest.raises(TerrainCancelled):
         evaluate_terrain(scenario, block(), utm_dem(), cancelled=cancel_later)
+
+
+def test_the_crossing_set_looks_along_northing_and_is_shadowed_behind_its_own_edge():
+    # Right angle, d = 4 km: set B flies east-west at y = −2 km, 2 km, … looking north (+y).  The ground is
+    # flat up to the block's southern edge y = 0 and falls to the north at 70° (tan 70° = 2.75): the
+    # −2 km line sees the edge at depression atan(4000/2000) = 63.4° < 70°, so the plane is in its shadow;
+    # it is the nearest set-B line of the cells y ∈ (0, 4 km).  Beyond, the nearest line flies over the
+    # plane itself: seen.  The set-A lines look east along contours: never shadowed.
+    scenario = Scenario.create(mode="right-angle", altitude_m=4000.0, terrain_m=0.0, near_range_m=2000.0,
+                               swath_m=5000.0, spacing_m=4000.0, sigma_range_m=3.0, sigma_across_m=5.0,
+                               sigma_vertical_m=5.0)
+    the_block = make_block([(-84.30, 36.55), (-84.28, 36.55), (-84.28, 36.62), (-84.30, 36.62)],
+                           heading_deg=0.0, crs=CRS)
+    south = the_block.frame.to_en(0.0, 0.0)[1]
+    slope = math.tan(math.radians(70.0))
+    dem = utm_dem(lambda e, n: np.where(n <= south, 0.0, -slope * (n - south)), cell=25.0, margin=9_000.0)
+    result = evaluate_terrain(scenario, the_block, dem)
+    _x, y, r, c = block_cells(result, the_block)
+    mask = result.mask[r, c]
+    lines_b = sorted(line.across_m for line in located_plan(scenario, the_block, 0.0).lines if line.set == "B")
+    assert lines_b[0] == pytest.approx(-2000.0)
+    assert (mask[(y > 50.0) & (y < 3950.0)] == SHADOW).all()
+    assert (mask[y > 4050.0] == VISIBLE).all()
