@@ -28,8 +28,8 @@ SAME_SIDE = dict(altitude_m=4000.0, terrain_m=TERRAIN, near_range_m=2000.0, swat
                  sigma_range_m=3.0, sigma_across_m=5.0, sigma_vertical_m=5.0, required_sigma_z_m=20.0)
 
 
-def block():
-    return make_block(RING, heading_deg=0.0, crs=CRS)
+def block(heading_deg: float = 0.0):
+    return make_block(RING, heading_deg=heading_deg, crs=CRS)
 
 
 def utm_dem(heights=None, cell=50.0, margin=12_000.0, fill=TERRAIN) -> Dem:
@@ -68,10 +68,11 @@ def nearest_ground_range(x, positions, near, swath):
     return np.where(np.isfinite(best), best, np.nan)
 
 
-@pytest.mark.parametrize("coverage, spacing", [(2, 2000.0), (3, 1500.0), (2, 4000.0)])
-def test_flat_projected_dem_gives_eq3_at_every_cell(coverage, spacing):
+@pytest.mark.parametrize("coverage, spacing, heading", [(2, 2000.0, 0.0), (3, 1500.0, 0.0), (2, 4000.0, 0.0),
+                                                       (2, 2000.0, 37.5)])
+def test_flat_projected_dem_gives_eq3_at_every_cell(coverage, spacing, heading):
     scenario = Scenario.create(**SAME_SIDE, spacing_m=spacing, coverage=coverage)
-    the_block = block()
+    the_block = block(heading)
     result = evaluate_terrain(scenario, the_block, utm_dem())
     x, _y, rows, cols = block_cells(result, the_block)
     lines = located_plan(scenario, the_block, 0.0).lines
@@ -147,7 +148,8 @@ def test_opposite_side_pairs_across_the_point_as_the_flat_model():
     np.testing.assert_allclose(result.sigma_z_m[r, c], expected, rtol=2e-6)
 
 
-def test_a_plane_tilted_away_shadows_exactly_the_cells_the_far_line_sees_behind_its_edge():
+@pytest.mark.parametrize("heading", [0.0, 30.0])
+def test_a_plane_tilted_away_shadows_exactly_the_cells_the_far_line_sees_behind_its_edge(heading):
     # Same side, n = 2, d = 2 km, looking east (+x), lines at x = −4, −2, 0 and 2 km (block 4.5 km wide).
     # The ground is flat at 0 up to the block's west edge x = 0, then falls to the east at 55°, so steep
     # (tan 55° = 1.43) that only the edge matters: a line at −a sees the edge at depression
@@ -157,15 +159,20 @@ def test_a_plane_tilted_away_shadows_exactly_the_cells_the_far_line_sees_behind_
     scenario = Scenario.create(**{**SAME_SIDE, "altitude_m": 4000.0, "terrain_m": 0.0, "swath_m": 5000.0},
                                spacing_m=2000.0, coverage=2)
     the_block = make_block([(-84.30, 36.55), (-84.25, 36.55), (-84.25, 36.63), (-84.30, 36.63)],
-                           heading_deg=0.0, crs=CRS)
-    west_edge = the_block.frame.to_en(0.0, 0.0)[0]
+                           heading_deg=heading, crs=CRS)
     slope = math.tan(math.radians(55.0))
-    dem = utm_dem(lambda e: np.where(e <= west_edge, 0.0, -slope * (e - west_edge)), cell=20.0, margin=9_000.0)
+
+    def heights(e, n):  # flat to x = 0 across the heading, then falling
+        x = the_block.frame.to_block(e, n)[0]
+        return np.where(x <= 0.0, 0.0, -slope * x)
+
+    dem = utm_dem(heights, cell=20.0, margin=11_000.0)
     result = evaluate_terrain(scenario, the_block, dem)
     x, _y, r, c = block_cells(result, the_block)
     mask = result.mask[r, c]
     lines = located_plan(scenario, the_block, 0.0).lines
     assert sorted(line.across_m for line in lines)[:2] == pytest.approx([-4000.0, -2000.0])
+    assert (mask[x > 2 * 20.0] != VISIBLE).any()
     g = nearest_ground_range(x, [line.across_m for line in lines], 2000.0, 5000.0)
     stereo = g + 2000.0 <= 7000.0
     cell = 20.0
