@@ -134,7 +134,9 @@ if [[ -f "$ROOT/planner_gui/export/pdf.py" ]]; then
             fail "export -o bid.pdf: no PDF written" "$tmp/pdf.err"
         elif ! grep -aq "/Type /Page" "$pdf"; then
             fail "export -o bid.pdf: the PDF has no page"
-        elif command -v pdftotext >/dev/null 2>&1 && ! pdftotext "$pdf" - 2>/dev/null | grep -q "Grand total"; then
+        # Through a file: with pipefail, grep -q closing the pipe early would fail pdftotext (SIGPIPE).
+        elif command -v pdftotext >/dev/null 2>&1 && ! { pdftotext "$pdf" "$tmp/pdf.txt" 2>/dev/null \
+                && grep -q "Grand total" "$tmp/pdf.txt"; }; then
             fail "export -o bid.pdf: no grand total in the proposal's text"
         else
             pass "export -o bid.pdf: $(stat -c %s "$pdf") bytes"
