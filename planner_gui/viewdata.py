@@ -24,7 +24,7 @@ from .core.plan import Block, BlockPlan
 from .core.plan_error import PlanError
 from .geo.layout import located_plan
 from .geo.located import LocatedBlock
-from .project.bidding import scenario_bid
+from .project.bidding import BlockResult, block_result, scenario_bid
 from .project.scenario import Scenario
 
 DEFAULT_GRID = 256
@@ -150,6 +150,8 @@ class ViewData:
     profile: ProfileData
     plan: BlockView
     statistics: Evaluation
+    block: BlockResult
+    """The block figures the table shows (over the located polygon when there is one)."""
 
 
 def resolution_for(scenario: Scenario, grid: int) -> int:
@@ -208,6 +210,7 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
         profile=_profile(evaluation),
         plan=block_view(scenario, statistics, bid if bid is not None else BidInputs(), located),
         statistics=statistics,
+        block=block_result(scenario, statistics, bid if bid is not None else BidInputs(), located),
     )
 
 

@@ -27,6 +27,8 @@ class BlockResult:
     share_within_requirement: float
     located: bool
     warnings: tuple[str, ...]
+    gap_words: str = ""
+    """Ground without stereo in words ("" when none)."""
 
 
 def scenario_bid(scenario: Scenario, bid: BidInputs, block: LocatedBlock | None) -> BidCost:
@@ -44,8 +46,8 @@ def block_result(scenario: Scenario, evaluation: Evaluation, bid: BidInputs,
     if block is None:
         figures = evaluation.block
         return BlockResult(cost.lines, cost.line_km, figures.stereo_share, figures.share_within_requirement, False,
-                           tuple(evaluation.warnings()))
+                           tuple(evaluation.warnings()), figures.gap_words())
     plan = located_plan(scenario, block, bid.run_in_m)
     warnings = evaluation.warnings(plan.stereo_share, "the area of interest")
     return BlockResult(cost.lines, cost.line_km, plan.stereo_share, plan.share_within_requirement, True,
-                       tuple(warnings))
+                       tuple(warnings), evaluation.block.gap_words(plan.stereo_share, "the area of interest"))

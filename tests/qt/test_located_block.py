@@ -53,7 +53,8 @@ def test_the_plan_view_is_a_map_of_the_located_block(window, qtbot):
     assert len(view.lines) == plan.line_count
     labels = {item.toPlainText() for item in panel.plan.texts.items if item.isVisible()}
     assert {str(n) for n in range(1, plan.line_count + 1)} <= labels
-    assert any("km²" in text and "stereo" in text for text in labels)
+    assert "km²" in panel.plan.map_figures.text and "stereo" in panel.plan.map_figures.text
+    assert panel.plan.map_figures.isVisible() and panel.plan.map_north.isVisible()
     # Hover: latitude and longitude of a point of the polygon, with its E/N.
     east, north = (v / 1000 for v in window.document.project.block.frame.polygon_en.centroid.coords[0])
     readout = panel.plan.readout_at(east, north)

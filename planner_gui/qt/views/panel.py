@@ -202,20 +202,22 @@ def summary_html(data: ViewData) -> str:
     ev, s = data.statistics, data.scenario
     name = s.name if len(s.name) <= MAX_HEADER_NAME else s.name[:MAX_HEADER_NAME - 1] + "…"
     parts = [f"<b>{_escape(name)}</b> &nbsp; "]
-    block = ev.block
+    block = data.block
+    where = "the area of interest" if block.located else "the block"
     if math.isfinite(ev.mean_sigma_z_m):
         parts.append(
             f"mean σz <b>{ev.mean_sigma_z_m:,.0f} m</b> (min {ev.min_sigma_z_m:,.0f}, max {ev.max_sigma_z_m:,.0f}), "
             f"<a href='#le90' style='color:inherit; text-decoration:none'>LE90</a> {ev.le90_m:,.0f} m; "
-            f"within {s.required_sigma_z_m:g} m: <b>{percent(block.share_within_requirement)} of the block</b> "
+            f"within {s.required_sigma_z_m:g} m: <b>{percent(block.share_within_requirement)} of {where}</b> "
             f"({percent(ev.share_within_requirement)} of the region)")
     else:
         parts.append("<b>no stereo geometry</b> (the rays meet at less than 1°)")
-    if block.has_gaps:
-        parts.append(f" · <span style='color:#D62728'><b>stereo {percent(block.stereo_share)} of the block</b>: "
-                     f"{_escape(block.gap_words())}</span>")
+    if block.stereo_share < 1.0:
+        gap = f": {_escape(block.gap_words)}" if block.gap_words else ""
+        parts.append(f" · <span style='color:#D62728'><b>stereo {percent(block.stereo_share)} of {where}</b>{gap}"
+                     "</span>")
     else:
-        parts.append(" · stereo 100 % of the block")
+        parts.append(f" · stereo 100 % of {where}")
     if ev.no_geometry_share > 0 and math.isfinite(ev.mean_sigma_z_m):
         share = "< 1%" if ev.no_geometry_share < 0.005 else f"{ev.no_geometry_share:.0%}"
         parts.append(f" · {share} of the region without stereo geometry")

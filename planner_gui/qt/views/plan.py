@@ -86,6 +86,13 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.pools = (self.rects, self.lines, self.texts, self.paths)
         self.layout_shown: BlockView | None = None
         self.plan.scene().sigMouseMoved.connect(self._hover)
+        # The map's figures and grid north sit at the view's corners, whatever the aspect lock makes of the range.
+        self.map_figures = pg.LabelItem("", justify="left", color=BLOCK_COLOR, size="8pt")
+        self.map_figures.setParentItem(self.plan.getViewBox())
+        self.map_figures.anchor(itemPos=(0, 0), parentPos=(0, 0), offset=(4, 2))
+        self.map_north = pg.LabelItem("▲ N", color=BLOCK_COLOR, size="9pt")
+        self.map_north.setParentItem(self.plan.getViewBox())
+        self.map_north.anchor(itemPos=(1, 0), parentPos=(1, 0), offset=(-4, 2))
 
     def show_data(self, data: ViewData) -> None:
         view = data.plan
@@ -94,6 +101,8 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.layout_shown = view
         for pool in self.pools:
             pool.begin()
+        self.map_figures.setVisible(view.map is not None)
+        self.map_north.setVisible(view.map is not None)
         if view.map is not None:
             self._draw_map(view.map)
         else:
@@ -103,6 +112,8 @@ class PlanView(pg.GraphicsLayoutWidget):
 
     def clear_data(self) -> None:
         self.layout_shown = None
+        self.map_figures.setVisible(False)
+        self.map_north.setVisible(False)
         for pool in self.pools:
             pool.begin()
             pool.end()
@@ -238,18 +249,16 @@ class PlanView(pg.GraphicsLayoutWidget):
         lo_x, hi_x, lo_y, hi_y = min(xs), max(xs), min(ys), max(ys)
         span = max(hi_x - lo_x, hi_y - lo_y, 1e-6)
         pad = 0.05 * span
-        self.plan.setRange(xRange=(lo_x - pad, hi_x + pad), yRange=(lo_y - 3 * pad, hi_y + 3 * pad), padding=0)
+        self.plan.setRange(xRange=(lo_x - pad, hi_x + pad), yRange=(lo_y - 3 * pad, hi_y + 4 * pad), padding=0)
         # Scale bar (a round length near a fifth of the width) and grid north, in map units.
         bar = _round_length(0.2 * (hi_x - lo_x + 2 * pad))
         x0, y0 = lo_x, lo_y - 2 * pad
         self._line([x0, x0 + bar], [y0, y0], BLOCK_COLOR, 3.0)
         self._text(f"{bar:g} km", x0 + bar / 2, y0, BLOCK_COLOR, anchor=(0.5, 1.0))
-        self._text("▲ N (grid north)", hi_x, y0, BLOCK_COLOR, anchor=(1.0, 0.5))
-        self._text(f"{view.area_km2:,.1f} km² · {len(view.lines)} lines · {view.line_km:,.0f} line-km · "
-                   f"{view.flight_hours:,.1f} h · stereo {percent(view.stereo_share)}",
-                   lo_x, hi_y + 2.5 * pad, BLOCK_COLOR, anchor=(0.0, 0.0))
+        self.map_figures.setText(f"{view.area_km2:,.1f} km² · {len(view.lines)} lines · {view.line_km:,.0f} line-km"
+                                 f" · {view.flight_hours:,.1f} h · stereo {percent(view.stereo_share)}")
         gap = f" · <span style='color:{GAP_COLOR}'>▨ no stereo</span>" if view.gaps_km else ""
-        set_title(self.plan, f"Block on the map, {view.crs} · heading {view.heading_deg:.1f}° · "
+        set_title(self.plan, f"Map, {view.crs}, lines at {view.heading_deg:.0f}° (grid north up) · "
                              f"<span style='color:{STEREO_COLOR}'>▭ stereo</span>{gap}")
         axis_label(self.plan, "bottom", f"easting (km, {view.crs})")
         axis_label(self.plan, "left", "northing (km)")

@@ -22,6 +22,9 @@ RIGOROUS_LABEL = "total, rigorous (all images)"
 CHECK_LABEL = "simulated σz ± 2 s.e."
 
 
+# The y range reaches this many times the highest σz: the legend's rows sit above the curves, not on them.
+LEGEND_HEADROOM = 2.1
+
 class SigmaProfile(pg.PlotWidget):
     """Profile of σz and of the σz each source alone gives, metres against km.
 
@@ -39,7 +42,7 @@ class SigmaProfile(pg.PlotWidget):
         self.plot.setMenuEnabled(False)
         # Three rows across the top (the requirement's entry too); show_data leaves head room above the curves.
         self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=2,
-                                          brush=pg.mkBrush(255, 255, 255, 230), verSpacing=-6)
+                                          brush=pg.mkBrush(255, 255, 255, 150), verSpacing=-6)
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
             # One source dashed so that range and vertical, close in value, stay apart in grey print too.
@@ -106,7 +109,7 @@ class SigmaProfile(pg.PlotWidget):
         finite = shown[np.isfinite(shown)]
         top = max(float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
-                           yRange=(0.0, top * 1.7), padding=0.02)
+                           yRange=(0.0, top * LEGEND_HEADROOM), padding=0.02)
 
     @staticmethod
     def requirement_text(required_m: float) -> str:
