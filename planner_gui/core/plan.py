@@ -132,13 +132,10 @@ class FlightLine:
         return (self.start_m, self.across_m), (self.end_m, self.across_m)
 
 
-@dataclass(frozen=True)
-class BlockPlan:
-    """Every flight line of a scenario over the block, in flying order."""
+class LineTotals:
+    """Line count and line-km of a plan's ``lines`` (the bid's quantities)."""
 
     lines: tuple[FlightLine, ...]
-    block: Block
-    mode_label: str
 
     @property
     def line_count(self) -> int:
@@ -148,6 +145,15 @@ class BlockPlan:
     def line_km(self) -> float:
         """Σ (imaging length + run-in + run-out), km."""
         return sum(line.flown_m for line in self.lines) / 1000.0
+
+
+@dataclass(frozen=True)
+class BlockPlan(LineTotals):
+    """Every flight line of a scenario over the block, in flying order."""
+
+    lines: tuple[FlightLine, ...]
+    block: Block
+    mode_label: str
 
 
 def plan_totals(line_sets: tuple[LineSet, ...], block: Block) -> tuple[int, float]:

@@ -18,7 +18,7 @@ from shapely.geometry.base import BaseGeometry
 from ..core.block import stereo_intervals, within_intervals
 from ..core.evaluation import error_budget, evaluate
 from ..core.modes import viewing_mode
-from ..core.plan import Block, FlightLine, look_side
+from ..core.plan import Block, FlightLine, LineTotals, look_side
 from .located import BlockFrame, LocatedBlock
 
 # Evaluations for the stereo pattern only (the block figures do not depend on the grid).
@@ -26,7 +26,7 @@ PATTERN_RESOLUTION = 64
 
 
 @dataclass(frozen=True)
-class LocatedPlan:
+class LocatedPlan(LineTotals):
     """A scenario's lines over the polygon, in block coordinates, with the coverage in the planning CRS."""
 
     frame: BlockFrame
@@ -37,14 +37,6 @@ class LocatedPlan:
     """Area of the polygon with the stereo combination / area of the polygon."""
     share_within_requirement: float
     """Area of the polygon with σz ≤ the requirement / area of the polygon (no stereo fails)."""
-
-    @property
-    def line_count(self) -> int:
-        return len(self.lines)
-
-    @property
-    def line_km(self) -> float:
-        return sum(line.flown_m for line in self.lines) / 1000.0
 
     @property
     def gaps_en(self) -> BaseGeometry:
