@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import os
 import uuid
 from dataclasses import dataclass
@@ -369,11 +370,27 @@ def export_workbook(
     _write_lines_sheet(lines_ws, project)
     _write_model_sheet(model_ws, resolution)
     _set_properties(workbook, project)
+    money = currency_format(project.bid.currency)
     for ws in workbook.worksheets:
         _page_header(ws, project.name)
+        _money_in_currency(ws, money)
     workbook.active = 0
     _save_atomically(workbook, Path(path))
     report(total_steps, total_steps)
+
+
+def currency_format(currency: str) -> str:
+    """A number format that shows money with the project's currency: ``#,##0 "USD"``."""
+    shown = re.sub(r'["\\]', "", currency)
+    return f'#,##0 "{shown}";-#,##0 "{shown}";0 "{shown}"'
+
+
+def _money_in_currency(ws: Worksheet, money: str) -> None:
+    """Every money cell (`MONEY`) of a sheet in the currency's format (formats cannot follow a cell)."""
+    for row in ws.iter_rows():
+        for cell in row:
+            if cell.number_format == MONEY:
+                cell.number_format = money
 
 
 def _save_atomically(workbook: Workbook, path: Path) -> None:

@@ -461,3 +461,10 @@ def test_chart_and_axis_titles_of_the_money_chart_read_the_currency_cell(workboo
         ref = title.tx.strRef.f
         sheet, coordinate = ref.rsplit("!", 1)
         assert "currency" in ws[coordinate.replace("$", "")].value
+
+
+def test_money_cells_show_the_projects_currency(workbook, project):
+    from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW
+
+    cell = workbook["Scenarios"][f"{COLUMN_LETTER['total']}{FIRST_SCENARIO_ROW}"]
+    assert f'"{project.bid.currency}"' in cell.number_format
