@@ -14,11 +14,11 @@ from typing import Callable
 
 import numpy as np
 
-from .core.block import stereo_intervals
+from .core.block import block_profile, stereo_intervals
 from .core.contour import contour_segments
 from .core.cost import BidInputs
 from .core.elevation_error import SOURCES, total_variance
-from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
+from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, error_budget, evaluate
 from .core.modes import viewing_mode
 from .core.plan import Block, BlockPlan
 from .core.plan_error import PlanError
@@ -33,6 +33,11 @@ PARALLEL_SAMPLES_PER_GRID = 2
 """Parallel modes are 1-D: they get this many times the grid's samples across track."""
 CONTOUR_GRID = 257
 """Samples per axis (edges included) the requirement contour is traced on; σz is smooth."""
+
+MAX_BLOCK_COLUMNS = 8192
+"""Most columns the block image has (a block of many narrow strips is drawn with fewer per strip)."""
+COLUMNS_PER_STRIP = 64
+"""Columns per strip the block image asks for, so that each strip's σz rise is drawn."""
 
 _NICE_STEPS = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 
@@ -118,6 +123,36 @@ class ProfileData:
 
 
 @dataclass(frozen=True)
+class BlockImage:
+    """σz over the whole block (parallel modes): across the block 0 … B, along it 0 … L (km).
+
+    Attributes
+    ----------
+    image : ndarray, shape (1, N), float32, C-contiguous
+        σz (m) of the N cell centres across the block, each from its nearest
+        line's strip (`core.block.block_profile`); the one row is stretched along
+        the block.  Cells without stereo hold ``levels[1]``; ``no_stereo`` marks them.
+    across_km, ground_range_km : ndarray, shape (N,)
+        Each column's across-block position and its ground range from its nearest line.
+    gaps_km : ((u0, u1), ...)
+        Runs of columns without stereo, km across the block (drawn grey).
+    sources_m : dict of ndarray, shape (N,)
+        Each source's σz (m), NaN without stereo (the hover read-out).
+    """
+
+    image: np.ndarray
+    no_stereo: np.ndarray
+    across_km: np.ndarray
+    ground_range_km: np.ndarray
+    sources_m: dict[str, np.ndarray]
+    rect_km: tuple[float, float, float, float]
+    contour_km: tuple[np.ndarray, np.ndarray]
+    gaps_km: tuple[tuple[float, float], ...]
+    strip_km: float
+    located: bool
+
+
+@dataclass(frozen=True)
 class ViewData:
     """Everything the live views draw for one scenario, ready to hand to Qt.
 
@@ -150,6 +185,8 @@ class ViewData:
     profile: ProfileData
     plan: BlockView
     statistics: Evaluation
+    block_image: BlockImage | None = None
+    """σz over the block (parallel modes); None for right angle, whose region is the repeating cell."""
 
 
 def resolution_for(scenario: Scenario, grid: int) -> int:
@@ -195,6 +232,7 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
         contour = _contour_2d(evaluation, scenario, region)
     else:
         contour = _contour_strip(evaluation, scenario.required_sigma_z_m, width)
+    bid = bid if bid is not None else BidInputs()
     return ViewData(
         generation=generation,
         scenario=scenario,
@@ -206,9 +244,77 @@ def prepare_view_data(scenario: Scenario, grid: int = DEFAULT_GRID, generation: 
         levels=levels,
         contour_km=contour,
         profile=_profile(evaluation),
-        plan=block_view(scenario, statistics, bid if bid is not None else BidInputs(), located),
+        plan=block_view(scenario, statistics, bid, located),
         statistics=statistics,
+        block_image=block_image(scenario, evaluation, bid, located, levels, resolution),
     )
+
+
+def block_image(scenario: Scenario, evaluation: Evaluation, bid: BidInputs, located: LocatedBlock | None,
+                levels: tuple[float, float], resolution: int) -> BlockImage | None:
+    """σz over the block, B across by L along (the located block's extent when there is one); None for
+    modes whose region is 2-D.
+
+    At least ``resolution`` columns, more for a block of many strips (``COLUMNS_PER_STRIP`` each, up to
+    ``MAX_BLOCK_COLUMNS``).
+    """
+    if evaluation.is_2d:
+        return None
+    if located is not None:
+        width_m, length_m = located.frame.width_m, located.frame.length_m
+    else:
+        width_m, length_m = bid.block.width_m, bid.block.length_m
+    mode = evaluation.mode
+    strip_m = mode.region(scenario).width_m
+    parts = mode.block_parts(scenario)
+    if parts:
+        strip_m = parts[0].stop_m - parts[0].start_m
+    columns = int(min(MAX_BLOCK_COLUMNS, max(resolution, COLUMNS_PER_STRIP * math.ceil(width_m / strip_m))))
+    profile = block_profile(scenario, mode, error_budget(scenario), width_m, columns)
+    if profile is None:
+        return None
+    km = 1 / 1000.0
+    sigma = profile.sigma_z_m
+    no_stereo = ~np.isfinite(sigma)
+    image = np.ascontiguousarray(sigma[np.newaxis, :], dtype=np.float32)
+    image[:, no_stereo] = levels[1]
+    across_km = profile.across_m * km
+    step_km = width_m * km / columns
+    gaps = _runs(~profile.stereo, step_km)
+    return BlockImage(
+        image=image,
+        no_stereo=no_stereo[np.newaxis, :],
+        across_km=across_km,
+        ground_range_km=profile.ground_range_m * km,
+        sources_m={k: v for k, v in profile.sources_m.items()},
+        rect_km=(0.0, 0.0, width_m * km, length_m * km),
+        contour_km=_crossings(across_km, sigma, scenario.required_sigma_z_m, length_m * km),
+        gaps_km=gaps,
+        strip_km=profile.strip_m * km,
+        located=located is not None,
+    )
+
+
+def _runs(mask: np.ndarray, step_km: float) -> tuple[tuple[float, float], ...]:
+    """Runs of True cells as (start, stop) km, cells ``step_km`` wide from 0."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return tuple((float(a * step_km), float(b * step_km)) for a, b in zip(edges[::2], edges[1::2]))
+
+
+def _crossings(x_km: np.ndarray, sigma_m: np.ndarray, level: float, length_km: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Lines along the block where σz crosses ``level`` between two finite samples."""
+    above = sigma_m - level
+    xs: list[float] = []
+    ys: list[float] = []
+    with np.errstate(invalid="ignore"):
+        change = np.sign(above[:-1]) * np.sign(above[1:]) < 0
+    for i in np.flatnonzero(change):
+        t = above[i] / (above[i] - above[i + 1])
+        crossing = float(x_km[i] + t * (x_km[i + 1] - x_km[i]))
+        xs += [crossing, crossing, math.nan]
+        ys += [0.0, length_km, math.nan]
+    return np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
 
 
 def _contour_2d(evaluation: Evaluation, scenario: Scenario, region) -> tuple[np.ndarray, np.ndarray]:

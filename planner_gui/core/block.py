@@ -135,3 +135,69 @@ def within_intervals(spec, mode: ViewingMode, budget: ErrorBudget, width_m: floa
                 intervals.append((lo, hi))
         k += 1
     return intervals
+
+
+@dataclass(frozen=True)
+class BlockProfile:
+    """σz across the block, sampled at cell centres (a parallel mode's σz is the same all along the block).
+
+    ``ground_range_m`` is the ground range from each point's nearest line,
+    ``stereo`` is False where the point has no stereo combination, and
+    ``sigma_z_m`` is NaN there; ``sources_m`` holds each source's σz (m).
+    """
+
+    across_m: np.ndarray
+    ground_range_m: np.ndarray
+    stereo: np.ndarray
+    sigma_z_m: np.ndarray
+    sources_m: dict[str, np.ndarray]
+    strip_m: float
+
+
+def block_profile(spec, mode: ViewingMode, budget: ErrorBudget, width_m: float, samples: int
+                  ) -> BlockProfile | None:
+    """σz at ``samples`` cell centres across a block ``width_m`` wide, from each point's nearest line.
+
+    A point at across position u in strip k (strips of width s from the block's
+    edge) is seen from near range on: G = start + (u − k·s).  Modes with lines
+    every d (`ViewingMode.block_parts`) see strip k as part ``k mod (number of
+    parts)`` (two altitudes offset alternate their heights) and have stereo
+    where G ≤ the part's ``stereo_stop_m``; modes whose block is their region
+    repeated (opposite side, stacked) tile the region, strip s = its width.
+    None for modes that are not parallel (right angle's region is 2-D).
+    """
+    if not isinstance(mode, ParallelMode):
+        return None
+    parts = mode.block_parts(spec)
+    if parts is None:
+        region = mode.region(spec)
+        starts, stops, heights = [region.start_m], [region.stop_m], [None]
+        strip = region.width_m
+    else:
+        starts = [p.start_m for p in parts]
+        stops = [p.stereo_stop_m for p in parts]
+        heights = [p.heights_m for p in parts]
+        strip = parts[0].stop_m - parts[0].start_m
+    across = sample_points(Interval(0.0, width_m), samples)
+    strip_index = np.floor(across / strip).astype(np.int64)
+    which = strip_index % len(starts)
+    ground_range = np.empty_like(across)
+    stereo = np.empty(across.shape, dtype=bool)
+    sources: dict[str, np.ndarray] = {}
+    total = np.full(across.shape, np.nan)
+    for part, (start, stop, part_heights) in enumerate(zip(starts, stops, heights)):
+        mask = which == part
+        if not mask.any():
+            continue
+        g = start + (across[mask] - strip_index[mask] * strip)
+        ground_range[mask] = g
+        stereo[mask] = g <= stop * (1 + 1e-12)
+        variances = combined_variances_at(mode, spec, g, budget, part_heights)
+        for source, variance in variances.items():
+            values = sources.setdefault(source, np.full(across.shape, np.nan))
+            values[mask] = np.sqrt(np.broadcast_to(np.asarray(variance, dtype=float), g.shape))
+        total[mask] = np.sqrt(np.broadcast_to(total_variance(variances), g.shape))
+    total[~stereo] = np.nan
+    for values in sources.values():
+        values[~stereo] = np.nan
+    return BlockProfile(across, ground_range, stereo, total, sources, float(strip))

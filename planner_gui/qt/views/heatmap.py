@@ -1,4 +1,5 @@
-"""σz across the evaluation region in plan view (Graham's Figure 8; Figure 4 as a strip)."""
+"""σz in plan view: over the block (each point from its nearest line) or over the evaluation region
+(Graham's Figure 8; Figure 4's overlap as a strip)."""
 
 from __future__ import annotations
 
@@ -8,12 +9,22 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 
-from ..compute import ViewData
+from ..compute import BlockImage, ViewData
 from .style import COLOR_MAP, REQUIREMENT_COLOR, SOURCE_LABELS, TEXT_COLOR, axis_label, paper_plot, set_title
 
 
+EXTENTS = ("block", "region")
+"""What a parallel mode's heatmap covers: the block (B × L, default) or the stereo region (the paper's Fig. 4)."""
+NO_STEREO_RGBA = (150, 150, 150, 255)
+HATCH_ROWS = 96
+
+
 class SigmaHeatmap(pg.PlotWidget):
-    """Heatmap of σz (m) over the region, km axes, fixed colour levels and the requirement contour.
+    """Heatmap of σz (m) over the block or the region, km axes, fixed colour levels and the requirement contour.
+
+    Parallel modes show the block by default (`set_extent`): σz across it from
+    each point's nearest line, stretched along its length, ground without stereo
+    hatched grey.  Right angle always shows its region, the cell the block repeats.
 
     Signals
     -------
@@ -40,8 +51,13 @@ class SigmaHeatmap(pg.PlotWidget):
         # The colour bar's unit sits above it, not beside it: the profile's "σz (m)" axis is next door.
         self.color_bar_title = pg.LabelItem("σz (m)", color=TEXT_COLOR, size="9pt")
         self.plot.layout.addItem(self.color_bar_title, 0, 5)
+        self.gap_item = pg.ImageItem(axisOrder="row-major")  # hatched grey where the block has no stereo
+        self.gap_item.setZValue(5)
+        self.plot.addItem(self.gap_item)
         self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
+        self.contour.setZValue(10)
         self.plot.addItem(self.contour)
+        self.extent = "block"
         self.data: ViewData | None = None
         self.locked_levels: tuple[float, float] | None = None
         # A crosshair where the read-out is taken (hidden off the region).
@@ -54,16 +70,35 @@ class SigmaHeatmap(pg.PlotWidget):
             self.plot.addItem(line, ignoreBounds=True)
         self.scene().sigMouseMoved.connect(self._on_mouse_moved)
 
+    def set_extent(self, extent: str) -> None:
+        """Show a parallel mode over the ``"block"`` or over its stereo ``"region"`` (right angle: always its region)."""
+        if extent not in EXTENTS:
+            raise ValueError(f"extent must be one of {EXTENTS}")
+        self.extent = extent
+        if self.data is not None:
+            self.show_data(self.data)
+
+    def shown_block(self) -> BlockImage | None:
+        """The block image on show, or None when the region is shown."""
+        if self.data is None or self.extent != "block":
+            return None
+        return self.data.block_image
+
     def show_data(self, data: ViewData) -> None:
         """Draw one scenario's prepared data."""
         self.data = data
         levels = self.levels()
         self.color_bar.setLevels(levels)
+        block = self.shown_block()
+        req = data.scenario.required_sigma_z_m
+        legend = f"<span style='color:{REQUIREMENT_COLOR}'>━ {req:g} m</span>"
+        if block is not None:
+            self._show_block(block, levels, legend)
+            return
+        self.gap_item.clear()
         self.image_item.setImage(data.image, autoLevels=False, levels=levels)
         self.image_item.setRect(QRectF(*data.rect_km))
         self.contour.setData(*data.contour_km)
-        req = data.scenario.required_sigma_z_m
-        legend = f"<span style='color:{REQUIREMENT_COLOR}'>━ {req:g} m</span>"
         if data.evaluation.is_2d:
             set_title(self.plot, f"σz over one cell (Eq. 11, Fig. 8) {legend}")
             axis_label(self.plot, "bottom", "x, from set-A line (km)")
@@ -73,6 +108,24 @@ class SigmaHeatmap(pg.PlotWidget):
             axis_label(self.plot, "bottom", "G, ground range from line 1 (km)")
             axis_label(self.plot, "left", "along track (km)")
         x0, y0, w, h = data.rect_km
+        self.plot.setRange(xRange=(x0, x0 + w), yRange=(y0, y0 + h), padding=0.02)
+
+    def _show_block(self, block: BlockImage, levels: tuple[float, float], legend: str) -> None:
+        rect = QRectF(*block.rect_km)
+        self.image_item.setImage(block.image, autoLevels=False, levels=levels)
+        self.image_item.setRect(rect)
+        if block.no_stereo.any():
+            self.gap_item.setImage(_hatch(block.no_stereo[0]), autoLevels=False, levels=(0, 255))
+            self.gap_item.setRect(rect)
+        else:
+            self.gap_item.clear()
+        self.contour.setData(*block.contour_km)
+        gaps = " · <span style='color:#777'>▨ no stereo</span>" if block.gaps_km else ""
+        set_title(self.plot, f"σz over the block (each point from its nearest line) {legend}{gaps}")
+        where = "located block" if block.located else "block"
+        axis_label(self.plot, "bottom", f"across the {where} (km)")
+        axis_label(self.plot, "left", f"along the {where} (km)")
+        x0, y0, w, h = block.rect_km
         self.plot.setRange(xRange=(x0, x0 + w), yRange=(y0, y0 + h), padding=0.02)
 
     def levels(self) -> tuple[float, float]:
@@ -94,14 +147,16 @@ class SigmaHeatmap(pg.PlotWidget):
         self.data = None
         self.hide_crosshair()
         self.image_item.clear()
+        self.gap_item.clear()
         self.contour.setData([], [])
         set_title(self.plot, "σz: no scenario")
 
     def image_data(self) -> np.ndarray:
         """The float32 array the image shows (rows y/along track, columns x); empty if none.
 
-        Parallel modes give one row (the strip is stretched along track).  Cells
-        with no stereo geometry hold the upper colour level.
+        Parallel modes give one row (stretched along the block or the strip).
+        Cells with no stereo geometry (or, over the block, no stereo) hold the
+        upper colour level.
         """
         image = self.image_item.image
         return np.zeros((0, 0), dtype=np.float32) if image is None else image
@@ -115,10 +170,13 @@ class SigmaHeatmap(pg.PlotWidget):
         data = self.data
         if data is None:
             return ""
-        x0, y0, w, h = data.rect_km
+        x0, y0, w, h = data.rect_km if self.shown_block() is None else self.shown_block().rect_km
         if not (x0 <= x_km <= x0 + w and y0 <= y_km <= y0 + h):
             return ""
         ev = data.evaluation
+        block = self.shown_block()
+        if block is not None:
+            return _block_readout(block, x_km, y_km)
         if ev.is_2d:
             values = ev.contributions_at(x_km * 1000.0, y_km * 1000.0)
             where = f"x {x_km:.2f} km, y {y_km:.2f} km"
@@ -162,3 +220,30 @@ class SigmaHeatmap(pg.PlotWidget):
             return
         point = self.plot.getViewBox().mapSceneToView(scene_pos)
         self.hover_at(point.x(), point.y())
+
+
+def _hatch(no_stereo: np.ndarray) -> np.ndarray:
+    """An RGBA overlay, ``HATCH_ROWS`` high: diagonal grey hatching over the columns without stereo."""
+    columns = no_stereo.size
+    rows, cols = np.mgrid[0:HATCH_ROWS, 0:columns]
+    # Diagonal steps: one column step per few rows (cells are stretched, the stripes with them).
+    period = max(2, columns // 96)
+    stripes = ((cols // period + rows // 3) % 4) == 0
+    overlay = np.zeros((HATCH_ROWS, columns, 4), dtype=np.uint8)
+    overlay[:, no_stereo] = (205, 205, 205, 255)
+    overlay[stripes & no_stereo[np.newaxis, :]] = NO_STEREO_RGBA
+    return np.ascontiguousarray(overlay)
+
+
+def _block_readout(block: BlockImage, x_km: float, y_km: float) -> str:
+    """Read-out at a position over the block: its nearest line's ground range, σz and the sources."""
+    step = block.rect_km[2] / block.across_km.size
+    column = min(max(int(x_km / step), 0), block.across_km.size - 1)
+    where = f"across {x_km:.2f} km, along {y_km:.1f} km"
+    if block.no_stereo[0, column]:
+        return f"{where}: no stereo (beyond where the nearest line's pair reaches)"
+    ground = block.ground_range_km[column]
+    parts = " · ".join(f"{SOURCE_LABELS[s]} {v[column]:.0f}" for s, v in block.sources_m.items()
+                       if s in SOURCE_LABELS and s not in ("total", "orthogonality"))
+    sigma = float(block.image[0, column])
+    return f"{where} (G {ground:.2f} km from its nearest line):  σz {sigma:.1f} m  ({parts} m)"
