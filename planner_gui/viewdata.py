@@ -16,7 +16,7 @@ import numpy as np
 
 from .core.block import block_profile, stereo_intervals
 from .core.contour import contour_segments
-from .core.cost import BidInputs
+from .core.cost import BidCost, BidInputs
 from .core.elevation_error import SOURCES, total_variance
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, error_budget, evaluate
 from .core.modes import viewing_mode
@@ -430,3 +430,45 @@ def _map_view(scenario: Scenario, bid: BidInputs, located: LocatedBlock) -> MapV
         flight_hours=cost.flight_hours,
         stereo_share=plan.stereo_share,
     )
+
+
+def shared_levels(max_sigma_z_m, required_sigma_z_m=()) -> tuple[float, float]:
+    """One colour scale for several scenarios: 0 to a nice ceiling of the largest finite max σz (m).
+
+    ``required_sigma_z_m`` is the fallback when no max σz is finite.
+    """
+    finite = [float(v) for v in max_sigma_z_m if math.isfinite(v) and v > 0]
+    if not finite:
+        finite = [float(v) for v in required_sigma_z_m if math.isfinite(v) and v > 0]
+    return 0.0, nice_ceiling(max(finite) if finite else 1.0)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Two scenarios side by side: their view data and bids, one colour scale and one profile y range."""
+
+    views: tuple[ViewData, ViewData]
+    bids: tuple[BidCost, BidCost]
+    levels: tuple[float, float]
+    profile_top_m: float
+
+
+def compare_scenarios(first: Scenario, second: Scenario, grid: int = DEFAULT_GRID, bid: BidInputs | None = None,
+                      located: LocatedBlock | None = None) -> Comparison:
+    """The view data and bid of two scenarios, with the colour levels and profile top they share.
+
+    Thread-safe (no Qt).  The levels run from 0 to a nice ceiling of the larger
+    max σz (or requirement); the profile's top is 1.7 × the largest σz either
+    profile draws or either requirement, as one profile alone would take.
+    """
+    bid = bid if bid is not None else BidInputs()
+    views = tuple(prepare_view_data(s, grid, bid=bid, located=located) for s in (first, second))
+    bids = tuple(scenario_bid(s, bid, located) for s in (first, second))
+    top = 0.0
+    for data in views:
+        drawn = [data.profile.total_m] + ([data.profile.rigorous_m] if data.profile.rigorous_m is not None else [])
+        values = np.concatenate(drawn)
+        finite = values[np.isfinite(values)]
+        top = max(top, float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
+    levels = (0.0, max(data.levels[1] for data in views))
+    return Comparison(views, bids, levels, 1.7 * top)  # type: ignore[arg-type]

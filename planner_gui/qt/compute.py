@@ -17,6 +17,7 @@ from ..geo.located import LocatedBlock
 from ..project.scenario import Scenario
 from ..viewdata import (  # noqa: F401  (the views import these from here)
     DEFAULT_GRID,
+    BlockImage,
     BlockView,
     ProfileData,
     StatisticsSource,

@@ -44,6 +44,7 @@ from .proposal_export import ProposalExporter
 from .table_view import ScenarioTableView
 from ..textformat import percent
 from .block_actions import BlockActions
+from .comparison import ComparisonActions
 from .views.cost_chart import CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 from .views.terrain_map import TerrainMapView
@@ -285,6 +286,7 @@ class MainWindow(QMainWindow):
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
         self.reset_layout_action = self._action("Reset &Layout", self.reset_layout)
+        self.comparison = ComparisonActions(self)
 
     def _build_menus(self) -> None:
         bar = self.menuBar()
@@ -321,6 +323,7 @@ class MainWindow(QMainWindow):
         scenario_menu.addAction(self.requirement_action)
         scenario_menu.addAction(self.check_action)
         scenario_menu.addAction(self.search_action)
+        scenario_menu.addAction(self.comparison.compare_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -341,6 +344,7 @@ class MainWindow(QMainWindow):
             group.addAction(action)
         if chosen in (128, 256, 512, 1024):
             self.views_panel.set_resolution(chosen)
+        view_menu.addAction(self.comparison.shared_scale_action)
         view_menu.addAction(self.reset_layout_action)
 
         help_menu = bar.addMenu("&Help")

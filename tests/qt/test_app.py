@@ -29,6 +29,7 @@ def wait_for_scenario(qtbot, panel, scenario: Scenario) -> None:
 
 def test_the_heatmap_follows_an_edit_with_the_cores_values(window, qtbot) -> None:
     panel = window.views_panel
+    panel.set_heatmap_extent("region")  # the paper's overlap (the block: tests/qt/test_block_heatmap.py)
     model = window.model
     window.table.setCurrentIndex(model.index(0, 0))
     wait_for_scenario(qtbot, panel, model.scenario(0))

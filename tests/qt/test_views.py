@@ -29,6 +29,7 @@ RIGHT_ANGLE = Scenario.create(name="right angle", mode="right-angle", spacing_m=
 def panel(qtbot):
     widget = ScenarioViewsPanel(grid=64, debounce_ms=0)
     qtbot.addWidget(widget)
+    widget.set_heatmap_extent("region")  # these tests check the region (tests/qt/test_block_heatmap.py: the block)
     yield widget
     widget.shutdown()
 

@@ -7,7 +7,17 @@ import time
 
 from PySide6.QtCore import QTimer, Signal, Qt
 from PySide6.QtGui import QCursor
-from PySide6.QtWidgets import QLabel, QSizePolicy, QSplitter, QToolTip, QVBoxLayout, QWidget
+from PySide6.QtWidgets import (
+    QButtonGroup,
+    QHBoxLayout,
+    QLabel,
+    QSizePolicy,
+    QSplitter,
+    QToolButton,
+    QToolTip,
+    QVBoxLayout,
+    QWidget,
+)
 
 from ...textformat import percent
 from ...core.cost import BidInputs
@@ -77,7 +87,7 @@ class ScenarioViewsPanel(QWidget):
         self.profile.hovered.connect(self._show_readout)
 
         top = QSplitter(Qt.Orientation.Horizontal)
-        top.addWidget(self.heatmap)
+        top.addWidget(self._heatmap_with_extent())
         top.addWidget(self.profile)
         bottom = QSplitter(Qt.Orientation.Horizontal)
         bottom.addWidget(self.plan)
@@ -100,7 +110,40 @@ class ScenarioViewsPanel(QWidget):
         layout.addWidget(self.readout)
         self._clear()
 
+    def _heatmap_with_extent(self) -> QWidget:
+        """The heatmap under a "Region | Block" switch (parallel modes: the paper's overlap or the whole block)."""
+        box = QWidget()
+        column = QVBoxLayout(box)
+        column.setContentsMargins(0, 0, 0, 0)
+        column.setSpacing(0)
+        switch = QHBoxLayout()
+        switch.setContentsMargins(0, 0, 0, 0)
+        switch.setSpacing(0)
+        self.extent_buttons: dict[str, QToolButton] = {}
+        self.extent_group = QButtonGroup(box)
+        tips = {"region": "σz over the stereo region (the paper's Figure 4 overlap), to scale as a square",
+                "block": "σz over the whole block, each point from its nearest line (right angle: its cell)"}
+        for extent in ("region", "block"):
+            button = QToolButton()
+            button.setText(extent.capitalize())
+            button.setCheckable(True)
+            button.setAutoRaise(True)
+            button.setToolTip(tips[extent])
+            button.setChecked(extent == self.heatmap.extent)
+            button.toggled.connect(lambda on, e=extent: on and self.heatmap.set_extent(e))
+            self.extent_group.addButton(button)
+            self.extent_buttons[extent] = button
+            switch.addWidget(button)
+        switch.addStretch(1)
+        column.addLayout(switch)
+        column.addWidget(self.heatmap, 1)
+        return box
+
     # -- public API -----------------------------------------------------------------
+
+    def set_heatmap_extent(self, extent: str) -> None:
+        """Show parallel modes over the ``"block"`` or the ``"region"`` (the switch above the heatmap)."""
+        self.extent_buttons[extent].setChecked(True)
 
     def show_scenario(self, scenario: Scenario | None) -> None:
         """Show ``scenario`` (or nothing) after the debounce; the latest call wins."""

@@ -74,6 +74,8 @@ class SigmaProfile(pg.PlotWidget):
         self._check_scenario = None
         axis_label(self.plot, "left", "σz (m)")
         self._legend_key: tuple[bool, bool, bool, str] | None = None
+        self.fixed_top_m: float | None = None
+        """The y range's top (m) when set (two profiles compared on one range); else from the curves."""
 
     def show_data(self, data: ViewData) -> None:
         self.data = data
@@ -106,7 +108,8 @@ class SigmaProfile(pg.PlotWidget):
         finite = shown[np.isfinite(shown)]
         top = max(float(finite.max()) if finite.size else 0.0, data.scenario.required_sigma_z_m)
         self.plot.setRange(xRange=(profile.distance_km[0], profile.distance_km[-1]),
-                           yRange=(0.0, top * 1.7), padding=0.02)
+                           yRange=(0.0, top * 1.7 if self.fixed_top_m is None else self.fixed_top_m),
+                           padding=0.02)
 
     @staticmethod
     def requirement_text(required_m: float) -> str:
