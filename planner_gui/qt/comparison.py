@@ -120,16 +120,18 @@ class ComparisonDialog(QDialog):
                  parent: QWidget | None = None, grid: int = COMPARE_GRID) -> None:
         super().__init__(parent)
         self.setWindowTitle(f"Compare: {first.name} | {second.name}")
-        self.resize(1200, 760)
+        self.resize(1300, 760)
         self.comparison: Comparison | None = None
         self.heatmaps = (SigmaHeatmap(), SigmaHeatmap())
         self.profiles = (SigmaProfile(), SigmaProfile())
         self.titles = tuple(QLabel(f"<b>{n}: {_escape(s.name)}</b>") for n, s in zip(numbers, (first, second)))
         self.status = QLabel("Computing…")
         self.bid_table = QTableWidget(0, 3)
-        self.bid_table.setHorizontalHeaderLabels(["Bid item", f"{numbers[0]}: {first.name}",
-                                                  f"{numbers[1]}: {second.name}"])
-        self.bid_table.horizontalHeader().setStretchLastSection(True)
+        currency = bid.currency
+        self.bid_table.setHorizontalHeaderLabels([f"Bid ({currency})", f"Row {numbers[0]}", f"Row {numbers[1]}"])
+        for column, scenario in ((1, first), (2, second)):
+            self.bid_table.horizontalHeaderItem(column).setToolTip(scenario.name)
+        self.bid_table.verticalHeader().hide()
         self.bid_table.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
         views = QWidget()
         grid_layout = QGridLayout(views)
@@ -139,11 +141,15 @@ class ComparisonDialog(QDialog):
             grid_layout.addWidget(self.titles[column], 0, column)
             grid_layout.addWidget(self.heatmaps[column], 1, column)
             grid_layout.addWidget(self.profiles[column], 2, column)
-        splitter = QSplitter(Qt.Orientation.Vertical)
+        # The bids beside the views: every item and the totals in sight without scrolling.
+        splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(views)
         splitter.addWidget(self.bid_table)
         splitter.setStretchFactor(0, 3)
-        splitter.setStretchFactor(1, 2)
+        splitter.setStretchFactor(1, 1)
+        splitter.setChildrenCollapsible(False)
+        self.bid_table.setMinimumWidth(340)
+        splitter.setSizes([900, 400])
         layout = QVBoxLayout(self)
         layout.addWidget(self.status)
         layout.addWidget(splitter, 1)
@@ -181,10 +187,14 @@ class ComparisonDialog(QDialog):
         low, high = result.levels
         self.status.setText(f"One colour scale, σz {low:g}–{high:g} m, and one profile range, "
                             f"0–{result.profile_top_m:,.0f} m")
-        self._fill_bids(result.bids, [d.scenario for d in result.views])
+        self._fill_bids(result.bids, list(result.views))
         self.ready.emit()
 
-    def _fill_bids(self, bids: tuple[BidCost, BidCost], scenarios: list[Scenario]) -> None:
+    def _fill_bids(self, bids: tuple[BidCost, BidCost], views: list) -> None:
+        figures = [("Mean σz (m)", [v.statistics.mean_sigma_z_m for v in views]),
+                   ("Max σz (m)", [v.statistics.max_sigma_z_m for v in views]),
+                   ("Stereo (% of block)", [100 * v.statistics.block.stereo_share for v in views]),
+                   ("Within req. (% of block)", [100 * v.statistics.block.share_within_requirement for v in views])]
         labels: dict[str, str] = {}
         amounts: list[dict[str, float]] = []
         for cost in bids:
@@ -192,7 +202,7 @@ class ComparisonDialog(QDialog):
             for item in cost.items:
                 labels.setdefault(item.key, item.label)
                 amounts[-1][item.key] = amounts[-1].get(item.key, 0.0) + item.amount
-        rows = [(label, [a.get(key, math.nan) for a in amounts]) for key, label in labels.items()]
+        rows = figures + [(label, [a.get(key, math.nan) for a in amounts]) for key, label in labels.items()]
         rows += [("Lines", [float(c.lines) for c in bids]), ("Line-km", [c.line_km for c in bids]),
                  ("Subtotal", [c.subtotal for c in bids]), ("Contingency", [c.contingency for c in bids]),
                  ("Total", [c.total for c in bids]), ("Grand total", [c.grand_total for c in bids])]
@@ -209,6 +219,7 @@ class ComparisonDialog(QDialog):
                     cell.setFont(font)
                 self.bid_table.setItem(r, c + 1, cell)
         self.bid_table.resizeColumnsToContents()
+        self.bid_table.horizontalHeader().setStretchLastSection(True)
 
     def bid_rows(self) -> dict[str, tuple[str, str]]:
         """The bid table as {item: (first, second)} texts (tests, and a reader of the dialog)."""

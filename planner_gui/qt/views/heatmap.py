@@ -121,7 +121,8 @@ class SigmaHeatmap(pg.PlotWidget):
             self.gap_item.clear()
         self.contour.setData(*block.contour_km)
         gaps = " · <span style='color:#777'>▨ no stereo</span>" if block.gaps_km else ""
-        set_title(self.plot, f"σz over the block (each point from its nearest line) {legend}{gaps}")
+        # Short: the colour bar's unit shares the title row.  The tooltip says what the block view is.
+        set_title(self.plot, f"σz over the block {legend}{gaps}")
         where = "located block" if block.located else "block"
         axis_label(self.plot, "bottom", f"across the {where} (km)")
         axis_label(self.plot, "left", f"along the {where} (km)")
