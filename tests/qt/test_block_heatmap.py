@@ -158,3 +158,19 @@ def test_compare_asks_for_two_rows(window):
     window.table.select_rows(0)
     assert window.comparison.compare() is None
     assert "Select two scenarios" in window.statusBar().currentMessage()
+
+
+def test_a_located_block_is_drawn_over_its_own_extent():
+    from planner_gui.geo.located import make_block
+    from planner_gui.viewdata import prepare_view_data
+
+    located = make_block([(-122.61, 47.02), (-122.1, 47.02), (-122.1, 47.35), (-122.61, 47.35)])
+    data = prepare_view_data(GAPPY, 32, bid=BLOCK, located=located)
+    frame = located.frame
+    # The lines run east-west (heading ≈ 90°, along the longer side): across is the 0.33° of latitude,
+    # 36.7 km, along the 0.51° of longitude at 47.2° N, 38.6 km; not the bid inputs' 80 × 30 km.
+    assert located.heading_deg == pytest.approx(90.0, abs=1.0)
+    assert data.block_image.rect_km == pytest.approx((0.0, 0.0, frame.width_m / 1000, frame.length_m / 1000))
+    assert data.block_image.rect_km[2] == pytest.approx(36.7, abs=0.4)
+    assert data.block_image.rect_km[3] == pytest.approx(38.6, abs=0.4)
+    assert data.block_image.located
