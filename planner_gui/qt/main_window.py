@@ -42,9 +42,8 @@ from .models.scenario_table import ScenarioTableModel
 from .models.undo import ProjectEditor
 from .proposal_export import ProposalExporter
 from .table_view import ScenarioTableView
-from ..textformat import percent
 from .block_actions import BlockActions
-from .views.cost_chart import CostAccuracyChart
+from .views.cost_chart import ChartPoint, CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 from .views.terrain_map import TerrainMapView
 
@@ -574,12 +573,11 @@ class MainWindow(QMainWindow):
     def _refresh_chart(self) -> None:
         points = []
         for row in range(self.model.rowCount()):
-            summary = self.document.summary(row)
-            name = self.document.scenarios[row].name
-            if summary.stereo_share < 1.0:
-                name += f" ⚠ stereo {percent(summary.stereo_share)}"
-            points.append((name, summary.mean_sigma_z_m, summary.relative_cost))
-        self.cost_chart.set_points(points, self.current_row())
+            summary, scenario = self.document.summary(row), self.document.scenarios[row]
+            points.append(ChartPoint(scenario.name, summary.mean_sigma_z_m, summary.relative_cost, summary.bid_total,
+                                     scenario.required_sigma_z_m, summary.share_within_requirement,
+                                     summary.stereo_share))
+        self.cost_chart.set_points(points, self.current_row(), self.document.project.bid.currency)
 
     def _update_actions(self, *_args) -> None:
         rows = self.table.selected_rows()

@@ -71,7 +71,10 @@ def test_clicking_a_point_of_the_cost_chart_selects_its_row(window, qtbot) -> No
     chart = window.cost_chart
     qtbot.waitUntil(lambda: len(chart.points) == window.model.rowCount())
     first = window.document.summary(0)
-    assert chart.points[0] == (window.model.scenario(0).name, first.mean_sigma_z_m, first.relative_cost)
+    shown = chart.points[0]
+    assert (shown.name, shown.mean_sigma_z_m, shown.bid_total, shown.share_within_requirement) == (
+        window.model.scenario(0).name, first.mean_sigma_z_m, first.bid_total, first.share_within_requirement)
+    assert chart.axis == "bid_total"  # money by default
     chart.scenario_clicked.emit(6)
     assert window.current_row() == 6
     qtbot.waitUntil(lambda: chart.selected == 6)

@@ -1,4 +1,4 @@
-"""Live views: the heatmap shows the core's σz, follows edits, drops stale results; the cost chart."""
+"""Live views: the heatmap shows the core's σz, follows edits, drops stale results (the cost chart: test_cost_chart)."""
 
 from __future__ import annotations
 
@@ -10,13 +10,11 @@ import pytest
 pytest.importorskip("PySide6")
 
 import planner_gui.qt  # noqa: E402,F401  (PySide6 before pyqtgraph)
-from PySide6.QtCore import QPointF, Qt  # noqa: E402
 
 from planner_gui.core.cost import BidInputs  # noqa: E402
 from planner_gui.core.evaluation import DEFAULT_RESOLUTION, evaluate  # noqa: E402
 from planner_gui.project.scenario import Scenario  # noqa: E402
 from planner_gui.qt.compute import AsyncEvaluator, nice_ceiling, prepare_view_data  # noqa: E402
-from planner_gui.qt.views.cost_chart import CostAccuracyChart, pareto_front  # noqa: E402
 from planner_gui.qt.views.panel import ScenarioViewsPanel  # noqa: E402
 
 pytestmark = pytest.mark.qt
@@ -230,71 +228,6 @@ def test_no_geometry_cells_are_filled_not_nan(monkeypatch):
 
 def test_nice_ceiling():
     assert [nice_ceiling(v) for v in (395.3, 236.0, 100.0, 100.7, 41.0, 0.0)] == [400, 250, 100, 150, 50, 1]
-
-
-HAND_MADE = [
-    ("A cheap", 100.0, 1.0),
-    ("B", 80.0, 1.5),
-    ("C dominated by A", 120.0, 1.2),
-    ("D accurate", 50.0, 2.0),
-    ("E no geometry", math.nan, 0.5),
-    ("F dominated by B", 80.0, 1.6),
-    ("G dearer and worse than D", 60.0, 2.5),
-]
-
-
-def test_pareto_front_of_hand_made_points():
-    assert pareto_front(HAND_MADE) == [0, 1, 3]
-
-
-def test_equal_points_are_both_on_the_front():
-    # Neither is strictly better than the other, so neither is dominated (planner_gui.core.pareto).
-    assert pareto_front([("A", 80.0, 1.0), ("A copy", 80.0, 1.0), ("C", 90.0, 1.0)]) == [0, 1]
-
-
-def test_chart_marks_the_front_and_the_selection(qtbot):
-    chart = CostAccuracyChart()
-    qtbot.addWidget(chart)
-    chart.set_points(HAND_MADE, selected=2)
-    xs, ys = chart.front_line.getData()
-    assert list(xs) == [1.0, 1.5, 2.0] and list(ys) == [100.0, 80.0, 50.0]
-    assert len(chart.scatter.data) + len(chart.front_scatter.data) == 6  # the NaN point is skipped
-    # The front's points are drawn above the other dots and the front's line.
-    assert sorted(int(spot.data()) for spot in chart.front_scatter.points()) == [0, 1, 3]
-    assert chart.front_scatter.zValue() > max(chart.scatter.zValue(), chart.front_line.zValue())
-    sx, sy = chart.selected_marker.getData()
-    assert (list(sx), list(sy)) == ([1.2], [120.0])
-    chart.set_points(HAND_MADE, selected=4)  # NaN row: nothing to highlight
-    assert len(chart.selected_marker.getData()[0]) == 0
-
-
-def test_coinciding_points_share_one_label(qtbot):
-    from planner_gui.qt.views.cost_chart import label_groups
-
-    points = [("a", 50.0, 1.0), ("b", 50.5, 1.0), ("c", 300.0, 2.0), ("d", math.nan, 1.0), ("e", 52.0, 1.01)]
-    groups = label_groups(points)
-    assert [rows for rows, _ in groups] == [[0, 1, 4], [2]]
-    chart = CostAccuracyChart()
-    qtbot.addWidget(chart)
-    chart.set_points(points, selected=None)
-    assert sorted(label.textItem.toPlainText().strip() for label in chart.labels) == ["1, 2, 5", "3"]
-
-
-# Showing a window makes the offscreen platform plugin warn that it cannot do this; harmless.
-@pytest.mark.qt_log_ignore("This plugin does not support propagateSizeHints")
-def test_clicking_a_point_emits_its_row(qtbot):
-    chart = CostAccuracyChart()
-    qtbot.addWidget(chart)
-    chart.resize(600, 450)
-    chart.set_points(HAND_MADE, selected=None)
-    chart.show()
-    qtbot.waitExposed(chart)
-    view = chart.plot_widget
-    scene_pos = chart.plot.getViewBox().mapViewToScene(QPointF(2.0, 50.0))  # point D, row 3
-    pixel = view.mapFromScene(scene_pos)
-    with qtbot.waitSignal(chart.scenario_clicked, timeout=2_000) as blocker:
-        qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton, pos=pixel)
-    assert blocker.args == [3]
 
 
 @pytest.mark.parametrize("scenario", [NORMAL, RIGHT_ANGLE])

@@ -1,65 +1,142 @@
-"""Cost against accuracy of every scenario, with the Pareto front (Graham's Figure 6)."""
+"""Cost against accuracy of every scenario, with the Pareto front (Graham's Figure 6), in money.
+
+x is the bid total (the table's "Bid total": over the located block when there is one) or, as an option,
+the relative cost of Table 1; y is the mean σz over the region.  A scenario that meets the requirement over
+the whole block is drawn in one colour and one that does not in another; a cross marks a plan whose lines
+leave part of the block without stereo; the selected row's requirement is a horizontal line.  Labels
+name the table rows; points that coincide on screen share one label, and labels are placed, in pixels,
+where they cover no other label and no point (a label with no room left is hidden: the point's tooltip
+still names it).
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import QWidget, QVBoxLayout
+from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ...core.pareto import pareto_front_order
-from .style import TEXT_COLOR, axis_label, paper_plot, set_title
+from ...textformat import percent
+from .style import REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
 
-POINT_COLOR = "#0072B2"
-FRONT_COLOR = "#D55E00"
+PASS_COLOR = "#009E73"
+FAIL_COLOR = "#E69F00"
+FRONT_COLOR = "#0072B2"
 SELECTED_COLOR = "#222222"
+GAP_COLOR = "#222222"
 MAX_TITLE_NAME = 30
 """Characters of the selected scenario's name in the title (the tooltip has it all)."""
+POINT_SIZE = 11
+COINCIDE_PX = 6.0
+"""Points closer than this on screen share one label."""
+LABEL_GAP_PX = 4.0
+X_AXES = ("bid_total", "relative_cost")
 
 
-def pareto_front(points: list[tuple[str, float, float]]) -> list[int]:
-    """Rows of the non-dominated points, cheapest first (:func:`planner_gui.core.pareto.non_dominated`).
+@dataclass(frozen=True)
+class ChartPoint:
+    """One scenario on the chart (the table's computed columns of its row)."""
 
-    Parameters
-    ----------
-    points
-        (name, mean σz in m, relative cost) per scenario, in table order.
-    """
-    costs = np.array([cost for _, _, cost in points], dtype=float)
-    sigmas = np.array([sigma for _, sigma, _ in points], dtype=float)
+    name: str
+    mean_sigma_z_m: float
+    relative_cost: float
+    bid_total: float
+    required_sigma_z_m: float
+    share_within_requirement: float
+    stereo_share: float
+
+    @property
+    def passes(self) -> bool:
+        """The whole block is within the requirement (the search's feasibility, SPEC §13)."""
+        return self.share_within_requirement >= 1.0
+
+    @property
+    def has_stereo_gaps(self) -> bool:
+        return not self.stereo_share >= 1.0
+
+    def x(self, axis: str) -> float:
+        return self.bid_total if axis == "bid_total" else self.relative_cost
+
+
+def pareto_front(points: list[ChartPoint], axis: str = "bid_total") -> list[int]:
+    """Rows of the non-dominated points in cost (``axis``) and mean σz, cheapest first
+    (:func:`planner_gui.core.pareto.non_dominated`)."""
+    costs = np.array([p.x(axis) for p in points], dtype=float)
+    sigmas = np.array([p.mean_sigma_z_m for p in points], dtype=float)
     return [int(row) for row in pareto_front_order(costs, sigmas)]
 
 
-def label_groups(points: list[tuple[str, float, float]], x_share: float = 0.04,
-                 y_share: float = 0.035) -> list[tuple[list[int], tuple[float, float]]]:
-    """Rows whose points lie within a small share of the axis spans of each other.
+def _finite(point: ChartPoint, axis: str) -> bool:
+    return math.isfinite(point.mean_sigma_z_m) and math.isfinite(point.x(axis))
 
-    Returns (rows, (cost, σz) of the first) per group, so that one label
-    names them all instead of several labels printed over each other.
+
+def label_groups(positions: list[tuple[int, float, float]], within_px: float = COINCIDE_PX
+                 ) -> list[tuple[list[int], tuple[float, float]]]:
+    """Rows whose points lie within ``within_px`` pixels of the first of a group: one label names them all.
+
+    Parameters
+    ----------
+    positions
+        (row, x, y) of each point in pixels (scene coordinates).
+
+    Returns
+    -------
+    list of (rows, (x, y) of the group's first point)
     """
-    finite = [(row, cost, sigma) for row, (_, sigma, cost) in enumerate(points)
-              if math.isfinite(sigma) and math.isfinite(cost)]
-    if not finite:
-        return []
-    costs = [c for _, c, _ in finite]
-    sigmas = [s for _, _, s in finite]
-    dx = max(max(costs) - min(costs), 1e-9) * x_share
-    dy = max(max(sigmas) - min(sigmas), 1e-9) * y_share
     groups: list[tuple[list[int], tuple[float, float]]] = []
-    for row, cost, sigma in finite:
+    for row, x, y in positions:
         for rows, (gx, gy) in groups:
-            if abs(cost - gx) <= dx and abs(sigma - gy) <= dy:
+            if math.hypot(x - gx, y - gy) <= within_px:
                 rows.append(row)
                 break
         else:
-            groups.append(([row], (cost, sigma)))
+            groups.append(([row], (x, y)))
     return groups
 
 
+def place_labels(anchors: list[tuple[float, float]], sizes: list[tuple[float, float]],
+                 obstacles: list[QRectF], bounds: QRectF) -> list[QRectF | None]:
+    """Rectangles for labels of ``sizes`` near ``anchors`` that overlap no obstacle, no other label
+    and stay within ``bounds`` (all in pixels); None where no such place was found.
+
+    Candidates are tried right, left, above, below and on the diagonals of the anchor, at growing
+    distances; the first that fits is kept (greedy, in the order given).
+    """
+    placed: list[QRectF] = []
+    out: list[QRectF | None] = []
+    for (ax, ay), (width, height) in zip(anchors, sizes):
+        found = None
+        for distance in (POINT_SIZE / 2 + 2, POINT_SIZE + 6, 2 * POINT_SIZE + 8, 3 * POINT_SIZE + 12):
+            candidates = (
+                (ax + distance, ay - height / 2), (ax - distance - width, ay - height / 2),
+                (ax - width / 2, ay - distance - height), (ax - width / 2, ay + distance),
+                (ax + distance, ay - distance - height), (ax + distance, ay + distance),
+                (ax - distance - width, ay - distance - height), (ax - distance - width, ay + distance),
+            )
+            for left, top in candidates:
+                rect = QRectF(left, top, width, height)
+                if not bounds.contains(rect):
+                    continue
+                padded = rect.adjusted(-1, -1, 1, 1)
+                if any(padded.intersects(other) for other in placed) or \
+                        any(padded.intersects(other) for other in obstacles):
+                    continue
+                found = rect
+                break
+            if found is not None:
+                break
+        out.append(found)
+        if found is not None:
+            placed.append(found)
+    return out
+
+
 class CostAccuracyChart(QWidget):
-    """Scatter of relative cost (x) against mean σz (y), Pareto front as a line.
+    """Scatter of the bid total (or relative cost) against mean σz, the Pareto front as a line.
 
     Signals
     -------
@@ -71,88 +148,221 @@ class CostAccuracyChart(QWidget):
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
+        self.currency = ""
+        self.axis = "bid_total"
+        self.x_choice = QComboBox()
+        self.x_choice.setObjectName("costAxis")
+        self.x_choice.addItem("Bid total (money)", "bid_total")
+        self.x_choice.addItem("Relative cost (normal stereo = 1)", "relative_cost")
+        self.x_choice.setToolTip("The chart's x axis: the bid in money (default) or Table 1's relative cost")
+        self.x_choice.currentIndexChanged.connect(lambda _i: self.set_axis(self.x_choice.currentData()))
         self.plot_widget = pg.PlotWidget()
         self.plot = paper_plot(self.plot_widget, "Cost vs accuracy (Fig. 6)")
-        self.plot.setMenuEnabled(False)
-        axis_label(self.plot, "bottom", "relative cost (normal stereo = 1)")
         axis_label(self.plot, "left", "mean σz over the region (m)")
         legend = self.plot.addLegend(offset=(-8, 8), labelTextColor=TEXT_COLOR,
                                      brush=pg.mkBrush(255, 255, 255, 210))
         self.front_line = pg.PlotDataItem(pen=pg.mkPen(FRONT_COLOR, width=2, style=Qt.PenStyle.DashLine))
-        self.plot.addItem(self.front_line)
-        self.scatter = pg.ScatterPlotItem(size=11, brush=pg.mkBrush(POINT_COLOR), hoverable=True, tip=self._tip,
-                                          hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
-        self.scatter.sigClicked.connect(self._on_clicked)
-        self.plot.addItem(self.scatter)
-        # The front's points, drawn above the other dots (and above the front's line).
-        self.front_scatter = pg.ScatterPlotItem(size=12, brush=pg.mkBrush(FRONT_COLOR), hoverable=True,
-                                                tip=self._tip, hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
-        self.front_scatter.sigClicked.connect(self._on_clicked)
-        self.front_scatter.setZValue(3)
         self.front_line.setZValue(2)
+        self.plot.addItem(self.front_line)
+        self.requirement_line = pg.InfiniteLine(angle=0, movable=False,
+                                                pen=pg.mkPen(REQUIREMENT_COLOR, width=1.5,
+                                                             style=Qt.PenStyle.DotLine))
+        self.requirement_line.setZValue(1)
+        self.plot.addItem(self.requirement_line)
+        self.pass_scatter = self._scatter(PASS_COLOR)
+        self.fail_scatter = self._scatter(FAIL_COLOR)
+        # The front's points: a ring around each (their fill still says pass or fail).
+        self.front_scatter = pg.ScatterPlotItem(size=POINT_SIZE + 7, symbol="o", brush=None,
+                                                pen=pg.mkPen(FRONT_COLOR, width=2))
+        self.front_scatter.setZValue(4)
         self.plot.addItem(self.front_scatter)
-        self.selected_marker = pg.ScatterPlotItem(size=22, symbol="o", brush=None,
+        self.gap_scatter = pg.ScatterPlotItem(size=POINT_SIZE - 2, symbol="x", brush=pg.mkBrush(GAP_COLOR),
+                                              pen=None)
+        self.gap_scatter.setZValue(5)
+        self.plot.addItem(self.gap_scatter)
+        self.selected_marker = pg.ScatterPlotItem(size=POINT_SIZE + 14, symbol="o", brush=None,
                                                   pen=pg.mkPen(SELECTED_COLOR, width=2.5))
-        self.selected_marker.setZValue(4)
+        self.selected_marker.setZValue(6)
         self.plot.addItem(self.selected_marker)
-        legend.addItem(self.scatter, "scenario (table row)")
+        # The marks drawn over the dots take the click on them: they pass on their row.
+        for overlay in (self.front_scatter, self.gap_scatter, self.selected_marker):
+            overlay.sigClicked.connect(self._on_clicked)
+        legend.addItem(self.pass_scatter, "meets the requirement over the block")
+        legend.addItem(self.fail_scatter, "does not")
+        legend.addItem(self.gap_scatter, "stereo < 100 % of the block")
         legend.addItem(self.front_scatter, "Pareto front (non-dominated)")
-        legend.addItem(self.selected_marker, "selected")
+        # The legend draws a line's sample from a data item's pen (it has none for an InfiniteLine).
+        legend.addItem(pg.PlotDataItem(pen=self.requirement_line.pen), "required σz (selected row)")
+        self.legend = legend
         self.labels: list[pg.TextItem] = []
-        self.points: list[tuple[str, float, float]] = []
+        self.label_rows: list[list[int]] = []
+        self.points: list[ChartPoint] = []
         self.front_rows: list[int] = []
         self.selected: int | None = None
+        self._layout_timer = QTimer(self)
+        self._layout_timer.setSingleShot(True)
+        self._layout_timer.setInterval(0)
+        self._layout_timer.timeout.connect(self.layout_labels)
+        view = self.plot.getViewBox()
+        view.sigResized.connect(self._layout_timer.start)
+        view.sigRangeChanged.connect(self._layout_timer.start)
+        top = QHBoxLayout()
+        top.setContentsMargins(4, 2, 4, 0)
+        top.addWidget(QLabel("x axis:"))
+        top.addWidget(self.x_choice)
+        top.addStretch(1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        layout.addLayout(top)
         layout.addWidget(self.plot_widget)
+        self._label_axis()
 
-    def set_points(self, points: list[tuple[str, float, float]], selected: int | None) -> None:
-        """Show (name, mean σz m, relative cost) per scenario in table order; highlight ``selected``."""
+    def _scatter(self, color: str) -> pg.ScatterPlotItem:
+        scatter = pg.ScatterPlotItem(size=POINT_SIZE, brush=pg.mkBrush(color), pen=pg.mkPen("w", width=1),
+                                     hoverable=True, tip=self._tip, hoverPen=pg.mkPen(SELECTED_COLOR, width=2))
+        scatter.setZValue(3)
+        scatter.sigClicked.connect(self._on_clicked)
+        self.plot.addItem(scatter)
+        return scatter
+
+    def _label_axis(self) -> None:
+        if self.axis == "bid_total":
+            unit = f" ({self.currency})" if self.currency else ""
+            axis_label(self.plot, "bottom", f"bid total{unit}")
+        else:
+            axis_label(self.plot, "bottom", "relative cost (normal stereo = 1)")
+
+    def set_axis(self, axis: str) -> None:
+        """Plot against ``"bid_total"`` (money) or ``"relative_cost"``."""
+        if axis not in X_AXES:
+            raise ValueError(f"axis must be one of {X_AXES}, got {axis!r}")
+        if axis == self.axis:
+            return
+        self.axis = axis
+        index = X_AXES.index(axis)
+        if self.x_choice.currentIndex() != index:
+            self.x_choice.setCurrentIndex(index)
+        self._label_axis()
+        self.set_points(self.points, self.selected, self.currency)
+
+    def set_points(self, points: list[ChartPoint], selected: int | None, currency: str | None = None) -> None:
+        """Show one `ChartPoint` per scenario in table order; highlight ``selected``."""
+        if currency is not None and currency != self.currency:
+            self.currency = currency
+            self._label_axis()
         self.points = list(points)
         self.selected = selected
-        self.front_rows = pareto_front(self.points)
+        axis = self.axis
+        self.front_rows = pareto_front(self.points, axis)
         front = set(self.front_rows)
-        spots, front_spots = [], []
-        for label in self.labels:
-            self.plot.removeItem(label)
-        self.labels = []
-        for row, (name, sigma, cost) in enumerate(self.points):
-            if not (math.isfinite(sigma) and math.isfinite(cost)):
+        passing, failing, gaps, rings = [], [], [], []
+        for row, point in enumerate(self.points):
+            if not _finite(point, axis):
                 continue
-            spot = {"pos": (cost, sigma), "data": row, "pen": pg.mkPen("w", width=1), "symbol": "o"}
-            (front_spots if row in front else spots).append(spot)
-        for rows, (cost, sigma) in label_groups(self.points):
-            # Points that (nearly) coincide share one label, "4, 7", set off to the right.
-            # An em space in front: a fixed offset clear of the dot, whatever the label's length.
-            label = pg.TextItem("\u2003" + ", ".join(str(r + 1) for r in rows), color=TEXT_COLOR, anchor=(0, 0.5))
-            label.setPos(cost, sigma)
-            label.setZValue(5)
-            self.plot.addItem(label)
-            self.labels.append(label)
-        self.scatter.setData(spots)
-        self.front_scatter.setData(front_spots)
-        front_xy = np.array([(self.points[r][2], self.points[r][1]) for r in self.front_rows], dtype=float)
-        if len(front_xy):
-            self.front_line.setData(front_xy[:, 0], front_xy[:, 1])
-        else:
-            self.front_line.setData([], [])
-        if selected is not None and 0 <= selected < len(self.points) and \
-                math.isfinite(self.points[selected][1]) and math.isfinite(self.points[selected][2]):
-            _, sigma, cost = self.points[selected]
-            self.selected_marker.setData([cost], [sigma])
-            name = self.points[selected][0]
-            short = name if len(name) <= MAX_TITLE_NAME else name[:MAX_TITLE_NAME - 1] + "…"
+            pos = (point.x(axis), point.mean_sigma_z_m)
+            (passing if point.passes else failing).append({"pos": pos, "data": row})
+            if point.has_stereo_gaps:
+                gaps.append({"pos": pos, "data": row})
+            if row in front:
+                rings.append({"pos": pos, "data": row})
+        self.pass_scatter.setData(passing)
+        self.fail_scatter.setData(failing)
+        self.gap_scatter.setData(gaps)
+        self.front_scatter.setData(rings)
+        front_xy = np.array([(self.points[r].x(axis), self.points[r].mean_sigma_z_m) for r in self.front_rows],
+                            dtype=float).reshape(-1, 2)
+        self.front_line.setData(front_xy[:, 0], front_xy[:, 1])
+        requirement = self.requirement_m()
+        self.requirement_line.setVisible(requirement is not None)
+        if requirement is not None:
+            self.requirement_line.setValue(requirement)
+        if selected is not None and 0 <= selected < len(self.points) and _finite(self.points[selected], axis):
+            point = self.points[selected]
+            self.selected_marker.setData([point.x(axis)], [point.mean_sigma_z_m], data=[selected])
+            short = point.name if len(point.name) <= MAX_TITLE_NAME else point.name[:MAX_TITLE_NAME - 1] + "…"
             set_title(self.plot, f"Cost vs accuracy (Fig. 6) · <b>{selected + 1}.</b> {_escape(short)}")
         else:
             self.selected_marker.setData([], [])
             set_title(self.plot, "Cost vs accuracy (Fig. 6)")
-        self.plot.autoRange(padding=0.12)
+        self._fit(requirement)
+        self.layout_labels()
+
+    def requirement_m(self) -> float | None:
+        """The required σz drawn: the selected row's, or the one every row shares; None otherwise."""
+        if self.selected is not None and 0 <= self.selected < len(self.points):
+            value = self.points[self.selected].required_sigma_z_m
+            return value if math.isfinite(value) else None
+        values = {p.required_sigma_z_m for p in self.points if math.isfinite(p.required_sigma_z_m)}
+        return values.pop() if len(values) == 1 else None
+
+    def _fit(self, requirement: float | None) -> None:
+        xs = [p.x(self.axis) for p in self.points if _finite(p, self.axis)]
+        ys = [p.mean_sigma_z_m for p in self.points if _finite(p, self.axis)]
+        if requirement is not None:
+            ys.append(requirement)
+        if not xs:
+            self.plot.autoRange()
+            return
+        x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+        # Room around the points for their labels (the chart cannot be panned).
+        dx = max(x1 - x0, abs(x1) * 0.02, 1e-9) * 0.15
+        dy = max(y1 - y0, abs(y1) * 0.05, 1e-9) * 0.12
+        self.plot.setXRange(x0 - dx, x1 + dx, padding=0)
+        self.plot.setYRange(max(0.0, y0 - dy) if y0 >= 0 else y0 - dy, y1 + dy, padding=0)
+
+    def layout_labels(self) -> None:
+        """Label the points so that no two labels overlap and no label covers a point (in pixels)."""
+        for label in self.labels:
+            self.plot.removeItem(label)
+        self.labels, self.label_rows = [], []
+        view = self.plot.getViewBox()
+        bounds = view.sceneBoundingRect()
+        if bounds.width() < 10 or bounds.height() < 10:
+            return
+        positions = []
+        for row, point in enumerate(self.points):
+            if _finite(point, self.axis):
+                scene = view.mapViewToScene(QPointF(point.x(self.axis), point.mean_sigma_z_m))
+                positions.append((row, scene.x(), scene.y()))
+        # The selected row and the front are labelled first, so that they get the nearest places.
+        first = {self.selected, *self.front_rows}
+        positions.sort(key=lambda p: (p[0] not in first, p[0]))
+        groups = label_groups(positions)
+        half = POINT_SIZE / 2 + 1
+        obstacles = [QRectF(x - half, y - half, 2 * half, 2 * half) for _, x, y in positions]
+        items, sizes = [], []
+        for rows, _ in groups:
+            rows.sort()
+            text = ", ".join(f"{r + 1}{'⚠' if self.points[r].has_stereo_gaps else ''}" for r in rows)
+            item = pg.TextItem(text, color=TEXT_COLOR, anchor=(0, 0))
+            item.setZValue(7)
+            rect = item.textItem.boundingRect()
+            items.append(item)
+            sizes.append((rect.width(), rect.height()))
+        rects = place_labels([anchor for _, anchor in groups], sizes, obstacles, bounds)
+        for (rows, _), item, rect in zip(groups, items, rects):
+            if rect is None:
+                continue
+            item.setPos(view.mapSceneToView(rect.topLeft()))
+            self.plot.addItem(item)
+            self.labels.append(item)
+            self.label_rows.append(rows)
 
     def _tip(self, x: float, y: float, data: object) -> str:
         row = int(data)
-        name = self.points[row][0] if 0 <= row < len(self.points) else ""
+        if not 0 <= row < len(self.points):
+            return ""
+        point = self.points[row]
         front = " (Pareto front)" if row in self.front_rows else ""
-        return f"{row + 1}. {name}{front}\nrelative cost {x:.2f}, mean σz {y:.0f} m"
+        verdict = "meets" if point.passes else "does not meet"
+        lines = [f"{row + 1}. {point.name}{front}",
+                 f"bid {point.bid_total:,.0f} {self.currency}".rstrip() + f", relative cost {point.relative_cost:.3f}",
+                 f"mean σz {point.mean_sigma_z_m:.1f} m; {verdict} {point.required_sigma_z_m:g} m over the block "
+                 f"({percent(point.share_within_requirement)} within)"]
+        if point.has_stereo_gaps:
+            lines.append(f"⚠ stereo over {percent(point.stereo_share)} of the block")
+        return "\n".join(lines)
 
     def _on_clicked(self, _item: pg.ScatterPlotItem, spots, _event) -> None:
         if len(spots):
