@@ -46,6 +46,7 @@ from .block_actions import BlockActions
 from .views.cost_chart import ChartPoint, CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 from .views.terrain_map import TerrainMapView
+from .views.whatif import WhatIfView
 
 ORGANISATION = "StereoRadarPlanner"
 APPLICATION = "planner-gui"
@@ -165,6 +166,9 @@ class MainWindow(QMainWindow):
         side = QTabWidget()
         side.setObjectName("SideTabs")
         side.addTab(chart, "Cost vs accuracy")
+        self.whatif = WhatIfView(self.editor)
+        self.whatif.status.connect(self.show_status)
+        side.addTab(self.whatif, "What-if")
         bid_scroll = QScrollArea()  # the form scrolls rather than making the dock (and so the window) taller
         bid_scroll.setWidgetResizable(True)
         bid_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
@@ -280,6 +284,9 @@ class MainWindow(QMainWindow):
         self.search_action = self._action(
             "Find &Cheapest Plan…", self.find_cheapest_plan, None,
             "Search modes, altitudes, spacings and coverage for the cheapest plan that meets the requirement")
+        self.whatif_action = self._action(
+            "&What-if Map…", self.show_whatif, None,
+            "Map the block's share within the requirement, the mean σz or the bid over two inputs of the scenario")
         self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
@@ -320,6 +327,7 @@ class MainWindow(QMainWindow):
         scenario_menu.addAction(self.requirement_action)
         scenario_menu.addAction(self.check_action)
         scenario_menu.addAction(self.search_action)
+        scenario_menu.addAction(self.whatif_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -519,6 +527,7 @@ class MainWindow(QMainWindow):
         self.save_layout()
         self.views_panel.shutdown()
         self.terrain_map.shutdown()
+        self.whatif.shutdown()
         event.accept()
 
     def show_status(self, text: str) -> None:
@@ -568,6 +577,7 @@ class MainWindow(QMainWindow):
         self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
         self.terrain_map.show_scenario(self.document.project, self.files.path, row)
+        self.whatif.show_scenario(row, scenario, bid, located)
         self._refresh_chart()
 
     def _refresh_chart(self) -> None:
@@ -698,6 +708,11 @@ class MainWindow(QMainWindow):
         self.search_dialog = SearchDialog(self.document.scenarios[row], self.document.project.bid, self.editor,
                                           row + 1, self)
         self.search_dialog.show()
+
+    def show_whatif(self) -> None:
+        """Scenario ▸ What-if Map…: the What-if tab, for the current scenario."""
+        self.side_dock.show()
+        self.side_tabs.setCurrentWidget(self.whatif)
 
     # Export, help ----------------------------------------------------------------------
 

@@ -29,7 +29,7 @@ from ..core.modes import viewing_mode
 from ..core.plan_error import PlanError
 from ..geo.located import LocatedBlock
 from ..project.bidding import block_result, scenario_bid
-from ..project.scenario import Scenario
+from ..project.scenario import MIN_HEIGHT_M, Scenario
 from ..project.schema import SCENARIO_FIELD, SCENARIO_FIELDS
 
 FIGURES: dict[str, str] = {
@@ -225,3 +225,25 @@ def _cached_bid(scenario: Scenario, bid: BidInputs, cache: dict[tuple[int, float
         found = bid_cost(scenario, bid, totals=(lines, line_km)).total
         cache[key] = found
     return found
+
+
+def default_range(scenario: Scenario, name: str) -> tuple[float, float]:
+    """A first range to sweep field ``name`` over, around ``scenario``'s value (the user edits it).
+
+    Altitudes go from half to one and a half times the value (never below the terrain + 10 m), a
+    coverage from 2 to 6 lines (or two more than the scenario's), a zero spacing from 0 to the swath,
+    other values from half to one and a half times.
+    """
+    value = getattr(scenario, name)
+    if value is None:  # a second altitude not set: around the first
+        value = scenario.altitude_m
+    if name == "coverage":
+        top = int(SCENARIO_FIELD["coverage"].maximum or 20)
+        return 2.0, float(min(top, max(6, int(value) + 2)))
+    if name in ("altitude_m", "altitude2_m"):
+        lowest = scenario.terrain_m + MIN_HEIGHT_M
+        return max(lowest, 0.5 * value), max(lowest + 1.0, 1.5 * value)
+    if value == 0:
+        return 0.0, scenario.swath_m if name == "spacing_m" else 1_000.0
+    low, high = sorted((0.5 * value, 1.5 * value))
+    return float(low), float(high)

@@ -14,7 +14,7 @@ from planner_gui.geo.layout import located_plan
 from planner_gui.geo.located import make_block
 from planner_gui.project import fileformat
 from planner_gui.resources import example_project_path
-from planner_gui.search.sweep import SweepCancelled, axis_values, sweep, sweep_fields
+from planner_gui.search.sweep import SweepCancelled, axis_values, default_range, sweep, sweep_fields
 
 RING = [(-122.61, 47.02), (-122.10, 47.02), (-122.10, 47.35), (-122.40, 47.45), (-122.61, 47.35)]
 
@@ -124,3 +124,14 @@ def test_axis_values_are_even_and_whole_for_a_count():
         axis_values("altitude_m", 0, 1, 1)
     with pytest.raises(PlanError, match="finite"):
         axis_values("altitude_m", 0, math.inf, 5)
+
+
+def test_default_ranges_start_around_the_scenario(example):
+    base = example.scenarios[2]  # 12 km, spacing 18.5 km, coverage 2
+    assert default_range(base, "altitude_m") == (6_000.0, 18_000.0)
+    assert default_range(base, "spacing_m") == (9_250.0, 27_750.0)
+    assert default_range(base, "coverage") == (2.0, 6.0)
+    stacked = example.scenarios[26]  # spacing 0: two altitudes over one track
+    assert stacked.spacing_m == 0.0 and default_range(stacked, "spacing_m") == (0.0, stacked.swath_m)
+    low = base.with_changes(altitude_m=15.0)
+    assert default_range(low, "altitude_m")[0] == 10.0  # never below the terrain + 10 m

@@ -1,0 +1,145 @@
+"""The what-if map: computed in its worker as the scenarios evaluated one by one, drawn with the current
+point, and a click on it sets the scenario's two inputs as one undo step."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("PySide6")
+
+import planner_gui.qt  # noqa: E402,F401  (PySide6 before pyqtgraph)
+from PySide6.QtCore import QPointF, Qt  # noqa: E402
+
+from planner_gui.core.cost import bid_cost  # noqa: E402
+from planner_gui.core.evaluation import evaluate  # noqa: E402
+from planner_gui.project import fileformat  # noqa: E402
+from planner_gui.project.table import ProjectDocument  # noqa: E402
+from planner_gui.qt.models.undo import ProjectEditor  # noqa: E402
+from planner_gui.qt.views.whatif import WhatIfView  # noqa: E402
+from planner_gui.resources import example_project_path  # noqa: E402
+
+pytestmark = pytest.mark.qt
+
+ROW = 12  # normal stereo at 12 km, spacing 18.5 km, the optimistic budget (the map crosses 100 m)
+
+
+@pytest.fixture
+def view(qtbot):
+    document = ProjectDocument(fileformat.load(example_project_path()))
+    editor = ProjectEditor(document)
+    widget = WhatIfView(editor)
+    qtbot.addWidget(widget)
+    widget.resize(700, 560)
+    widget.show()
+    qtbot.waitExposed(widget)
+    widget.show_scenario(ROW, document.scenarios[ROW], document.project.bid, None)
+    yield widget
+    widget.shutdown()
+
+
+def set_axes(view, x=(10_000.0, 30_000.0, 5), y=(6_000.0, 14_000.0, 5)) -> None:
+    for axis, (start, stop, points) in ((view.x_axis, x), (view.y_axis, y)):
+        axis.start.setValue(start)
+        axis.stop.setValue(stop)
+        axis.points.setValue(points)
+
+
+def compute(qtbot, view) -> None:
+    with qtbot.waitSignal(view.mapped, timeout=30_000):
+        assert view.compute()
+
+
+def test_the_map_is_the_scenarios_evaluated_one_by_one(qtbot, view):
+    assert (view.x_axis.name(), view.y_axis.name()) == ("spacing_m", "altitude_m")
+    set_axes(view)
+    compute(qtbot, view)
+    result, base, bid = view.result, view.scenario, view.bid
+    assert result.bid_total.shape == (5, 5)
+    for i, altitude in enumerate([6_000.0, 8_000.0, 10_000.0, 12_000.0, 14_000.0]):
+        for j, spacing in enumerate([10_000.0, 15_000.0, 20_000.0, 25_000.0, 30_000.0]):
+            scenario = base.with_changes(spacing_m=spacing, altitude_m=altitude)
+            evaluation = evaluate(scenario)
+            assert result.share_within_requirement[i, j] == evaluation.block.share_within_requirement
+            assert result.mean_sigma_z_m[i, j] == pytest.approx(evaluation.mean_sigma_z_m, rel=1e-12)
+            assert result.bid_total[i, j] == pytest.approx(bid_cost(scenario, bid).total, rel=1e-12)
+    # The image is the grid (row-major, a cell per sample), the current scenario marked.
+    assert view.image.image.shape[:2] == (5, 5)
+    rect = view.image.mapRectToParent(view.image.boundingRect())
+    assert (rect.left(), rect.right()) == pytest.approx((7_500.0, 32_500.0))
+    assert (rect.top(), rect.bottom()) == pytest.approx((5_000.0, 15_000.0))
+    xs, ys = view.current.getData()
+    assert (list(xs), list(ys)) == ([18_500.0], [12_000.0])
+    # The requirement's contour separates the plans that meet it over the block from the others.
+    cx, cy = view.contour.getData()
+    assert cx is not None and np.isfinite(cx).any()
+    assert (result.share_within_requirement >= 1).any() and (result.share_within_requirement < 1).any()
+    view.figure.setCurrentIndex(2)  # the bid total
+    assert "bid total" in view.plot.titleLabel.text.lower()
+
+
+def test_a_click_on_the_map_sets_the_two_inputs_as_one_undo_step(qtbot, view):
+    set_axes(view)
+    compute(qtbot, view)
+    editor = view.editor
+    before = editor.document.scenarios[ROW]
+    steps = editor.undo_stack.count()
+    scene = view.plot.getViewBox().mapViewToScene(QPointF(15_400.0, 7_800.0))  # nearest: 15 km, 8 km
+    pixel = view.plot_widget.mapFromScene(scene)
+    qtbot.mouseClick(view.plot_widget.viewport(), Qt.MouseButton.LeftButton, pos=pixel)
+    after = editor.document.scenarios[ROW]
+    assert (after.spacing_m, after.altitude_m) == (15_000.0, 8_000.0)
+    assert editor.undo_stack.count() == steps + 1
+    editor.undo_stack.undo()
+    restored = editor.document.scenarios[ROW]
+    assert (restored.spacing_m, restored.altitude_m) == (before.spacing_m, before.altitude_m)
+    # The map stays good for the scenario with the two inputs moved; the marker follows.
+    view.show_scenario(ROW, after, view.bid, None)
+    assert list(view.current.getData()[0]) == [15_000.0]
+    assert "changed" not in view.message.text()
+
+
+def test_refused_points_are_grey_and_not_applied(qtbot, view):
+    set_axes(view, x=(20_000.0, 40_000.0, 3))  # 40 km: (n − 1)·d ≥ the 37 km swath
+    compute(qtbot, view)
+    assert np.isnan(view.result.bid_total[:, 2]).all()
+    assert tuple(view.image.image[0, 2]) == (215, 215, 215, 255)
+    assert "Refused 5" in view.message.text() and "spacing_m" in view.message.text()
+    steps = view.editor.undo_stack.count()
+    assert not view.apply_point(40_000.0, 10_000.0)
+    assert view.editor.undo_stack.count() == steps
+
+
+def test_cancel_stops_the_worker_and_keeps_nothing(qtbot, view):
+    set_axes(view, x=(10_000.0, 30_000.0, 60), y=(6_000.0, 14_000.0, 60))
+    assert view.compute()
+    assert view.compute_button.text() == "Cancel"
+    view.compute_or_cancel()
+    assert view.wait(30_000)
+    qtbot.wait(20)
+    assert view.result is None and view.message.text() == "Cancelled."
+    assert view.compute_button.text() == "Compute"
+
+
+def test_the_same_input_twice_is_refused_in_words(view):
+    view.y_axis.field.setCurrentIndex(view.y_axis.field.findData("spacing_m"))
+    assert not view.compute()
+    assert "two different inputs" in view.message.text()
+
+
+def test_the_menu_opens_the_tab_for_the_selected_row_and_a_click_is_one_undo_step(window, qtbot):
+    window.select_row(ROW)
+    qtbot.waitUntil(lambda: window.whatif.row == ROW, timeout=10_000)
+    window.whatif_action.trigger()
+    assert window.side_tabs.currentWidget() is window.whatif
+    view = window.whatif
+    set_axes(view)
+    compute(qtbot, view)
+    steps = window.undo_stack.count()
+    assert view.apply_point(25_000.0, 10_000.0)
+    assert window.undo_stack.count() == steps + 1
+    scenario = window.document.scenarios[ROW]
+    assert (scenario.spacing_m, scenario.altitude_m) == (25_000.0, 10_000.0)
+    window.undo()
+    assert window.document.scenarios[ROW].spacing_m == 18_500.0
+    assert window.document.scenarios[ROW].altitude_m == 12_000.0
