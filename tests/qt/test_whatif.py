@@ -103,7 +103,9 @@ def test_refused_points_are_grey_and_not_applied(qtbot, view):
     set_axes(view, x=(20_000.0, 40_000.0, 3))  # 40 km: (n − 1)·d ≥ the 37 km swath
     compute(qtbot, view)
     assert np.isnan(view.result.bid_total[:, 2]).all()
-    assert tuple(view.image.image[0, 2]) == (215, 215, 215, 255)
+    assert tuple(view.refused_image.image[0, 2]) == (215, 215, 215, 255)
+    assert tuple(view.refused_image.image[0, 1]) == (0, 0, 0, 0)
+    assert np.isfinite(view.image.image).all()
     assert "Refused 5" in view.message.text() and "spacing_m" in view.message.text()
     steps = view.editor.undo_stack.count()
     assert not view.apply_point(40_000.0, 10_000.0)

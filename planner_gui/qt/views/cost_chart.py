@@ -189,12 +189,14 @@ class CostAccuracyChart(QWidget):
             overlay.sigClicked.connect(self._on_clicked)
         legend.addItem(self.pass_scatter, "meets the requirement over the block")
         legend.addItem(self.fail_scatter, "does not")
-        legend.addItem(self.gap_scatter, "stereo < 100 % of the block")
+        legend.addItem(self.gap_scatter, "stereo over part of the block only")
         legend.addItem(self.front_scatter, "Pareto front (non-dominated)")
         # The legend draws a line's sample from a data item's pen (it has none for an InfiniteLine).
         legend.addItem(pg.PlotDataItem(pen=self.requirement_line.pen), "required σz (selected row)")
         self.legend = legend
         self.labels: list[pg.TextItem] = []
+        self.leaders: list[pg.PlotDataItem] = []
+        """Thin lines from a point to its label where the label had to go farther than beside it."""
         self.label_rows: list[list[int]] = []
         self.points: list[ChartPoint] = []
         self.front_rows: list[int] = []
@@ -313,9 +315,9 @@ class CostAccuracyChart(QWidget):
 
     def layout_labels(self) -> None:
         """Label the points so that no two labels overlap and no label covers a point (in pixels)."""
-        for label in self.labels:
-            self.plot.removeItem(label)
-        self.labels, self.label_rows = [], []
+        for item in self.labels + self.leaders:
+            self.plot.removeItem(item)
+        self.labels, self.label_rows, self.leaders = [], [], []
         view = self.plot.getViewBox()
         bounds = view.sceneBoundingRect()
         if bounds.width() < 10 or bounds.height() < 10:
@@ -331,6 +333,8 @@ class CostAccuracyChart(QWidget):
         groups = label_groups(positions)
         half = POINT_SIZE / 2 + 1
         obstacles = [QRectF(x - half, y - half, 2 * half, 2 * half) for _, x, y in positions]
+        if self.legend.isVisible():
+            obstacles.append(self.legend.sceneBoundingRect())
         items, sizes = [], []
         for rows, _ in groups:
             rows.sort()
@@ -341,13 +345,21 @@ class CostAccuracyChart(QWidget):
             items.append(item)
             sizes.append((rect.width(), rect.height()))
         rects = place_labels([anchor for _, anchor in groups], sizes, obstacles, bounds)
-        for (rows, _), item, rect in zip(groups, items, rects):
+        for (rows, (ax, ay)), item, rect in zip(groups, items, rects):
             if rect is None:
                 continue
             item.setPos(view.mapSceneToView(rect.topLeft()))
             self.plot.addItem(item)
             self.labels.append(item)
             self.label_rows.append(rows)
+            near_x, near_y = min(max(ax, rect.left()), rect.right()), min(max(ay, rect.top()), rect.bottom())
+            if math.hypot(near_x - ax, near_y - ay) > POINT_SIZE + 2:
+                ends = [view.mapSceneToView(QPointF(ax, ay)), view.mapSceneToView(QPointF(near_x, near_y))]
+                leader = pg.PlotDataItem([p.x() for p in ends], [p.y() for p in ends],
+                                         pen=pg.mkPen("#888888", width=1))
+                leader.setZValue(1)
+                self.plot.addItem(leader)
+                self.leaders.append(leader)
 
     def _tip(self, x: float, y: float, data: object) -> str:
         row = int(data)

@@ -159,6 +159,10 @@ class WhatIfView(QWidget):
         self.plot = paper_plot(self.plot_widget, "What-if map")
         self.image = pg.ImageItem(axisOrder="row-major")
         self.plot.addItem(self.image)
+        # The refused points, grey over the figure (the figure's image holds no NaN: pyqtgraph's advice).
+        self.refused_image = pg.ImageItem(axisOrder="row-major")
+        self.refused_image.setZValue(1)
+        self.plot.addItem(self.refused_image)
         self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
         self.contour.setZValue(2)
         self.plot.addItem(self.contour)
@@ -348,9 +352,15 @@ class WhatIfView(QWidget):
             levels = (low, high if high > low else low + 1.0)
         else:
             levels = (0.0, 1.0)
-        self.image.setImage(self._rgba(values, levels), autoLevels=False, levels=(0, 255))
+        rect = _cells_rect(result.x_values, result.y_values)
+        self.image.setImage(np.ascontiguousarray(np.where(finite, values, levels[0]), dtype=np.float32),
+                            autoLevels=False, levels=levels)
         self.colour_bar.setLevels(levels)
-        self.image.setRect(_cells_rect(result.x_values, result.y_values))
+        self.image.setRect(rect)
+        refused = np.zeros((*values.shape, 4), dtype=np.uint8)
+        refused[~finite] = INVALID_RGBA
+        self.refused_image.setImage(refused, autoLevels=False, levels=(0, 255))
+        self.refused_image.setRect(rect)
         share = np.where(np.isfinite(result.share_within_requirement), result.share_within_requirement, 0.0)
         if len(result.x_values) > 1 and len(result.y_values) > 1:
             self.contour.setData(*contour_segments(share, SHARE_LEVEL, result.x_values, result.y_values))
@@ -360,7 +370,6 @@ class WhatIfView(QWidget):
         axis_label(self.plot, "bottom", x_spec.title)
         axis_label(self.plot, "left", y_spec.title)
         set_title(self.plot, f"What-if: {FIGURES[self.figure_name()].lower()}")
-        rect = _cells_rect(result.x_values, result.y_values)
         self.plot.setRange(xRange=(rect.left(), rect.right()), yRange=(rect.top(), rect.bottom()), padding=0.02)
         self._mark_current()
         refused = result.invalid_count
@@ -371,14 +380,6 @@ class WhatIfView(QWidget):
         self.message.setText(f"{meets} of {total} plans meet the requirement over the whole block; colours "
                              f"{_number(levels[0], self.figure_name())}–{_number(levels[1], self.figure_name())}"
                              + (f". Refused {refused}: {words}" if refused else "."))
-
-    def _rgba(self, values: np.ndarray, levels: tuple[float, float]) -> np.ndarray:
-        finite = np.isfinite(values)
-        scaled = np.zeros(values.shape, dtype=float)
-        scaled[finite] = np.clip((values[finite] - levels[0]) / (levels[1] - levels[0]), 0.0, 1.0)
-        rgba = np.ascontiguousarray(self.colour_map.map(scaled.ravel(), mode="byte").reshape(*values.shape, 4))
-        rgba[~finite] = INVALID_RGBA
-        return rgba.astype(np.uint8)
 
     def _mark_current(self) -> None:
         result, scenario = self.result, self.scenario
