@@ -110,7 +110,8 @@ def place_labels(anchors: list[tuple[float, float]], sizes: list[tuple[float, fl
     out: list[QRectF | None] = []
     for (ax, ay), (width, height) in zip(anchors, sizes):
         found = None
-        for distance in (POINT_SIZE / 2 + 2, POINT_SIZE + 6, 2 * POINT_SIZE + 8, 3 * POINT_SIZE + 12):
+        for distance in (POINT_SIZE / 2 + 2, POINT_SIZE + 6, 2 * POINT_SIZE + 8, 3 * POINT_SIZE + 12,
+                         4 * POINT_SIZE + 16, 6 * POINT_SIZE + 20):
             candidates = (
                 (ax + distance, ay - height / 2), (ax - distance - width, ay - height / 2),
                 (ax - width / 2, ay - distance - height), (ax - width / 2, ay + distance),
@@ -159,8 +160,6 @@ class CostAccuracyChart(QWidget):
         self.plot_widget = pg.PlotWidget()
         self.plot = paper_plot(self.plot_widget, "Cost vs accuracy (Fig. 6)")
         axis_label(self.plot, "left", "mean σz over the region (m)")
-        legend = self.plot.addLegend(offset=(-8, 8), labelTextColor=TEXT_COLOR,
-                                     brush=pg.mkBrush(255, 255, 255, 210))
         self.front_line = pg.PlotDataItem(pen=pg.mkPen(FRONT_COLOR, width=2, style=Qt.PenStyle.DashLine))
         self.front_line.setZValue(2)
         self.plot.addItem(self.front_line)
@@ -187,13 +186,14 @@ class CostAccuracyChart(QWidget):
         # The marks drawn over the dots take the click on them: they pass on their row.
         for overlay in (self.front_scatter, self.gap_scatter, self.selected_marker):
             overlay.sigClicked.connect(self._on_clicked)
-        legend.addItem(self.pass_scatter, "meets the requirement over the block")
-        legend.addItem(self.fail_scatter, "does not")
-        legend.addItem(self.gap_scatter, "stereo over part of the block only")
-        legend.addItem(self.front_scatter, "Pareto front (non-dominated)")
-        # The legend draws a line's sample from a data item's pen (it has none for an InfiniteLine).
-        legend.addItem(pg.PlotDataItem(pen=self.requirement_line.pen), "required σz (selected row)")
-        self.legend = legend
+        # The legend is below the plot, not over it: the labels and points keep the whole plot.
+        self.legend = QLabel(
+            f"<span style='color:{PASS_COLOR}'>●</span> meets the requirement over the block &nbsp; "
+            f"<span style='color:{FAIL_COLOR}'>●</span> does not &nbsp; ✕ stereo over part of the block only "
+            f"(⚠ after the row) &nbsp; <span style='color:{FRONT_COLOR}'>◯ ┄</span> Pareto front &nbsp; "
+            f"<span style='color:{REQUIREMENT_COLOR}'>┈</span> required σz (selected row)")
+        self.legend.setWordWrap(True)
+        self.legend.setStyleSheet(f"color: {TEXT_COLOR};")
         self.labels: list[pg.TextItem] = []
         self.leaders: list[pg.PlotDataItem] = []
         """Thin lines from a point to its label where the label had to go farther than beside it."""
@@ -217,7 +217,8 @@ class CostAccuracyChart(QWidget):
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
         layout.addLayout(top)
-        layout.addWidget(self.plot_widget)
+        layout.addWidget(self.plot_widget, 1)
+        layout.addWidget(self.legend)
         self._label_axis()
 
     def _scatter(self, color: str) -> pg.ScatterPlotItem:
@@ -333,8 +334,6 @@ class CostAccuracyChart(QWidget):
         groups = label_groups(positions)
         half = POINT_SIZE / 2 + 1
         obstacles = [QRectF(x - half, y - half, 2 * half, 2 * half) for _, x, y in positions]
-        if self.legend.isVisible():
-            obstacles.append(self.legend.sceneBoundingRect())
         items, sizes = [], []
         for rows, _ in groups:
             rows.sort()
