@@ -73,7 +73,15 @@ def test_the_map_is_the_scenarios_evaluated_one_by_one(qtbot, view):
     # The requirement's contour separates the plans that meet it over the block from the others.
     cx, cy = view.contour.getData()
     assert cx is not None and np.isfinite(cx).any()
-    assert (result.share_within_requirement >= 1).any() and (result.share_within_requirement < 1).any()
+    xs, ys = result.x_values, result.y_values
+    meets = result.share_within_requirement >= 1
+    assert meets.any() and (~meets).any()
+    for x, y in zip(cx[np.isfinite(cx)], cy[np.isfinite(cy)]):
+        # Every point of the line is in a cell whose corners hold both a plan that meets and one that fails.
+        j = min(int(np.searchsorted(xs, x, side="right")) - 1, len(xs) - 2)
+        i = min(int(np.searchsorted(ys, y, side="right")) - 1, len(ys) - 2)
+        corners = meets[i:i + 2, j:j + 2]
+        assert corners.any() and not corners.all(), (x, y)
     view.figure.setCurrentIndex(2)  # the bid total
     assert "bid total" in view.plot.titleLabel.text.lower()
 
