@@ -42,12 +42,12 @@ from .models.scenario_table import ScenarioTableModel
 from .models.undo import ProjectEditor
 from .proposal_export import ProposalExporter
 from .table_view import ScenarioTableView
-from ..textformat import percent
 from .block_actions import BlockActions
 from .comparison import ComparisonActions
-from .views.cost_chart import CostAccuracyChart
+from .views.cost_chart import ChartPoint, CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 from .views.terrain_map import TerrainMapView
+from .views.whatif import WhatIfView
 
 ORGANISATION = "StereoRadarPlanner"
 APPLICATION = "planner-gui"
@@ -172,6 +172,9 @@ class MainWindow(QMainWindow):
         bid_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
         bid_scroll.setWidget(self.bid_editor)
         side.addTab(bid_scroll, "Bid")
+        self.whatif = WhatIfView(self.editor)
+        self.whatif.status.connect(self.show_status)
+        side.addTab(self.whatif, "What-if")
         self.terrain_map = TerrainMapView()
         self.terrain_map.hovered.connect(self.show_status)
         side.addTab(self.terrain_map, "Terrain")
@@ -282,6 +285,9 @@ class MainWindow(QMainWindow):
         self.search_action = self._action(
             "Find &Cheapest Plan…", self.find_cheapest_plan, None,
             "Search modes, altitudes, spacings and coverage for the cheapest plan that meets the requirement")
+        self.whatif_action = self._action(
+            "&What-if Map…", self.show_whatif, None,
+            "Map the block's share within the requirement, the mean σz or the bid over two inputs of the scenario")
         self.help_action = self._action("The &Model and Its Assumptions", self.show_help, keys.HelpContents,
                                         "The equations the planner uses")
         self.about_action = self._action("&About", self.show_about)
@@ -324,6 +330,7 @@ class MainWindow(QMainWindow):
         scenario_menu.addAction(self.check_action)
         scenario_menu.addAction(self.search_action)
         scenario_menu.addAction(self.comparison.compare_action)
+        scenario_menu.addAction(self.whatif_action)
 
         view_menu = bar.addMenu("&View")
         view_menu.addAction(self.views_dock.toggleViewAction())
@@ -524,6 +531,7 @@ class MainWindow(QMainWindow):
         self.save_layout()
         self.views_panel.shutdown()
         self.terrain_map.shutdown()
+        self.whatif.shutdown()
         event.accept()
 
     def show_status(self, text: str) -> None:
@@ -573,17 +581,17 @@ class MainWindow(QMainWindow):
         self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
         self.terrain_map.show_scenario(self.document.project, self.files.path, row)
+        self.whatif.show_scenario(row, scenario, bid, located)
         self._refresh_chart()
 
     def _refresh_chart(self) -> None:
         points = []
         for row in range(self.model.rowCount()):
-            summary = self.document.summary(row)
-            name = self.document.scenarios[row].name
-            if summary.stereo_share < 1.0:
-                name += f" ⚠ stereo {percent(summary.stereo_share)}"
-            points.append((name, summary.mean_sigma_z_m, summary.relative_cost))
-        self.cost_chart.set_points(points, self.current_row())
+            summary, scenario = self.document.summary(row), self.document.scenarios[row]
+            points.append(ChartPoint(scenario.name, summary.mean_sigma_z_m, summary.relative_cost, summary.bid_total,
+                                     scenario.required_sigma_z_m, summary.share_within_requirement,
+                                     summary.stereo_share))
+        self.cost_chart.set_points(points, self.current_row(), self.document.project.bid.currency)
 
     def _update_actions(self, *_args) -> None:
         rows = self.table.selected_rows()
@@ -704,6 +712,11 @@ class MainWindow(QMainWindow):
         self.search_dialog = SearchDialog(self.document.scenarios[row], self.document.project.bid, self.editor,
                                           row + 1, self)
         self.search_dialog.show()
+
+    def show_whatif(self) -> None:
+        """Scenario ▸ What-if Map…: the What-if tab, for the current scenario."""
+        self.side_dock.show()
+        self.side_tabs.setCurrentWidget(self.whatif)
 
     # Export, help ----------------------------------------------------------------------
 
