@@ -22,6 +22,7 @@ from .bidding import block_result, scenario_bid
 from .project import Project
 from .scenario import Scenario
 from .schema import SCENARIO_FIELDS
+from .terrain import TerrainFigureCache, TerrainState
 
 
 
@@ -43,6 +44,8 @@ class Column:
 
 
 EXTRA_KEYS = ("combination", "rigorous_mean_sigma_z_m")
+TERRAIN_KEY = "terrain_share_within_requirement"
+"""The computed column of the terrain figures (`ProjectDocument.terrain_figures`, not `ScenarioSummary`)."""
 INPUT_COLUMNS: tuple[Column, ...] = tuple(
     Column(f.name, f.label, f.unit, tip=f.describe(), extra=f.name in EXTRA_KEYS) for f in SCENARIO_FIELDS
 )
@@ -61,6 +64,10 @@ COMPUTED_COLUMNS: tuple[Column, ...] = (
            "Share of the block with σz ≤ the requirement; ground without stereo fails (computed)"),
     Column("relative_cost", "Rel. cost", "", True, "Cost relative to normal stereo = 1 (Table 1; computed)"),
     Column("bid_total", "Bid total", "", True, "Bid in money with the project's bid inputs (computed)"),
+    Column(TERRAIN_KEY, "Terrain within req.", "%", True,
+           "Share of the block's DEM cells with σz ≤ the requirement over the terrain (SPEC §12): shadow, "
+           "layover and no stereo fail; computed in the background (… until ready); — without a DEM",
+           extra=True),
 )
 # The main columns first, the extra ones (the rigorous combination) after the bid total.
 COLUMNS: tuple[Column, ...] = tuple(c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if not c.extra) + tuple(
@@ -188,6 +195,9 @@ class ProjectDocument:
     def __init__(self, project: Project | None = None) -> None:
         self.project = project if project is not None else Project()
         self.summaries = SummaryCache()
+        self.terrain = TerrainFigureCache()
+        self.project_file: str | None = None
+        """The project's file (its terrain path is relative to it); the window keeps it current."""
         self.inserting, self.inserted = Event(), Event()
         self.removing, self.removed = Event(), Event()
         self.moving, self.moved = Event(), Event()
@@ -211,6 +221,10 @@ class ProjectDocument:
 
     def summary(self, row: int) -> ScenarioSummary:
         return self.summaries.summary(self.project.scenarios[row], self.project.bid, self.project.block)
+
+    def terrain_figures(self, row: int) -> TerrainState:
+        """Row ``row``'s terrain figures (see `TerrainFigureCache.figures`); never blocks."""
+        return self.terrain.figures(self.project, self.project_file, row)
 
     def execute(self, command: cmd.Command) -> cmd.Command:
         """Carry out ``command`` and return its inverse (see `commands.apply`).

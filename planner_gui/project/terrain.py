@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import os
+import threading
+from collections import OrderedDict
 from pathlib import Path
+from typing import Any, Callable
 
 from ..core.plan_error import PlanError
 from ..terrain.dem import Dem, read_dem
-from ..terrain.evaluate import Cancelled, Progress, TerrainResult, evaluate_terrain
+from ..terrain.evaluate import Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
 from .project import Project
 
 
@@ -38,3 +41,98 @@ def scenario_terrain(project: Project, index: int, dem: Dem, progress: Progress 
     if not 0 <= index < len(project.scenarios):
         raise PlanError("--scenario", index + 1, f"the project has {len(project.scenarios)} scenarios")
     return evaluate_terrain(project.scenarios[index], project.block, dem, project.bid.run_in_m, progress, cancelled)
+
+
+PENDING = "…"
+"""What `TerrainFigureCache.figures` returns while a scenario's figures are being computed."""
+
+TerrainState = TerrainFigures | str | None
+"""The terrain figures; None without terrain; `PENDING`; or why they cannot be computed (a message)."""
+
+
+class TerrainFigureCache:
+    """Each scenario's terrain figures (SPEC §12), computed one at a time in a background thread, cached by
+    value (the DEM's path and modification time, the scenario, the block and the run-in).
+
+    A DEM evaluation takes about half a second, too long for a table cell: `figures` answers at once
+    (`PENDING` until the worker is done) and every callback in ``ready`` is then called from the worker
+    thread.  The worker is a plain Python thread (pyproj crashed in reused Qt pool threads).
+    """
+
+    def __init__(self, size: int = 256) -> None:
+        self._size = size
+        self._results: OrderedDict[tuple, TerrainFigures | str] = OrderedDict()
+        self._queue: list[tuple[tuple, Any, Any, float, Path]] = []
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._dem: tuple[tuple[str, float], Dem] | None = None
+        self.ready: list[Callable[[], None]] = []
+        """Called (from the worker thread, no arguments) each time a scenario's figures are ready."""
+
+    def figures(self, project: Project, project_file: str | os.PathLike[str] | None, index: int) -> TerrainState:
+        """Scenario ``index``'s terrain figures, or None (no terrain), `PENDING` or a message; never blocks."""
+        path = terrain_path(project, project_file)
+        if path is None or not 0 <= index < len(project.scenarios):
+            return None
+        scenario = project.scenarios[index]
+        key = (str(path), _modified(path), scenario, project.block, project.bid.run_in_m)
+        with self._lock:
+            found = self._results.get(key)
+            if found is not None:
+                self._results.move_to_end(key)
+                return found
+            if all(item[0] != key for item in self._queue):
+                self._queue.append((key, scenario, project.block, project.bid.run_in_m, path))
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._work, name="terrain-figures", daemon=True)
+                self._thread.start()
+        return PENDING
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        """Block until the worker is idle (tests, shutdown); False if it is still running after ``timeout_s``."""
+        with self._lock:
+            thread = self._thread
+        if thread is not None:
+            thread.join(timeout_s)
+            return not thread.is_alive()
+        return True
+
+    def clear_queue(self) -> None:
+        """Drop the scenarios waiting to be computed (the window is closing)."""
+        with self._lock:
+            self._queue.clear()
+
+    def _work(self) -> None:
+        while True:
+            with self._lock:
+                if not self._queue:
+                    self._thread = None
+                    return
+                key, scenario, block, run_in_m, path = self._queue.pop(0)
+            try:
+                outcome: TerrainFigures | str = evaluate_terrain(scenario, block, self._read(path, key[1]),
+                                                                 run_in_m).figures
+            except PlanError as error:
+                outcome = error.message
+            except Exception as error:  # noqa: BLE001 - a cell shows it; never lost in the thread
+                outcome = f"{type(error).__name__}: {error}"
+            with self._lock:
+                self._results[key] = outcome
+                if len(self._results) > self._size:
+                    self._results.popitem(last=False)
+            for callback in list(self.ready):
+                callback()
+
+    def _read(self, path: Path, modified: float) -> Dem:
+        if self._dem is not None and self._dem[0] == (str(path), modified):
+            return self._dem[1]
+        dem = read_dem(path)
+        self._dem = ((str(path), modified), dem)
+        return dem
+
+
+def _modified(path: Path) -> float:
+    try:
+        return path.stat().st_mtime
+    except OSError:
+        return 0.0

@@ -110,6 +110,7 @@ class MainWindow(QMainWindow):
         self.files = ProjectFiles(self.editor, self.settings, self.dialogs, autosave_dir, self)
         self.files.status.connect(self.show_status)
         self.files.path_changed.connect(self._update_title)
+        self.files.path_changed.connect(self._follow_project_file)
         # An autosave failure stays in view until an autosave works again (not 10 s of status bar).
         self.autosave_warning = QLabel()
         self.autosave_warning.setObjectName("autosaveWarning")
@@ -121,6 +122,7 @@ class MainWindow(QMainWindow):
         self.undo_stack.cleanChanged.connect(self._update_title)
         self.editor.refused.connect(self._show_refused)
         self.model.edit_accepted.connect(lambda _row, _column, text: self.show_status(text))
+        self.model.terrain_ready.connect(self._show_terrain_figures)
         self.document.name_changed.connect(self._update_title)
         self._export_thread: threading.Thread | None = None
         self._shown: tuple[int | None, Scenario | None] | None = None
@@ -520,6 +522,7 @@ class MainWindow(QMainWindow):
         self.save_layout()
         self.views_panel.shutdown()
         self.terrain_map.shutdown()
+        self.document.terrain.clear_queue()
         event.accept()
 
     def show_status(self, text: str) -> None:
@@ -569,7 +572,16 @@ class MainWindow(QMainWindow):
         self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
         self.terrain_map.show_scenario(self.document.project, self.files.path, row)
+        self._show_terrain_figures()
         self._refresh_chart()
+
+    def _follow_project_file(self) -> None:
+        self.document.project_file = self.files.path  # the DEM's path is relative to it
+        self._show_terrain_figures()
+
+    def _show_terrain_figures(self) -> None:
+        row = self.current_row()
+        self.views_panel.set_terrain(None if row is None else self.document.terrain_figures(row))
 
     def _refresh_chart(self) -> None:
         points = []

@@ -18,7 +18,9 @@ from PySide6.QtGui import QBrush, QColor, QFont
 from ...core.plan_error import PlanError
 from ...project import commands as cmd
 from ...project.scenario import CHOICE_FIELDS, Scenario
-from ...project.table import COLUMNS, Column
+from ...project.table import COLUMNS, TERRAIN_KEY, Column
+from ...project.terrain import PENDING
+from ...terrain.evaluate import TerrainFigures
 from ...project.units import edit_text, format_field, format_number, parse_field
 from ...textformat import percent
 from ..messages import column_tooltip, format_cell
@@ -42,10 +44,11 @@ HEADER_LINES: dict[str, tuple[str, str]] = {
     "altitude2_m": ("Altitude", "2 (m)"),
     "rigorous_mean_sigma_z_m": ("Rigorous", "σz (m)"),
     "combination": ("Combi-", "nation"),
+    TERRAIN_KEY: ("Terrain within", "req. (%)"),
 }
 WARNING_FOREGROUND = QColor(190, 30, 30)
 NOT_APPLICABLE_TEXT = "n/a"
-SHARE_COLUMNS = frozenset({"stereo_share", "share_within_requirement"})
+SHARE_COLUMNS = frozenset({"stereo_share", "share_within_requirement", TERRAIN_KEY})
 
 
 class ScenarioTableModel(QAbstractTableModel):
@@ -61,6 +64,9 @@ class ScenarioTableModel(QAbstractTableModel):
 
     edit_refused = Signal(int, int, str)
     edit_accepted = Signal(int, int, str)
+    terrain_ready = Signal()
+    """A scenario's terrain figures are ready (the column has been refreshed)."""
+    _terrain_computed = Signal()  # emitted from the terrain worker thread: queued to the UI thread
 
     def __init__(self, editor: ProjectEditor, parent=None) -> None:
         super().__init__(parent)
@@ -86,6 +92,8 @@ class ScenarioTableModel(QAbstractTableModel):
         document.bid_changed.connect(self._bid_changed)
         document.about_to_reset.connect(self.beginResetModel)
         document.reset.connect(lambda: self._end(self.endResetModel))
+        self._terrain_computed.connect(self._on_terrain_computed)
+        document.terrain.ready.append(self._relay_terrain)
 
     # Qt's model interface ------------------------------------------------------------
 
@@ -128,6 +136,8 @@ class ScenarioTableModel(QAbstractTableModel):
             value = self.value(row, index.column())
             if role == Qt.ItemDataRole.EditRole and not column.computed:
                 return edit_text(value)
+            if column.key == TERRAIN_KEY:
+                return self._terrain_text(row)
             if self._ignored(row, column):
                 return NOT_APPLICABLE_TEXT
             return self._display(column, value)
@@ -139,6 +149,8 @@ class ScenarioTableModel(QAbstractTableModel):
                 return f"Refused: {refused}"
             if column.key == "name":
                 return self.document.scenarios[row].name
+            if column.key == TERRAIN_KEY:
+                return self._terrain_tip(row) or column.tip
             if self._ignored(row, column):
                 mode = self.document.scenarios[row].viewing_mode
                 return f"Does not apply to {mode.label.lower()}; a change of mode sets it back to its default"
@@ -210,6 +222,9 @@ class ScenarioTableModel(QAbstractTableModel):
     def value(self, row: int, column: int) -> Any:
         """The stored value (inputs) or the computed number (NaN: no stereo geometry)."""
         key = self.columns[column].key
+        if key == TERRAIN_KEY:
+            figures = self.document.terrain_figures(row)
+            return figures.share_within_requirement if isinstance(figures, TerrainFigures) else math.nan
         if self.columns[column].computed:
             try:
                 return self.document.summary(row).value(key)
@@ -324,6 +339,36 @@ class ScenarioTableModel(QAbstractTableModel):
                 return f"{value:.3f}"
             return format_number(round(value))
         return format_cell(column.key, value)
+
+    def _terrain_text(self, row: int) -> str:
+        figures = self.document.terrain_figures(row)
+        if figures is None:
+            return "—"
+        if isinstance(figures, TerrainFigures):
+            return percent(figures.share_within_requirement).removesuffix(" %")
+        return PENDING if figures == PENDING else "refused"
+
+    def _terrain_tip(self, row: int) -> str:
+        figures = self.document.terrain_figures(row)
+        if isinstance(figures, TerrainFigures):
+            return (f"Over the DEM ({figures.cells:,} cells): mean σz {figures.mean_sigma_z_m:.2f} m, "
+                    f"LE90 {figures.le90_m:.2f} m, shadow {percent(figures.share_shadow)}, layover "
+                    f"{percent(figures.share_layover)}, no stereo {percent(figures.share_no_stereo)}")
+        if isinstance(figures, str) and figures != PENDING:
+            return f"Terrain refused: {figures}"
+        return ""
+
+    def _relay_terrain(self) -> None:
+        try:
+            self._terrain_computed.emit()
+        except RuntimeError:  # the model is gone (the window closed)
+            pass
+
+    def _on_terrain_computed(self) -> None:
+        if len(self.document):
+            column = self.column_of(TERRAIN_KEY)
+            self.dataChanged.emit(self.index(0, column), self.index(len(self.document) - 1, column))
+        self.terrain_ready.emit()
 
     @staticmethod
     def _shown(column: Column, value: float) -> float:

@@ -13,6 +13,8 @@ from ...textformat import percent
 from ...core.cost import BidInputs
 from ...geo.located import LocatedBlock
 from ...project.scenario import Scenario
+from ...project.terrain import PENDING, TerrainState
+from ...terrain.evaluate import TerrainFigures
 from ..compute import DEFAULT_GRID, AsyncEvaluator, ViewData, resolution_for
 from .budget import ErrorBudgetBar
 from .heatmap import SigmaHeatmap
@@ -50,6 +52,7 @@ class ScenarioViewsPanel(QWidget):
         self.data: ViewData | None = None
         """The data of the redraw last shown (None when cleared)."""
         self.last_redraw_s = 0.0
+        self._terrain: TerrainState = None
         """UI-thread time the last redraw took, seconds (the benchmark reads it)."""
         self.evaluator = AsyncEvaluator(self)
         self.evaluator.ready.connect(self._on_ready)
@@ -134,6 +137,13 @@ class ScenarioViewsPanel(QWidget):
             if self._scenario is not None:
                 self.show_scenario(self._scenario)
 
+    def set_terrain(self, terrain: TerrainState) -> None:
+        """The shown scenario's figures over the project's DEM (None: no terrain; `PENDING`; a message)."""
+        if terrain != self._terrain:
+            self._terrain = terrain
+            if self.data is not None:
+                self.header.setText(summary_html(self.data, terrain))
+
     def set_debounce_ms(self, msecs: int) -> None:
         self._debounce.setInterval(msecs)
 
@@ -160,7 +170,7 @@ class ScenarioViewsPanel(QWidget):
         self.profile.show_data(data)
         self.plan.show_data(data)
         self.budget.show_data(data)
-        self.header.setText(summary_html(data))
+        self.header.setText(summary_html(data, self._terrain))
         self._show_readout("")  # the last scenario's read-out is not about this one
         self.header.setToolTip(f"{data.scenario.name}\n\n{LE90_TIP}")
         self.last_redraw_s = time.perf_counter() - started
@@ -197,8 +207,9 @@ LE90_TIP = ("LE90: the radius that holds 90 % of all elevation errors over the w
 MAX_HEADER_NAME = 70
 
 
-def summary_html(data: ViewData) -> str:
-    """The panel's one-line summary, from the statistics the table shows too."""
+def summary_html(data: ViewData, terrain: TerrainState = None) -> str:
+    """The panel's one-line summary, from the statistics the table shows too; with ``terrain`` (the
+    scenario's figures over the project's DEM, `PENDING`, or why they cannot be computed) a line more."""
     ev, s = data.statistics, data.scenario
     name = s.name if len(s.name) <= MAX_HEADER_NAME else s.name[:MAX_HEADER_NAME - 1] + "…"
     parts = [f"<b>{_escape(name)}</b> &nbsp; "]
@@ -222,7 +233,23 @@ def summary_html(data: ViewData) -> str:
     parts.append(f" · relative cost {ev.relative_cost.total:.2f}")
     if ev.mode.combines_pairs(s):
         parts.append(" · <i>redundant pairs treated as independent</i>")
+    if terrain is not None:
+        parts.append("<br>" + terrain_html(terrain, s.required_sigma_z_m))
     return "".join(parts)
+
+
+def terrain_html(terrain: TerrainState, required_m: float) -> str:
+    """The panel's terrain line: the figures over the DEM (SPEC §12), or that they are being computed."""
+    if terrain == PENDING:
+        return "over the terrain: computing …"
+    if not isinstance(terrain, TerrainFigures):
+        return f"<span style='color:#D62728'>over the terrain: {_escape(str(terrain))}</span>"
+    f = terrain
+    figures = (f"mean σz <b>{f.mean_sigma_z_m:,.1f} m</b>, LE90 {f.le90_m:,.1f} m; "
+               if math.isfinite(f.mean_sigma_z_m) else "<b>no visible stereo</b>; ")
+    return (f"over the terrain ({f.cells:,} DEM cells): {figures}within {required_m:g} m: "
+            f"<b>{percent(f.share_within_requirement)}</b>; shadow {percent(f.share_shadow)}, "
+            f"layover {percent(f.share_layover)}, no stereo {percent(f.share_no_stereo)}")
 
 
 def _escape(text: str) -> str:
