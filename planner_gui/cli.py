@@ -314,7 +314,12 @@ def _run_command(args: argparse.Namespace) -> int:
     else:
         from .export.excel import export_workbook as export
     try:
-        export(project, args.output, resolution=args.resolution)
+        if suffix == ".xlsx":
+            from .project.terrain import project_dem
+
+            export(project, args.output, resolution=args.resolution, dem=project_dem(project, args.project))
+        else:
+            export(project, args.output, resolution=args.resolution)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")

@@ -67,6 +67,8 @@ from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
 from ..project.schema import BID_FIELD, SCENARIO_FIELD
+from ..terrain.dem import Dem
+from ..terrain.evaluate import TerrainResult, evaluate_terrain
 from .heatmap import color_scale_hex, image_size, render_sigma_png
 
 Progress = Callable[[int, int], None]
@@ -211,6 +213,13 @@ COLUMNS: tuple[Column, ...] = (
     Column("region_share", "Within requirement (% of region)", "accuracy", 13, SHARE),
     # Hidden unless some scenario has ground with no stereo geometry (rays converging at < 1°).
     Column("no_geometry", "No stereo geometry (%)", "accuracy", 10, "0.0%"),
+    # Over the project's DEM (SPEC §12), hidden without one: masked cells fail and are left out of mean, LE90.
+    Column("terrain_mean", "Terrain: mean σz (m)", "accuracy", 9, METRES_1),
+    Column("terrain_le90", "Terrain: LE90 (m)", "accuracy", 9, METRES_1),
+    Column("terrain_share", "Terrain: within requirement (% of the block's DEM cells)", "accuracy", 13, SHARE),
+    Column("terrain_shadow", "Terrain: shadow (%)", "accuracy", 9, SHARE),
+    Column("terrain_layover", "Terrain: layover (%)", "accuracy", 9, SHARE),
+    Column("terrain_no_stereo", "Terrain: no stereo (%)", "accuracy", 9, SHARE),
     Column("relative_cost", "Relative cost", "accuracy", 8, "0.00"),
     # The line rule of the scenario's mode: per strip × ⌈extent / strip⌉ + extra, for each set.
     Column("strip_a", "Strip A (m)", "money", 9, METRES),
@@ -310,6 +319,7 @@ def export_workbook(
     resolution: int = 64,
     progress: Progress | None = None,
     offered: int | None = None,
+    dem: Dem | None = None,
 ) -> None:
     """Write the project's bid workbook (.xlsx), atomically.
 
@@ -329,11 +339,17 @@ def export_workbook(
     offered : int, optional
         The scenario (0-based) the Summary offers, such as the app's selected
         row; by default `offered_scenario` picks it.
+    dem : Dem, optional
+        The project's DEM (`planner_gui.project.terrain.project_dem`): each scenario's figures over the
+        terrain go on the Scenarios sheet and in the Summary's accuracy statement, its terrain map on its
+        grid sheet.
 
     Raises
     ------
     OSError
         The file cannot be written.
+    PlanError
+        The DEM does not cover the block and a scenario's swaths.
     """
     if resolution < 1:
         raise ValueError("resolution must be at least 1")
@@ -353,18 +369,22 @@ def export_workbook(
     _write_inputs(workbook, inputs_ws, project)
 
     evaluations: list[Evaluation] = []
+    terrains: list[TerrainResult] | None = [] if dem is not None and project.block is not None else None
     scale = GridScale.of(scenarios)
     for index, scenario in enumerate(scenarios):
         evaluation = evaluate(scenario, resolution)
         evaluations.append(evaluation)
         grid_ws = workbook.create_sheet(grid_sheet_title(index))
         _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution, scale)
+        if terrains is not None:
+            terrains.append(evaluate_terrain(scenario, project.block, dem, project.bid.run_in_m))
+            _write_terrain_map(grid_ws, project, scenario, terrains[-1], evaluation.is_2d)
         report(index + 1, total_steps)
 
-    _write_scenarios(scenarios_ws, project, evaluations)
+    _write_scenarios(scenarios_ws, project, evaluations, terrains)
     chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
         project, evaluations)
-    _write_summary(workbook, summary_ws, project, evaluations, chosen)
+    _write_summary(workbook, summary_ws, project, evaluations, chosen, terrain=terrains is not None)
     _write_chart_sheet(chart_ws, project)
     _write_lines_sheet(lines_ws, project)
     _write_model_sheet(model_ws, resolution)
@@ -601,7 +621,20 @@ def _scenario_values(index: int, scenario: Scenario, evaluation: Evaluation) -> 
         "located_lines": None,
         "imaged_km": None,
     })
+    values.update(dict.fromkeys(TERRAIN_COLUMNS))
     return values
+
+
+TERRAIN_COLUMNS = ("terrain_mean", "terrain_le90", "terrain_share", "terrain_shadow", "terrain_layover",
+                   "terrain_no_stereo")
+
+
+def _terrain_values(result: TerrainResult) -> dict[str, Any]:
+    """The Scenarios sheet's terrain columns: the share within the requirement rounded down, as the block's."""
+    f = result.figures
+    return {"terrain_mean": _number(f.mean_sigma_z_m), "terrain_le90": _number(f.le90_m),
+            "terrain_share": share_down(f.share_within_requirement), "terrain_shadow": f.share_shadow,
+            "terrain_layover": f.share_layover, "terrain_no_stereo": f.share_no_stereo}
 
 
 SCENARIO_NOTES = (
@@ -623,7 +656,8 @@ def _title_font(text: str) -> Font:
     return Font(name=FONT_NAME, size=size, bold=True)
 
 
-def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation]) -> None:
+def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation],
+                     terrains: Sequence[TerrainResult] | None = None) -> None:
     # Title and notes are single-line, unmerged cells in column A that run on over the (empty)
     # cells to their right: they print whole on the first page, which starts at column A.
     put_text(ws["A1"], project.name).font = _title_font(project.name)
@@ -664,6 +698,8 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
         ws.column_dimensions[get_column_letter(column_index)].width = column.width
     # Shown only when it says something: a column of 0 % would only distract.
     ws.column_dimensions[COLUMN_LETTER["no_geometry"]].hidden = not any_no_geometry
+    for key in TERRAIN_COLUMNS:
+        ws.column_dimensions[COLUMN_LETTER[key]].hidden = terrains is None
     ws.row_dimensions[header_row].height = 58
     ws.row_dimensions[GROUP_ROW].height = 18
 
@@ -674,6 +710,8 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
             plan = located_plan(scenario, project.block, project.bid.run_in_m)
             values["located_lines"] = plan.line_count
             values["imaged_km"] = sum(line.length_m for line in plan.lines) / 1000.0
+        if terrains is not None:
+            values.update(_terrain_values(terrains[index]))
         formulas = scenario_formulas(row)
         for column_index, column in enumerate(COLUMNS, 1):
             cell = ws.cell(row, column_index)
@@ -1041,6 +1079,37 @@ def _write_grid_sheet(ws: Worksheet, index: int, scenario: Scenario, evaluation:
     ws.print_area = f"A1:{print_right}{print_bottom}"
 
 
+# Right of the grid sheet's printed page: M after a profile's (A:K), W after a right-angle grid's (A:U).
+TERRAIN_MAP_COLUMN = {False: 13, True: 23}
+
+
+def _write_terrain_map(ws: Worksheet, project: Project, scenario: Scenario, result: TerrainResult,
+                       is_2d: bool) -> None:
+    """The scenario's figures over the DEM and its terrain map, beside the grid sheet's page (SPEC §12)."""
+    from .terrain_picture import mask_legend, render_terrain_png  # Pillow only, as heatmap
+
+    first = TERRAIN_MAP_COLUMN[is_2d]
+    f = result.figures
+    ws.cell(4, first, f"Over the terrain (DEM, {f.cells:,} cells of the block)").font = BOLD
+    rows = (("Mean σz (m)", _number(f.mean_sigma_z_m), METRES_1), ("LE90 (m)", _number(f.le90_m), METRES_1),
+            ("Within requirement", f.share_within_requirement, SHARE), ("Shadow", f.share_shadow, SHARE),
+            ("Layover", f.share_layover, SHARE), ("No stereo", f.share_no_stereo, SHARE))
+    for offset, (label, value, number_format) in enumerate(rows):
+        ws.cell(5 + offset, first, label).border = UNDERLINE
+        cell = ws.cell(5 + offset, first + 3, value)
+        cell.number_format, cell.border = number_format, BOX
+    row = 5 + len(rows) + 1
+    for colour, words in mask_legend():
+        ws.cell(row, first).fill = PatternFill("solid", fgColor=colour)
+        ws.cell(row, first + 1, words).font = NOTE_FONT
+        row += 1
+    ws.cell(row, first, "Red line: the requirement; black: the flight lines; north up.").font = NOTE_FONT
+    png = render_terrain_png(result, float(scenario.required_sigma_z_m), project.block.frame)
+    picture = SheetImage(io.BytesIO(png))
+    picture.width, picture.height = image_size(png)
+    ws.add_image(picture, f"{get_column_letter(first)}{row + 2}")
+
+
 NO_GEOMETRY_FILL = PatternFill("solid", bgColor="C8C8C8")  # the pictures' grey
 
 
@@ -1254,6 +1323,17 @@ ACCURACY_ROWS = (
     ("Block within the requirement", "share", SHARE),
     ("Block with stereo", "stereo_share", SHARE),
 )
+# With terrain: the same figures over the project's DEM (SPEC §12).
+TERRAIN_ACCURACY_ROWS = (
+    ("Over the terrain (DEM): mean σz (m, 1σ)", "terrain_mean", METRES_1),
+    ("Over the terrain: LE90 (m)", "terrain_le90", METRES_1),
+    ("Over the terrain: block within the requirement", "terrain_share", SHARE),
+    ("Over the terrain: shadow", "terrain_shadow", SHARE),
+    ("Over the terrain: layover", "terrain_layover", SHARE),
+    ("Over the terrain: no stereo", "terrain_no_stereo", SHARE),
+)
+TERRAIN_NOTE = (" Over the terrain: σz at every DEM cell of the block from the real lines and their heights "
+                "above it; shadow, layover and ground without stereo fail the requirement.")
 # (label, quantity formula, unit, rate formula, key of the core's `LineItem`)
 SUMMARY_ITEMS = (
     ("Mobilisation", "1", "lot", "mobilisation", "mobilisation"),
@@ -1281,7 +1361,7 @@ def _paragraph_height(text: str, chars_per_line: int = 95, least_lines: int = 3)
 
 
 def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluations: Sequence[Evaluation],
-                   offered: int | None) -> None:
+                   offered: int | None, terrain: bool = False) -> None:
     """The bid a client receives (SPEC §14): client block, offered option, line items, totals, signature."""
     bid = project.bid
     scenarios = list(project.scenarios)
@@ -1335,14 +1415,14 @@ def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluati
     row += 2
     ws.cell(row, 1, "Accuracy of the offered option (from the planner)").font = BOLD
     row += 1
-    for label, key, number_format in ACCURACY_ROWS:
+    for label, key, number_format in ACCURACY_ROWS + (TERRAIN_ACCURACY_ROWS if terrain else ()):
         ws.cell(row, 1, label).border = UNDERLINE
         cell = ws.cell(row, 2, f'=IF({OFFER_ROW_NAME}=0,"",{_lookup(key, last_row)})')
         cell.number_format, cell.fill, cell.border = number_format, FORMULA_FILL, BOX
         cell.alignment = Alignment(horizontal="left" if key == "viewing_mode" else "right")
         row += 1
-    ws.cell(row, 1, "Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model.").font = (
-        NOTE_FONT)
+    ws.cell(row, 1, "Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model."
+                    + (TERRAIN_NOTE if terrain else "")).font = NOTE_FONT
 
     row += 2
     headers = ("Line item", "Quantity", "Unit", None, None)

@@ -33,7 +33,7 @@ from ..project import commands as cmd
 from ..project.project import Project
 from ..project.scenario import Scenario
 from ..project.table import ProjectDocument
-from ..project.terrain import terrain_path
+from ..project.terrain import project_dem, terrain_path
 from ..resources import example_project_path
 from .bid_editor import BidInputsEditor
 from .files import Dialogs, ProjectFiles
@@ -735,6 +735,7 @@ class MainWindow(QMainWindow):
             path += ".xlsx"
         project = copy.deepcopy(self.document.project)  # the worker reads a snapshot, never the live project
         offered = self.current_row()  # the Summary offers the selected row
+        project_file = self.files.path  # its DEM, read in the worker
         progress = QProgressDialog("Writing the bid workbook…", "", 0, max(1, len(project.scenarios)), self)
         progress.setWindowTitle("Export bid to Excel")
         progress.setCancelButton(None)
@@ -758,7 +759,7 @@ class MainWindow(QMainWindow):
         def work() -> None:
             try:
                 export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=relay.progress.emit,
-                                offered=offered)
+                                offered=offered, dem=project_dem(project, project_file))
             except PlanError as error:
                 relay.finished.emit(error.message)
             except OSError as error:

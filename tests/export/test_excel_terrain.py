@@ -1,0 +1,82 @@
+"""The workbook of a project with terrain: the figures over the DEM, the accuracy statement, the map."""
+
+from __future__ import annotations
+
+import io
+import math
+
+import openpyxl
+import pytest
+from PIL import Image
+
+from planner_gui.cli import main as cli_main
+from planner_gui.export.excel import COLUMN_LETTER, FIRST_SCENARIO_ROW, export_workbook, grid_sheet_title
+from planner_gui.project import fileformat
+from planner_gui.project.terrain import project_dem, scenario_terrain
+from planner_gui.resources import example_project_path, resources_dir
+
+EXAMPLE = resources_dir() / "examples" / "terrain-jacksboro.json"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    path = tmp_path_factory.mktemp("terrain") / "bid.xlsx"
+    assert cli_main(["export", str(EXAMPLE), "-o", str(path), "--resolution", "16"]) == 0
+    project = fileformat.load(EXAMPLE)
+    dem = project_dem(project, EXAMPLE)
+    figures = [scenario_terrain(project, i, dem).figures for i in range(len(project.scenarios))]
+    return openpyxl.load_workbook(path), project, figures
+
+
+def floor_share(share: float) -> float:
+    return math.floor(share * 1000 + 1e-9) / 1000  # rounded down to 0.1 %, as the block's shares
+
+
+def test_the_scenarios_sheet_has_the_terrain_figures_of_scenario_terrain(exported):
+    workbook, project, figures = exported
+    ws = workbook["Scenarios"]
+    for index, f in enumerate(figures):
+        row = FIRST_SCENARIO_ROW + index
+
+        def value(key):
+            return ws[f"{COLUMN_LETTER[key]}{row}"].value
+
+        assert value("terrain_mean") == pytest.approx(f.mean_sigma_z_m, rel=1e-12)
+        assert value("terrain_le90") == pytest.approx(f.le90_m, rel=1e-12)
+        assert value("terrain_share") == pytest.approx(floor_share(f.share_within_requirement), abs=1e-12)
+        assert value("terrain_shadow") == pytest.approx(f.share_shadow, abs=1e-15)
+        assert value("terrain_layover") == pytest.approx(f.share_layover, abs=1e-15)
+        assert value("terrain_no_stereo") == pytest.approx(f.share_no_stereo, abs=1e-15)
+    assert not ws.column_dimensions[COLUMN_LETTER["terrain_share"]].hidden
+
+
+def test_the_summary_states_the_accuracy_over_the_terrain(exported):
+    workbook, _project, _figures = exported
+    ws = workbook["Summary"]
+    labels = {ws.cell(r, 1).value: ws.cell(r, 2).value for r in range(1, ws.max_row + 1)}
+    formula = labels["Over the terrain: block within the requirement"]
+    assert f"${COLUMN_LETTER['terrain_share']}$" in formula
+    assert f"${COLUMN_LETTER['terrain_mean']}$" in labels["Over the terrain (DEM): mean σz (m, 1σ)"]
+    notes = [v for v in labels if isinstance(v, str) and v.startswith("Shares of the whole block")]
+    assert notes and "shadow, layover" in notes[0]
+
+
+def test_each_grid_sheet_has_the_terrain_map_and_figures(exported):
+    workbook, project, figures = exported
+    for index, f in enumerate(figures):
+        ws = workbook[grid_sheet_title(index)]
+        assert len(ws._images) == 2  # the σz picture and the terrain map
+        texts = [c.value for row in ws.iter_rows(min_row=4, max_row=12) for c in row if isinstance(c.value, str)]
+        assert f"Over the terrain (DEM, {f.cells:,} cells of the block)" in texts
+        png = ws._images[1]._data()
+        with Image.open(io.BytesIO(png)) as image:
+            assert max(image.size) == 560
+
+
+def test_without_terrain_the_columns_are_hidden_and_the_statement_unchanged(tmp_path):
+    path = tmp_path / "plain.xlsx"
+    export_workbook(fileformat.load(example_project_path()), path, resolution=8)
+    workbook = openpyxl.load_workbook(path)
+    assert workbook["Scenarios"].column_dimensions[COLUMN_LETTER["terrain_share"]].hidden
+    ws = workbook["Summary"]
+    assert not any(str(ws.cell(r, 1).value).startswith("Over the terrain") for r in range(1, ws.max_row + 1))
