@@ -92,19 +92,39 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
     guess = min(z * float(np.sqrt(np.mean(positive * positive))), 0.5 * hi)
     inv_scale = 1.0 / (np.sqrt(2.0) * positive)
     density_scale = np.sqrt(2.0 / np.pi) / positive
+    # erf (A&S 7.1.26 as `erf`, u ≥ 0 here) and its density share exp(−u²); in place, no temporaries:
+    # a region of a DEM holds about a million points, and each pass over them counts.
+    u, t, gauss = np.empty_like(positive), np.empty_like(positive), np.empty_like(positive)
+    count = positive.size
     for _ in range(60):
-        u = guess * inv_scale
-        miss = float(np.mean(erf(u))) - target
+        np.multiply(inv_scale, guess, out=u)
+        np.multiply(u, 0.3275911, out=t)
+        t += 1.0
+        np.reciprocal(t, out=t)
+        poly = _erf_polynomial(t)
+        np.square(u, out=gauss)
+        np.negative(gauss, out=gauss)
+        np.exp(gauss, out=gauss)
+        miss = (1.0 - float(np.dot(poly, gauss)) / count) - target
         if miss > 0:
             hi = guess
         else:
             lo = guess
         if abs(miss) < 1e-12 or hi - lo <= 1e-12 * hi:
             break
-        slope = float(np.mean(density_scale * np.exp(-u * u)))
+        slope = float(np.dot(density_scale, gauss)) / count
         step = guess - miss / slope if slope > 0 else 0.5 * (lo + hi)
         guess = step if lo < step < hi else 0.5 * (lo + hi)
     return guess
+
+
+def _erf_polynomial(t: np.ndarray) -> np.ndarray:
+    """A&S 7.1.26's polynomial in ``t = 1/(1 + 0.3275911·u)``, overwriting ``t``: erf(u) = 1 − poly·exp(−u²)."""
+    poly = np.multiply(t, 1.061405429)
+    for coefficient in (-1.453152027, 1.421413741, -0.284496736, 0.254829592):
+        poly += coefficient
+        poly *= t
+    return poly
 
 
 def _normal_quantile(p: float) -> float:

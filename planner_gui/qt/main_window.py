@@ -32,7 +32,7 @@ from ..core.presets import PRESETS
 from ..project import commands as cmd
 from ..project.project import Project
 from ..project.scenario import Scenario
-from ..project.table import ProjectDocument
+from ..project.table import TERRAIN_KEY, ProjectDocument
 from ..project.terrain import project_dem, terrain_path
 from ..resources import example_project_path
 from .bid_editor import BidInputsEditor
@@ -580,6 +580,8 @@ class MainWindow(QMainWindow):
         self._show_terrain_figures()
 
     def _show_terrain_figures(self) -> None:
+        column = self.model.column_of(TERRAIN_KEY)
+        self.table.setColumnHidden(column, terrain_path(self.document.project, self.files.path) is None)
         row = self.current_row()
         self.views_panel.set_terrain(None if row is None else self.document.terrain_figures(row))
 

@@ -233,7 +233,7 @@ class _VisibilityGrid:
         i = np.clip(np.rint((y - self.y0) / self.step).astype(np.int64), 0, rows - 1)
         return i, j
 
-    def line_bits(self, line: FlightLine) -> tuple[tuple[slice, np.ndarray], np.ndarray] | None:
+    def line_bits(self, line: FlightLine) -> tuple[tuple[slice, slice], np.ndarray] | None:
         """Shadow/layover bits of ``line`` over the grid nodes its swath reaches: ((rows, columns) of the
         grid, in the line's frame: along, across), bits; None where the line sees no node."""
         rows, cols = self.heights.shape
@@ -249,7 +249,9 @@ class _VisibilityGrid:
         in_along = np.flatnonzero((along_axis >= lo - self.step) & (along_axis <= hi + self.step))
         if not (in_range.size and in_along.size):
             return None
-        order = in_range[np.argsort(ground[in_range])]
+        # The axis increases, so the ground range runs along it (look > 0) or against it: a slice, no copy.
+        first, last = int(in_range[0]), int(in_range[-1])
+        order = slice(first, last + 1) if line.ground_look > 0 else slice(last, first - 1 if first else None, -1)
         along = slice(in_along[0], in_along[-1] + 1)
         return (along, order), profile_visibility(heights[along][:, order], ground[order], line.altitude_m)
 
@@ -458,23 +460,26 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             xc = x[chosen]
             near_bits = seen_codes.at(plan.ids[near_pos_c], chosen + offset)
             v1 = plan.altitude[near_pos_c] - z_c
-            pairs = []
+            pairs, information = [], []
             all_convergent = np.ones(chosen.size, dtype=bool)
             pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
+            look_c = plan.look[near_pos_c]
             for j, _found in partners:
                 jc = j[complete]
-                g2 = plan.look[near_pos_c] * (xc - plan.across[jc])
+                g2 = look_c * (xc - plan.across[jc])
                 v2 = v1 if plan.one_altitude else plan.altitude[jc] - z_c
                 variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
-                convergent = np.isfinite(total_variance(variances))
+                total = total_variance(variances)
+                convergent = np.isfinite(total)
                 all_convergent &= convergent
                 pair_bits = near_bits | seen_codes.at(plan.ids[jc], chosen + offset)
-                pair_bits_any |= np.where(convergent, pair_bits, 0).astype(np.uint8)
+                pair_bits_any |= pair_bits * convergent
                 usable = convergent & (pair_bits == 0)
-                pairs.append({s: np.where(usable, variances[s], np.nan) for s in sources})
-            result = combine_inverse_variance(pairs)
-            for s in sources:
-                combined[s][chosen] = result[s]
+                pairs.append(variances)
+                with np.errstate(divide="ignore"):
+                    information.append(np.where(usable, 1.0 / total, 0.0))
+            for s, value in _combine_usable(pairs, information).items():
+                combined[s][chosen] = value
             geometric[chosen] = all_convergent
             bits[chosen] = pair_bits_any
         left = has_near & ~complete
@@ -483,6 +488,29 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
         todo, after_ground, after_index = todo[left], g1[left], near[left]
     combined["orthogonality"] = np.zeros(x.shape)
     return combined, geometric, bits
+
+
+def _combine_usable(pairs: list[dict[str, np.ndarray]], information: list[np.ndarray]) -> dict[str, np.ndarray]:
+    """`combine_inverse_variance` of the pairs where each is usable (information ``1/σ²``, 0 where not),
+    computed in the same order (the same numbers) without first copying every pair with NaN masks."""
+    if len(pairs) == 1 or not all(np.isfinite(info).all() for info in information):
+        # One pair (the pair itself) or a zero-variance pair (all the weight): the general function.
+        usable = [info > 0 for info in information]
+        return combine_inverse_variance([{s: np.where(u, v, np.nan) for s, v in pair.items()}
+                                         for u, pair in zip(usable, pairs)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse_total = 1.0 / sum(information)
+        weights_sq = [np.square(info * inverse_total) for info in information]
+    none = ~np.isfinite(inverse_total)
+    combined = {}
+    for source in pairs[0]:
+        value = np.zeros(inverse_total.shape)
+        for weight_sq, info, pair in zip(weights_sq, information, pairs):
+            # Weight 0 where the pair is not usable (its σ² may be NaN there: left out).
+            value += np.where(info > 0, weight_sq * pair[source], 0.0)
+        value[none] = np.nan
+        combined[source] = value
+    return combined
 
 
 def _crossing_pairs(lines, seen_codes, x, y, z, budget, offset: int = 0):
