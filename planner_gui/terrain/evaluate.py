@@ -416,16 +416,31 @@ class _ParallelLines:
         and sees the point."""
         # Where the mode puts the partner, as a signed offset in the near line's look; the real line there.
         _g1, expected = mode.pair_offsets(scenario, g1, k)
-        partner_across = x - self.look[near_pos] * expected
+        with np.errstate(invalid="ignore"):  # no near line: g1 = inf
+            shift = expected - g1
+        finite = np.isfinite(shift)
+        first = float(shift[np.argmax(finite)]) if shift.size else math.nan
+        if math.isfinite(first) and bool(np.all((shift == first) | ~finite)):
+            # The partner is a fixed distance from the near line (every mode today): found once per line.
+            j, found = self._partner_of_line(self.across - self.look * first)
+            j, found = j[near_pos], found[near_pos]
+        else:
+            j, found = self._partner_near(x - self.look[near_pos] * expected, near_pos)
+        ground = self.look[j] * (x - self.across[j])
+        found &= ((ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
+                  & (y >= self.along_lo[j]) & (y <= self.along_hi[j]))
+        return j, found
+
+    def _partner_near(self, partner_across, near_pos):
+        """The line at ``partner_across`` (within the tolerance; not the near line itself) and whether found."""
         j = np.searchsorted(self.across, partner_across - _PARTNER_TOLERANCE_M)
         j = np.where(j == near_pos, j + 1, j)  # two lines at one position (stacked): the other one
         found = j < self.across.size
         j = np.minimum(j, self.across.size - 1)
-        ground = self.look[j] * (x - self.across[j])
-        found &= ((np.abs(self.across[j] - partner_across) <= _PARTNER_TOLERANCE_M)
-                  & (ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
-                  & (y >= self.along_lo[j]) & (y <= self.along_hi[j]))
-        return j, found
+        return j, found & (np.abs(self.across[j] - partner_across) <= _PARTNER_TOLERANCE_M)
+
+    def _partner_of_line(self, partner_across):
+        return self._partner_near(partner_across, np.arange(self.across.size))
 
 
 def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, budget, offset: int = 0):
@@ -454,10 +469,12 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
         complete = has_near.copy()
         for _j, found in partners:
             complete &= found
-        chosen = todo[complete]
+        every = bool(complete.all())  # the usual case: no copies of the cells
+        chosen = todo if every else todo[complete]
         if chosen.size:
-            near_pos_c, g1_c, z_c = near_pos[complete], g1[complete], tz[complete]
-            xc = x[chosen]
+            near_pos_c, g1_c, z_c = ((near_pos, g1, tz) if every else
+                                     (near_pos[complete], g1[complete], tz[complete]))
+            xc = tx if every else x[chosen]
             near_bits = seen_codes.at(plan.ids[near_pos_c], chosen + offset)
             v1 = plan.altitude[near_pos_c] - z_c
             pairs, information = [], []
@@ -465,7 +482,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
             look_c = plan.look[near_pos_c]
             for j, _found in partners:
-                jc = j[complete]
+                jc = j if every else j[complete]
                 g2 = look_c * (xc - plan.across[jc])
                 v2 = v1 if plan.one_altitude else plan.altitude[jc] - z_c
                 variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
@@ -502,12 +519,14 @@ def _combine_usable(pairs: list[dict[str, np.ndarray]], information: list[np.nda
         inverse_total = 1.0 / sum(information)
         weights_sq = [np.square(info * inverse_total) for info in information]
     none = ~np.isfinite(inverse_total)
+    usable = [info > 0 for info in information]
     combined = {}
     for source in pairs[0]:
         value = np.zeros(inverse_total.shape)
-        for weight_sq, info, pair in zip(weights_sq, information, pairs):
+        for weight_sq, where, pair in zip(weights_sq, usable, pairs):
             # Weight 0 where the pair is not usable (its σ² may be NaN there: left out).
-            value += np.where(info > 0, weight_sq * pair[source], 0.0)
+            with np.errstate(invalid="ignore"):
+                np.add(value, weight_sq * pair[source], out=value, where=where)
         value[none] = np.nan
         combined[source] = value
     return combined
