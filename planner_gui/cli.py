@@ -388,6 +388,13 @@ def _optimise(args: argparse.Namespace) -> int:
         if option is None:
             raise
         raise PlanError(option, error.value, error.rule) from None
+    from .project.terrain import project_dem
+
+    dem = project_dem(project, args.project)
+    if dem is not None:  # SPEC §13: with terrain the plans are re-checked and re-ranked over the DEM
+        from .search.terrain import over_terrain
+
+        result = over_terrain(result, project.block, dem, project.bid.run_in_m)
     if args.output is not None:
         _write_optimised(project, result, args.output)
     if args.json:

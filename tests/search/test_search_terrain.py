@@ -1,0 +1,83 @@
+"""The search with terrain (SPEC §13): the ranked plans re-checked and re-ranked over the Jacksboro DEM."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import pytest
+
+from planner_gui.project import fileformat
+from planner_gui.project.terrain import project_dem, scenario_terrain
+from planner_gui.resources import resources_dir
+from planner_gui.search.optimiser import SearchBounds, search
+from planner_gui.search.terrain import over_terrain
+
+EXAMPLE = resources_dir() / "examples" / "terrain-jacksboro.json"
+
+
+@pytest.fixture(scope="module")
+def jacksboro():
+    project = fileformat.load(EXAMPLE)
+    return project, project_dem(project, EXAMPLE)
+
+
+def terrain_share(project, dem, scenario) -> float:
+    """The plan's share within the requirement over the DEM, as `evaluate --json` gives it."""
+    alone = dataclasses.replace(project, scenarios=[scenario])
+    return scenario_terrain(alone, 0, dem).figures.share_within_requirement
+
+
+def test_terrain_drops_the_flat_best_and_the_new_best_meets_the_requirement_over_the_dem(jacksboro):
+    project, dem = jacksboro
+    flat = search(project.scenarios[0], project.bid, SearchBounds(within=1.0))
+    checked = over_terrain(flat, project.block, dem, project.bid.run_in_m)
+    # The flat best (opposite side, far apart) meets 30 m everywhere on the flat block, not over the ridges.
+    assert flat.best.block_share_within_requirement == 1.0
+    assert terrain_share(project, dem, flat.best.scenario) < 1.0
+    best = checked.best
+    assert best is not None and best.scenario != flat.best.scenario
+    assert terrain_share(project, dem, best.scenario) == pytest.approx(1.0, abs=1e-12)
+    assert best.block_share_within_requirement == pytest.approx(1.0, abs=1e-12)
+    assert best.bid_total > flat.best.bid_total
+    # Re-ranked: cheapest first; every kept plan passes over the DEM; the ones cheaper than the best do not.
+    totals = [p.bid_total for p in checked.plans]
+    assert totals == sorted(totals)
+    for plan in checked.plans:
+        assert terrain_share(project, dem, plan.scenario) >= 1.0 - 1e-12
+    assert checked.binding == "terrain"
+    assert flat.best.scenario.name in checked.binding_words and "DEM" in checked.binding_words
+    assert all(p in checked.plans for p in checked.pareto)
+
+
+def test_when_terrain_drops_every_plan_the_reason_says_so(jacksboro):
+    project, dem = jacksboro
+    flat = search(project.scenarios[0], project.bid, SearchBounds(modes=("opposite-side",), within=1.0))
+    assert flat.best is not None
+    checked = over_terrain(flat, project.block, dem, project.bid.run_in_m)
+    assert checked.best is None and checked.pareto == ()
+    assert "over the DEM" in checked.reason and flat.best.scenario.name in checked.reason
+    best_share = max(terrain_share(project, dem, p.scenario) for p in flat.plans)
+    assert checked.best_share == pytest.approx(best_share, abs=1e-12)
+
+
+def test_a_plan_the_terrain_keeps_is_unchanged_but_for_its_figures(jacksboro):
+    project, dem = jacksboro
+    flat = search(project.scenarios[0], project.bid, SearchBounds(within=0.9))
+    checked = over_terrain(flat, project.block, dem, project.bid.run_in_m)
+    assert checked.best.scenario == flat.best.scenario  # > 99 % over the DEM: it stays the best
+    assert checked.binding == flat.binding
+    assert checked.best.block_share_within_requirement == pytest.approx(
+        terrain_share(project, dem, flat.best.scenario), abs=1e-12)
+
+
+def test_optimise_on_a_terrain_project_ranks_over_the_dem():
+    result = subprocess.run([sys.executable, "-m", "planner_gui", "optimise", str(EXAMPLE), "--json"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data["binding"] == "terrain"
+    assert data["best"]["block_share_within_requirement"] == pytest.approx(1.0, abs=1e-12)
+    assert data["best"]["mode"] == "parallel" and data["best"]["look"] == "same-side"
