@@ -274,8 +274,8 @@ class _LineCodes:
         target = self.codes[index] if line.set == "A" else self.codes[index].T
         target[along, order] = bits
 
-    def at(self, line_index: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
-        """Bits of line ``line_index[k]`` at cell ``cells[k]`` (all cells when None)."""
+    def at(self, line_index: np.ndarray, cells: np.ndarray | slice | None = None) -> np.ndarray:
+        """Bits of line ``line_index[k]`` at cell ``cells[k]`` (all cells when None; a slice of them)."""
         node = self.node if cells is None else self.node[cells]
         return self.codes.ravel()[np.asarray(line_index, dtype=np.int64) * self.nodes + node]
 
@@ -458,7 +458,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
     after_ground = after_index = None
     # A point is seen by about lines_per_point lines of a kind: past that many tries no line can pair.
     for attempt in range(min(len(plan.set_a), mode.lines_per_point(scenario) + 1)):
-        tx, ty, tz = x[todo], y[todo], z[todo]
+        tx, ty, tz = (x, y, z) if attempt == 0 else (x[todo], y[todo], z[todo])
         if attempt == 0:
             near, g1 = _nearest_line_sorted(plan.set_a, lines, tx, ty)
         else:
@@ -475,7 +475,8 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             near_pos_c, g1_c, z_c = ((near_pos, g1, tz) if every else
                                      (near_pos[complete], g1[complete], tz[complete]))
             xc = tx if every else x[chosen]
-            near_bits = seen_codes.at(plan.ids[near_pos_c], chosen + offset)
+            cells = slice(offset, offset + x.size) if every and attempt == 0 else chosen + offset
+            near_bits = seen_codes.at(plan.ids[near_pos_c], cells)
             v1 = plan.altitude[near_pos_c] - z_c
             pairs, information = [], []
             all_convergent = np.ones(chosen.size, dtype=bool)
@@ -489,16 +490,17 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
                 total = total_variance(variances)
                 convergent = np.isfinite(total)
                 all_convergent &= convergent
-                pair_bits = near_bits | seen_codes.at(plan.ids[jc], chosen + offset)
+                pair_bits = near_bits | seen_codes.at(plan.ids[jc], cells)
                 pair_bits_any |= pair_bits * convergent
                 usable = convergent & (pair_bits == 0)
                 pairs.append(variances)
                 with np.errstate(divide="ignore"):
                     information.append(np.where(usable, 1.0 / total, 0.0))
+            target = slice(None) if every and attempt == 0 else chosen  # a slice writes without an index
             for s, value in _combine_usable(pairs, information).items():
-                combined[s][chosen] = value
-            geometric[chosen] = all_convergent
-            bits[chosen] = pair_bits_any
+                combined[s][target] = value
+            geometric[target] = all_convergent
+            bits[target] = pair_bits_any
         left = has_near & ~complete
         if not left.any():
             break
