@@ -61,12 +61,13 @@ def scenario_and_block(dem: Dem):
     return scenario, make_block([[a, b] for a, b in zip(lon, lat)], heading_deg=0.0, crs=CRS)
 
 
-def plain_pair_pass(cells: int, budget: ErrorBudget) -> float:
+def plain_pair_pass(cells: int, budget: ErrorBudget) -> tuple[float, float]:
+    """Wall and CPU seconds of one plain numpy pass of the pair formula over ``cells`` cells."""
     g1 = np.linspace(1000.0, 2000.0, cells)
     g2 = g1 + 650.0
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     np.sqrt(total_variance(parallel_pair_variances(g1, 4550.0, g2, 4550.0, budget)))
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def main() -> None:
@@ -77,21 +78,28 @@ def main() -> None:
     dem = synthetic_dem(args.size, 30.0)
     scenario, block = scenario_and_block(dem)
     budget = ErrorBudget(3.0, 5.0, 5.0)
-    evaluate_terrain(scenario, block, dem)  # warm up (pyproj, caches)
-    compute, plain, result = [], [], None
+    result = evaluate_terrain(scenario, block, dem)  # warm up (pyproj, caches)
+    cells = int(np.count_nonzero(result.mask != OUTSIDE))
+    # Interleaved, so that the load of a shared machine weighs on both alike; CPU time too (it ignores
+    # the other processes' share of the cores).
+    compute, plain, compute_cpu, plain_cpu = [], [], [], []
     for _ in range(args.repeat):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         result = evaluate_terrain(scenario, block, dem)
         compute.append(time.perf_counter() - start)
-    cells = int(np.count_nonzero(result.mask != OUTSIDE))
-    for _ in range(max(args.repeat, 5)):
-        plain.append(plain_pair_pass(cells, budget))
+        compute_cpu.append(time.process_time() - cpu)
+        for _pass in range(2):
+            wall, cpu_s = plain_pair_pass(cells, budget)
+            plain.append(wall)
+            plain_cpu.append(cpu_s)
     t_compute, t_plain = statistics.median(compute), statistics.median(plain)
     ratio = t_compute / t_plain
+    cpu_ratio = statistics.median(compute_cpu) / statistics.median(plain_cpu)
     print(f"DEM {args.size} × {args.size} (30 m), {cells:,} cells in the block, {len(result.lines)} lines, "
           f"4 lines per point (3 pairs)")
     print(f"  terrain computation          {t_compute:7.3f} s (median of {args.repeat})")
     print(f"  one plain pair-formula pass  {t_plain:7.3f} s over {cells:,} cells")
+    print(f"  ratio of CPU times           {cpu_ratio:7.1f} ×")
     print(f"  ratio                        {ratio:7.1f} ×   (goal ≤ {GOAL_RATIO:.0f} ×: "
           f"{'met' if ratio <= GOAL_RATIO else 'NOT met'})")
     f = result.figures
