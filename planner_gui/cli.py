@@ -314,7 +314,12 @@ def _run_command(args: argparse.Namespace) -> int:
     else:
         from .export.excel import export_workbook as export
     try:
-        export(project, args.output, resolution=args.resolution)
+        if suffix == ".xlsx":
+            from .project.terrain import project_dem
+
+            export(project, args.output, resolution=args.resolution, dem=project_dem(project, args.project))
+        else:
+            export(project, args.output, resolution=args.resolution)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")
@@ -383,6 +388,13 @@ def _optimise(args: argparse.Namespace) -> int:
         if option is None:
             raise
         raise PlanError(option, error.value, error.rule) from None
+    from .project.terrain import project_dem
+
+    dem = project_dem(project, args.project)
+    if dem is not None:  # SPEC §13: with terrain the plans are re-checked and re-ranked over the DEM
+        from .search.terrain import over_terrain
+
+        result = over_terrain(result, project.block, dem, project.bid.run_in_m)
     if args.output is not None:
         _write_optimised(project, result, args.output)
     if args.json:

@@ -32,8 +32,8 @@ from ..core.presets import PRESETS
 from ..project import commands as cmd
 from ..project.project import Project
 from ..project.scenario import Scenario
-from ..project.table import ProjectDocument
-from ..project.terrain import terrain_path
+from ..project.table import TERRAIN_KEY, ProjectDocument
+from ..project.terrain import project_dem, terrain_path
 from ..resources import example_project_path
 from .bid_editor import BidInputsEditor
 from .files import Dialogs, ProjectFiles
@@ -111,6 +111,7 @@ class MainWindow(QMainWindow):
         self.files = ProjectFiles(self.editor, self.settings, self.dialogs, autosave_dir, self)
         self.files.status.connect(self.show_status)
         self.files.path_changed.connect(self._update_title)
+        self.files.path_changed.connect(self._follow_project_file)
         # An autosave failure stays in view until an autosave works again (not 10 s of status bar).
         self.autosave_warning = QLabel()
         self.autosave_warning.setObjectName("autosaveWarning")
@@ -122,6 +123,7 @@ class MainWindow(QMainWindow):
         self.undo_stack.cleanChanged.connect(self._update_title)
         self.editor.refused.connect(self._show_refused)
         self.model.edit_accepted.connect(lambda _row, _column, text: self.show_status(text))
+        self.model.terrain_ready.connect(self._show_terrain_figures)
         self.document.name_changed.connect(self._update_title)
         self._export_thread: threading.Thread | None = None
         self._shown: tuple[int | None, Scenario | None] | None = None
@@ -532,6 +534,7 @@ class MainWindow(QMainWindow):
         self.views_panel.shutdown()
         self.terrain_map.shutdown()
         self.whatif.shutdown()
+        self.document.terrain.clear_queue()
         event.accept()
 
     def show_status(self, text: str) -> None:
@@ -582,7 +585,18 @@ class MainWindow(QMainWindow):
         self.views_panel.show_scenario(scenario)
         self.terrain_map.show_scenario(self.document.project, self.files.path, row)
         self.whatif.show_scenario(row, scenario, bid, located)
+        self._show_terrain_figures()
         self._refresh_chart()
+
+    def _follow_project_file(self) -> None:
+        self.document.project_file = self.files.path  # the DEM's path is relative to it
+        self._show_terrain_figures()
+
+    def _show_terrain_figures(self) -> None:
+        column = self.model.column_of(TERRAIN_KEY)
+        self.table.setColumnHidden(column, terrain_path(self.document.project, self.files.path) is None)
+        row = self.current_row()
+        self.views_panel.set_terrain(None if row is None else self.document.terrain_figures(row))
 
     def _refresh_chart(self) -> None:
         points = []
@@ -740,6 +754,7 @@ class MainWindow(QMainWindow):
             path += ".xlsx"
         project = copy.deepcopy(self.document.project)  # the worker reads a snapshot, never the live project
         offered = self.current_row()  # the Summary offers the selected row
+        project_file = self.files.path  # its DEM, read in the worker
         progress = QProgressDialog("Writing the bid workbook…", "", 0, max(1, len(project.scenarios)), self)
         progress.setWindowTitle("Export bid to Excel")
         progress.setCancelButton(None)
@@ -763,7 +778,7 @@ class MainWindow(QMainWindow):
         def work() -> None:
             try:
                 export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=relay.progress.emit,
-                                offered=offered)
+                                offered=offered, dem=project_dem(project, project_file))
             except PlanError as error:
                 relay.finished.emit(error.message)
             except OSError as error:

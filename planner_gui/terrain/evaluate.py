@@ -233,7 +233,7 @@ class _VisibilityGrid:
         i = np.clip(np.rint((y - self.y0) / self.step).astype(np.int64), 0, rows - 1)
         return i, j
 
-    def line_bits(self, line: FlightLine) -> tuple[tuple[slice, np.ndarray], np.ndarray] | None:
+    def line_bits(self, line: FlightLine) -> tuple[tuple[slice, slice], np.ndarray] | None:
         """Shadow/layover bits of ``line`` over the grid nodes its swath reaches: ((rows, columns) of the
         grid, in the line's frame: along, across), bits; None where the line sees no node."""
         rows, cols = self.heights.shape
@@ -249,7 +249,9 @@ class _VisibilityGrid:
         in_along = np.flatnonzero((along_axis >= lo - self.step) & (along_axis <= hi + self.step))
         if not (in_range.size and in_along.size):
             return None
-        order = in_range[np.argsort(ground[in_range])]
+        # The axis increases, so the ground range runs along it (look > 0) or against it: a slice, no copy.
+        first, last = int(in_range[0]), int(in_range[-1])
+        order = slice(first, last + 1) if line.ground_look > 0 else slice(last, first - 1 if first else None, -1)
         along = slice(in_along[0], in_along[-1] + 1)
         return (along, order), profile_visibility(heights[along][:, order], ground[order], line.altitude_m)
 
@@ -272,8 +274,8 @@ class _LineCodes:
         target = self.codes[index] if line.set == "A" else self.codes[index].T
         target[along, order] = bits
 
-    def at(self, line_index: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
-        """Bits of line ``line_index[k]`` at cell ``cells[k]`` (all cells when None)."""
+    def at(self, line_index: np.ndarray, cells: np.ndarray | slice | None = None) -> np.ndarray:
+        """Bits of line ``line_index[k]`` at cell ``cells[k]`` (all cells when None; a slice of them)."""
         node = self.node if cells is None else self.node[cells]
         return self.codes.ravel()[np.asarray(line_index, dtype=np.int64) * self.nodes + node]
 
@@ -414,16 +416,31 @@ class _ParallelLines:
         and sees the point."""
         # Where the mode puts the partner, as a signed offset in the near line's look; the real line there.
         _g1, expected = mode.pair_offsets(scenario, g1, k)
-        partner_across = x - self.look[near_pos] * expected
+        with np.errstate(invalid="ignore"):  # no near line: g1 = inf
+            shift = expected - g1
+        finite = np.isfinite(shift)
+        first = float(shift[np.argmax(finite)]) if shift.size else math.nan
+        if math.isfinite(first) and bool(np.all((shift == first) | ~finite)):
+            # The partner is a fixed distance from the near line (every mode today): found once per line.
+            j, found = self._partner_of_line(self.across - self.look * first)
+            j, found = j[near_pos], found[near_pos]
+        else:
+            j, found = self._partner_near(x - self.look[near_pos] * expected, near_pos)
+        ground = self.look[j] * (x - self.across[j])
+        found &= ((ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
+                  & (y >= self.along_lo[j]) & (y <= self.along_hi[j]))
+        return j, found
+
+    def _partner_near(self, partner_across, near_pos):
+        """The line at ``partner_across`` (within the tolerance; not the near line itself) and whether found."""
         j = np.searchsorted(self.across, partner_across - _PARTNER_TOLERANCE_M)
         j = np.where(j == near_pos, j + 1, j)  # two lines at one position (stacked): the other one
         found = j < self.across.size
         j = np.minimum(j, self.across.size - 1)
-        ground = self.look[j] * (x - self.across[j])
-        found &= ((np.abs(self.across[j] - partner_across) <= _PARTNER_TOLERANCE_M)
-                  & (ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
-                  & (y >= self.along_lo[j]) & (y <= self.along_hi[j]))
-        return j, found
+        return j, found & (np.abs(self.across[j] - partner_across) <= _PARTNER_TOLERANCE_M)
+
+    def _partner_of_line(self, partner_across):
+        return self._partner_near(partner_across, np.arange(self.across.size))
 
 
 def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, budget, offset: int = 0):
@@ -441,7 +458,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
     after_ground = after_index = None
     # A point is seen by about lines_per_point lines of a kind: past that many tries no line can pair.
     for attempt in range(min(len(plan.set_a), mode.lines_per_point(scenario) + 1)):
-        tx, ty, tz = x[todo], y[todo], z[todo]
+        tx, ty, tz = (x, y, z) if attempt == 0 else (x[todo], y[todo], z[todo])
         if attempt == 0:
             near, g1 = _nearest_line_sorted(plan.set_a, lines, tx, ty)
         else:
@@ -452,37 +469,69 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
         complete = has_near.copy()
         for _j, found in partners:
             complete &= found
-        chosen = todo[complete]
+        every = bool(complete.all())  # the usual case: no copies of the cells
+        chosen = todo if every else todo[complete]
         if chosen.size:
-            near_pos_c, g1_c, z_c = near_pos[complete], g1[complete], tz[complete]
-            xc = x[chosen]
-            near_bits = seen_codes.at(plan.ids[near_pos_c], chosen + offset)
+            near_pos_c, g1_c, z_c = ((near_pos, g1, tz) if every else
+                                     (near_pos[complete], g1[complete], tz[complete]))
+            xc = tx if every else x[chosen]
+            cells = slice(offset, offset + x.size) if every and attempt == 0 else chosen + offset
+            near_bits = seen_codes.at(plan.ids[near_pos_c], cells)
             v1 = plan.altitude[near_pos_c] - z_c
-            pairs = []
+            pairs, information = [], []
             all_convergent = np.ones(chosen.size, dtype=bool)
             pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
+            look_c = plan.look[near_pos_c]
             for j, _found in partners:
-                jc = j[complete]
-                g2 = plan.look[near_pos_c] * (xc - plan.across[jc])
+                jc = j if every else j[complete]
+                g2 = look_c * (xc - plan.across[jc])
                 v2 = v1 if plan.one_altitude else plan.altitude[jc] - z_c
                 variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
-                convergent = np.isfinite(total_variance(variances))
+                total = total_variance(variances)
+                convergent = np.isfinite(total)
                 all_convergent &= convergent
-                pair_bits = near_bits | seen_codes.at(plan.ids[jc], chosen + offset)
-                pair_bits_any |= np.where(convergent, pair_bits, 0).astype(np.uint8)
+                pair_bits = near_bits | seen_codes.at(plan.ids[jc], cells)
+                pair_bits_any |= pair_bits * convergent
                 usable = convergent & (pair_bits == 0)
-                pairs.append({s: np.where(usable, variances[s], np.nan) for s in sources})
-            result = combine_inverse_variance(pairs)
-            for s in sources:
-                combined[s][chosen] = result[s]
-            geometric[chosen] = all_convergent
-            bits[chosen] = pair_bits_any
+                pairs.append(variances)
+                with np.errstate(divide="ignore"):
+                    information.append(np.where(usable, 1.0 / total, 0.0))
+            target = slice(None) if every and attempt == 0 else chosen  # a slice writes without an index
+            for s, value in _combine_usable(pairs, information).items():
+                combined[s][target] = value
+            geometric[target] = all_convergent
+            bits[target] = pair_bits_any
         left = has_near & ~complete
         if not left.any():
             break
         todo, after_ground, after_index = todo[left], g1[left], near[left]
     combined["orthogonality"] = np.zeros(x.shape)
     return combined, geometric, bits
+
+
+def _combine_usable(pairs: list[dict[str, np.ndarray]], information: list[np.ndarray]) -> dict[str, np.ndarray]:
+    """`combine_inverse_variance` of the pairs where each is usable (information ``1/σ²``, 0 where not),
+    computed in the same order (the same numbers) without first copying every pair with NaN masks."""
+    if len(pairs) == 1 or not all(np.isfinite(info).all() for info in information):
+        # One pair (the pair itself) or a zero-variance pair (all the weight): the general function.
+        usable = [info > 0 for info in information]
+        return combine_inverse_variance([{s: np.where(u, v, np.nan) for s, v in pair.items()}
+                                         for u, pair in zip(usable, pairs)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inverse_total = 1.0 / sum(information)
+        weights_sq = [np.square(info * inverse_total) for info in information]
+    none = ~np.isfinite(inverse_total)
+    usable = [info > 0 for info in information]
+    combined = {}
+    for source in pairs[0]:
+        value = np.zeros(inverse_total.shape)
+        for weight_sq, where, pair in zip(weights_sq, usable, pairs):
+            # Weight 0 where the pair is not usable (its σ² may be NaN there: left out).
+            with np.errstate(invalid="ignore"):
+                np.add(value, weight_sq * pair[source], out=value, where=where)
+        value[none] = np.nan
+        combined[source] = value
+    return combined
 
 
 def _crossing_pairs(lines, seen_codes, x, y, z, budget, offset: int = 0):
