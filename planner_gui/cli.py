@@ -377,7 +377,7 @@ def _optimise(args: argparse.Namespace) -> int:
                           altitude_step_m=args.altitude_step, max_coverage=args.max_coverage, within=args.within,
                           required_sigma_z_m=args.require_sigma_z)
     try:
-        result = search(project.scenarios[args.scenario - 1], project.bid, bounds)
+        result = search(project.scenarios[args.scenario - 1], project.bid, bounds, block=project.block)
     except PlanError as error:
         option = OPTION_OF_BOUND.get(error.field)
         if option is None:

@@ -69,8 +69,16 @@ def located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan:
     return _located_plan(scenario, block, float(run_in_m))
 
 
-@lru_cache(maxsize=64)
-def _located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan:
+def located_lines(scenario, block: LocatedBlock, run_in_m: float
+                  ) -> tuple[tuple[FlightLine, ...], tuple[BaseGeometry, ...]]:
+    """The lines of ``scenario`` kept over the polygon, clipped and numbered again, with their swaths (planning
+    CRS): what the bid counts, without the stereo coverage `located_plan` adds."""
+    return _located_lines(scenario, block, float(run_in_m))
+
+
+@lru_cache(maxsize=256)
+def _located_lines(scenario, block: LocatedBlock, run_in_m: float
+                   ) -> tuple[tuple[FlightLine, ...], tuple[BaseGeometry, ...]]:
     frame = block.frame
     mode = viewing_mode(scenario)
     plan = mode.layout(scenario, Block(frame.length_m, frame.width_m, run_in_m))
@@ -88,6 +96,14 @@ def _located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan
         lo, hi = extent
         footprint = box(s0, lo, s1, hi) if line.set == "A" else box(lo, s0, hi, s1)
         swaths.append(frame.block_to_en_geometry(footprint))
+    return tuple(kept), tuple(swaths)
+
+
+@lru_cache(maxsize=64)
+def _located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan:
+    frame = block.frame
+    mode = viewing_mode(scenario)
+    kept, swaths = located_lines(scenario, block, run_in_m)
     evaluation = evaluate(scenario, PATTERN_RESOLUTION)
     stereo_across, _gaps = stereo_intervals(evaluation.block, frame.width_m)
     stereo_block = frame.polygon_block.intersection(_bands(stereo_across))
@@ -99,7 +115,7 @@ def _located_plan(scenario, block: LocatedBlock, run_in_m: float) -> LocatedPlan
         within_share = evaluation.block.share_within_requirement
     else:
         within_share = frame.polygon_block.intersection(_bands(within)).area / area
-    return LocatedPlan(frame, tuple(kept), tuple(swaths), stereo_en, min(share, 1.0), min(within_share, 1.0))
+    return LocatedPlan(frame, kept, swaths, stereo_en, min(share, 1.0), min(within_share, 1.0))
 
 
 def _bands(intervals: list[tuple[float, float]]) -> BaseGeometry:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from ..core.cost import BidCost, BidInputs, bid_cost
 from ..core.evaluation import Evaluation
-from ..geo.layout import located_plan
+from ..geo.layout import located_lines, located_plan
 from ..geo.located import LocatedBlock
 from .scenario import Scenario
 
@@ -33,8 +33,9 @@ def scenario_bid(scenario: Scenario, bid: BidInputs, block: LocatedBlock | None)
     """The scenario's bid in money over the project's block (located or not)."""
     if block is None:
         return bid_cost(scenario, bid)
-    plan = located_plan(scenario, block, bid.run_in_m)
-    return bid_cost(scenario, bid, totals=(plan.line_count, plan.line_km), area_km2=block.frame.area_km2)
+    lines, _swaths = located_lines(scenario, block, bid.run_in_m)
+    line_km = sum(line.flown_m for line in lines) / 1000.0
+    return bid_cost(scenario, bid, totals=(len(lines), line_km), area_km2=block.frame.area_km2)
 
 
 def block_result(scenario: Scenario, evaluation: Evaluation, bid: BidInputs,

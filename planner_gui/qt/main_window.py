@@ -698,7 +698,7 @@ class MainWindow(QMainWindow):
         current = self.current_row()
         row = 0 if current is None else current
         self.search_dialog = SearchDialog(self.document.scenarios[row], self.document.project.bid, self.editor,
-                                          row + 1, self)
+                                          row + 1, self, block=self.document.project.block)
         self.search_dialog.show()
 
     # Export, help ----------------------------------------------------------------------

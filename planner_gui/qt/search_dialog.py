@@ -31,6 +31,7 @@ from PySide6.QtWidgets import (
 from ..core.cost import BidInputs
 from ..core.modes import REGISTRY
 from ..core.plan_error import PlanError
+from ..geo.located import LocatedBlock
 from ..project import commands as cmd
 from ..project.scenario import Scenario
 from ..search.optimiser import (
@@ -84,13 +85,18 @@ class SearchDialog(QDialog):
         Where "Add to table" submits its one command.
     insert_row : int
         Where the added plans go in the table.
+    block : LocatedBlock, optional
+        The project's located block: the plans are costed and checked over its polygon.
     """
 
     def __init__(self, base: Scenario, bid: BidInputs, editor: ProjectEditor, insert_row: int,
-                 parent: QWidget | None = None) -> None:
+                 parent: QWidget | None = None, block: LocatedBlock | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Find the cheapest plan")
         self.base, self.bid, self.editor, self.insert_row = base, bid, editor, insert_row
+        self.block = block
+        if block is not None:
+            block.frame  # noqa: B018 - projected here: pyproj must not run in the pool's thread
         self.result: SearchResult | None = None
         self._cancel = threading.Event()
         self._running = False
@@ -204,10 +210,12 @@ class SearchDialog(QDialog):
         self.progress.setValue(0)
         self.summary.setText("Searching…")
         base, bid, bounds, relay, flag = self.base, self.bid, self.bounds(), self._relay, self._cancel
+        block = self.block
 
         def job() -> None:
             try:
-                outcome: object = search(base, bid, bounds, progress=relay.progress.emit, cancelled=flag.is_set)
+                outcome: object = search(base, bid, bounds, progress=relay.progress.emit, cancelled=flag.is_set,
+                                          block=block)
             except Exception as error:  # noqa: BLE001 - shown in the dialog, never lost in the thread
                 outcome = error
             relay.finished.emit(outcome)

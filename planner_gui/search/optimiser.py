@@ -23,7 +23,16 @@ How it is organised:
 - every round evaluates the next groups of all open lanes at once: the block
   strips of all candidates form one 2-D array (candidates × samples) given to
   the mode's own pair formula (`ParallelMode.pair_variances_at`, which
-  broadcasts), split into chunks over two threads.
+  broadcasts), split into chunks over two threads.  The pair formula is the
+  scenario's combination's (`core.rigorous.combined_variances_at`): with
+  ``combination`` rigorous, every image is intersected at once, as `evaluate`
+  does (SPEC §15).
+
+With a located block (`planner_gui.geo`), the strips over the polygon's extent
+are a fast first pass: every lane's plan, and the other feasible spacings of
+the cheapest lanes' plans, are then costed over the polygon (`scenario_bid`:
+the lines laid over it, its area) and checked there (`block_result`: the
+shares are areas of the polygon), and ranked on that bid.
 """
 
 from __future__ import annotations
@@ -47,7 +56,10 @@ from ..core.geometry import Look, Mode, Reduction, height_above_terrain
 from ..core.modes import REGISTRY, BlockPart, ParallelMode, ViewingMode, viewing_mode
 from ..core.pareto import non_dominated
 from ..core.plan_error import PlanError
+from ..core.rigorous import combined_variances_at
 from ..core.standards import sigma_from_le90
+from ..geo.located import LocatedBlock
+from ..project.bidding import block_result, scenario_bid
 from ..project.scenario import MIN_HEIGHT_M, Scenario
 from ..textformat import percent
 
@@ -64,6 +76,11 @@ CHUNK_SAMPLES = 1 << 17
 MAX_CANDIDATES_PER_LANE_ROUND = 32
 SCREEN_STRIDE = 8
 REASON_LANES = 32
+LOCATED_EXTRA_CLASSES = 2
+"""With a located block: the bid classes after a lane's plan's whose spacings are costed over the polygon too."""
+LOCATED_CHECKS_PER_LANE = 8
+LOCATED_POLISHED_PLANS = 3
+LOCATED_POLISH_STEP_M = 10.0
 REQUIREMENT_KINDS = ("sigma", "le90")
 _SHARE_SLACK = 1e-12
 
@@ -206,6 +223,7 @@ class _Lane:
     take: int = 4
     done: bool = False
     found: tuple[int, float, float, float] | None = None  # spacing index, share, stereo share, mean σz
+    feasible: list[tuple[int, float, float, float]] = field(default_factory=list)  # the found class's, as found
     best_share: float = -1.0
     best_share_spacing: int = -1
     failed_shares: dict[int, float] = field(default_factory=dict)  # class index: best share (or estimate)
@@ -213,7 +231,7 @@ class _Lane:
 
 def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds(),
            progress: ProgressCallback | None = None, cancelled: CancelFlag | None = None,
-           workers: int | None = None) -> SearchResult:
+           workers: int | None = None, block: LocatedBlock | None = None) -> SearchResult:
     """The cheapest plans that meet the requirement over the block, ranked, with the Pareto front.
 
     Parameters
@@ -231,6 +249,10 @@ def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds()
         Returns True to stop: the search raises `SearchCancelled`.
     workers : int, optional
         Threads for the numerical work (default: up to 2).
+    block : LocatedBlock, optional
+        The project's located block: plans are costed and checked over its
+        polygon (`planner_gui.project.bidding`).  ``bid``'s L × B should be
+        the polygon's extent, as `commands.locate_block` sets it.
 
     Returns
     -------
@@ -252,6 +274,8 @@ def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds()
     try:
         candidates = engine.run(lanes, progress, cancelled)
         plans = _plans(base, engine, lanes, required)
+        if block is not None:
+            plans = _located_plans(base, bid, block, engine, lanes, bounds.within, cancelled)
         binding, binding_words = _binding(base, bid, bounds, engine, lanes, plans, altitudes) \
             if plans else (None, "")
         best_share, reason = _best_share_and_reason(base, bounds, engine, lanes, required, plans, altitudes)
@@ -535,6 +559,8 @@ class _Engine:
             ranked = np.where(feasible, np.nan_to_num(mean, nan=np.inf), np.inf)
             pick = int(np.argmin(ranked))
             lane.found = (int(cls[pick]), float(share[pick]), float(stereo[pick]), float(mean[pick]))
+            lane.feasible = [(int(cls[k]), float(share[k]), float(stereo[k]), float(mean[k]))
+                             for k in np.flatnonzero(feasible)]
             lane.done = True
         else:
             lane.failed_shares[lane.next_class] = float(share[best])
@@ -589,7 +615,8 @@ class _Engine:
             def chunk(part: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                 ground = start[part, None] + (stop - start)[part, None] * fractions[None, :]
                 batch = SimpleNamespace(**{**common, "spacing_m": spacing[part, None]})
-                variances = mode.pair_variances_at(batch, ground, budget, (h_near[part, None], h_far[part, None]))
+                variances = combined_variances_at(mode, batch, ground, budget,
+                                                  (h_near[part, None], h_far[part, None]))
                 sigma = np.sqrt(total_variance(variances))
                 has_stereo = ground <= stereo_stop[part, None]
                 within = np.count_nonzero(has_stereo & (sigma <= required), axis=1)
@@ -713,6 +740,117 @@ def _plans(base: Scenario, engine: _Engine, lanes: list[_Lane], required: float)
     return [_exact_mean(p) for p in plans]
 
 
+def _located_plans(base: Scenario, bid: BidInputs, block: LocatedBlock, engine: _Engine, lanes: list[_Lane],
+                   within: float, cancelled: CancelFlag | None) -> list[Plan]:
+    """Every lane's plan costed and checked over the polygon, ranked on that bid (see the module's docstring).
+
+    Over the polygon a line whose swath misses it is dropped and every line is
+    clipped to it, so a spacing with more lines over the extent can cost less:
+    each lane's feasible spacings of its plan's bid class and the next
+    `LOCATED_EXTRA_CLASSES` classes are costed over the polygon (the cost does
+    not depend on the altitude, as over the extent), cheapest first, and the
+    first that meets ``within`` over the polygon is the lane's plan.  A lane
+    with none gives no plan.
+    """
+    from ..core.evaluation import evaluate
+    from ..geo.layout import PATTERN_RESOLUTION
+
+    required = engine.required
+    found_lanes = [lane for lane in lanes if lane.found is not None]
+    candidates: dict[int, list[tuple[int, float, float, float]]] = {id(lane): list(lane.feasible)
+                                                                    for lane in found_lanes}
+    # The next classes' feasibility, vectorised per configuration as in the search.
+    requests: dict[int, list[tuple[_Lane, np.ndarray]]] = {}
+    for lane in found_lanes:
+        extra = lane.config.classes[lane.next_class + 1 : lane.next_class + 1 + LOCATED_EXTRA_CLASSES]
+        if extra:
+            requests.setdefault(id(lane.config), []).append((lane, np.concatenate(extra)))
+    for group in requests.values():
+        if cancelled is not None and cancelled():
+            raise SearchCancelled()
+        config = group[0][0].config
+        items = [(lane.altitudes, int(i)) for lane, indices in group for i in indices]
+        share, stereo, mean = engine.figures(config, items)
+        engine.extra_candidates += len(items)
+        at = 0
+        for lane, indices in group:
+            for k, index in enumerate(indices):
+                if share[at + k] >= within - _SHARE_SLACK:
+                    candidates[id(lane)].append((int(index), float(share[at + k]), float(stereo[at + k]),
+                                                 float(mean[at + k])))
+            at += len(indices)
+    costs: dict[tuple[int, int], Any] = {}
+
+    def located_cost(config: _Config, index: int) -> Any:
+        key = (id(config), index)
+        if key not in costs:
+            costs[key] = scenario_bid(config.prototypes[index], bid, block)
+        return costs[key]
+
+    plans = []
+    for lane in found_lanes:
+        if cancelled is not None and cancelled():
+            raise SearchCancelled()
+        config = lane.config
+        ranked = sorted(candidates[id(lane)], key=lambda f: (located_cost(config, f[0]).total,
+                                                            np.nan_to_num(f[3], nan=math.inf)))
+        for found in ranked[:LOCATED_CHECKS_PER_LANE]:
+            scenario = base.with_changes(**_changes(config, lane.altitudes, float(config.spacings[found[0]])),
+                                         required_sigma_z_m=required)
+            scenario = scenario.with_changes(name=plan_name(scenario))
+            figures = block_result(scenario, evaluate(scenario, PATTERN_RESOLUTION), bid, block)
+            if figures.share_within_requirement >= within - _SHARE_SLACK:
+                cost = scenario_bid(scenario, bid, block)
+                lane.found = found
+                plans.append(Plan(scenario, float(cost.total), int(cost.lines), figures.share_within_requirement,
+                                  figures.stereo_share, found[3]))
+                break
+        else:
+            lane.found = None
+    plans.sort(key=_plan_rank)
+    # Over the polygon the bid changes with the spacing between the grid's spacings too: the cheapest plans'
+    # spacings are refined on a finer grid around them.
+    for k, plan in enumerate(plans[:LOCATED_POLISHED_PLANS]):
+        if cancelled is not None and cancelled():
+            raise SearchCancelled()
+        plans[k] = _polished(plan, bid, block, within, SPACING_STEP_SHARE * base.swath_m)
+    plans.sort(key=_plan_rank)
+    return [_exact_mean(p) for p in plans]
+
+
+def _plan_rank(plan: Plan) -> tuple[float, float, float]:
+    return plan.bid_total, float(np.nan_to_num(plan.mean_sigma_z_m, nan=math.inf)), -plan.scenario.altitude_m
+
+
+def _polished(plan: Plan, bid: BidInputs, block: LocatedBlock, within: float, step_m: float) -> Plan:
+    """The plan at the cheapest spacing, over the polygon, of a `LOCATED_POLISH_STEP_M` grid within a grid step."""
+    from ..core.evaluation import evaluate
+    from ..geo.layout import PATTERN_RESOLUTION
+
+    spacing = plan.scenario.spacing_m
+    if spacing <= 0:
+        return plan
+    fine = LOCATED_POLISH_STEP_M
+    tried = np.arange(math.ceil((spacing - step_m) / fine), math.floor((spacing + step_m) / fine) + 1) * fine
+    best = plan
+    for candidate in tried:
+        try:
+            scenario = plan.scenario.with_changes(spacing_m=float(candidate))
+            if viewing_mode(scenario) is not viewing_mode(plan.scenario):
+                continue
+            cost = scenario_bid(scenario, bid, block)
+        except PlanError:
+            continue
+        if cost.total >= best.bid_total:
+            continue
+        evaluation = evaluate(scenario, PATTERN_RESOLUTION)
+        figures = block_result(scenario, evaluation, bid, block)
+        if figures.share_within_requirement >= within - _SHARE_SLACK:
+            best = Plan(scenario.with_changes(name=plan_name(scenario)), float(cost.total), int(cost.lines),
+                        figures.share_within_requirement, figures.stereo_share, float(evaluation.mean_sigma_z_m))
+    return best
+
+
 def _exact_mean(plan: Plan) -> Plan:
     if not viewing_mode(plan.scenario).is_2d:
         return plan
@@ -732,14 +870,16 @@ def _pareto(plans: list[Plan]) -> tuple[Plan, ...]:
 
 
 def _lane_of(lanes: list[_Lane], plan: Plan) -> _Lane:
-    for lane in lanes:
-        if lane.found is not None:
-            s = plan.scenario
-            if (lane.altitudes[0] == s.altitude_m and viewing_mode(s) is lane.config.mode
-                    and lane.config.spacings[lane.found[0]] == s.spacing_m
-                    and (lane.altitudes[1] == s.altitude2_m)
-                    and all(getattr(s, k) == v for k, v in lane.config.changes.items())):
-                return lane
+    # A plan refined over a located polygon (`_polished`) may lie between its lane's spacings.
+    for same_spacing in (True, False):
+        for lane in lanes:
+            if lane.found is not None:
+                s = plan.scenario
+                if (lane.altitudes[0] == s.altitude_m and viewing_mode(s) is lane.config.mode
+                        and (lane.config.spacings[lane.found[0]] == s.spacing_m or not same_spacing)
+                        and (lane.altitudes[1] == s.altitude2_m)
+                        and all(getattr(s, k) == v for k, v in lane.config.changes.items())):
+                    return lane
     raise LookupError(plan.scenario.name)
 
 
@@ -747,6 +887,8 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
              plans: list[Plan], altitudes: np.ndarray) -> tuple[str, str]:
     best = plans[0]
     lane = _lane_of(lanes, best)
+    # The lanes' costs are over the block's extent: compare the best plan's on the same footing.
+    best_total = float(lane.config.costs[lane.found[0]])  # type: ignore[index]
     # Would an altitude beyond a bound give a cheaper plan of the same configuration?
     step = bounds.altitude_step_m
     low, high = float(altitudes[0]), float(altitudes[-1])
@@ -761,7 +903,7 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
             continue
         probe = _Lane(lane.config, moved)  # type: ignore[arg-type]
         engine.extra_candidates += engine.run([probe], None, None)
-        if probe.found is not None and lane.config.costs[probe.found[0]] < best.bid_total:
+        if probe.found is not None and lane.config.costs[probe.found[0]] < best_total:
             return key, (f"the {word} altitude allowed ({bound:,.0f} m): at {bound + beyond:,.0f} m the same mode "
                          f"would cost {lane.config.costs[probe.found[0]]:,.0f}")
     if lane.next_class > 0:
@@ -771,7 +913,7 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
         # The mode allows no fewer lines: the next cheaper plan of any other mode, n or altitude.
         tried = [(other.config.costs[other.config.classes[c][0]], other.failed_shares.get(c, 0.0), other, c)
                  for other in lanes for c in other.failed_shares
-                 if other.config.costs[other.config.classes[c][0]] < best.bid_total]
+                 if other.config.costs[other.config.classes[c][0]] < best_total]
         if not tried:
             return "geometry", "nothing: no mode within the bounds flies the block with fewer lines"
         _cost, _share, cheaper_lane, cheaper_class = max(tried, key=lambda t: (t[0], t[1]))

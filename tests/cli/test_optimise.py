@@ -125,3 +125,24 @@ def test_another_scenario_as_the_base(tmp_path):
     assert result.returncode == 0, result.stderr
     best = json.loads(result.stdout)["best"]
     assert best["sigma_range_m"] == 3 and best["sigma_across_m"] == 10
+
+
+def test_a_located_project_is_searched_over_its_polygon(tmp_path):
+    from planner_gui.geo.aoi import read_aoi
+    from planner_gui.geo.located import make_block
+    from planner_gui.project import commands, fileformat
+    from planner_gui.project.bidding import scenario_bid
+    from planner_gui.project.scenario import Scenario
+    from planner_gui.resources import resources_dir
+
+    project = fileformat.load(example_project_path())
+    outer, holes = read_aoi(resources_dir() / "examples" / "aoi" / "block7.geojson")
+    commands.apply(project, commands.locate_block(project, make_block(outer, holes=holes)))
+    path = tmp_path / "located.json"
+    fileformat.save(project, path)
+    result = run("optimise", str(path), "--json", *QUICK)
+    assert result.returncode == 0, result.stderr
+    best = json.loads(result.stdout)["best"]
+    fields = {k: v for k, v in best.items() if k in SCENARIO_FIELDS}
+    scenario = Scenario.create(**fields)
+    assert best["bid_total"] == pytest.approx(scenario_bid(scenario, project.bid, project.block).total, rel=1e-9)

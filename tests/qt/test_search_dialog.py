@@ -96,3 +96,18 @@ def test_bad_bounds_are_said_in_the_dialog(window, qtbot):
     dialog.altitude_max.setValue(8_000.0)
     run_to_the_end(qtbot, dialog)
     assert "Cannot search" in dialog.summary.text() and "altitude_max_m" in dialog.summary.text()
+
+
+def test_over_a_located_block_the_plans_are_costed_over_the_polygon(window, qtbot):
+    from planner_gui.project.bidding import scenario_bid
+    from planner_gui.resources import resources_dir
+
+    assert window.block_actions.import_aoi(str(resources_dir() / "examples" / "aoi" / "block7.kml"))
+    project = window.document.project
+    dialog = open_dialog(window)
+    assert dialog.block == project.block
+    run_to_the_end(qtbot, dialog)
+    best = dialog.result.best
+    assert best is not None
+    assert best.bid_total == pytest.approx(scenario_bid(best.scenario, project.bid, project.block).total, rel=1e-12)
+    assert best.bid_total < bid_cost(best.scenario, project.bid).total  # lines clipped to the polygon cost less
