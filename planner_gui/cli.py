@@ -585,6 +585,7 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation, dem: Any
         "share_within_requirement": evaluation.share_within_requirement,
         "no_geometry_share": evaluation.no_geometry_share,
         "required_sigma_z_m": scenario.required_sigma_z_m,
+        "requirement_source": scenario.requirement_source,
         "relative_cost": evaluation.relative_cost.total,
         "relative_cost_collection": evaluation.relative_cost.collection,
         "relative_cost_reduction": evaluation.relative_cost.reduction,

@@ -50,6 +50,13 @@ def sigma_from_requirement(kind: str, value_m: float) -> float:
 
 
 REQUIREMENT_KINDS = ("sigma", "rmse", "le90", "le95", "contour-interval")
+PLAIN_REQUIREMENT = "1σ σz (no standard named)"
+"""What a bid's accuracy statement says of a requirement whose source (the standard it came from) is empty."""
+
+
+def requirement_statement(source: str) -> str:
+    """The standard a requirement came from, as a bid states it: ``source``, or `PLAIN_REQUIREMENT` if empty."""
+    return source.strip() or PLAIN_REQUIREMENT
 
 
 def erf(values: np.ndarray) -> np.ndarray:

@@ -59,6 +59,7 @@ from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.modes import viewing_mode
 from ..core.plan_error import PlanError
+from ..core.standards import PLAIN_REQUIREMENT
 from ..geo.crs import to_wgs84
 from ..geo.formats import line_records
 from ..geo.layout import located_plan
@@ -248,6 +249,8 @@ COLUMNS: tuple[Column, ...] = (
     _field_column("sigma_vertical_m", "budget", 8.5),
     _field_column("sigma_ortho_deg", "budget", 9),
     Column("grid", "σz grid", "scenario", 9, kind="text"),
+    # Last, after the print blocks: the Summary's accuracy statement names it for the offered option.
+    Column("requirement_source", SCENARIO_FIELD["requirement_source"].label, "scenario", 28, kind="text"),
 )
 CENTRED_COLUMNS = frozenset({"mode", "look", "coverage", "reduction", "grid", "viewing_mode"})
 NOT_APPLICABLE = "n/a"
@@ -677,8 +680,8 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
         formulas = scenario_formulas(row)
         for column_index, column in enumerate(COLUMNS, 1):
             cell = ws.cell(row, column_index)
-            if column.key == "name":
-                put_text(cell, scenario.name)
+            if column.key in ("name", "requirement_source"):
+                put_text(cell, getattr(scenario, column.key))
             elif column.key == "grid":
                 target = grid_sheet_title(index)
                 cell.value = target
@@ -1249,6 +1252,7 @@ CLIENT_ROWS = ("client", "project_reference", "revision", "date", "validity", "p
 ACCURACY_ROWS = (
     ("Viewing mode", "viewing_mode", "General"),
     ("Required σz (m, 1σ)", "required_sigma_z_m", METRES_1),
+    ("Requirement stated as", "requirement_source", "General"),
     ("Mean σz over the region (m, 1σ)", "mean", METRES_1),
     ("LE90 (m)", "le90", METRES_1),
     ("Block within the requirement", "share", SHARE),
@@ -1337,9 +1341,12 @@ def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluati
     row += 1
     for label, key, number_format in ACCURACY_ROWS:
         ws.cell(row, 1, label).border = UNDERLINE
-        cell = ws.cell(row, 2, f'=IF({OFFER_ROW_NAME}=0,"",{_lookup(key, last_row)})')
+        value = _lookup(key, last_row)
+        if key == "requirement_source":
+            value = f'IF({value}="","{PLAIN_REQUIREMENT}",{value})'
+        cell = ws.cell(row, 2, f'=IF({OFFER_ROW_NAME}=0,"",{value})')
         cell.number_format, cell.fill, cell.border = number_format, FORMULA_FILL, BOX
-        cell.alignment = Alignment(horizontal="left" if key == "viewing_mode" else "right")
+        cell.alignment = Alignment(horizontal="left" if key in ("viewing_mode", "requirement_source") else "right")
         row += 1
     ws.cell(row, 1, "Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model.").font = (
         NOTE_FONT)

@@ -39,6 +39,7 @@ from reportlab.platypus import (Image, KeepTogether, PageBreak, Paragraph, Simpl
 from ..core.cost import BidCost, bid_cost, block_plan
 from ..core.evaluation import Evaluation, evaluate
 from ..core.plan_error import PlanError
+from ..core.standards import requirement_statement
 from ..project.atomic import write_bytes_atomically
 from ..project.fields import replace_unsafe
 from ..project.project import Project
@@ -253,13 +254,14 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
     accuracy = [
         ["Viewing mode", _text(evaluation.mode.label)],
         ["Required σz (1σ)", f"{_metres(scenario.required_sigma_z_m)} m"],
+        ["Requirement stated as", _text(requirement_statement(scenario.requirement_source))],
         ["Mean σz over the region (1σ)", f"{_metres(evaluation.mean_sigma_z_m)} m"],
         ["LE90", f"{_metres(evaluation.le90_m)} m"],
         ["Block within the requirement", _share(block.share_within_requirement)],
         ["Block with stereo", _share(block.stereo_share)],
     ]
     table = Table([[Paragraph(_text(a), styles["body"]), Paragraph(b, styles["right"])] for a, b in accuracy],
-                  colWidths=[70 * mm, 45 * mm], hAlign="LEFT")
+                  colWidths=[70 * mm, 65 * mm], hAlign="LEFT")  # wide enough for "NMAS, 20 m contour interval"
     table.setStyle(_grid_style(header_rows=0))
     story.append(table)
     if block.share_within_requirement < 1.0:

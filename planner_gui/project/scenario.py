@@ -51,6 +51,7 @@ class Scenario:
     sigma_ortho_deg: float = 0.1
     required_sigma_z_m: float = 100.0
     combination: Combination = Combination.PAPER
+    requirement_source: str = ""
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
@@ -135,7 +136,10 @@ def validate(s: Scenario) -> Scenario:
     PlanError
         For the first field that breaks a rule, naming the field, value and rule.
     """
-    values: dict[str, Any] = {"name": check.text("name", s.name)}
+    values: dict[str, Any] = {"name": check.text("name", s.name),
+                              # Emptied (None, as a cleared cell) is no standard named.
+                              "requirement_source": check.text("requirement_source", s.requirement_source or "",
+                                                               allow_empty=True)}
     for name, word in _WORDS.items():
         values[name] = word(check.choice(name, _plain(getattr(s, name)), CHOICE_FIELDS[name]))
     for name in NUMBER_FIELDS:

@@ -91,6 +91,10 @@ SCENARIO_FIELDS: tuple[FieldSpec, ...] = (
               "Same side: paper (the pairs combined as if independent, Table 2) or rigorous (every image "
               "intersected at once by least squares); chooses the figures of the block and the requirement",
               choices=COMBINATIONS),
+    FieldSpec("requirement_source", "Requirement source", "", "text",
+              "The standard the requirement came from, as the bid states it (\"NMAS, 20 m contour interval\", "
+              "\"LE90 10 m\"); empty: a plain 1σ σz", "one line of at most 200 characters, or empty",
+              optional=True),
 )
 SCENARIO_FIELD: dict[str, FieldSpec] = {f.name: f for f in SCENARIO_FIELDS}
 

@@ -42,7 +42,7 @@ class Column:
         return f"{self.header} ({self.unit})" if self.unit else self.header
 
 
-EXTRA_KEYS = ("combination", "rigorous_mean_sigma_z_m")
+EXTRA_KEYS = ("combination", "rigorous_mean_sigma_z_m", "requirement_source")
 INPUT_COLUMNS: tuple[Column, ...] = tuple(
     Column(f.name, f.label, f.unit, tip=f.describe(), extra=f.name in EXTRA_KEYS) for f in SCENARIO_FIELDS
 )
@@ -62,9 +62,10 @@ COMPUTED_COLUMNS: tuple[Column, ...] = (
     Column("relative_cost", "Rel. cost", "", True, "Cost relative to normal stereo = 1 (Table 1; computed)"),
     Column("bid_total", "Bid total", "", True, "Bid in money with the project's bid inputs (computed)"),
 )
-# The main columns first, the extra ones (the rigorous combination) after the bid total.
+# The main columns first, the extra ones (the rigorous combination, the requirement's source) after the bid
+# total, in the order of EXTRA_KEYS.
 COLUMNS: tuple[Column, ...] = tuple(c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if not c.extra) + tuple(
-    c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if c.extra)
+    sorted((c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if c.extra), key=lambda c: EXTRA_KEYS.index(c.key)))
 COLUMN_INDEX: dict[str, int] = {c.key: i for i, c in enumerate(COLUMNS)}
 
 

@@ -172,6 +172,8 @@ def parse_field(field: str, text: Any) -> Any:
         return text
     if field == "name":
         return check.text("name", text)
+    if field == "requirement_source":
+        return check.text(field, text, allow_empty=True)
     if field in CHOICE_FIELDS:
         return parse_choice(field, text)
     if field in OPTIONAL_FIELDS and text.strip() in ("", "-", "—", "none", "None"):

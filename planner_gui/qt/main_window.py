@@ -663,7 +663,7 @@ class MainWindow(QMainWindow):
 
         dialog = RequirementDialog(self)
         if dialog.exec() == RequirementDialog.DialogCode.Accepted and dialog.sigma_m() is not None:
-            self.apply_requirement(dialog.sigma_m())
+            self.apply_requirement(dialog.sigma_m(), dialog.source())
 
     def check_by_simulation(self) -> None:
         """Run the Monte Carlo check of the current scenario in a dialog; its result goes on the profile."""
@@ -679,12 +679,14 @@ class MainWindow(QMainWindow):
         self.check_dialog = dialog
         dialog.show()
 
-    def apply_requirement(self, sigma_m: float) -> None:
-        """Set the required σz of the selected rows (one undo step)."""
+    def apply_requirement(self, sigma_m: float, source: str = "") -> None:
+        """Set the required σz of the selected rows and the standard it came from (one undo step)."""
         rows = self.table.selected_rows()
         column = self.model.column_of("required_sigma_z_m")
+        source_column = self.model.column_of("requirement_source")
         plural = "s" if len(rows) > 1 else ""
-        if rows and self.model.set_cells({(row, column): sigma_m for row in rows},
+        cells = {(row, column): sigma_m for row in rows} | {(row, source_column): source for row in rows}
+        if rows and self.model.set_cells(cells,
                                          label=f"Set requirement ({len(rows)} scenario{plural})") is None:
             self.show_status(f"Required σz {sigma_m:.2f} m for {len(rows)} scenario{'s' if len(rows) > 1 else ''}")
 

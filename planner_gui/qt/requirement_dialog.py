@@ -17,6 +17,27 @@ KINDS: dict[str, str] = {
 }
 
 
+# How the bid names each standard (the scenario's ``requirement_source``); {} is the value as typed.
+SOURCE_WORDS: dict[str, str] = {
+    "sigma": "1σ σz {}",
+    "rmse": "RMSEz {}",
+    "le90": "LE90 {}",
+    "le95": "LE95 {}",
+    "contour-interval": "NMAS, {} contour interval",
+}
+
+
+def requirement_source(kind: str, text: str) -> str:
+    """The standard the requirement came from, for the bid: ``NMAS, 20 m contour interval``.
+
+    The value keeps the unit typed (a client's 50 ft stays 50 ft); a bare number is in metres.
+    """
+    value = " ".join(text.split())
+    if value and not any(c.isalpha() for c in value):
+        value += " m"
+    return SOURCE_WORDS[kind].format(value)
+
+
 def requirement_sigma_m(kind: str, text: str) -> float:
     """The 1σ requirement in metres for a value typed with units ("20 m", "50 ft").
 
@@ -54,6 +75,10 @@ class RequirementDialog(QDialog):
         self.kind.currentIndexChanged.connect(self._update)
         self.value.textChanged.connect(self._update)
         self._update()
+
+    def source(self) -> str:
+        """The standard and value as the bid states them (`requirement_source`)."""
+        return requirement_source(self.kind.currentData(), self.value.text())
 
     def sigma_m(self) -> float | None:
         try:

@@ -302,6 +302,16 @@ def _requirement(base: Scenario, bounds: SearchBounds) -> float:
     return float(sigma_from_le90(value) if bounds.requirement_as == "le90" else value)
 
 
+def requirement_source_of(base: Scenario, bounds: SearchBounds) -> str:
+    """The standard the plans' requirement came from: the base scenario's, unless the bounds give another."""
+    if bounds.requirement_as == "le90":
+        value = base.required_sigma_z_m if bounds.required_sigma_z_m is None else bounds.required_sigma_z_m
+        return f"LE90 {value:g} m"
+    if bounds.required_sigma_z_m is None or bounds.required_sigma_z_m == base.required_sigma_z_m:
+        return base.requirement_source
+    return ""
+
+
 def altitude_levels(base: Scenario, bounds: SearchBounds) -> np.ndarray:
     """The altitudes the search flies, metres: the bounds' range in steps, the top included.
 
@@ -492,6 +502,7 @@ class _Engine:
 
     def __init__(self, base: Scenario, required: float, bounds: SearchBounds, workers: int | None) -> None:
         self.required = required
+        self.requirement_source = requirement_source_of(base, bounds)
         self.within = bounds.within
         self.resolution = bounds.resolution
         self.budget: ErrorBudget = error_budget(base)
@@ -732,7 +743,7 @@ def _plans(base: Scenario, engine: _Engine, lanes: list[_Lane], required: float)
         index, share, stereo, mean = lane.found
         config = lane.config
         scenario = base.with_changes(**_changes(config, lane.altitudes, float(config.spacings[index])),
-                                     required_sigma_z_m=required)
+                                     required_sigma_z_m=required, requirement_source=engine.requirement_source)
         scenario = scenario.with_changes(name=plan_name(scenario))
         plans.append(Plan(scenario, float(config.costs[index]), int(config.lines[index]), share, stereo, mean))
     plans.sort(key=lambda p: (p.bid_total, p.mean_sigma_z_m, -p.scenario.altitude_m))
@@ -796,7 +807,8 @@ def _located_plans(base: Scenario, bid: BidInputs, block: LocatedBlock, engine: 
                                                             np.nan_to_num(f[3], nan=math.inf)))
         for found in ranked[:LOCATED_CHECKS_PER_LANE]:
             scenario = base.with_changes(**_changes(config, lane.altitudes, float(config.spacings[found[0]])),
-                                         required_sigma_z_m=required)
+                                         required_sigma_z_m=required,
+                                         requirement_source=engine.requirement_source)
             scenario = scenario.with_changes(name=plan_name(scenario))
             figures = block_result(scenario, evaluate(scenario, PATTERN_RESOLUTION), bid, block)
             if figures.share_within_requirement >= within - _SHARE_SLACK:

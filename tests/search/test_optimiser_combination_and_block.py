@@ -111,3 +111,15 @@ def test_no_plan_of_a_brute_force_grid_is_cheaper_and_feasible_over_the_polygon(
             cheaper_feasible += 1
     assert checked > 50  # the grid holds cheaper plans over the polygon, and none of them is feasible
     assert cheaper_feasible == 0
+
+
+def test_the_plans_name_the_standard_their_requirement_came_from(example):
+    base = example.scenarios[0].with_changes(requirement_source="NMAS, 300 m contour interval")
+    quick = dict(modes=("opposite-side",), altitude_step_m=3_000.0)
+    assert search(base, example.bid, SearchBounds(**quick)).best.scenario.requirement_source == base.requirement_source
+    # A requirement the bounds give is not the base scenario's: its source is what the bounds say.
+    as_le90 = search(base, example.bid, SearchBounds(required_sigma_z_m=180.0, requirement_as="le90", **quick))
+    assert as_le90.best.scenario.requirement_source == "LE90 180 m"
+    assert as_le90.best.scenario.required_sigma_z_m == pytest.approx(180.0 / 1.6449, rel=1e-4)
+    other = search(base, example.bid, SearchBounds(required_sigma_z_m=150.0, **quick))
+    assert other.best.scenario.requirement_source == ""

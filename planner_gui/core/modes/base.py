@@ -15,7 +15,7 @@ from ..redundancy import combine_inverse_variance
 # Fields every mode reads; each mode adds its own (`ViewingMode.fields`).
 COMMON_FIELDS: frozenset[str] = frozenset({
     "name", "mode", "altitude_m", "terrain_m", "near_range_m", "swath_m", "spacing_m",
-    "sigma_range_m", "sigma_across_m", "sigma_vertical_m", "required_sigma_z_m",
+    "sigma_range_m", "sigma_across_m", "sigma_vertical_m", "required_sigma_z_m", "requirement_source",
 })
 
 

@@ -148,7 +148,7 @@ class ScenarioTableModel(QAbstractTableModel):
                     return "\n".join(warnings)
             return column.tip or None
         if role == Qt.ItemDataRole.TextAlignmentRole:
-            if column.key == "name" or column.key in CHOICE_FIELDS:
+            if column.key in ("name", "requirement_source") or column.key in CHOICE_FIELDS:
                 return int(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
             return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
         if role == Qt.ItemDataRole.BackgroundRole:
