@@ -12,6 +12,7 @@ from PySide6.QtWidgets import QLabel, QSizePolicy, QSplitter, QToolTip, QVBoxLay
 from ...textformat import percent
 from ...core.cost import BidInputs
 from ...geo.located import LocatedBlock
+from ...core.simulation import SimulationCheck
 from ...project.scenario import Scenario
 from ..compute import DEFAULT_GRID, AsyncEvaluator, ViewData, resolution_for
 from .budget import ErrorBudgetBar
@@ -69,6 +70,13 @@ class ScenarioViewsPanel(QWidget):
         self.header.setWordWrap(True)
         self.header.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         self.header.linkHovered.connect(self._explain_link)
+        # What a Monte Carlo check drawn on the profile found, while it is drawn (SPEC §15).
+        self.check_line = QLabel("")
+        self.check_line.setTextFormat(Qt.TextFormat.RichText)
+        self.check_line.setWordWrap(True)
+        self.check_line.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.check_line.hide()
+        self.profile.check_changed.connect(self._show_check_line)
         self.readout = QLabel(" ")
         self.readout.setToolTip("Hover over the σz heatmap or profile: position, σz and the σz each "
                                 "source alone gives")
@@ -96,6 +104,7 @@ class ScenarioViewsPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(4, 4, 4, 4)
         layout.addWidget(self.header)
+        layout.addWidget(self.check_line)
         layout.addWidget(grid_splitter, 1)
         layout.addWidget(self.readout)
         self._clear()
@@ -190,6 +199,15 @@ class ScenarioViewsPanel(QWidget):
     def _show_readout(self, text: str) -> None:
         self.readout.setText(text or " ")
 
+    def _show_check_line(self) -> None:
+        check, scenario = self.profile.check, self.profile.check_scenario
+        if check is None:
+            self.check_line.clear()
+            self.check_line.hide()
+            return
+        self.check_line.setText(check_html(check, scenario))
+        self.check_line.show()
+
 
 LE90_TIP = ("LE90: the radius that holds 90 % of all elevation errors over the whole region "
             "(the errors of every point pooled, a mixture of normal distributions), "
@@ -223,6 +241,16 @@ def summary_html(data: ViewData) -> str:
     if ev.mode.combines_pairs(s):
         parts.append(" · <i>redundant pairs treated as independent</i>")
     return "".join(parts)
+
+
+def check_html(check: SimulationCheck, scenario: Scenario | None) -> str:
+    """The header's line for a Monte Carlo check on the profile: where simulation and first order differ."""
+    where = "" if scenario is None else f" of {_escape(scenario.name)}"
+    words = f"Check by simulation{where} ({check.trials:,} draws at {len(check.points)} points): " \
+            f"{_escape(check.summary_words())}"
+    if check.differing:
+        return f"<span style='color:#D62728'><b>⚠ {words}</b></span>"
+    return words
 
 
 def _escape(text: str) -> str:

@@ -29,9 +29,12 @@ class SigmaProfile(pg.PlotWidget):
     -------
     hovered(str)
         The read-out under the mouse (position, σz and each source), or "" off the curves.
+    check_changed()
+        A Monte Carlo check was drawn or taken away (`check`, `check_scenario`).
     """
 
     hovered = Signal(str)
+    check_changed = Signal()
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -180,13 +183,22 @@ class SigmaProfile(pg.PlotWidget):
             with_orthogonality, with_rigorous, _check, requirement = self._legend_key
             self._legend_key = (with_orthogonality, with_rigorous, True, requirement)
             self._fill_legend(*self._legend_key)
+        self.check_changed.emit()
+
+    @property
+    def check_scenario(self):
+        """The scenario of the check drawn (None without one)."""
+        return self._check_scenario
 
     def clear_check(self) -> None:
         """Remove a check's points from the profile."""
+        shown = self.check is not None
         self.check = self._check_scenario = None
         self.check_bars.setData(x=np.zeros(0), y=np.zeros(0), height=np.zeros(0))
         self.check_points.setData(x=[], y=[])
         self.check_note.setText("")
+        if shown:
+            self.check_changed.emit()
 
     def _fill_legend(self, with_orthogonality: bool, with_rigorous: bool, with_check: bool, requirement: str) -> None:
         # Rebuilt rather than hidden: a hidden legend row still takes its space.
