@@ -382,7 +382,7 @@ def _optimise(args: argparse.Namespace) -> int:
                           altitude_step_m=args.altitude_step, max_coverage=args.max_coverage, within=args.within,
                           required_sigma_z_m=args.require_sigma_z)
     try:
-        result = search(project.scenarios[args.scenario - 1], project.bid, bounds)
+        result = search(project.scenarios[args.scenario - 1], project.bid, bounds, block=project.block)
     except PlanError as error:
         option = OPTION_OF_BOUND.get(error.field)
         if option is None:
@@ -597,6 +597,7 @@ def scenario_json(project: Project, index: int, evaluation: Evaluation, dem: Any
         "share_within_requirement": evaluation.share_within_requirement,
         "no_geometry_share": evaluation.no_geometry_share,
         "required_sigma_z_m": scenario.required_sigma_z_m,
+        "requirement_source": scenario.requirement_source,
         "relative_cost": evaluation.relative_cost.total,
         "relative_cost_collection": evaluation.relative_cost.collection,
         "relative_cost_reduction": evaluation.relative_cost.reduction,

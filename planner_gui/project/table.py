@@ -43,8 +43,8 @@ class Column:
         return f"{self.header} ({self.unit})" if self.unit else self.header
 
 
-EXTRA_KEYS = ("combination", "rigorous_mean_sigma_z_m")
 TERRAIN_KEY = "terrain_share_within_requirement"
+EXTRA_KEYS = ("combination", "rigorous_mean_sigma_z_m", "requirement_source", TERRAIN_KEY)
 """The computed column of the terrain figures (`ProjectDocument.terrain_figures`, not `ScenarioSummary`)."""
 INPUT_COLUMNS: tuple[Column, ...] = tuple(
     Column(f.name, f.label, f.unit, tip=f.describe(), extra=f.name in EXTRA_KEYS) for f in SCENARIO_FIELDS
@@ -69,9 +69,10 @@ COMPUTED_COLUMNS: tuple[Column, ...] = (
            "layover and no stereo fail; computed in the background (… until ready); — without a DEM",
            extra=True),
 )
-# The main columns first, the extra ones (the rigorous combination) after the bid total.
+# The main columns first, the extra ones (the rigorous combination, the requirement's source) after the bid
+# total, in the order of EXTRA_KEYS.
 COLUMNS: tuple[Column, ...] = tuple(c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if not c.extra) + tuple(
-    c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if c.extra)
+    sorted((c for c in INPUT_COLUMNS + COMPUTED_COLUMNS if c.extra), key=lambda c: EXTRA_KEYS.index(c.key)))
 COLUMN_INDEX: dict[str, int] = {c.key: i for i, c in enumerate(COLUMNS)}
 
 
