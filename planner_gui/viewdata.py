@@ -20,7 +20,7 @@ from .core.cost import BidCost, BidInputs
 from .core.elevation_error import SOURCES, total_variance
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, error_budget, evaluate
 from .core.modes import viewing_mode
-from .core.plan import Block, BlockPlan
+from .core.plan import BlockPlan
 from .core.plan_error import PlanError
 from .geo.layout import located_plan
 from .geo.located import LocatedBlock

@@ -8,7 +8,6 @@ the stereo models reduced per unit area.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from .geometry import StereoGeometry

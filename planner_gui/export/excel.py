@@ -30,7 +30,6 @@ import io
 import math
 import re
 import os
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence

@@ -26,6 +26,7 @@ from ..viewdata import (  # noqa: F401  (the views import these from here)
     prepare_view_data,
     resolution_for,
 )
+from .worker import join_all, start_thread
 
 
 class _Relay(QObject):
@@ -50,8 +51,7 @@ class AsyncEvaluator(QObject):
 
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
-        # A Python thread per job, not a QThreadPool: pyproj (the located block's map) crashed in a pool
-        # thread on its second job, when Qt reused the thread under a new Python thread state.
+        # A Python thread per job (`worker`): pyproj crashed in reused QThreadPool threads.
         self._thread: threading.Thread | None = None
         self._relay = _Relay(self)
         self._relay.finished.connect(self._on_finished)
@@ -87,11 +87,7 @@ class AsyncEvaluator(QObject):
 
     def wait(self, msecs: int = -1) -> bool:
         """Block until the worker is idle (shutdown, tests)."""
-        thread = self._thread
-        if thread is None:
-            return True
-        thread.join(None if msecs < 0 else msecs / 1000.0)
-        return not thread.is_alive()
+        return join_all([self._thread], msecs)
 
     def _start_pending(self) -> None:
         assert self._pending is not None
@@ -111,8 +107,7 @@ class AsyncEvaluator(QObject):
             except RuntimeError:  # the window is gone: nobody is waiting for the result
                 pass
 
-        self._thread = threading.Thread(target=job, name="planner-views", daemon=True)
-        self._thread.start()
+        self._thread = start_thread(job, "planner-views")
 
     def _on_finished(self, generation: int, result: object) -> None:
         self._busy = False

@@ -43,6 +43,7 @@ from .models.undo import ProjectEditor
 from .proposal_export import ProposalExporter
 from .table_view import ScenarioTableView
 from .block_actions import BlockActions
+from .worker import failure_text, start_thread
 from .comparison import ComparisonActions
 from .views.cost_chart import ChartPoint, CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
@@ -781,17 +782,12 @@ class MainWindow(QMainWindow):
             try:
                 export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=relay.progress.emit,
                                 offered=offered, dem=project_dem(project, project_file))
-            except PlanError as error:
-                relay.finished.emit(error.message)
-            except OSError as error:
-                relay.finished.emit(error.strerror or str(error))
-            except Exception as error:  # the worker must always report back
-                relay.finished.emit(f"{type(error).__name__}: {error}")
+            except Exception as error:  # noqa: BLE001 - the worker must always report back
+                relay.finished.emit(failure_text(error))
             else:
                 relay.finished.emit("")
 
-        self._export_thread = threading.Thread(target=work, name="excel-export", daemon=True)
-        self._export_thread.start()
+        self._export_thread = start_thread(work, "excel-export")
         return True
 
     def suggested_export_path(self) -> Path:

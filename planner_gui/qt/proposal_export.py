@@ -11,7 +11,7 @@ from PySide6.QtCore import QObject, Signal
 from PySide6.QtWidgets import QFileDialog
 
 from ..core.evaluation import DEFAULT_RESOLUTION
-from ..core.plan_error import PlanError
+from .worker import failure_text, start_thread
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -61,17 +61,12 @@ class ProposalExporter(QObject):
         def work() -> None:
             try:
                 export_proposal(project, path, resolution=DEFAULT_RESOLUTION, offered=offered)
-            except PlanError as error:
-                self.finished.emit(error.message)
-            except OSError as error:
-                self.finished.emit(error.strerror or str(error))
-            except Exception as error:  # the worker must always report back
-                self.finished.emit(f"{type(error).__name__}: {error}")
+            except Exception as error:  # noqa: BLE001 - the worker must always report back
+                self.finished.emit(failure_text(error))
             else:
                 self.finished.emit("")
 
-        self.thread = threading.Thread(target=work, name="pdf-export", daemon=True)
-        self.thread.start()
+        self.thread = start_thread(work, "pdf-export")
         return True
 
     def _finished(self, reason: str) -> None:

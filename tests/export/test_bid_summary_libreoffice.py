@@ -7,7 +7,6 @@ import dataclasses
 import re
 import shutil
 import subprocess
-from pathlib import Path
 
 import openpyxl
 import pytest

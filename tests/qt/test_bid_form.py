@@ -6,7 +6,6 @@ import shutil
 import subprocess
 from pathlib import Path
 
-import pytest
 
 from planner_gui.project.schema import BID_FIELDS_SPEC
 

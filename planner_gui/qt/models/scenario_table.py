@@ -21,7 +21,7 @@ from ...project.scenario import CHOICE_FIELDS, Scenario
 from ...project.table import COLUMNS, TERRAIN_KEY, Column
 from ...project.terrain import PENDING
 from ...terrain.evaluate import TerrainFigures
-from ...project.units import edit_text, format_field, format_number, parse_field
+from ...project.units import edit_text, format_number, parse_field
 from ...textformat import percent
 from ..messages import column_tooltip, format_cell
 from .undo import ProjectEditor

@@ -24,6 +24,7 @@ from ...project.terrain import scenario_terrain, terrain_path
 from ...terrain.dem import Dem, read_dem
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data
+from ..worker import join_all
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
 
@@ -167,9 +168,7 @@ class TerrainMapView(QWidget):
 
     def wait(self, msecs: int = -1) -> bool:
         """Block until the workers are idle (shutdown, tests); False if one is still running after ``msecs``."""
-        for thread in list(self._threads):
-            thread.join(None if msecs < 0 else msecs / 1000.0)
-        return not any(thread.is_alive() for thread in self._threads)
+        return join_all(list(self._threads), msecs)
 
     def _read_dem(self, path: Path) -> Dem:
         key = (str(path), path.stat().st_mtime if path.exists() else 0.0)

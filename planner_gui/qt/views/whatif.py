@@ -48,6 +48,7 @@ from ...search.sweep import (
     sweep_fields,
 )
 from ..models.undo import ProjectEditor
+from ..worker import join_all
 from .style import COLOR_MAP, REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
 
 DEFAULT_POINTS = 25
@@ -310,9 +311,7 @@ class WhatIfView(QWidget):
 
     def wait(self, msecs: int = -1) -> bool:
         """Block until the workers are idle; False if one is still running after ``msecs``."""
-        for thread in list(self._threads):
-            thread.join(None if msecs < 0 else msecs / 1000.0)
-        return not any(thread.is_alive() for thread in self._threads)
+        return join_all(list(self._threads), msecs)
 
     def _on_progress(self, generation: int, fraction: float) -> None:
         if generation == self._generation:

@@ -1,0 +1,36 @@
+"""Background work for the window: each job in a Python thread of its own.
+
+Not a QThreadPool: pyproj (the located block, the terrain) crashed in a pool thread that Qt reused under a
+new Python thread state.  A job reports back through a queued Qt signal of an object of the UI thread.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Callable, Iterable
+
+from ..core.plan_error import PlanError
+
+
+def start_thread(target: Callable[[], None], name: str) -> threading.Thread:
+    """Run ``target`` in a new daemon thread named ``name`` and return the thread."""
+    thread = threading.Thread(target=target, name=name, daemon=True)
+    thread.start()
+    return thread
+
+
+def join_all(threads: Iterable[threading.Thread | None], msecs: int = -1) -> bool:
+    """Wait for ``threads`` (at most ``msecs`` each; -1: for ever); True when none is still running."""
+    alive = [t for t in threads if t is not None]
+    for thread in alive:
+        thread.join(None if msecs < 0 else msecs / 1000.0)
+    return not any(thread.is_alive() for thread in alive)
+
+
+def failure_text(error: BaseException) -> str:
+    """Why a job failed, in one line for a person: the rule of a refusal, the system's reason for a file."""
+    if isinstance(error, PlanError):
+        return error.message
+    if isinstance(error, OSError):
+        return error.strerror or str(error)
+    return f"{type(error).__name__}: {error}"
