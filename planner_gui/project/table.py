@@ -113,6 +113,7 @@ class SummaryCache:
         self._evaluation_size = evaluations
         self._columns: OrderedDict[Scenario, tuple] = OrderedDict()
         self._evaluations: OrderedDict[Scenario, Evaluation] = OrderedDict()
+        self._located: OrderedDict[tuple, ScenarioSummary] = OrderedDict()
         self._lock = threading.Lock()
 
     def statistics(self, scenario: Scenario) -> Evaluation:
@@ -151,6 +152,21 @@ class SummaryCache:
         return ScenarioSummary(*found, bid_total=total if math.isfinite(total) else math.nan)
 
     def _located_summary(self, scenario: Scenario, bid: BidInputs, block: LocatedBlock) -> ScenarioSummary:
+        # Cached: the table asks for a row's summary once per computed cell and role at every repaint.
+        key = (scenario, bid, block)
+        with self._lock:
+            found = self._located.get(key)
+            if found is not None:
+                self._located.move_to_end(key)
+                return found
+        found = self._compute_located_summary(scenario, bid, block)
+        with self._lock:
+            self._located[key] = found
+            if len(self._located) > self._size:
+                self._located.popitem(last=False)
+        return found
+
+    def _compute_located_summary(self, scenario: Scenario, bid: BidInputs, block: LocatedBlock) -> ScenarioSummary:
         result = self.statistics(scenario)
         figures = block_result(scenario, result, bid, block)
         total = scenario_bid(scenario, bid, block).total

@@ -31,3 +31,22 @@ def test_old_evaluations_are_let_go():
     cache.statistics(Scenario.create(altitude_m=11_000))
     cache.statistics(Scenario.create(altitude_m=12_000))
     assert cache.statistics(Scenario.create(altitude_m=10_000)) is not first
+
+
+def test_a_located_blocks_summary_is_computed_once_per_scenario_bid_and_block(monkeypatch):
+    """The table asks once per computed cell and role at every repaint: the polygon's figures are cached."""
+    from planner_gui.geo.located import make_block
+    from planner_gui.project import table
+    from planner_gui.project.fileformat import load
+    from planner_gui.resources import example_project_path
+
+    project = load(example_project_path())
+    project.block = make_block([(-122.61, 47.02), (-122.10, 47.02), (-122.10, 47.35), (-122.61, 47.35)])
+    calls = []
+    real = table.block_result
+    monkeypatch.setattr(table, "block_result", lambda *args: calls.append(1) or real(*args))
+    document = table.ProjectDocument(project)
+    first = document.summary(0)
+    for _ in range(5):
+        assert document.summary(0) == first
+    assert len(calls) == 1
