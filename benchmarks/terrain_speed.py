@@ -35,7 +35,7 @@ from planner_gui.geo.crs import to_wgs84  # noqa: E402
 from planner_gui.geo.located import make_block  # noqa: E402
 from planner_gui.project.scenario import Scenario  # noqa: E402
 from planner_gui.terrain.dem import Dem, ascii_grid_bytes, read_dem  # noqa: E402
-from planner_gui.terrain.evaluate import OUTSIDE, evaluate_terrain  # noqa: E402
+from planner_gui.terrain.evaluate import OUTSIDE, WORKERS, evaluate_terrain  # noqa: E402
 
 CRS = "EPSG:32616"
 GOAL_RATIO = 10.0
@@ -97,8 +97,10 @@ def main() -> None:
     cpu_ratio = statistics.median(compute_cpu) / statistics.median(plain_cpu)
     print(f"DEM {args.size} × {args.size} (30 m), {cells:,} cells in the block, {len(result.lines)} lines, "
           f"4 lines per point (3 pairs)")
-    print(f"  terrain computation          {t_compute:7.3f} s (median of {args.repeat})")
-    print(f"  one plain pair-formula pass  {t_plain:7.3f} s over {cells:,} cells")
+    print(f"  terrain computation          {t_compute:7.3f} s (median of {args.repeat}; CPU "
+          f"{statistics.median(compute_cpu):.3f} s in {WORKERS} threads)")
+    print(f"  one plain pair-formula pass  {t_plain:7.3f} s over {cells:,} cells (CPU "
+          f"{statistics.median(plain_cpu):.3f} s)")
     print(f"  ratio of CPU times           {cpu_ratio:7.1f} ×")
     print(f"  ratio                        {ratio:7.1f} ×   (goal ≤ {GOAL_RATIO:.0f} ×: "
           f"{'met' if ratio <= GOAL_RATIO else 'NOT met'})")

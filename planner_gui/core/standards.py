@@ -69,7 +69,7 @@ def erf(values: np.ndarray) -> np.ndarray:
     return sign * (1.0 - poly * np.exp(-a * a))
 
 
-def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
+def linear_error_of_region(sigma_z_m: np.ndarray, probability: float, weights: np.ndarray | None = None) -> float:
     """Radius that contains ``probability`` of all vertical errors over a region.
 
     σz varies over the region, so the error of a random point is a mixture of
@@ -84,25 +84,61 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
         σz at the region's sample points, metres.
     probability : float
         Fraction in (0, 1), e.g. 0.9 for LE90.
+    weights : array, optional
+        The share of the region each point stands for, any scale (cells of a DEM in degrees: their
+        areas, ∝ cos φ); equal when omitted.  The mean above is then the weighted mean.
     """
     sigma = np.asarray(sigma_z_m, dtype=float).ravel()
-    sigma = sigma[np.isfinite(sigma)]
+    weight = None if weights is None else np.broadcast_to(np.asarray(weights, dtype=float).ravel(), sigma.shape)
+    finite = np.isfinite(sigma)
+    if weight is not None:
+        finite &= weight > 0.0
+    sigma = sigma[finite]
+    weight = None if weight is None else weight[finite]
     if sigma.size == 0:
         return float("nan")
-    positive = sigma[sigma > 0.0]
+    positive_at = sigma > 0.0
+    positive = sigma[positive_at]
+    positive_weight = None if weight is None else weight[positive_at]
     # A point with σ = 0 is always inside: the others need to reach a higher share.
-    target = (probability * sigma.size - (sigma.size - positive.size)) / max(positive.size, 1)
+    total = float(sigma.size) if weight is None else float(weight.sum())
+    positive_total = float(positive.size) if weight is None else float(positive_weight.sum())
+    target = (probability * total - (total - positive_total)) / max(positive_total, 1e-300)
     if positive.size == 0 or target <= 0.0:
         return 0.0
     z = Z90 if probability == 0.90 else Z95 if probability == 0.95 else _normal_quantile(probability)
-    lo, hi = 0.0, 1.01 * _normal_quantile(target) * float(positive.max())
-    guess = min(z * float(np.sqrt(np.mean(positive * positive))), 0.5 * hi)
+    hi = 1.01 * _normal_quantile(min(target, 1.0 - 1e-16)) * float(positive.max())
+    mean_square = (float(np.mean(positive * positive)) if weight is None
+                   else float(np.sum(positive_weight * positive * positive)) / positive_total)
+    guess = min(z * np.sqrt(mean_square), 0.5 * hi)
+    if positive.size > 4 * _GUESS_SAMPLE:
+        # An evenly spaced sample first (a DEM's million cells): the passes over all of them then start
+        # within a thousandth of the root, and Newton's method needs two or three.
+        every = positive.size // _GUESS_SAMPLE
+        guess = _mixture_radius(positive[::every], None if weight is None else positive_weight[::every],
+                                target, guess, hi)
+    return _mixture_radius(positive, positive_weight, target, guess, hi)
+
+
+_GUESS_SAMPLE = 32_768
+
+
+def _mixture_radius(positive: np.ndarray, weight: np.ndarray | None, target: float, guess: float,
+                    hi: float) -> float:
+    """The e in (0, hi) with the (``weight``-ed) mean of ``erf(e / (σ√2))`` over σ = ``positive`` equal
+    to ``target``, from ``guess``."""
+    lo = 0.0
     inv_scale = 1.0 / (np.sqrt(2.0) * positive)
     density_scale = np.sqrt(2.0 / np.pi) / positive
+    if weight is None:
+        count = positive.size
+    else:
+        count = float(weight.sum())
+        density_scale *= weight
     # erf (A&S 7.1.26 as `erf`, u ≥ 0 here) and its density share exp(−u²); in place, no temporaries:
-    # a region of a DEM holds about a million points, and each pass over them counts.
+    # a region of a DEM holds about a million points, and each pass over them counts.  Sums, not np.dot:
+    # BLAS's threads would spin on the cores after each call.
     u, t, gauss = np.empty_like(positive), np.empty_like(positive), np.empty_like(positive)
-    count = positive.size
     for _ in range(60):
         np.multiply(inv_scale, guess, out=u)
         np.multiply(u, 0.3275911, out=t)
@@ -112,14 +148,17 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float) -> float:
         np.square(u, out=gauss)
         np.negative(gauss, out=gauss)
         np.exp(gauss, out=gauss)
-        miss = (1.0 - float(np.dot(poly, gauss)) / count) - target
+        np.multiply(poly, gauss, out=poly)
+        if weight is not None:
+            poly *= weight
+        miss = (1.0 - float(poly.sum()) / count) - target
         if miss > 0:
             hi = guess
         else:
             lo = guess
         if abs(miss) < 1e-12 or hi - lo <= 1e-12 * hi:
             break
-        slope = float(np.dot(density_scale, gauss)) / count
+        slope = float(np.multiply(density_scale, gauss, out=u).sum()) / count
         step = guess - miss / slope if slope > 0 else 0.5 * (lo + hi)
         guess = step if lo < step < hi else 0.5 * (lo + hi)
     return guess

@@ -6,7 +6,7 @@ and per line the ground range toward the line's look and the line's height above
 the line's along-track extent.  The mode's pairs are then taken from the real lines:
 
 - parallel modes: the nearest line that sees the cell, paired with the line the mode puts ``k`` lines
-  apart (`ParallelMode.pair_offsets` says where; the real line there is used), for every ``k`` of the
+  apart (`ParallelMode.partner_shift_m` says where; the real line there is used), for every ``k`` of the
   mode's combination, each with the general pair formula and its own heights; inverse-variance combined;
 - two-dimensional modes (right angle): the nearest line of each set, Eq. 11 with the cell's h.
 
@@ -21,6 +21,8 @@ Mask codes: 0 visible stereo, 1 shadow, 2 layover, 3 both, 4 no usable stereo pa
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Callable
 
@@ -50,6 +52,8 @@ MAX_GRID_NODES = 40_000_000
 _PARTNER_TOLERANCE_M = 1.0
 CHUNK_CELLS = 131_072
 SOURCES = ("range", "across", "vertical", "orthogonality")
+WORKERS = max(1, min(4, os.cpu_count() or 1))
+"""Threads of the visibility and pair passes (pure numpy: no pyproj, no GEOS in them)."""
 
 Progress = Callable[[float], None]
 Cancelled = Callable[[], bool]
@@ -133,64 +137,105 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
 
     step(0.0)
     mode = viewing_mode(scenario)
+    if not (mode.is_2d or isinstance(mode, ParallelMode)):
+        raise PlanError("mode", mode.label, "has no terrain evaluation")
+    budget = error_budget(scenario)
     lines = located_plan(scenario, block, run_in_m).lines
     cells, x, y = _block_cells(dem, block)
     if cells.size == 0:
         raise PlanError("", dem.path, f"{dem.path}: no cell of the DEM lies inside the block")
     z = dem.heights_m.ravel()[cells].astype(np.float64)
     step(0.1)
-    grid = _visibility_grid(dem, block, lines)
-    step(0.3)
-    seen_codes = _LineCodes(grid, len(lines), x, y)
-    for n, line in enumerate(lines):
-        seen_codes.add(n, line)
-        step(0.3 + 0.4 * (n + 1) / max(len(lines), 1))
-    budget = error_budget(scenario)
-    if not (mode.is_2d or isinstance(mode, ParallelMode)):
-        raise PlanError("mode", mode.label, "has no terrain evaluation")
-    # In chunks of cells: the pairs' temporaries stay a few tens of MB whatever the DEM.
-    variances = {s: np.empty(x.size, dtype=np.float32) for s in SOURCES}
-    geometric = np.empty(x.size, dtype=bool)
-    bits = np.empty(x.size, dtype=np.uint8)
-    for start in range(0, x.size, CHUNK_CELLS):
-        part = slice(start, min(start + CHUNK_CELLS, x.size))
-        if mode.is_2d:
-            found = _crossing_pairs(lines, seen_codes, x[part], y[part], z[part], budget, start)
-        else:
-            found = _parallel_pairs(scenario, mode, lines, seen_codes, x[part], y[part], z[part], budget, start)
-        for source in SOURCES:
-            variances[source][part] = found[0][source]
-        geometric[part], bits[part] = found[1], found[2]
-        step(0.7 + 0.2 * part.stop / x.size)
-    del seen_codes  # every line's bits on the grid: the largest array, not needed past the pairs
+    # numpy lets go of the GIL in its loops: the grid's bands, the lines, then the chunks of cells share
+    # the cores.
+    pool = ThreadPoolExecutor(max_workers=WORKERS)
+    try:
+        grid = _visibility_grid(dem, block, lines, pool, lambda done: step(0.1 + 0.2 * done))
+        seen_codes = _LineCodes(grid, len(lines), x, y)
+        # In chunks of cells: the pairs' temporaries stay a few tens of MB whatever the DEM.
+        variances = {s: np.empty(x.size, dtype=np.float32) for s in SOURCES}
+        geometric = np.empty(x.size, dtype=bool)
+        bits = np.empty(x.size, dtype=np.uint8)
+
+        def pairs_of(part: slice) -> None:
+            if mode.is_2d:
+                found = _crossing_pairs(lines, seen_codes, x[part], y[part], z[part], budget, part.start)
+            else:
+                found = _parallel_pairs(scenario, mode, lines, seen_codes, x[part], y[part], z[part], budget,
+                                        part.start)
+            for source in SOURCES:
+                variances[source][part] = found[0][source]
+            geometric[part], bits[part] = found[1], found[2]
+
+        chunks = [slice(start, min(start + CHUNK_CELLS, x.size)) for start in range(0, x.size, CHUNK_CELLS)]
+        _in_parallel(pool, seen_codes.add, list(enumerate(lines)), lambda done: step(0.3 + 0.4 * done))
+        _in_parallel(pool, pairs_of, [(part,) for part in chunks], lambda done: step(0.7 + 0.2 * done))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    seen_codes = None  # every line's bits on the grid: the largest array, not needed past the pairs
     sigma = np.sqrt(total_variance(variances), dtype=np.float64)
     has_stereo = geometric & np.isfinite(z) & np.isfinite(sigma)
     codes = np.where(has_stereo, VISIBLE, NO_STEREO).astype(np.uint8)
     blocked = geometric & np.isfinite(z) & ~np.isfinite(sigma)
     codes[blocked] = np.where(bits[blocked] == 0, NO_STEREO, bits[blocked])
-    sigma[codes != VISIBLE] = np.nan
-    figures = _figures(sigma, codes, scenario.required_sigma_z_m)
+    masked = codes != VISIBLE
+    sigma[masked] = np.nan
+    figures = _figures(sigma, codes, scenario.required_sigma_z_m, _cell_areas(dem, cells))
     grid_sigma = np.full(dem.heights_m.size, np.nan, dtype=np.float32)
     grid_sigma[cells] = sigma
     grid_mask = np.full(dem.heights_m.size, OUTSIDE, dtype=np.uint8)
     grid_mask[cells] = codes
     for values in variances.values():
-        values[codes != VISIBLE] = np.nan
+        values[masked] = np.nan
     step(1.0)
     return TerrainResult(dem, grid_sigma.reshape(dem.shape), grid_mask.reshape(dem.shape), variances, lines,
                          figures)
 
 
-def _figures(sigma: np.ndarray, codes: np.ndarray, required_m: float) -> TerrainFigures:
-    count = codes.size
+def _in_parallel(pool: ThreadPoolExecutor, function: Callable, jobs: list[tuple], done: Progress) -> None:
+    """``function(*job)`` for every job on ``pool``; ``done`` (which may raise to stop: the jobs not yet
+    started are dropped) is told the fraction finished, in the calling thread."""
+    futures = [pool.submit(function, *job) for job in jobs]
+    try:
+        for count, future in enumerate(as_completed(futures), 1):
+            future.result()
+            done(count / len(futures))
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise
+
+
+def _figures(sigma: np.ndarray, codes: np.ndarray, required_m: float, areas: np.ndarray | None
+             ) -> TerrainFigures:
+    """The block's figures over its cells, each weighted by its ground area (``areas``; equal if None)."""
     visible = codes == VISIBLE
-    mean = float(np.mean(sigma[visible])) if visible.any() else math.nan
-    le90 = linear_error_of_region(sigma[visible], 0.90) if visible.any() else math.nan
-    within = np.count_nonzero(visible & (sigma <= required_m)) / count
-    shadow = np.count_nonzero((codes == SHADOW) | (codes == SHADOW_AND_LAYOVER)) / count
-    layover = np.count_nonzero((codes == LAYOVER) | (codes == SHADOW_AND_LAYOVER)) / count
-    no_stereo = np.count_nonzero(codes == NO_STEREO) / count
-    return TerrainFigures(mean, float(le90), within, shadow, layover, no_stereo, int(count))
+
+    def share(where: np.ndarray) -> float:
+        if areas is None:
+            return np.count_nonzero(where) / codes.size
+        return float(np.sum(areas, where=where) / np.sum(areas))
+
+    if visible.any():
+        seen, weight = sigma[visible], None if areas is None else areas[visible]
+        mean = float(np.average(seen, weights=weight))
+        le90 = float(linear_error_of_region(seen, 0.90, weight))
+    else:
+        mean = le90 = math.nan
+    with np.errstate(invalid="ignore"):
+        within = share(visible & (sigma <= required_m))
+    return TerrainFigures(mean, le90, within, share((codes == SHADOW) | (codes == SHADOW_AND_LAYOVER)),
+                          share((codes == LAYOVER) | (codes == SHADOW_AND_LAYOVER)), share(codes == NO_STEREO),
+                          int(codes.size))
+
+
+def _cell_areas(dem: Dem, cells: np.ndarray) -> np.ndarray | None:
+    """Relative ground areas of the DEM's ``cells``: ∝ cos φ on a grid in degrees; None on a projected
+    grid (equal areas, the projection's scale aside)."""
+    if not dem.is_geographic:
+        return None
+    latitude = dem.y0 - (cells // dem.shape[1] + 0.5) * dem.dy
+    return np.cos(np.radians(latitude))
 
 
 def _own_copy(geometry):
@@ -216,9 +261,34 @@ def _block_cells(dem: Dem, block: LocatedBlock) -> tuple[np.ndarray, np.ndarray,
     gx, gy = np.meshgrid(xs[columns], ys[rows])
     e, n = dem.to_crs(block.crs, gx.ravel(), gy.ravel())
     x, y = frame.to_block(e, n)
-    inside = shapely.contains_xy(_own_copy(frame.polygon_block), x, y)
+    x, y = np.asarray(x).reshape(gx.shape), np.asarray(y).reshape(gx.shape)
+    inside = _inside(_own_copy(frame.polygon_block), x, y).ravel()
     flat = (rows[:, None] * dem.shape[1] + columns[None, :]).ravel()
-    return flat[inside], np.asarray(x)[inside], np.asarray(y)[inside]
+    return flat[inside], x.ravel()[inside], y.ravel()[inside]
+
+
+def _inside(polygon, x: np.ndarray, y: np.ndarray, tile: int = 32) -> np.ndarray:
+    """`shapely.contains_xy` over a grid of points (rows, columns), tile by tile: a tile whose points'
+    bounding box lies inside or outside the polygon is decided at once; only the tiles the boundary
+    crosses are tested point by point (a block of a million DEM cells: about a tenth of them)."""
+    rows, cols = x.shape
+    inside = np.zeros(x.shape, dtype=bool)
+    starts = [(i, j) for i in range(0, rows, tile) for j in range(0, cols, tile)]
+    boxes = []
+    for i, j in starts:
+        tx, ty = x[i:i + tile, j:j + tile], y[i:i + tile, j:j + tile]
+        boxes.append(shapely.box(tx.min(), ty.min(), tx.max(), ty.max()))
+    boxes = np.array(boxes, dtype=object)
+    shapely.prepare(polygon)
+    within = shapely.contains_properly(polygon, boxes)
+    apart = shapely.disjoint(polygon, boxes)
+    for (i, j), all_in, none_in in zip(starts, within, apart):
+        part = (slice(i, i + tile), slice(j, j + tile))
+        if all_in:
+            inside[part] = True
+        elif not none_in:
+            inside[part] = shapely.contains_xy(polygon, x[part], y[part])
+    return inside
 
 
 class _VisibilityGrid:
@@ -280,9 +350,11 @@ class _LineCodes:
         return self.codes.ravel()[np.asarray(line_index, dtype=np.int64) * self.nodes + node]
 
 
-def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...]) -> _VisibilityGrid:
-    """The block-aligned grid over the polygon, the swaths and the ground toward the lines; refuses a DEM
-    that does not cover the polygon and the swaths."""
+def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...], pool: ThreadPoolExecutor,
+                     done: Progress) -> _VisibilityGrid:
+    """The block-aligned grid over the polygon, the swaths and the ground toward the lines, sampled in
+    bands on ``pool`` (``done``: the fraction sampled); refuses a DEM that does not cover the polygon and
+    the swaths."""
     frame = block.frame
     min_x, min_y, max_x, max_y = frame.polygon_block.bounds
     footprints = []
@@ -306,10 +378,12 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
     heights = np.empty((rows, cols), dtype=np.float32)
     outside = np.empty((rows, cols), dtype=bool)
     band = max(1, CHUNK_CELLS // cols)
-    for top in range(0, rows, band):
-        part = slice(top, min(top + band, rows))
+
+    def sample(part: slice) -> None:
         e, n = frame.to_en(*np.meshgrid(gx, gy[part]))
         heights[part], outside[part] = dem.sample_in(block.crs, e, n)
+
+    _in_parallel(pool, sample, [(slice(top, min(top + band, rows)),) for top in range(0, rows, band)], done)
     missing = 0
     if outside.any():
         # The polygon and the swaths' footprints; only nodes outside the DEM are tested against the polygon.
@@ -411,25 +485,25 @@ class _ParallelLines:
         self.position = np.zeros(len(lines) + 1, dtype=np.int64)
         self.position[self.ids] = np.arange(self.ids.size)
 
-    def partner(self, scenario, mode: ParallelMode, near_pos, g1, x, y, k):
-        """Position of the line the mode pairs ``k`` lines apart with the near line, and where it is found
-        and sees the point."""
-        # Where the mode puts the partner, as a signed offset in the near line's look; the real line there.
-        _g1, expected = mode.pair_offsets(scenario, g1, k)
-        with np.errstate(invalid="ignore"):  # no near line: g1 = inf
-            shift = expected - g1
-        finite = np.isfinite(shift)
-        first = float(shift[np.argmax(finite)]) if shift.size else math.nan
-        if math.isfinite(first) and bool(np.all((shift == first) | ~finite)):
-            # The partner is a fixed distance from the near line (every mode today): found once per line.
-            j, found = self._partner_of_line(self.across - self.look * first)
-            j, found = j[near_pos], found[near_pos]
-        else:
-            j, found = self._partner_near(x - self.look[near_pos] * expected, near_pos)
-        ground = self.look[j] * (x - self.across[j])
-        found &= ((ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
-                  & (y >= self.along_lo[j]) & (y <= self.along_hi[j]))
-        return j, found
+    def partner(self, scenario, mode: ParallelMode, near_pos, g1, y, k):
+        """The real line where the mode puts the partner ``k`` lines apart from the near line
+        (`ParallelMode.partner_shift_m`): its position, where it is found and sees the point, and the
+        point's offset g2 from it in the near line's look (as ``g1``)."""
+        shift = mode.partner_shift_m(scenario, k)
+        every = np.arange(self.across.size)
+        of_line, line_found = self._partner_near(self.across - self.look * shift, every)
+        # Per near line: g2 = g1 + look·(a_near − a_partner); the partner's own ground range is g2 in its
+        # look; a point it sees is within its along-track extent where that covers the near line's.
+        offset = self.look * (self.across - self.across[of_line])
+        same_look = self.look * self.look[of_line]
+        covers = (self.along_lo[of_line] <= self.along_lo) & (self.along_hi[of_line] >= self.along_hi)
+        j, found = of_line[near_pos], line_found[near_pos]
+        g2 = g1 + offset[near_pos]
+        ground = g2 * same_look[near_pos]
+        found &= (ground >= scenario.near_range_m) & (ground <= scenario.near_range_m + scenario.swath_m)
+        if not covers.all():
+            found &= (y >= self.along_lo[j]) & (y <= self.along_hi[j])
+        return j, found, g2
 
     def _partner_near(self, partner_across, near_pos):
         """The line at ``partner_across`` (within the tolerance; not the near line itself) and whether found."""
@@ -438,9 +512,6 @@ class _ParallelLines:
         found = j < self.across.size
         j = np.minimum(j, self.across.size - 1)
         return j, found & (np.abs(self.across[j] - partner_across) <= _PARTNER_TOLERANCE_M)
-
-    def _partner_of_line(self, partner_across):
-        return self._partner_near(partner_across, np.arange(self.across.size))
 
 
 def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, budget, offset: int = 0):
@@ -465,26 +536,23 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             near, g1 = _nearest_line(plan.set_a, lines, tx, ty, after_ground, after_index)
         has_near = near >= 0
         near_pos = plan.position[near]
-        partners = [plan.partner(scenario, mode, near_pos, g1, tx, ty, k) for k in mode.lines_apart(scenario)]
+        partners = [plan.partner(scenario, mode, near_pos, g1, ty, k) for k in mode.lines_apart(scenario)]
         complete = has_near.copy()
-        for _j, found in partners:
+        for _j, found, _g2 in partners:
             complete &= found
         every = bool(complete.all())  # the usual case: no copies of the cells
         chosen = todo if every else todo[complete]
         if chosen.size:
             near_pos_c, g1_c, z_c = ((near_pos, g1, tz) if every else
                                      (near_pos[complete], g1[complete], tz[complete]))
-            xc = tx if every else x[chosen]
             cells = slice(offset, offset + x.size) if every and attempt == 0 else chosen + offset
             near_bits = seen_codes.at(plan.ids[near_pos_c], cells)
             v1 = plan.altitude[near_pos_c] - z_c
             pairs, information = [], []
             all_convergent = np.ones(chosen.size, dtype=bool)
             pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
-            look_c = plan.look[near_pos_c]
-            for j, _found in partners:
-                jc = j if every else j[complete]
-                g2 = look_c * (xc - plan.across[jc])
+            for j, _found, g2 in partners:
+                jc, g2 = (j, g2) if every else (j[complete], g2[complete])
                 v2 = v1 if plan.one_altitude else plan.altitude[jc] - z_c
                 variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
                 total = total_variance(variances)

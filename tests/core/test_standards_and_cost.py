@@ -55,6 +55,39 @@ def test_points_with_zero_sigma_are_always_inside():
     assert linear_error_of_region(sigma, 0.90) == pytest.approx(expected, rel=1e-6)
 
 
+def _mixture_quantile(sigmas, weights, p: float) -> float:
+    """The e with Σ wᵢ·erf(e/(σᵢ√2)) / Σ wᵢ = p, by bisection with math.erf."""
+    lo, hi = 0.0, 10.0 * max(sigmas)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        share = sum(w * math.erf(mid / (s * math.sqrt(2))) for s, w in zip(sigmas, weights)) / sum(weights)
+        lo, hi = (mid, hi) if share < p else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def test_weighted_linear_error_is_the_weighted_mixture():
+    # Cells in degrees stand for areas ∝ cos φ: a weight of 3 counts as three equal points.
+    sigma = np.array([2.0, 5.0, 9.0])
+    weights = np.array([3.0, 1.0, 0.5])
+    expected = _mixture_quantile([2.0, 5.0, 9.0], [3.0, 1.0, 0.5], 0.90)
+    assert linear_error_of_region(sigma, 0.90, weights) == pytest.approx(expected, rel=2e-6)  # A&S 7.1.26: |Δerf| < 1.5e-7
+    repeated = np.array([2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 5.0, 5.0, 9.0])
+    assert linear_error_of_region(sigma, 0.90, 2 * weights) == pytest.approx(
+        linear_error_of_region(repeated, 0.90), rel=1e-9)
+
+
+def test_linear_error_of_a_million_points_starts_from_a_sample_and_stays_exact():
+    # Above 131 072 points the solver first works on an evenly spaced sample; the answer must not move.
+    rng = np.random.default_rng(11)
+    sigma = np.where(rng.random(1_000_000) < 0.3, 4.0, 12.0)
+    weights = np.where(sigma == 4.0, 2.0, 1.0)
+    share_small = float(np.mean(sigma == 4.0))
+    expected = _mixture_quantile([4.0, 12.0], [share_small, 1.0 - share_small], 0.90)
+    assert linear_error_of_region(sigma, 0.90) == pytest.approx(expected, rel=2e-6)  # A&S 7.1.26: |Δerf| < 1.5e-7
+    weighted = _mixture_quantile([4.0, 12.0], [2.0 * share_small, 1.0 - share_small], 0.90)
+    assert linear_error_of_region(sigma, 0.90, weights) == pytest.approx(weighted, rel=2e-6)
+
+
 def _erfinv(p: float) -> float:
     lo, hi = 0.0, 6.0
     for _ in range(100):

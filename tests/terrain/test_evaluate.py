@@ -10,7 +10,10 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from paper_equations import equation_3, equation_11
+
+from pyproj import Transformer
 
 from planner_gui.core.plan_error import PlanError
 from planner_gui.geo.crs import to_planning
@@ -274,3 +277,34 @@ def test_the_crossing_set_looks_along_northing_and_is_shadowed_behind_its_own_ed
     assert lines_b[0] == pytest.approx(-2000.0)
     assert (mask[(y > 50.0) & (y < 3950.0)] == SHADOW).all()
     assert (mask[y > 4050.0] == VISIBLE).all()
+
+
+def test_cells_of_a_dem_in_degrees_weigh_as_their_ground_areas():
+    # At 70° N a cell of 0.005° × 0.002° covers 5 % less ground at the block's north edge than at its
+    # south edge.  NODATA north of 70° N: the share without stereo must be the share of the block's
+    # *area* (worked out here on an even grid of UTM metres, through pyproj), not of its cells.
+    crs = "EPSG:32634"
+    ring = [(20.0, 69.5), (22.0, 69.5), (22.0, 70.5), (20.0, 70.5)]
+    the_block = make_block(ring, heading_deg=0.0, crs=crs)
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    dx, dy = 0.005, 0.002
+    west, north = 19.6, 70.6
+    rows, cols = round(1.2 / dy), round(2.8 / dx)
+    heights = np.full((rows, cols), TERRAIN, dtype=np.float32)
+    latitudes = north - (np.arange(rows) + 0.5) * dy
+    heights[latitudes > 70.0] = np.nan
+    result = evaluate_terrain(scenario, the_block, Dem(heights, west, north, dx, dy, "EPSG:4326"))
+    polygon = the_block.frame.polygon_en
+    e0, n0, e1, n1 = polygon.bounds
+    e, n = np.meshgrid(np.arange(e0 + 125.0, e1, 250.0), np.arange(n0 + 125.0, n1, 250.0))  # midpoints
+    inside = shapely.contains_xy(polygon, e, n)
+    e, n = e[inside], n[inside]
+    _lon, lat = Transformer.from_crs(crs, "EPSG:4326", always_xy=True).transform(e, n)
+    x, _y = the_block.frame.to_block(e, n)
+    lines = located_plan(scenario, the_block, 0.0).lines
+    g = nearest_ground_range(np.asarray(x), [line.across_m for line in lines], 2000.0, 5000.0)
+    no_stereo = (lat > 70.0) | ~(g + 2000.0 <= 7000.0)
+    expected = float(np.mean(no_stereo))
+    assert result.figures.share_no_stereo == pytest.approx(expected, abs=0.001)
+    by_count = np.count_nonzero(result.mask == NO_STEREO) / result.figures.cells
+    assert abs(by_count - expected) > 0.003  # the weighting is what makes the figure right

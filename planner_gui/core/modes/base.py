@@ -146,7 +146,11 @@ class ParallelMode(ViewingMode):
                      lines_apart: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Signed offsets g1, g2 of each point (ground range from line 1) from a pair's two paths."""
         g1 = np.asarray(ground_range_m, dtype=float)
-        return g1, g1 + self.far_sign * lines_apart * geometry.spacing_m
+        return g1, g1 + self.partner_shift_m(geometry, lines_apart)
+
+    def partner_shift_m(self, geometry: StereoGeometry, lines_apart: int = 1) -> float:
+        """Signed offset of a pair's farther path from its near one, in the near line's look, m."""
+        return self.far_sign * lines_apart * geometry.spacing_m
 
     def images_at(self, geometry: StereoGeometry, ground_range_m: np.ndarray,
                   heights_m: tuple[float, float] | None = None) -> tuple[list[np.ndarray], list[float]]:
