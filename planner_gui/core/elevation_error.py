@@ -182,6 +182,9 @@ def total_variance(variances: dict[str, np.ndarray]) -> np.ndarray:
     """σz² as the sum of independent per-source variances."""
     arrays = list(variances.values())
     total = np.asarray(arrays[0], dtype=float)
-    for part in arrays[1:]:
-        total = total + part
+    for count, part in enumerate(arrays[1:]):
+        if count and total.shape == np.broadcast_shapes(total.shape, np.shape(part)):
+            total += part  # the sum's own array since the first addition: no new one per source
+        else:
+            total = total + part
     return total

@@ -39,7 +39,7 @@ from ..core.standards import linear_error_of_region
 from ..geo.layout import located_plan
 from ..geo.located import LocatedBlock
 from .dem import Dem
-from .visibility import profile_visibility
+from .visibility import local_incidence_deg, profile_visibility
 
 VISIBLE, SHADOW, LAYOVER, SHADOW_AND_LAYOVER, NO_STEREO = 0, 1, 2, 3, 4
 OUTSIDE = 255
@@ -98,6 +98,25 @@ class TerrainResult:
     """Per-source σz² (m²) at the block's cells (in the order of ``np.flatnonzero(mask != OUTSIDE)``)."""
     lines: tuple[FlightLine, ...]
     figures: TerrainFigures
+    pair_lines: np.ndarray | None = None
+    """(block cells, k) int16: indices into ``lines`` of the images the cell's pairs use (the near line,
+    then each partner; right angle: the nearest line of each set), −1 where there is none."""
+    grid: "_VisibilityGrid | None" = None
+    """The block-aligned grid the visibility was found on, for `incidence_deg`."""
+    grid_node: np.ndarray | None = None
+    """(block cells,) int64: each block cell's nearest node of ``grid`` (flat index)."""
+
+    def incidence_deg(self, cell: int) -> list[tuple[int, float]]:
+        """(line number, local incidence angle in degrees) of every image of block cell ``cell``'s pairs
+        (0° facing the line's sensor, 90° grazing, over 90° facing away)."""
+        if self.pair_lines is None or self.grid is None or self.grid_node is None:
+            return []
+        found = []
+        for index in self.pair_lines[cell]:
+            if index >= 0:
+                line = self.lines[int(index)]
+                found.append((line.number, self.grid.incidence_deg(int(self.grid_node[cell]), line)))
+        return found
 
 
 def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 0.0,
@@ -156,6 +175,7 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
         variances = {s: np.empty(x.size, dtype=np.float32) for s in SOURCES}
         geometric = np.empty(x.size, dtype=bool)
         bits = np.empty(x.size, dtype=np.uint8)
+        used = np.empty((x.size, 2 if mode.is_2d else 1 + len(mode.lines_apart(scenario))), dtype=np.int16)
 
         def pairs_of(part: slice) -> None:
             if mode.is_2d:
@@ -165,13 +185,14 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
                                         part.start)
             for source in SOURCES:
                 variances[source][part] = found[0][source]
-            geometric[part], bits[part] = found[1], found[2]
+            geometric[part], bits[part], used[part] = found[1], found[2], found[3]
 
         chunks = [slice(start, min(start + CHUNK_CELLS, x.size)) for start in range(0, x.size, CHUNK_CELLS)]
         _in_parallel(pool, seen_codes.add, list(enumerate(lines)), lambda done: step(0.3 + 0.4 * done))
         _in_parallel(pool, pairs_of, [(part,) for part in chunks], lambda done: step(0.7 + 0.2 * done))
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+    node = seen_codes.node
     seen_codes = None  # every line's bits on the grid: the largest array, not needed past the pairs
     sigma = np.sqrt(total_variance(variances), dtype=np.float64)
     has_stereo = geometric & np.isfinite(z) & np.isfinite(sigma)
@@ -189,7 +210,7 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
         values[masked] = np.nan
     step(1.0)
     return TerrainResult(dem, grid_sigma.reshape(dem.shape), grid_mask.reshape(dem.shape), variances, lines,
-                         figures)
+                         figures, used, grid, node)
 
 
 def _in_parallel(pool: ThreadPoolExecutor, function: Callable, jobs: list[tuple], done: Progress) -> None:
@@ -324,6 +345,27 @@ class _VisibilityGrid:
         order = slice(first, last + 1) if line.ground_look > 0 else slice(last, first - 1 if first else None, -1)
         along = slice(in_along[0], in_along[-1] + 1)
         return (along, order), profile_visibility(heights[along][:, order], ground[order], line.altitude_m)
+
+
+    def incidence_deg(self, node: int, line: FlightLine) -> float:
+        """`local_incidence_deg` of ``line`` at grid node ``node`` (flat index), from its neighbours."""
+        rows, cols = self.heights.shape
+        i, j = divmod(node, cols)
+        heights, across_index, along_index = self.heights, j, i
+        if line.set != "A":  # set B flies along x: its range runs along y (the grid's rows)
+            heights, across_index, along_index = heights.T, i, j
+        lo_a, hi_a = max(along_index - 1, 0), min(along_index + 2, heights.shape[0])
+        lo_c, hi_c = max(across_index - 1, 0), min(across_index + 2, heights.shape[1])
+        origin = self.x0 if line.set == "A" else self.y0
+        ground = line.ground_look * (origin + np.arange(lo_c, hi_c) * self.step - line.across_m)
+        window = heights[lo_a:hi_a, lo_c:hi_c]
+        centre = (along_index - lo_a, across_index - lo_c)
+        if line.ground_look < 0:  # ground range increasing along the profile
+            ground, window = ground[::-1], window[:, ::-1]
+            centre = (centre[0], window.shape[1] - 1 - centre[1])
+        if ground[0] <= 0 or window.shape[1] < 2:
+            return math.nan
+        return float(local_incidence_deg(window, ground, line.altitude_m, self.step)[centre])
 
 
 class _LineCodes:
@@ -522,9 +564,10 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
     combined = {s: np.full(x.shape, np.nan) for s in sources}
     geometric = np.zeros(x.shape, dtype=bool)
     bits = np.zeros(x.shape, dtype=np.uint8)
+    used = np.full((x.size, 1 + len(mode.lines_apart(scenario))), -1, dtype=np.int16)
     if not plan.set_a:
         combined["orthogonality"] = np.zeros(x.shape)
-        return combined, geometric, bits
+        return combined, geometric, bits, used
     todo = np.arange(x.size)
     after_ground = after_index = None
     # A point is seen by about lines_per_point lines of a kind: past that many tries no line can pair.
@@ -569,12 +612,15 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
                 combined[s][target] = value
             geometric[target] = all_convergent
             bits[target] = pair_bits_any
+            used[target, 0] = plan.ids[near_pos_c]
+            for column, (j, _found, _g2) in enumerate(partners, 1):
+                used[target, column] = plan.ids[j if every else j[complete]]
         left = has_near & ~complete
         if not left.any():
             break
         todo, after_ground, after_index = todo[left], g1[left], near[left]
     combined["orthogonality"] = np.zeros(x.shape)
-    return combined, geometric, bits
+    return combined, geometric, bits, used
 
 
 def _combine_usable(pairs: list[dict[str, np.ndarray]], information: list[np.ndarray]) -> dict[str, np.ndarray]:
@@ -617,4 +663,5 @@ def _crossing_pairs(lines, seen_codes, x, y, z, budget, offset: int = 0):
         variances = right_angle_variances(np.where(geometric, range_a, 0.0), np.where(geometric, range_b, 0.0),
                                           np.where(geometric, h, 1.0), budget)
     variances = {s: np.where(usable, np.broadcast_to(v, x.shape), np.nan) for s, v in variances.items()}
-    return variances, geometric, np.where(geometric, pair_bits, 0).astype(np.uint8)
+    used = np.stack([near_a, near_b], axis=1).astype(np.int16)
+    return variances, geometric, np.where(geometric, pair_bits, 0).astype(np.uint8), used

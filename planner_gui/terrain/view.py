@@ -42,7 +42,8 @@ class TerrainViewData:
     geographic: bool
 
     def describe(self, x: float, y: float) -> str:
-        """Position, height, σz with each source's share, and the mask reason at a point of the DEM's CRS."""
+        """Position, height, σz with each source's share, the mask reason and the local incidence angle
+        from each line of the cell's pairs, at a point of the DEM's CRS."""
         dem = self.result.dem
         rows, cols = dem.shape
         j = int(math.floor((x - dem.x0) / dem.dx))
@@ -56,15 +57,19 @@ class TerrainViewData:
         if code == OUTSIDE:
             return "   ".join(parts + ["outside the block"])
         sigma = float(self.result.sigma_z_m[i, j])
+        flat = np.flatnonzero(self.result.mask.ravel() != OUTSIDE)
+        k = int(np.searchsorted(flat, i * cols + j))
         if math.isfinite(sigma):
             parts.append(f"σz {sigma:.2f} m")
-            flat = np.flatnonzero(self.result.mask.ravel() != OUTSIDE)
-            k = int(np.searchsorted(flat, i * cols + j))
             variances = {s: float(v[k]) for s, v in self.result.variances.items()}
             total = sum(variances.values())
             if total > 0:
                 parts.append(", ".join(f"{s} {v / total:.0%}" for s, v in variances.items() if v > 0))
         parts.append(MASK_WORDS[code])
+        incidence = [f"line {number} {angle:.0f}°" for number, angle in self.result.incidence_deg(k)
+                     if math.isfinite(angle)]
+        if incidence:
+            parts.append("local incidence " + ", ".join(incidence))
         return "   ".join(parts)
 
 

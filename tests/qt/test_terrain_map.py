@@ -41,6 +41,10 @@ def test_the_terrain_project_opens_on_the_terrain_map(make_window, qtbot, terrai
     text = data.describe(dem.x0 + (j + 0.5) * dem.dx, dem.y0 - (i + 0.5) * dem.dy)
     assert "height" in text and "°" in text
     assert data.describe(dem.x0 - 1.0, dem.y0) == ""
+    # Over a visible cell: σz, the sources' shares and the local incidence from each image of its pairs.
+    i, j = np.argwhere(data.result.mask == 0)[0]
+    text = data.describe(dem.x0 + (j + 0.5) * dem.dx, dem.y0 - (i + 0.5) * dem.dy)
+    assert "σz" in text and text.count("local incidence line ") == 1 and text.count("°, line ") >= 1
     view.wait()
 
 

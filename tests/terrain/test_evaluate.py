@@ -308,3 +308,57 @@ def test_cells_of_a_dem_in_degrees_weigh_as_their_ground_areas():
     assert result.figures.share_no_stereo == pytest.approx(expected, abs=0.001)
     by_count = np.count_nonzero(result.mask == NO_STEREO) / result.figures.cells
     assert abs(by_count - expected) > 0.003  # the weighting is what makes the figure right
+
+
+def _block_cell_index(result, row, col):
+    """Index of DEM cell (row, col) among the result's block cells."""
+    flat = np.flatnonzero(result.mask.ravel() != OUTSIDE)
+    return int(np.searchsorted(flat, row * result.dem.shape[1] + col))
+
+
+def test_local_incidence_on_a_plane_facing_the_lines_is_the_look_angle_less_its_slope():
+    # Same side, lines looking east; the ground rises to the east at 10°, facing the sensors: at a cell the
+    # local incidence from a line is atan(G / (H − z)) − 10°, G the cell's ground range from that line.
+    # The cell's pairs use its nearest line (G ≥ near) and the one 2 km behind it.
+    scenario = Scenario.create(**{**SAME_SIDE, "altitude_m": 6000.0, "terrain_m": 0.0},
+                               spacing_m=2000.0, coverage=2)
+    the_block = make_block([(-84.30, 36.55), (-84.27, 36.55), (-84.27, 36.60), (-84.30, 36.60)],
+                           heading_deg=0.0, crs=CRS)
+    west = the_block.frame.to_en(0.0, 0.0)[0]
+    rise = math.tan(math.radians(10.0))
+    result = evaluate_terrain(scenario, the_block, utm_dem(lambda e: 500.0 + rise * (e - west), cell=20.0,
+                                                           margin=10_000.0))
+    x, _y, rows, cols = block_cells(result, the_block)
+    lines = sorted(located_plan(scenario, the_block, 0.0).lines, key=lambda line: line.across_m)
+    checked = 0
+    for k in np.linspace(0, x.size - 1, 40).astype(int):
+        cell = _block_cell_index(result, rows[k], cols[k])
+        z = float(result.dem.heights_m[rows[k], cols[k]])
+        ahead = [line for line in lines if 2000.0 <= x[k] - line.across_m <= 7000.0]
+        near = max(ahead, key=lambda line: line.across_m)
+        partner = next((line for line in lines if abs(line.across_m - (near.across_m - 2000.0)) < 1.0), None)
+        if partner is None or x[k] - partner.across_m > 7000.0:
+            continue
+        expected = [(line.number, math.degrees(math.atan((x[k] - line.across_m) / (6000.0 - z))) - 10.0)
+                    for line in (near, partner)]
+        found = result.incidence_deg(cell)
+        assert [number for number, _angle in found] == [number for number, _angle in expected]
+        assert [angle for _number, angle in found] == pytest.approx([a for _n, a in expected], abs=0.3)
+        checked += 1
+    assert checked > 20
+
+
+def test_local_incidence_on_flat_ground_from_both_crossing_sets_is_their_look_angles():
+    scenario = Scenario.create(mode="right-angle", altitude_m=4000.0, terrain_m=TERRAIN, near_range_m=2000.0,
+                               swath_m=5000.0, spacing_m=4000.0, sigma_range_m=3.0, sigma_across_m=5.0,
+                               sigma_vertical_m=5.0, sigma_ortho_deg=0.1)
+    the_block = block()
+    result = evaluate_terrain(scenario, the_block, utm_dem(fill=600.0))
+    x, y, rows, cols = block_cells(result, the_block)
+    lines = located_plan(scenario, the_block, 0.0).lines
+    gx = nearest_ground_range(x, [line.across_m for line in lines if line.set == "A"], 2000.0, 5000.0)
+    gy = nearest_ground_range(y, [line.across_m for line in lines if line.set == "B"], 2000.0, 5000.0)
+    for k in np.linspace(0, x.size - 1, 25).astype(int):
+        angles = [angle for _number, angle in result.incidence_deg(_block_cell_index(result, rows[k], cols[k]))]
+        expected = [math.degrees(math.atan(g / 3400.0)) for g in (gx[k], gy[k])]
+        assert angles == pytest.approx(expected, abs=0.3)
