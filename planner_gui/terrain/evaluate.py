@@ -104,7 +104,7 @@ class TerrainResult:
     grid: "_VisibilityGrid | None" = None
     """The block-aligned grid the visibility was found on, for `incidence_deg`."""
     grid_node: np.ndarray | None = None
-    """(block cells,) int64: each block cell's nearest node of ``grid`` (flat index)."""
+    """(block cells,) int32: each block cell's nearest node of ``grid`` (flat index)."""
 
     def incidence_deg(self, cell: int) -> list[tuple[int, float]]:
         """(line number, local incidence angle in degrees) of every image of block cell ``cell``'s pairs
@@ -192,7 +192,7 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
         _in_parallel(pool, pairs_of, [(part,) for part in chunks], lambda done: step(0.7 + 0.2 * done))
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-    node = seen_codes.node
+    node = seen_codes.node.astype(np.int32)  # the grid holds at most MAX_GRID_NODES < 2³¹
     seen_codes = None  # every line's bits on the grid: the largest array, not needed past the pairs
     sigma = np.sqrt(total_variance(variances), dtype=np.float64)
     has_stereo = geometric & np.isfinite(z) & np.isfinite(sigma)
