@@ -77,20 +77,28 @@ class Dem:
         rows, cols = self.shape
         column = (np.asarray(x, dtype=float) - self.x0) / self.dx - 0.5
         row = (self.y0 - np.asarray(y, dtype=float)) / self.dy - 0.5
-        with np.errstate(invalid="ignore"):
-            outside = ~((column >= -0.5) & (column <= cols - 0.5) & (row >= -0.5) & (row <= rows - 0.5))
+        with np.errstate(invalid="ignore"):  # NaN coordinates are outside
+            outside = ~((np.abs(column - 0.5 * (cols - 1)) <= 0.5 * cols)
+                        & (np.abs(row - 0.5 * (rows - 1)) <= 0.5 * rows))
         column = np.clip(np.nan_to_num(column), 0.0, cols - 1.0)
         row = np.clip(np.nan_to_num(row), 0.0, rows - 1.0)
         j0 = np.minimum(column.astype(np.int64), max(cols - 2, 0))
         i0 = np.minimum(row.astype(np.int64), max(rows - 2, 0))
-        j1 = np.minimum(j0 + 1, cols - 1)
-        i1 = np.minimum(i0 + 1, rows - 1)
         fx = (column - j0).astype(np.float32)
         fy = (row - i0).astype(np.float32)
-        z = self.heights_m
-        top = z[i0, j0] * (1 - fx) + z[i0, j1] * fx
-        bottom = z[i1, j0] * (1 - fx) + z[i1, j1] * fx
-        heights = (top * (1 - fy) + bottom * fy).astype(np.float32)
+        # The four neighbours by flat index: (i0, j0), one column east, one row south (a single column or
+        # row: the same cell).
+        z = self.heights_m.ravel()
+        corner = i0 * cols
+        corner += j0
+        east, south = (1 if cols > 1 else 0), (cols if rows > 1 else 0)
+        top = z[corner]
+        top += (z[corner + east] - top) * fx
+        corner += south
+        bottom = z[corner]
+        bottom += (z[corner + east] - bottom) * fx
+        heights = top
+        heights += (bottom - top) * fy
         # A zero weight times NaN is NaN: NODATA propagates to every point it touches.
         heights[outside] = np.nan
         return heights, outside

@@ -21,12 +21,16 @@ import numpy as np
 
 SHADOW = 1
 LAYOVER = 2
-# Float slack: flat ground at float32 heights must never shadow or lay over itself.
-_RELATIVE_TOLERANCE = 1e-9
+# Float32 slack (a few units in the last place): flat ground must never shadow or lay over itself.
+_RELATIVE_TOLERANCE = np.float32(1e-6)
 
 
 def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitude_m: float) -> np.ndarray:
     """Shadow and layover bits along range profiles.
+
+    In float32, as the DEM's heights: the tests compare a cell with the running extreme of its nearer
+    cells, not differences of heights, so single precision decides them as double would but for rays that
+    graze the terrain within a millionth.
 
     Parameters
     ----------
@@ -42,22 +46,26 @@ def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitu
     uint8 array, shape (profiles, cells)
         `SHADOW` (1) and `LAYOVER` (2) bits; 0 where the cell is seen cleanly.
     """
-    z = np.asarray(heights_m, dtype=np.float64)
-    g = np.asarray(ground_range_m, dtype=np.float64)
-    above = altitude_m - z
+    z = np.asarray(heights_m, dtype=np.float32)
+    g = np.asarray(ground_range_m, dtype=np.float32)
+    above = np.float32(altitude_m) - z
     tan_depression = above / g
-    slant_sq = g * g + above * above
+    slant_sq = np.square(above, out=above)
+    slant_sq += g * g
     # Exclusive running extremes: the nearer cells only.  fmin/fmax skip NaN (no height: no effect).
-    nearer_min = np.empty_like(tan_depression)
-    nearer_min[:, 0] = np.inf
-    np.fmin.accumulate(tan_depression[:, :-1], axis=1, out=nearer_min[:, 1:])
-    nearer_max = np.empty_like(slant_sq)
-    nearer_max[:, 0] = -np.inf
-    np.fmax.accumulate(slant_sq[:, :-1], axis=1, out=nearer_max[:, 1:])
+    nearer = np.empty_like(tan_depression)
+    nearer[:, 0] = np.inf
+    np.fmin.accumulate(tan_depression[:, :-1], axis=1, out=nearer[:, 1:])
+    nearer *= np.float32(1.0) + _RELATIVE_TOLERANCE
     with np.errstate(invalid="ignore"):
-        shadow = tan_depression > nearer_min * (1.0 + _RELATIVE_TOLERANCE)
-        layover = slant_sq <= nearer_max * (1.0 + _RELATIVE_TOLERANCE)
-    return (shadow.astype(np.uint8) * SHADOW) | (layover.astype(np.uint8) * LAYOVER)
+        bits = np.greater(tan_depression, nearer).view(np.uint8)  # SHADOW = 1: True as a byte
+        nearer[:, 0] = -np.inf
+        np.fmax.accumulate(slant_sq[:, :-1], axis=1, out=nearer[:, 1:])
+        nearer *= np.float32(1.0) + _RELATIVE_TOLERANCE
+        layover = np.less_equal(slant_sq, nearer).view(np.uint8)
+    layover <<= 1
+    bits |= layover
+    return bits
 
 
 def local_incidence_deg(heights_m: np.ndarray, ground_range_m: np.ndarray, altitude_m: float,
