@@ -5,8 +5,10 @@ Run:  python benchmarks/terrain_speed.py [--size 1000] [--repeat 3]
 Prints, measured in the same run:
 
 - the terrain computation (`evaluate_terrain`: cells of the block, each line's shadow and layover, the
-  mode's three pairs per cell, the combination) and its ratio to one plain numpy pass of the pair formula
-  (`parallel_pair_variances` + total + sqrt) over the same number of cells (goal ≤ 10×);
+  mode's three pairs per cell, the combination) and its ratio to one plain numpy pass of the general pair
+  formula (`parallel_pair_variances` at per-cell heights + total + sqrt) over the same number of cells
+  (goal ≤ 10×), in wall time and in CPU time (all threads); and, for scale, to the formula's cheapest
+  form (Eq. 3 at one scalar height);
 - end to end: reading the DEM from an ESRI ASCII grid and from a Deflate GeoTIFF, then the computation
   (goal: a few seconds);
 - the peak memory the computation allocates (tracemalloc, numpy's arrays included).
@@ -61,12 +63,19 @@ def scenario_and_block(dem: Dem):
     return scenario, make_block([[a, b] for a, b in zip(lon, lat)], heading_deg=0.0, crs=CRS)
 
 
-def plain_pair_pass(cells: int, budget: ErrorBudget) -> tuple[float, float]:
-    """Wall and CPU seconds of one plain numpy pass of the pair formula over ``cells`` cells."""
+def plain_pair_pass(cells: int, budget: ErrorBudget, general: bool = True) -> tuple[float, float]:
+    """Wall and CPU seconds of one plain numpy pass of the pair formula over ``cells`` cells.
+
+    ``general``: the general pair formula (`parallel_pair_variances` with each path's own height above
+    every cell, v1 ≠ v2 as arrays), the formula item 2 of the issue names; otherwise its cheapest form,
+    Eq. 3 with one scalar height for every cell (no terrain).
+    """
     g1 = np.linspace(1000.0, 2000.0, cells)
     g2 = g1 + 650.0
+    z = np.linspace(0.0, 900.0, cells)
+    v1, v2 = (5000.0 - z, 5000.0 - z + 1.0) if general else (4550.0, 4550.0)
     start, cpu = time.perf_counter(), time.process_time()
-    np.sqrt(total_variance(parallel_pair_variances(g1, 4550.0, g2, 4550.0, budget)))
+    np.sqrt(total_variance(parallel_pair_variances(g1, v1, g2, v2, budget)))
     return time.perf_counter() - start, time.process_time() - cpu
 
 
@@ -82,7 +91,7 @@ def main() -> None:
     cells = int(np.count_nonzero(result.mask != OUTSIDE))
     # Interleaved, so that the load of a shared machine weighs on both alike; CPU time too (it ignores
     # the other processes' share of the cores).
-    compute, plain, compute_cpu, plain_cpu = [], [], [], []
+    compute, plain, compute_cpu, plain_cpu, cheapest = [], [], [], [], []
     for _ in range(args.repeat):
         start, cpu = time.perf_counter(), time.process_time()
         result = evaluate_terrain(scenario, block, dem)
@@ -92,18 +101,21 @@ def main() -> None:
             wall, cpu_s = plain_pair_pass(cells, budget)
             plain.append(wall)
             plain_cpu.append(cpu_s)
-    t_compute, t_plain = statistics.median(compute), statistics.median(plain)
+            cheapest.append(plain_pair_pass(cells, budget, general=False)[0])
+    t_compute, t_plain, t_cheapest = statistics.median(compute), statistics.median(plain), statistics.median(cheapest)
     ratio = t_compute / t_plain
     cpu_ratio = statistics.median(compute_cpu) / statistics.median(plain_cpu)
     print(f"DEM {args.size} × {args.size} (30 m), {cells:,} cells in the block, {len(result.lines)} lines, "
           f"4 lines per point (3 pairs)")
     print(f"  terrain computation          {t_compute:7.3f} s (median of {args.repeat}; CPU "
-          f"{statistics.median(compute_cpu):.3f} s in {WORKERS} threads)")
-    print(f"  one plain pair-formula pass  {t_plain:7.3f} s over {cells:,} cells (CPU "
+          f"{statistics.median(compute_cpu):.3f} s, {WORKERS} threads)")
+    print(f"  general pair formula, 1 pass {t_plain:7.3f} s over {cells:,} cells (CPU "
           f"{statistics.median(plain_cpu):.3f} s)")
-    print(f"  ratio of CPU times           {cpu_ratio:7.1f} ×")
     print(f"  ratio                        {ratio:7.1f} ×   (goal ≤ {GOAL_RATIO:.0f} ×: "
           f"{'met' if ratio <= GOAL_RATIO else 'NOT met'})")
+    print(f"  ratio of CPU times           {cpu_ratio:7.1f} ×   (the threads' time added up)")
+    print(f"  ratio to Eq. 3, 1 pass       {t_compute / t_cheapest:7.1f} ×   (one scalar height: the formula's "
+          f"cheapest form, {t_cheapest:.3f} s)")
     f = result.figures
     print(f"  figures: mean σz {f.mean_sigma_z_m:.2f} m, LE90 {f.le90_m:.2f} m, within {f.share_within_requirement:.1%},"
           f" shadow {f.share_shadow:.1%}, layover {f.share_layover:.1%}, no stereo {f.share_no_stereo:.1%}")
