@@ -111,16 +111,30 @@ def linear_error_of_region(sigma_z_m: np.ndarray, probability: float, weights: n
     mean_square = (float(np.mean(positive * positive)) if weight is None
                    else float(np.sum(positive_weight * positive * positive)) / positive_total)
     guess = min(z * np.sqrt(mean_square), 0.5 * hi)
-    if positive.size > 4 * _GUESS_SAMPLE:
-        # An evenly spaced sample first (a DEM's million cells): the passes over all of them then start
-        # within a thousandth of the root, and Newton's method needs two or three.
-        every = positive.size // _GUESS_SAMPLE
-        guess = _mixture_radius(positive[::every], None if weight is None else positive_weight[::every],
-                                target, guess, hi)
+    if positive.size > _BINS:
+        positive, positive_weight = _binned(positive, positive_weight)
     return _mixture_radius(positive, positive_weight, target, guess, hi)
 
 
-_GUESS_SAMPLE = 32_768
+_BINS = 32_768
+
+
+def _binned(sigma: np.ndarray, weight: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """σ grouped in `_BINS` bins even in log σ (a DEM's million cells): each bin's total weight and its
+    weighted mean σ.
+
+    Within a bin erf(e/(σ√2)) is linear in σ to first order, so the bin's mean stands for its points but
+    for a second-order term: with bins a ten-thousandth wide (σ over three decades) the radius moves by
+    about 1e-9 of itself, far inside erf's own 1.5e-7.
+    """
+    log_sigma = np.log(sigma)
+    low, high = float(log_sigma.min()), float(log_sigma.max())
+    width = (high - low) / (_BINS - 1) if high > low else 1.0
+    index = ((log_sigma - low) / width).astype(np.int64)
+    total = np.bincount(index, weights=weight, minlength=_BINS)
+    moment = np.bincount(index, weights=sigma if weight is None else weight * sigma, minlength=_BINS)
+    used = total > 0
+    return moment[used] / total[used], total[used]
 
 
 def _mixture_radius(positive: np.ndarray, weight: np.ndarray | None, target: float, guess: float,
@@ -160,6 +174,8 @@ def _mixture_radius(positive: np.ndarray, weight: np.ndarray | None, target: flo
             break
         slope = float(np.multiply(density_scale, gauss, out=u).sum()) / count
         step = guess - miss / slope if slope > 0 else 0.5 * (lo + hi)
+        if lo < step < hi and abs(step - guess) <= 1e-10 * guess:
+            return step  # Newton's next error is about the square of this step's
         guess = step if lo < step < hi else 0.5 * (lo + hi)
     return guess
 

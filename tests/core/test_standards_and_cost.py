@@ -76,8 +76,7 @@ def test_weighted_linear_error_is_the_weighted_mixture():
         linear_error_of_region(repeated, 0.90), rel=1e-9)
 
 
-def test_linear_error_of_a_million_points_starts_from_a_sample_and_stays_exact():
-    # Above 131 072 points the solver first works on an evenly spaced sample; the answer must not move.
+def test_linear_error_of_a_million_points_in_two_groups_is_their_mixture():
     rng = np.random.default_rng(11)
     sigma = np.where(rng.random(1_000_000) < 0.3, 4.0, 12.0)
     weights = np.where(sigma == 4.0, 2.0, 1.0)
@@ -86,6 +85,25 @@ def test_linear_error_of_a_million_points_starts_from_a_sample_and_stays_exact()
     assert linear_error_of_region(sigma, 0.90) == pytest.approx(expected, rel=2e-6)  # A&S 7.1.26: |Δerf| < 1.5e-7
     weighted = _mixture_quantile([4.0, 12.0], [2.0 * share_small, 1.0 - share_small], 0.90)
     assert linear_error_of_region(sigma, 0.90, weights) == pytest.approx(weighted, rel=2e-6)
+
+
+def test_linear_error_of_a_million_spread_sigmas_is_the_integral_over_their_spread():
+    # Above 32 768 points σ is grouped in fine bins; the answer must be the mixture's, here σ spread evenly
+    # over [5, 15] m: P(|e| < L) = (1/10) ∫ erf(L / (σ√2)) dσ, by Simpson's rule with math.erf.
+    sigma = np.linspace(5.0, 15.0, 1_000_000)
+    nodes = np.linspace(5.0, 15.0, 2001)
+    simpson = np.ones(2001)
+    simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
+
+    def share(radius: float) -> float:
+        values = [math.erf(radius / (s * math.sqrt(2))) for s in nodes]
+        return float(np.dot(simpson, values)) * (nodes[1] - nodes[0]) / 3.0 / 10.0
+
+    lo, hi = 0.0, 100.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if share(mid) < 0.90 else (lo, mid)
+    assert linear_error_of_region(sigma, 0.90) == pytest.approx(0.5 * (lo + hi), rel=2e-6)
 
 
 def _erfinv(p: float) -> float:
