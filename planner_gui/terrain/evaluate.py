@@ -294,21 +294,25 @@ def _inside(polygon, x: np.ndarray, y: np.ndarray, tile: int = 32) -> np.ndarray
     crosses are tested point by point (a block of a million DEM cells: about a tenth of them)."""
     rows, cols = x.shape
     inside = np.zeros(x.shape, dtype=bool)
-    starts = [(i, j) for i in range(0, rows, tile) for j in range(0, cols, tile)]
-    boxes = []
-    for i, j in starts:
-        tx, ty = x[i:i + tile, j:j + tile], y[i:i + tile, j:j + tile]
-        boxes.append(shapely.box(tx.min(), ty.min(), tx.max(), ty.max()))
-    boxes = np.array(boxes, dtype=object)
+    tiles_down, tiles_across = -(-rows // tile), -(-cols // tile)
+    bounds = []
+    for values, fill in ((x, np.inf), (y, np.inf), (x, -np.inf), (y, -np.inf)):
+        # Each tile's extreme by one reduction: the grid padded to whole tiles with a neutral value.
+        padded = np.full((tiles_down * tile, tiles_across * tile), fill)
+        padded[:rows, :cols] = values
+        tiles = padded.reshape(tiles_down, tile, tiles_across, tile)
+        bounds.append((tiles.min(axis=(1, 3)) if fill > 0 else tiles.max(axis=(1, 3))).ravel())
+    boxes = shapely.box(*bounds)
     shapely.prepare(polygon)
     within = shapely.contains_properly(polygon, boxes)
     apart = shapely.disjoint(polygon, boxes)
-    for (i, j), all_in, none_in in zip(starts, within, apart):
-        part = (slice(i, i + tile), slice(j, j + tile))
-        if all_in:
-            inside[part] = True
-        elif not none_in:
-            inside[part] = shapely.contains_xy(polygon, x[part], y[part])
+    for k in np.flatnonzero(~within & ~apart):
+        i, j = divmod(int(k), tiles_across)
+        part = (slice(i * tile, (i + 1) * tile), slice(j * tile, (j + 1) * tile))
+        inside[part] = shapely.contains_xy(polygon, x[part], y[part])
+    for k in np.flatnonzero(within):
+        i, j = divmod(int(k), tiles_across)
+        inside[i * tile:(i + 1) * tile, j * tile:(j + 1) * tile] = True
     return inside
 
 

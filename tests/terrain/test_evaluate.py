@@ -362,3 +362,17 @@ def test_local_incidence_on_flat_ground_from_both_crossing_sets_is_their_look_an
         angles = [angle for _number, angle in result.incidence_deg(_block_cell_index(result, rows[k], cols[k]))]
         expected = [math.degrees(math.atan(g / 3400.0)) for g in (gx[k], gy[k])]
         assert angles == pytest.approx(expected, abs=0.3)
+
+
+def test_the_tiled_polygon_test_is_shapelys_point_by_point():
+    # A concave, rotated polygon over a grid that is not a whole number of tiles: tiles inside, outside and
+    # crossed by the boundary must all agree with contains_xy at every point.
+    from planner_gui.terrain.evaluate import _inside
+
+    polygon = shapely.Polygon([(0, 0), (900, 100), (1000, 800), (500, 400), (100, 900)])
+    angle = math.radians(20.0)
+    u, v = np.meshgrid(np.arange(-100.0, 1100.0, 7.3), np.arange(-50.0, 1050.0, 6.1))
+    x, y = u * math.cos(angle) - v * math.sin(angle) + 150.0, u * math.sin(angle) + v * math.cos(angle)
+    expected = shapely.contains_xy(polygon, x, y)
+    assert 0.2 < expected.mean() < 0.8
+    np.testing.assert_array_equal(_inside(polygon, x, y), expected)
