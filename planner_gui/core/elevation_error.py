@@ -101,17 +101,31 @@ def _equal_altitude_pair_variances(
 
         σz² = (G1²R2² + G2²R1²)σR²/(h²S²) + 2G1²G2²σa²/(h²S²) + (G1² + G2²)σb²/S²
     """
-    g1_sq, g2_sq = g1 * g1, g2 * g2
+    return equal_altitude_pairs(g1, h, [g2], budget)[0]
+
+
+def equal_altitude_pairs(g1: np.ndarray, h: float | np.ndarray, partners: list[np.ndarray],
+                         budget: ErrorBudget) -> list[dict[str, np.ndarray]]:
+    """Per-source σz² (Eq. 3 and its companions, as `parallel_pair_variances` at v1 = v2 = h) of the
+    pairs of one near path, offsets ``g1``, with each farther path in ``partners`` (offsets g2): the
+    near path's terms are worked out once for all of them."""
+    g1_sq = g1 * g1
     h_sq = h * h
-    r1_sq, r2_sq = g1_sq + h_sq, g2_sq + h_sq
-    # (g1·v2 − g2·v1)² = h²S², so 1/S² = h² / denominator.
-    inverse_s_sq = h_sq * _inverse_where_convergent(h_sq * np.square(g1 - g2), r1_sq * r2_sq)
-    range_sum = (budget.sigma_range_m**2 / h_sq) * (g1_sq * r2_sq + g2_sq * r1_sq)
-    return {
-        "range": range_sum * inverse_s_sq,
-        "across": g1_sq * g2_sq * ((2.0 * budget.sigma_across_m**2 / h_sq) * inverse_s_sq),
-        "vertical": (g1_sq + g2_sq) * (budget.sigma_vertical_m**2 * inverse_s_sq),
-    }
+    r1_sq = g1_sq + h_sq
+    range_scale = budget.sigma_range_m**2 / h_sq
+    across_scale = 2.0 * budget.sigma_across_m**2 / h_sq
+    pairs = []
+    for g2 in partners:
+        g2_sq = g2 * g2
+        r2_sq = g2_sq + h_sq
+        # (g1·v2 − g2·v1)² = h²S², so 1/S² = h² / denominator.
+        inverse_s_sq = h_sq * _inverse_where_convergent(h_sq * np.square(g1 - g2), r1_sq * r2_sq)
+        pairs.append({
+            "range": range_scale * (g1_sq * r2_sq + g2_sq * r1_sq) * inverse_s_sq,
+            "across": g1_sq * g2_sq * (across_scale * inverse_s_sq),
+            "vertical": (g1_sq + g2_sq) * (budget.sigma_vertical_m**2 * inverse_s_sq),
+        })
+    return pairs
 
 
 def _inverse_where_convergent(denominator: np.ndarray, radii_sq_product: np.ndarray) -> np.ndarray:

@@ -29,7 +29,8 @@ from typing import Callable
 import numpy as np
 import shapely
 
-from ..core.elevation_error import parallel_pair_variances, right_angle_variances, total_variance
+from ..core.elevation_error import (equal_altitude_pairs, parallel_pair_variances, right_angle_variances,
+                                    total_variance)
 from ..core.evaluation import error_budget
 from ..core.modes import ParallelMode, viewing_mode
 from ..core.plan import FlightLine
@@ -598,10 +599,13 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             pairs, information = [], []
             all_convergent = np.ones(chosen.size, dtype=bool)
             pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
-            for j, _found, g2 in partners:
-                jc, g2 = (j, g2) if every else (j[complete], g2[complete])
-                v2 = v1 if plan.one_altitude else plan.altitude[jc] - z_c
-                variances = parallel_pair_variances(g1_c, v1, g2, v2, budget)
+            far = [(j, g2) if every else (j[complete], g2[complete]) for j, _found, g2 in partners]
+            if plan.one_altitude:  # every pair at h = H − z: the near line's terms once
+                pair_variances = equal_altitude_pairs(g1_c, v1, [g2 for _j, g2 in far], budget)
+            else:
+                pair_variances = [parallel_pair_variances(g1_c, v1, g2, plan.altitude[jc] - z_c, budget)
+                                  for jc, g2 in far]
+            for (jc, _g2), variances in zip(far, pair_variances):
                 total = total_variance(variances)
                 convergent = np.isfinite(total)
                 all_convergent &= convergent

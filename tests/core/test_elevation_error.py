@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from paper_equations import equation_3, equation_11
+from paper_equations import equation_3, equation_3_parts, equation_11
 from planner_gui.core.elevation_error import (
     ErrorBudget,
+    equal_altitude_pairs,
     no_stereo_geometry,
     parallel_pair_variances,
     right_angle_variances,
@@ -132,3 +133,17 @@ def test_opposite_side_region_and_spacing():
     g1 = evaluation.x_m[4]
     expected = equation_3(g1, g1 - 50_000, 12e3, 15, 30, 30)
     assert evaluation.sigma_z_m[4] == pytest.approx(math.sqrt(expected), rel=1e-12)
+
+
+def test_pairs_sharing_their_near_path_are_eq3_each_at_every_height():
+    # One near path, three farther ones, a height per point (a DEM under lines at one altitude).
+
+    g1 = np.array([1500.0, 2600.0, 4100.0])
+    h = np.array([3900.0, 3550.0, 4210.0])
+    partners = [g1 + 2000.0, g1 + 4000.0, g1 - 6000.0]
+    budget = ErrorBudget(3.0, 5.0, 4.0)
+    for g2, variances in zip(partners, equal_altitude_pairs(g1, h, partners, budget)):
+        for k in range(g1.size):
+            expected = equation_3_parts(g1[k], g2[k], h[k], 3.0, 5.0, 4.0)
+            for source, value in expected.items():
+                assert variances[source][k] == pytest.approx(value, rel=1e-12)
