@@ -313,13 +313,11 @@ def _run_command(args: argparse.Namespace) -> int:
         from .export.pdf import export_proposal as export
     else:
         from .export.excel import export_workbook as export
-    try:
-        if suffix == ".xlsx":
-            from .project.terrain import project_dem
+    from .project.terrain import project_dem
 
-            export(project, args.output, resolution=args.resolution, dem=project_dem(project, args.project))
-        else:
-            export(project, args.output, resolution=args.resolution)
+    dem = project_dem(project, args.project)  # before writing: a DEM it cannot read is its own one-line error
+    try:
+        export(project, args.output, resolution=args.resolution, dem=dem)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")

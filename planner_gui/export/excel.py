@@ -68,8 +68,9 @@ from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
 from ..project.scenario import Scenario
 from ..project.schema import BID_FIELD, SCENARIO_FIELD
+from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
-from ..terrain.evaluate import TerrainResult, evaluate_terrain
+from ..terrain.evaluate import TerrainResult
 from .heatmap import color_scale_hex, image_size, render_sigma_png
 
 Progress = Callable[[int, int], None]
@@ -380,7 +381,7 @@ def export_workbook(
         grid_ws = workbook.create_sheet(grid_sheet_title(index))
         _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution, scale)
         if terrains is not None:
-            terrains.append(evaluate_terrain(scenario, project.block, dem, project.bid.run_in_m))
+            terrains.append(scenario_terrain(project, index, dem))
             _write_terrain_map(grid_ws, project, scenario, terrains[-1], evaluation.is_2d)
         report(index + 1, total_steps)
 

@@ -3,16 +3,20 @@
 Pages, A4:
 
 1. **Summary** (SPEC §14): the client block, the offered option and its
-   accuracy statement, the line items as quantity × unit × rate, subtotal,
-   contingency, margin, price, tax and the grand total, the assumptions and
-   exclusions, a signature block.
+   accuracy statement (with a DEM, also over the terrain), the line items as
+   quantity × unit × rate, subtotal, contingency, margin, price, tax and the
+   grand total, the assumptions and exclusions, a signature block.
 2. **The offered option**: its σz picture (`heatmap.render_sigma_png`, the
    workbook's colour scale), σz across the region (profile) and the block's
    flight lines to scale (plan).
-3. **The options compared**: every scenario's accuracy and price.
+3. **Accuracy over the terrain**, only when the project has a DEM (SPEC §12):
+   the offered option's figures over the DEM and its terrain map
+   (`terrain_picture`, the workbook's), with the assumptions.
+4. **The options compared**: every scenario's accuracy and price, and with a
+   DEM every scenario's figures over the terrain.
 
-Every figure is the planner's (`core.cost.bid_cost`, `core.evaluation.evaluate`),
-the same as the workbook's live formulas give for the same inputs.
+Every figure is the planner's (`core.cost.bid_cost`, `core.evaluation.evaluate`,
+`project.terrain.scenario_terrain`), the same as the workbook gives for the same inputs.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from __future__ import annotations
 import io
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 from xml.sax.saxutils import escape
@@ -44,8 +49,12 @@ from ..project.atomic import write_bytes_atomically
 from ..project.fields import replace_unsafe
 from ..project.project import Project
 from ..project.scenario import Scenario
+from ..project.terrain import scenario_terrain
+from ..terrain.dem import Dem
+from ..terrain.evaluate import TerrainFigures, TerrainResult
 from .excel import APP_NAME, CITATION, GridScale, offered_scenario, share_down
 from .heatmap import image_size, render_sigma_png
+from .terrain_picture import mask_legend, sigma_legend, terrain_picture
 
 Progress = Callable[[int, int], None]
 
@@ -65,7 +74,8 @@ BOLD_FONT = "PlannerSans-Bold"
 INK = colors.HexColor("#1E1E1E")
 RULE = colors.HexColor("#BFBFBF")
 HEADER = colors.HexColor("#D9E1F2")
-FLAG = colors.HexColor("#C00000")
+FLAG_HEX = "#C00000"
+FLAG = colors.HexColor(FLAG_HEX)
 
 
 def _find_font(name: str) -> str | None:
@@ -103,7 +113,8 @@ def _text(value: str) -> str:
     """User text for a Paragraph: XML-escaped, line breaks kept; sigma spelt out without a Unicode font."""
     text = escape(replace_unsafe(str(value))).replace("\n", "<br/>")
     if _fonts()[0] == "Helvetica":
-        text = text.replace("σ", "sigma ").replace("≤", "<=").replace("²", "2").replace("×", "x")
+        text = (text.replace("σ", "sigma ").replace("≤", "<=").replace("²", "2").replace("×", "x")
+                .replace("″", '"'))
     return text
 
 
@@ -135,8 +146,53 @@ def _share(value: float) -> str:
     return "—" if shown is None else f"{shown * 100:.1f} %"
 
 
+def _fraction(value: float) -> str:
+    """A share to the nearest 0.1 %, as the workbook shows shadow, layover and no stereo (not a claim, so not
+    rounded down like `_share`)."""
+    return f"{value * 100:.1f} %" if math.isfinite(value) else "—"
+
+
 def _pct(value: float) -> str:
     return f"{value:g}\u00a0%"
+
+
+def _plain(value: float) -> str:
+    """A length without trailing zeros: 3, 12.5, 1,000."""
+    return f"{value:,.2f}".rstrip("0").rstrip(".")
+
+
+@dataclass(frozen=True)
+class ProposalTerrain:
+    """The proposal's figures over the project's DEM (SPEC §12): every option's, and the offered one's map."""
+
+    figures: tuple[TerrainFigures, ...]
+    """Each scenario's figures, in project order."""
+    offered: TerrainResult
+    """The offered scenario's σz and masks over the DEM (``offered.dem``)."""
+
+
+def proposal_terrain(project: Project, dem: Dem, offered: int, progress: Callable[[int], None] | None = None
+                     ) -> ProposalTerrain:
+    """Every scenario over ``dem`` by `scenario_terrain` (as the workbook and ``evaluate --json``), keeping the
+    whole result of the offered scenario only (the others' grids are dropped once their figures are taken);
+    ``progress(done)`` after each scenario.
+
+    Raises
+    ------
+    PlanError
+        The DEM does not cover the block and a scenario's swaths (the message names the file).
+    """
+    figures: list[TerrainFigures] = []
+    offered_result: TerrainResult | None = None
+    for index in range(len(project.scenarios)):
+        result = scenario_terrain(project, index, dem)
+        figures.append(result.figures)
+        if index == offered:
+            offered_result = result
+        if progress is not None:
+            progress(index + 1)
+    assert offered_result is not None
+    return ProposalTerrain(tuple(figures), offered_result)
 
 
 def export_proposal(
@@ -145,6 +201,7 @@ def export_proposal(
     resolution: int = 64,
     progress: Progress | None = None,
     offered: int | None = None,
+    dem: Dem | None = None,
 ) -> None:
     """Write the project's bid as a PDF proposal, atomically.
 
@@ -161,11 +218,18 @@ def export_proposal(
     offered : int, optional
         The scenario (0-based) offered, such as the app's selected row; by
         default `excel.offered_scenario` picks it.
+    dem : Dem, optional
+        The project's DEM (`planner_gui.project.terrain.project_dem`), as for
+        the workbook: the Summary's accuracy statement adds the offered
+        option's figures over the terrain, a page its figures and terrain map,
+        and the comparison every option's figures.  Without it the proposal
+        has no terrain section.
 
     Raises
     ------
     PlanError
-        The project has no scenario to offer.
+        The project has no scenario to offer; the DEM does not cover the block
+        and a scenario's swaths.
     OSError
         The file cannot be written.
     """
@@ -173,7 +237,8 @@ def export_proposal(
     if not scenarios:
         raise PlanError("scenarios", 0, "a proposal needs at least one scenario to offer")
     report = progress or (lambda _done, _total: None)
-    total_steps = len(scenarios) + 1
+    with_terrain = dem is not None and project.block is not None
+    total_steps = len(scenarios) * (2 if with_terrain else 1) + 1
     evaluations: list[Evaluation] = []
     for index, scenario in enumerate(scenarios):
         evaluations.append(evaluate(scenario, resolution))
@@ -181,13 +246,18 @@ def export_proposal(
     chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
         project, evaluations)
     assert chosen is not None
-    data = proposal_bytes(project, evaluations, chosen)
+    terrain = None
+    if with_terrain:
+        terrain = proposal_terrain(project, dem, chosen, lambda done: report(len(scenarios) + done, total_steps))
+    data = proposal_bytes(project, evaluations, chosen, terrain)
     write_bytes_atomically(Path(path), data)
     report(total_steps, total_steps)
 
 
-def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered: int) -> bytes:
-    """The proposal's PDF file for already evaluated scenarios (see `export_proposal`)."""
+def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered: int,
+                   terrain: ProposalTerrain | None = None) -> bytes:
+    """The proposal's PDF file for already evaluated scenarios (see `export_proposal`); ``terrain`` adds the
+    figures over the project's DEM (`proposal_terrain`)."""
     styles = _styles()
     buffer = io.BytesIO()
     title = replace_unsafe(f"Proposal: {project.name}")
@@ -197,12 +267,16 @@ def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered:
     scenario = project.scenarios[offered]
     evaluation = evaluations[offered]
     cost = bid_cost(scenario, project.bid)
+    offered_terrain = terrain.figures[offered] if terrain is not None else None
     story: list = []
-    story += _summary_page(project, scenario, evaluation, cost, styles)
+    story += _summary_page(project, scenario, evaluation, cost, styles, offered_terrain)
     story.append(PageBreak())
     story += _option_page(project, offered, scenario, evaluation, styles, document.width)
+    if terrain is not None:
+        story.append(PageBreak())
+        story += _terrain_page(project, offered, terrain.offered, styles, document.width)
     story.append(PageBreak())
-    story += _comparison_page(project, evaluations, offered, styles)
+    story += _comparison_page(project, evaluations, offered, styles, terrain)
     footer_font = _fonts()[0]
 
     def decorate(canvas, doc) -> None:  # noqa: ANN001 - reportlab's callback
@@ -235,7 +309,7 @@ def _grid_style(header_rows: int = 1, right_from: int = 1) -> TableStyle:
 
 
 def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, cost: BidCost,
-                  styles: dict[str, ParagraphStyle]) -> list:
+                  styles: dict[str, ParagraphStyle], terrain: TerrainFigures | None = None) -> list:
     bid = project.bid
     currency = _text(bid.currency)
     story: list = [Paragraph(_text(f"Proposal: {project.name}"), styles["title"]),
@@ -260,8 +334,11 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
         ["Block within the requirement", _share(block.share_within_requirement)],
         ["Block with stereo", _share(block.stereo_share)],
     ]
-    table = Table([[Paragraph(_text(a), styles["body"]), Paragraph(b, styles["right"])] for a, b in accuracy],
-                  colWidths=[70 * mm, 65 * mm], hAlign="LEFT")  # wide enough for "NMAS, 20 m contour interval"
+    rows = [[Paragraph(_text(a), styles["body"]), Paragraph(b, styles["right"])] for a, b in accuracy]
+    if terrain is not None:  # one row: the page has room for no more (the terrain page has the rest)
+        rows.append([Paragraph("Within the requirement over the terrain", styles["body"]),
+                     _terrain_summary(terrain, styles)])
+    table = Table(rows, colWidths=[70 * mm, 65 * mm], hAlign="LEFT")  # wide enough for "NMAS, 20 m contour interval"
     table.setStyle(_grid_style(header_rows=0))
     story.append(table)
     if block.share_within_requirement < 1.0:
@@ -317,6 +394,15 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
     ]))
     story += [Spacer(1, 5 * mm), KeepTogether([signature])]
     return story
+
+
+def _terrain_summary(terrain: TerrainFigures, styles: dict[str, ParagraphStyle]) -> Paragraph:
+    """The Summary's figure over the DEM: the share within the requirement (red when it is not all of the
+    block's cells, in place of a flag line) and the mean σz."""
+    share = _share(terrain.share_within_requirement)
+    if terrain.share_within_requirement < 1.0:
+        share = f'<font name="{_fonts()[1]}" color="{FLAG_HEX}">{share}</font>'
+    return Paragraph(share + _text(f" (mean σz {_metres(terrain.mean_sigma_z_m)} m)"), styles["right"])
 
 
 def _option_page(project: Project, offered: int, scenario: Scenario, evaluation: Evaluation,
@@ -412,8 +498,112 @@ def _plan_drawing(scenario: Scenario, project: Project, width: float,
     return drawing
 
 
+TERRAIN_ASSUMPTIONS = (
+    "Assumptions: first-order error propagation, as the rest of the model (Graham's equations, no second-order "
+    "terms); the DEM is taken as the truth (its own errors and its resampling are not propagated; shadow and "
+    "layover are as fine as its cells); straight rays, no atmospheric refraction or delay; the sensor at the "
+    "line's altitude above the DEM's datum; terrain outside the DEM neither shadows nor lays over. Each cell of "
+    "the block counts once. Shadow, layover and ground without a usable stereo pair fail the requirement and are "
+    "left out of the mean σz and the LE90.")
+MAP_MAX_WIDTH = 120 * mm
+MAP_MAX_HEIGHT = 150 * mm
+
+
+def _dem_grid(dem: Dem) -> str:
+    """The DEM's grid in words: columns × rows and the cell size, in arc-seconds and metres for degrees."""
+    rows, cols = dem.shape
+    east_m, north_m = dem.cell_size_m()
+    if dem.is_geographic:
+        return (f"{cols:,} × {rows:,} cells of {_plain(dem.dx * 3600)}″ × {_plain(dem.dy * 3600)}″ "
+                f"(about {east_m:,.0f} × {north_m:,.0f} m)")
+    return f"{cols:,} × {rows:,} cells of {_plain(east_m)} × {_plain(north_m)} m"
+
+
+def _dem_name(dem: Dem) -> str:
+    """The DEM's file name, as the client received or supplied it."""
+    return Path(dem.path).name if dem.path else "the project's DEM"
+
+
+def _terrain_page(project: Project, offered: int, result: TerrainResult, styles: dict[str, ParagraphStyle],
+                  width: float) -> list:
+    """The offered option over the DEM (SPEC §12): its figures, its terrain map with a legend, the assumptions."""
+    scenario = project.scenarios[offered]
+    required_m = float(scenario.required_sigma_z_m)
+    f = result.figures
+    story: list = [Paragraph(_text(f"Accuracy over the terrain: {offered + 1}. {scenario.name}"), styles["title"]),
+                   Paragraph(_text("σz at every cell of the DEM inside the block, from the offered option's flight "
+                                   "lines and each line's height above the cell; the ground a line cannot see "
+                                   "(shadow, layover) is masked."), styles["small"]), Spacer(1, 2 * mm)]
+    rows = [
+        ["DEM", _text(_dem_name(result.dem))],
+        ["Grid", _text(_dem_grid(result.dem))],
+        ["Cells in the block", f"{f.cells:,}"],
+        ["Required σz (1σ)", f"{_metres(required_m)} m"],
+        ["Mean σz over the visible cells (1σ)", f"{_metres(f.mean_sigma_z_m)} m"],
+        ["LE90 over the visible cells", f"{_metres(f.le90_m)} m"],
+        ["Block within the requirement", _share(f.share_within_requirement)],
+        ["Shadow", _fraction(f.share_shadow)],
+        ["Layover", _fraction(f.share_layover)],
+        ["No usable stereo pair", _fraction(f.share_no_stereo)],
+    ]
+    table = Table([[Paragraph(_text(a), styles["body"]), Paragraph(b, styles["right"])] for a, b in rows],
+                  colWidths=[70 * mm, 80 * mm], hAlign="LEFT")
+    table.setStyle(_grid_style(header_rows=0))
+    story.append(table)
+    story.append(Paragraph("Shares of the block's DEM cells: within the requirement rounded down to 0.1 %, "
+                           "the others to the nearest 0.1 %.", styles["small"]))
+    story.append(Spacer(1, 3 * mm))
+    picture = terrain_picture(result, required_m, project.block.frame)
+    pixels_w, pixels_h = image_size(picture.png)
+    scale = min(MAP_MAX_WIDTH / pixels_w, MAP_MAX_HEIGHT / pixels_h)
+    image = Image(io.BytesIO(picture.png), width=pixels_w * scale, height=pixels_h * scale)
+    legend_width = width - MAP_MAX_WIDTH - 4 * mm
+    side = Table([[image, _terrain_legend(picture.levels, required_m, styles, legend_width)]],
+                 colWidths=[MAP_MAX_WIDTH + 4 * mm, legend_width], hAlign="LEFT")
+    side.setStyle(TableStyle([("VALIGN", (0, 0), (-1, -1), "TOP"), ("LEFTPADDING", (0, 0), (-1, -1), 0),
+                              ("RIGHTPADDING", (0, 0), (-1, -1), 0)]))
+    story += [side, Spacer(1, 3 * mm)]
+    notes = " ".join(f"{note}." if not note.endswith(".") else note for note in result.dem.notes)
+    story.append(Paragraph(_text(TERRAIN_ASSUMPTIONS + (f" {notes}" if notes else "")), styles["small"]))
+    return story
+
+
+def _terrain_legend(levels: tuple[float, float], required_m: float, styles: dict[str, ParagraphStyle],
+                    width: float) -> list:
+    """The terrain map's key: the σz colours from ``levels`` with the requirement marked, the masks' colours."""
+    body = _fonts()[0]
+    low, high = levels
+    steps = 48
+    bar_w, bar_h, top = 9.0, 120.0, 8.0
+    drawing = Drawing(width, bar_h + 2 * top)
+    for index, colour in enumerate(sigma_legend(steps)):  # dark (low σz) at the bottom
+        drawing.add(Rect(0, top + index * bar_h / steps, bar_w, bar_h / steps + 0.3, strokeColor=None,
+                         fillColor=colors.HexColor("#" + colour)))
+    high_y, low_y = top + bar_h - 3, top - 1
+    drawing.add(String(bar_w + 3, high_y, f"{_metres(high)} m", fontName=body, fontSize=7.5))
+    drawing.add(String(bar_w + 3, low_y, f"{_metres(low)} m", fontName=body, fontSize=7.5))
+    if low <= required_m <= high:
+        mark = top + (required_m - low) / (high - low) * bar_h
+        drawing.add(Line(-2, mark, bar_w + 2, mark, strokeColor=FLAG, strokeWidth=1.2))
+        label_y = min(max(mark - 2.5, low_y + 9), high_y - 9)  # clear of the end labels
+        drawing.add(String(bar_w + 3, label_y, f"requirement {_metres(required_m)} m", fontName=body,
+                           fontSize=7.5, fillColor=FLAG))
+    masks = Table([["", Paragraph(_text(words), styles["small"])] for _colour, words in mask_legend()],
+                  colWidths=[4 * mm, width - 6 * mm], hAlign="LEFT")
+    mask_style = TableStyle([("VALIGN", (0, 0), (-1, -1), "TOP"), ("LEFTPADDING", (0, 0), (0, -1), 0),
+                             ("LEFTPADDING", (1, 0), (1, -1), 2 * mm), ("TOPPADDING", (0, 0), (-1, -1), 1),
+                             ("BOTTOMPADDING", (0, 0), (-1, -1), 1)])
+    for row, (colour, _words) in enumerate(mask_legend()):
+        mask_style.add("BACKGROUND", (0, row), (0, row), colors.HexColor("#" + colour))
+    masks.setStyle(mask_style)
+    return [Paragraph(_text("σz (m, 1σ) over a hillshade of the DEM"), styles["small"]), drawing,
+            Spacer(1, 2 * mm), Paragraph(_text("Masked (no σz):"), styles["small"]), masks, Spacer(1, 2 * mm),
+            Paragraph(_text("Red line: σz = the requirement; black: the flight lines; outside the block darkened; "
+                            "north up."), styles["small"])]
+
+
 def _comparison_page(project: Project, evaluations: Sequence[Evaluation], offered: int,
-                     styles: dict[str, ParagraphStyle]) -> list:
+                     styles: dict[str, ParagraphStyle], terrain: ProposalTerrain | None = None) -> list:
     currency = _text(project.bid.currency)
     story: list = [Paragraph("The options compared", styles["title"]),
                    Paragraph("Every scenario of the project with the same bid inputs; the offered option is marked. "
@@ -422,18 +612,48 @@ def _comparison_page(project: Project, evaluations: Sequence[Evaluation], offere
              "Rel. cost", f"Grand total ({currency})"]]
     for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
         cost = bid_cost(scenario, project.bid)
-        mark = "▶ " if index == offered and _fonts()[0] != "Helvetica" else ("> " if index == offered else "")
-        rows.append([str(index + 1), Paragraph(mark + _text(scenario.name), styles["small"]),
+        rows.append([str(index + 1), _option_name(index, offered, scenario, styles),
                      _metres(evaluation.mean_sigma_z_m), _metres(evaluation.le90_m),
                      _share(evaluation.block.share_within_requirement), _share(evaluation.block.stereo_share),
                      f"{evaluation.relative_cost.total:.2f}", _money(cost.grand_total)])
+    story.append(_options_table(rows, [8 * mm, 64 * mm, 16 * mm, 15 * mm, 18 * mm, 18 * mm, 14 * mm, 25 * mm],
+                                offered, styles))
+    if terrain is not None:
+        story += _terrain_comparison(project, terrain, offered, styles)
+    story += [Spacer(1, 4 * mm), Paragraph(_text(f"Written by the {APP_NAME}. Model: {CITATION}"), styles["small"])]
+    return story
+
+
+def _terrain_comparison(project: Project, terrain: ProposalTerrain, offered: int,
+                        styles: dict[str, ParagraphStyle]) -> list:
+    """Every option's figures over the DEM (SPEC §12), as the workbook's Scenarios sheet has them."""
+    dem = terrain.offered.dem
+    cells = terrain.figures[offered].cells
+    rows = [["#", "Scenario", "Mean σz (m)", "LE90 (m)", "Within req.", "Shadow", "Layover", "No stereo"]]
+    for index, (scenario, f) in enumerate(zip(project.scenarios, terrain.figures)):
+        rows.append([str(index + 1), _option_name(index, offered, scenario, styles), _metres(f.mean_sigma_z_m),
+                     _metres(f.le90_m), _share(f.share_within_requirement), _fraction(f.share_shadow),
+                     _fraction(f.share_layover), _fraction(f.share_no_stereo)])
+    return [Paragraph("Over the terrain", styles["heading"]),
+            Paragraph(_text(f"The same options at every cell of the block in {_dem_name(dem)} ({cells:,} cells); "
+                            "mean σz and LE90 over the visible cells; masked cells fail the requirement."),
+                      styles["small"]), Spacer(1, 1.5 * mm),
+            _options_table(rows, [8 * mm, 58 * mm, 18 * mm, 16 * mm, 18 * mm, 20 * mm, 20 * mm, 20 * mm], offered,
+                           styles)]
+
+
+def _option_name(index: int, offered: int, scenario: Scenario, styles: dict[str, ParagraphStyle]) -> Paragraph:
+    """A scenario's name for the comparison's rows, the offered one marked."""
+    mark = "▶ " if index == offered and _fonts()[0] != "Helvetica" else ("> " if index == offered else "")
+    return Paragraph(mark + _text(scenario.name), styles["small"])
+
+
+def _options_table(rows: list[list], widths: list[float], offered: int, styles: dict[str, ParagraphStyle]) -> Table:
+    """A comparison table: a header row, then one row per scenario with the offered one highlighted."""
     header = [Paragraph(_text(h), styles["bold"]) for h in rows[0]]
-    table = Table([header] + rows[1:], colWidths=[8 * mm, 64 * mm, 16 * mm, 15 * mm, 18 * mm, 18 * mm, 14 * mm,
-                                                 25 * mm], repeatRows=1, hAlign="LEFT")
+    table = Table([header] + rows[1:], colWidths=widths, repeatRows=1, hAlign="LEFT")
     style = _grid_style(right_from=2)
     style.add("BACKGROUND", (0, offered + 1), (-1, offered + 1), colors.HexColor("#FFF2CC"))
     style.add("FONTSIZE", (0, 1), (-1, -1), 7.5)
     table.setStyle(style)
-    story.append(table)
-    story += [Spacer(1, 4 * mm), Paragraph(_text(f"Written by the {APP_NAME}. Model: {CITATION}"), styles["small"])]
-    return story
+    return table

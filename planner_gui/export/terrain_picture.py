@@ -1,23 +1,40 @@
-"""The workbook's terrain map: σz over a hillshade of the DEM, the masks, the requirement contour and the
-lines, drawn with numpy and Pillow (no Qt) from the terrain map's own picture (`terrain_view_data`)."""
+"""The terrain map of the workbook and the proposal: σz over a hillshade of the DEM, the masks, the requirement
+contour and the lines, drawn with numpy and Pillow (no Qt) from the terrain map's own picture
+(`terrain_view_data`)."""
 
 from __future__ import annotations
 
 import io
+from dataclasses import dataclass
 
 import numpy as np
 from PIL import Image, ImageDraw
 
 from ..terrain.evaluate import MASK_WORDS, TerrainResult
-from ..terrain.view import MASK_COLORS, terrain_view_data
+from ..terrain.view import MASK_COLORS, terrain_view_data, viridis_rgb
 
 LINE_RGB = (20, 20, 20)
 CONTOUR_RGB = (214, 39, 40)
 MAX_SIDE_PX = 560
 
 
+@dataclass(frozen=True)
+class TerrainPicture:
+    """A rendered terrain map and the σz its colour scale spans."""
+
+    png: bytes
+    levels: tuple[float, float]
+    """σz (m) at the dark and at the light end of the colours (`sigma_legend`)."""
+
+
 def render_terrain_png(result: TerrainResult, required_m: float, block_frame, size_px: int = MAX_SIDE_PX) -> bytes:
-    """PNG of one scenario's terrain map, its longer side ``size_px`` pixels, north up.
+    """PNG of one scenario's terrain map (`terrain_picture`)."""
+    return terrain_picture(result, required_m, block_frame, size_px).png
+
+
+def terrain_picture(result: TerrainResult, required_m: float, block_frame,
+                    size_px: int = MAX_SIDE_PX) -> TerrainPicture:
+    """One scenario's terrain map as a PNG, its longer side ``size_px`` pixels, north up, with its σz levels.
 
     Parameters
     ----------
@@ -58,9 +75,15 @@ def render_terrain_png(result: TerrainResult, required_m: float, block_frame, si
         draw.line([tuple(map(float, p)) for p in ends], fill=LINE_RGB, width=1)
     buffer = io.BytesIO()
     image.save(buffer, "PNG", optimize=True)
-    return buffer.getvalue()
+    return TerrainPicture(buffer.getvalue(), data.levels)
 
 
 def mask_legend() -> tuple[tuple[str, str], ...]:
     """(hex colour, words) of each mask code the picture shows, for the sheet's legend."""
     return tuple(("{:02X}{:02X}{:02X}".format(*colour), MASK_WORDS[code]) for code, colour in MASK_COLORS.items())
+
+
+def sigma_legend(steps: int) -> tuple[str, ...]:
+    """Hex colours of σz from the low to the high end of the picture's levels, at ``steps`` even steps
+    (unblended: on the map they lie over the hillshade)."""
+    return tuple("{:02X}{:02X}{:02X}".format(*(round(v) for v in rgb)) for rgb in viridis_rgb(np.linspace(0, 1, steps)))

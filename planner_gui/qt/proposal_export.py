@@ -11,6 +11,7 @@ from PySide6.QtCore import QObject, Signal
 from PySide6.QtWidgets import QFileDialog
 
 from ..core.evaluation import DEFAULT_RESOLUTION
+from ..project.terrain import project_dem
 from .worker import failure_text, start_thread
 
 if TYPE_CHECKING:
@@ -56,11 +57,13 @@ class ProposalExporter(QObject):
             path += ".pdf"
         self._path = path
         offered = window.current_row()
+        project_file = window.files.path  # its DEM, read in the worker
         window.show_status("Writing the PDF proposal…")
 
         def work() -> None:
             try:
-                export_proposal(project, path, resolution=DEFAULT_RESOLUTION, offered=offered)
+                export_proposal(project, path, resolution=DEFAULT_RESOLUTION, offered=offered,
+                                dem=project_dem(project, project_file))
             except Exception as error:  # noqa: BLE001 - the worker must always report back
                 self.finished.emit(failure_text(error))
             else:

@@ -24,6 +24,8 @@ MAX_DEM_CELLS = 25_000_000
 """The most cells the planner reads from one DEM (100 MB of float32 heights)."""
 MAX_HEADER_BYTES = 4096
 NODATA_OUT = -9999.0
+METRES_PER_DEGREE = 111_320.0
+"""Metres in a degree of latitude (and of longitude at the equator), near enough for a cell's size."""
 
 # TIFF compression codes tifffile reads without extra codecs.
 _READABLE_COMPRESSION = {1: "none", 8: "Deflate", 32946: "Deflate"}
@@ -57,6 +59,20 @@ class Dem:
     @property
     def is_geographic(self) -> bool:
         return CRS.from_user_input(self.crs).is_geographic
+
+    def cell_size_m(self) -> tuple[float, float]:
+        """(east, north) size of a cell in metres.
+
+        In degrees at the DEM's middle latitude (`METRES_PER_DEGREE` of latitude, × cos(latitude) of
+        longitude); in a projected CRS through its axis unit (a US survey foot is 0.3048006 m).
+        """
+        crs = CRS.from_user_input(self.crs)
+        if crs.is_geographic:
+            _xs, ys = self.centres()
+            east = math.cos(math.radians(float(np.mean(ys))))
+            return self.dx * METRES_PER_DEGREE * east, self.dy * METRES_PER_DEGREE
+        unit = crs.axis_info[0].unit_conversion_factor if crs.axis_info else 1.0
+        return self.dx * unit, self.dy * unit
 
     def centres(self) -> tuple[np.ndarray, np.ndarray]:
         """x (columns,) and y (rows,) of the cell centres in the DEM's CRS."""

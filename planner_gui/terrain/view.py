@@ -18,7 +18,6 @@ MASK_COLORS: dict[int, tuple[int, int, int]] = {
 }
 # viridis at five stops, for σz (matplotlib's values).
 _VIRIDIS = np.array([(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], dtype=float)
-_METRES_PER_DEGREE = 111_320.0
 
 
 @dataclass(frozen=True)
@@ -74,17 +73,14 @@ def terrain_view_data(result: TerrainResult, required_m: float, block_frame) -> 
     rows, cols = dem.shape
     geographic = dem.is_geographic
     xs, ys = dem.centres()
-    latitude = float(np.mean(ys)) if geographic else 0.0
-    scale = math.cos(math.radians(latitude))
-    dx_m = dem.dx * _METRES_PER_DEGREE * scale if geographic else dem.dx
-    dy_m = dem.dy * _METRES_PER_DEGREE if geographic else dem.dy
+    dx_m, dy_m = dem.cell_size_m()
     shade = hillshade(dem.heights_m, dx_m, dy_m)
     rgb = np.repeat((shade * 255.0)[:, :, None], 3, axis=2)
     sigma = result.sigma_z_m
     visible = np.isfinite(sigma)
     levels = _levels(sigma[visible], required_m)
     if visible.any():
-        colour = _viridis((sigma[visible] - levels[0]) / (levels[1] - levels[0]))
+        colour = viridis_rgb((sigma[visible] - levels[0]) / (levels[1] - levels[0]))
         rgb[visible] = 0.35 * rgb[visible] + 0.65 * colour
     for code, colour in MASK_COLORS.items():
         where = result.mask == code
@@ -104,8 +100,8 @@ def terrain_view_data(result: TerrainResult, required_m: float, block_frame) -> 
         lx, ly = dem.from_crs(block_frame.crs, e, n)
         lines.append((line.number, np.asarray(lx, dtype=float), np.asarray(ly, dtype=float)))
     rect = (dem.x0, dem.y0 - rows * dem.dy, cols * dem.dx, rows * dem.dy)
-    return TerrainViewData(rgba, rect, 1.0 / scale if geographic else 1.0, levels, contour, tuple(lines), result,
-                           required_m, geographic)
+    aspect = (dy_m / dem.dy) / (dx_m / dem.dx)  # metres per y unit over metres per x unit: 1/cos(lat) in degrees
+    return TerrainViewData(rgba, rect, aspect, levels, contour, tuple(lines), result, required_m, geographic)
 
 
 def hillshade(heights_m: np.ndarray, dx_m: float, dy_m: float, azimuth_deg: float = 315.0,
@@ -139,7 +135,8 @@ def _levels(sigma: np.ndarray, required_m: float) -> tuple[float, float]:
     return (min(low, required_m * 0.5), high)
 
 
-def _viridis(t: np.ndarray) -> np.ndarray:
+def viridis_rgb(t: np.ndarray) -> np.ndarray:
+    """RGB (float, 0–255) of the map's σz colours at ``t`` in [0, 1] (clipped): viridis at five stops."""
     t = np.clip(t, 0.0, 1.0) * (len(_VIRIDIS) - 1)
     stops = np.arange(len(_VIRIDIS))
     return np.stack([np.interp(t, stops, _VIRIDIS[:, c]) for c in range(3)], axis=-1)

@@ -8,6 +8,7 @@ Qt is imported inside the fixtures only.
 from __future__ import annotations
 
 import importlib.util
+import shutil
 from pathlib import Path
 
 import pytest
@@ -132,3 +133,15 @@ def make_window(qtbot, settings, dialogs, state_dir):
 @pytest.fixture
 def window(make_window):
     return make_window()
+
+
+@pytest.fixture
+def terrain_project(tmp_path: Path) -> Path:
+    """The Jacksboro example (a located block with a DEM) copied to tmp_path with its DEM beside it."""
+    from planner_gui.resources import resources_dir
+
+    examples = resources_dir() / "examples"
+    shutil.copytree(examples / "terrain", tmp_path / "terrain")
+    path = tmp_path / "terrain-jacksboro.json"
+    shutil.copy(examples / "terrain-jacksboro.json", path)
+    return path

@@ -46,3 +46,27 @@ def test_export_bid_as_pdf_offers_the_selected_row(window, qtbot, dialogs, tmp_p
         text = subprocess.run(["pdftotext", "-layout", str(target), "-"], capture_output=True, text=True).stdout
         name = window.model.scenario(3).name
         assert f"4. {name}"[:40] in " ".join(text.split("\f")[0].split())
+
+
+def test_export_bid_as_pdf_of_a_project_with_a_dem_has_the_terrain_page(make_window, qtbot, dialogs,
+                                                                        terrain_project, tmp_path: Path) -> None:
+    from planner_gui.project.fileformat import load
+    from planner_gui.project.terrain import project_dem, scenario_terrain
+
+    window = make_window(terrain_project)
+    window.table.setCurrentIndex(window.model.index(1, 0))
+    target = tmp_path / "terrain-bid.pdf"
+    assert window.proposal_exporter.export(str(target))
+    qtbot.waitUntil(lambda: "Exported the proposal" in window.statusBar().currentMessage()
+                    or bool(dialogs.errors), timeout=60_000)
+    assert not dialogs.errors
+    if shutil.which("pdftotext"):
+        pages = subprocess.run(["pdftotext", "-layout", str(target), "-"], capture_output=True, text=True,
+                               check=True).stdout.split("\f")
+        terrain_page = " ".join(pages[2].split())
+        project = load(terrain_project)
+        figures = scenario_terrain(project, 1, project_dem(project, terrain_project)).figures
+        assert "Accuracy over the terrain: 2." in terrain_page  # the selected row, from the window's project file
+        assert f"Mean σz over the visible cells (1σ) {figures.mean_sigma_z_m:.1f} m" in terrain_page
+    window.terrain_map.wait()
+    window.document.terrain.wait(20)

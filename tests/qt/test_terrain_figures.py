@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
-
 import pytest
 
 pytest.importorskip("PySide6")
@@ -11,20 +9,9 @@ pytest.importorskip("PySide6")
 from planner_gui.project.fileformat import load  # noqa: E402
 from planner_gui.project.table import TERRAIN_KEY, ProjectDocument  # noqa: E402
 from planner_gui.project.terrain import PENDING, project_dem, scenario_terrain  # noqa: E402
-from planner_gui.resources import resources_dir  # noqa: E402
 from planner_gui.textformat import percent  # noqa: E402
 
 pytestmark = pytest.mark.qt
-
-EXAMPLES = resources_dir() / "examples"
-
-
-@pytest.fixture
-def terrain_project(tmp_path):
-    shutil.copytree(EXAMPLES / "terrain", tmp_path / "terrain")
-    path = tmp_path / "terrain-jacksboro.json"
-    shutil.copy(EXAMPLES / "terrain-jacksboro.json", path)
-    return path
 
 
 def test_the_table_shows_the_terrain_share_once_computed(qtbot, terrain_project):

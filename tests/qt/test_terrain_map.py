@@ -2,27 +2,14 @@
 
 from __future__ import annotations
 
-import shutil
-
 import numpy as np
 import pytest
 
 pytest.importorskip("PySide6")
 
-from planner_gui.resources import resources_dir  # noqa: E402
 from planner_gui.terrain.evaluate import OUTSIDE  # noqa: E402
 
 pytestmark = pytest.mark.qt
-
-EXAMPLES = resources_dir() / "examples"
-
-
-@pytest.fixture
-def terrain_project(tmp_path):
-    shutil.copytree(EXAMPLES / "terrain", tmp_path / "terrain")
-    path = tmp_path / "terrain-jacksboro.json"
-    shutil.copy(EXAMPLES / "terrain-jacksboro.json", path)
-    return path
 
 
 def test_the_terrain_project_opens_on_the_terrain_map(make_window, qtbot, terrain_project):

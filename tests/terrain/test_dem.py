@@ -9,7 +9,7 @@ import pytest
 import tifffile
 
 from planner_gui.core.plan_error import PlanError
-from planner_gui.terrain.dem import read_dem
+from planner_gui.terrain.dem import Dem, read_dem
 
 UTM16_PRJ = ('PROJCS["WGS_1984_UTM_Zone_16N",GEOGCS["GCS_WGS_1984",DATUM["D_WGS_1984",SPHEROID["WGS_1984",'
              '6378137.0,298.257223563]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]],'
@@ -190,3 +190,17 @@ def test_the_example_dem_as_ascii_grid_and_deflate_geotiff_is_the_same_grid():
     # matplotlib's sample data: xmin −84.41375, first row's (northern) latitude 36.73291667, 1/1200°.
     assert (asc.x0, asc.y0) == (pytest.approx(-84.41375), pytest.approx(36.7329166667))
     assert asc.is_geographic and tif.crs == "EPSG:4326"
+
+
+def test_cell_size_in_metres_from_degrees_at_the_middle_latitude_and_from_a_projected_unit(tmp_path):
+    # 3″ cells centred at 60° N: a degree of longitude is half one of latitude there (cos 60° = ½).
+    three_seconds = 3.0 / 3600.0
+    geographic = read_dem(write_asc(tmp_path / "g.asc", [[1, 2], [3, 4]], corner=(10.0, 60.0 - three_seconds),
+                                    cellsize=three_seconds))
+    east, north = geographic.cell_size_m()
+    assert north == pytest.approx(three_seconds * 111_320.0, rel=1e-12)
+    assert east == pytest.approx(north / 2, rel=1e-9)
+    assert read_dem(write_asc(tmp_path / "u.asc", [[1, 2], [3, 4]], prj=UTM16_PRJ)).cell_size_m() == (30.0, 30.0)
+    # EPSG:2276, Texas North Central in US survey feet: 100 ft cells are 30.48006 m.
+    feet = Dem(np.zeros((2, 2), dtype=np.float32), 2_400_000.0, 7_000_000.0, 100.0, 100.0, "EPSG:2276")
+    assert feet.cell_size_m() == pytest.approx((30.480061, 30.480061), rel=1e-6)
