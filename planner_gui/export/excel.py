@@ -70,7 +70,7 @@ from ..project.scenario import Scenario
 from ..project.schema import BID_FIELD, SCENARIO_FIELD
 from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
-from ..terrain.evaluate import TerrainResult
+from ..terrain.evaluate import TerrainFigures, TerrainResult
 from .heatmap import color_scale_hex, image_size, render_sigma_png
 
 Progress = Callable[[int, int], None]
@@ -218,7 +218,7 @@ COLUMNS: tuple[Column, ...] = (
     # Over the project's DEM (SPEC §12), hidden without one: masked cells fail and are left out of mean, LE90.
     Column("terrain_mean", "Terrain: mean σz (m)", "accuracy", 9, METRES_1),
     Column("terrain_le90", "Terrain: LE90 (m)", "accuracy", 9, METRES_1),
-    Column("terrain_share", "Terrain: within requirement (% of the block's DEM cells)", "accuracy", 13, SHARE),
+    Column("terrain_share", "Terrain: within requirement (% of the block over the DEM)", "accuracy", 13, SHARE),
     Column("terrain_shadow", "Terrain: shadow (%)", "accuracy", 9, SHARE),
     Column("terrain_layover", "Terrain: layover (%)", "accuracy", 9, SHARE),
     Column("terrain_no_stereo", "Terrain: no stereo (%)", "accuracy", 9, SHARE),
@@ -387,7 +387,7 @@ def export_workbook(
 
     _write_scenarios(scenarios_ws, project, evaluations, terrains)
     chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
-        project, evaluations)
+        project, evaluations, None if terrains is None else [t.figures for t in terrains])
     _write_summary(workbook, summary_ws, project, evaluations, chosen, terrain=terrains is not None)
     _write_chart_sheet(chart_ws, project)
     _write_lines_sheet(lines_ws, project)
@@ -1310,12 +1310,18 @@ def _write_model_sheet(ws: Worksheet, resolution: int) -> None:
 
 # --- Summary ------------------------------------------------------------------------------------------------
 
-def offered_scenario(project: Project, evaluations: Sequence[Evaluation]) -> int | None:
+def offered_scenario(project: Project, evaluations: Sequence[Evaluation],
+                     terrain: Sequence[TerrainFigures] | None = None) -> int | None:
     """The scenario (0-based) the bid offers by default, or None for a project without scenarios.
 
     The project's ``selected_scenario`` when it names one; otherwise the
     cheapest (lowest Total) that meets the requirement over the whole block
     (`BlockFigures.share_within_requirement` = 1); otherwise the cheapest.
+    With ``terrain`` (each scenario's figures over the project's DEM) the
+    block is judged over the DEM: of the scenarios that meet it on the flat
+    block (all when none does), the cheapest of those whose share within the
+    requirement over the DEM, rounded down to 0.1 % as the bid shows it, is
+    the highest (shadow and layover may keep every plan below 100 %).
     """
     scenarios = list(project.scenarios)
     if not scenarios:
@@ -1327,6 +1333,10 @@ def offered_scenario(project: Project, evaluations: Sequence[Evaluation]) -> int
     totals = [bid_cost(scenario, project.bid).total for scenario in scenarios]
     meeting = [i for i, e in enumerate(evaluations) if e.block.share_within_requirement >= 1.0]
     candidates = meeting or list(range(len(scenarios)))
+    if terrain is not None:
+        over_dem = {i: share_down(terrain[i].share_within_requirement) or 0.0 for i in candidates}
+        best = max(over_dem.values())
+        candidates = [i for i in candidates if over_dem[i] == best]
     return min(candidates, key=lambda i: (totals[i] if math.isfinite(totals[i]) else math.inf, i))
 
 

@@ -171,11 +171,12 @@ class ProposalTerrain:
     """The offered scenario's σz and masks over the DEM (``offered.dem``)."""
 
 
-def proposal_terrain(project: Project, dem: Dem, offered: int, progress: Callable[[int], None] | None = None
-                     ) -> ProposalTerrain:
-    """Every scenario over ``dem`` by `scenario_terrain` (as the workbook and ``evaluate --json``), keeping the
-    whole result of the offered scenario only (the others' grids are dropped once their figures are taken);
-    ``progress(done)`` after each scenario.
+def proposal_terrain(project: Project, dem: Dem, offered: int | None, evaluations: Sequence[Evaluation],
+                     progress: Callable[[int], None] | None = None) -> tuple[int, ProposalTerrain]:
+    """Every scenario over ``dem`` by `scenario_terrain` (as the workbook and ``evaluate --json``), and the
+    offered scenario: ``offered``, or `excel.offered_scenario` judged over the DEM when None.  Only the
+    offered scenario's whole result is kept (the others' grids are dropped once their figures are taken;
+    a default offer is computed once more once known); ``progress(done)`` after each scenario.
 
     Raises
     ------
@@ -191,8 +192,12 @@ def proposal_terrain(project: Project, dem: Dem, offered: int, progress: Callabl
             offered_result = result
         if progress is not None:
             progress(index + 1)
+    if offered is None:
+        offered = offered_scenario(project, evaluations, figures)
+        assert offered is not None
+        offered_result = scenario_terrain(project, offered, dem)
     assert offered_result is not None
-    return ProposalTerrain(tuple(figures), offered_result)
+    return offered, ProposalTerrain(tuple(figures), offered_result)
 
 
 def export_proposal(
@@ -243,12 +248,14 @@ def export_proposal(
     for index, scenario in enumerate(scenarios):
         evaluations.append(evaluate(scenario, resolution))
         report(index + 1, total_steps)
-    chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
-        project, evaluations)
-    assert chosen is not None
+    chosen = offered if offered is not None and 0 <= offered < len(scenarios) else None
     terrain = None
     if with_terrain:
-        terrain = proposal_terrain(project, dem, chosen, lambda done: report(len(scenarios) + done, total_steps))
+        chosen, terrain = proposal_terrain(project, dem, chosen, evaluations,
+                                           lambda done: report(len(scenarios) + done, total_steps))
+    elif chosen is None:
+        chosen = offered_scenario(project, evaluations)
+    assert chosen is not None
     data = proposal_bytes(project, evaluations, chosen, terrain)
     write_bytes_atomically(Path(path), data)
     report(total_steps, total_steps)
@@ -414,15 +421,19 @@ def _option_page(project: Project, offered: int, scenario: Scenario, evaluation:
     png = render_sigma_png(evaluation.sigma_z_m, x_km, x_km if evaluation.is_2d else None,
                            levels=(scale.low, scale.high), required_m=scenario.required_sigma_z_m)
     pixels_w, pixels_h = image_size(png)
-    shown_w = min(width, 120 * mm)
+    # At most 120 mm wide and 80 mm high (a right angle's square region): the page keeps its plan.
+    shown_w = min(width, 120 * mm, OPTION_MAP_HEIGHT * pixels_w / pixels_h)
     story.append(Paragraph("σz over the evaluation region (m, 1σ), the workbook's colour scale; the red mark "
                            "on the bar is the requirement.", styles["small"]))
     story.append(Image(io.BytesIO(png), width=shown_w, height=shown_w * pixels_h / pixels_w, hAlign="LEFT"))
     story.append(Paragraph("Profile: σz across the region", styles["heading"]))
     story.append(_profile_drawing(evaluation, scenario.required_sigma_z_m, width))
-    story.append(Paragraph("Plan: the block's flight lines", styles["heading"]))
-    story.append(_plan_drawing(scenario, project, width, styles))
+    story.append(KeepTogether([Paragraph("Plan: the block's flight lines", styles["heading"]),
+                               _plan_drawing(scenario, project, width, styles)]))
     return story
+
+
+OPTION_MAP_HEIGHT = 80 * mm
 
 
 def _profile_drawing(evaluation: Evaluation, required_m: float, width: float) -> Drawing:
@@ -503,7 +514,7 @@ TERRAIN_ASSUMPTIONS = (
     "terms); the DEM is taken as the truth (its own errors and its resampling are not propagated; shadow and "
     "layover are as fine as its cells); straight rays, no atmospheric refraction or delay; the sensor at the "
     "line's altitude above the DEM's datum; terrain outside the DEM neither shadows nor lays over. Each cell of "
-    "the block counts once. Shadow, layover and ground without a usable stereo pair fail the requirement and are "
+    "the block weighs as the ground it covers. Shadow, layover and ground without a usable stereo pair fail the requirement and are "
     "left out of the mean σz and the LE90.")
 MAP_MAX_WIDTH = 120 * mm
 MAP_MAX_HEIGHT = 150 * mm
@@ -550,7 +561,7 @@ def _terrain_page(project: Project, offered: int, result: TerrainResult, styles:
                   colWidths=[70 * mm, 80 * mm], hAlign="LEFT")
     table.setStyle(_grid_style(header_rows=0))
     story.append(table)
-    story.append(Paragraph("Shares of the block's DEM cells: within the requirement rounded down to 0.1 %, "
+    story.append(Paragraph("Shares of the block's ground over the DEM's cells: within the requirement rounded down to 0.1 %, "
                            "the others to the nearest 0.1 %.", styles["small"]))
     story.append(Spacer(1, 3 * mm))
     picture = terrain_picture(result, required_m, project.block.frame)

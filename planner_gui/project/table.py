@@ -65,8 +65,9 @@ COMPUTED_COLUMNS: tuple[Column, ...] = (
     Column("relative_cost", "Rel. cost", "", True, "Cost relative to normal stereo = 1 (Table 1; computed)"),
     Column("bid_total", "Bid total", "", True, "Bid in money with the project's bid inputs (computed)"),
     Column(TERRAIN_KEY, "Terrain within req.", "%", True,
-           "Share of the block's DEM cells with σz ≤ the requirement over the terrain (SPEC §12): shadow, "
-           "layover and no stereo fail; computed in the background (… until ready); — without a DEM",
+           "Share of the block (its DEM cells, each by the ground it covers) with σz ≤ the requirement over "
+           "the terrain: shadow, layover and no stereo fail; computed in the background (… until ready); "
+           "— without a DEM",
            extra=True),
 )
 # The main columns first, the extra ones (the rigorous combination, the requirement's source) after the bid

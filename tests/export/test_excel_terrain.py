@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import math
+import subprocess
 
 import openpyxl
 import pytest
@@ -80,3 +81,16 @@ def test_without_terrain_the_columns_are_hidden_and_the_statement_unchanged(tmp_
     assert workbook["Scenarios"].column_dimensions[COLUMN_LETTER["terrain_share"]].hidden
     ws = workbook["Summary"]
     assert not any(str(ws.cell(r, 1).value).startswith("Over the terrain") for r in range(1, ws.max_row + 1))
+
+
+def test_the_workbook_offers_what_the_proposal_offers_judged_over_the_dem(exported, tmp_path):
+    # One rule for the default offer (excel.offered_scenario): over the DEM the steep look (scenario 4),
+    # within the requirement on the flat block, lays over on Pine Mountain; the offer goes elsewhere.
+    workbook, project, figures = exported
+    (sheet, coordinate), = list(workbook.defined_names["selected_scenario"].destinations)
+    offered = workbook[sheet][coordinate.replace("$", "")].value
+    proposal = tmp_path / "bid.pdf"
+    assert cli_main(["export", str(EXAMPLE), "-o", str(proposal), "--resolution", "16"]) == 0
+    summary = subprocess.run(["pdftotext", "-l", "1", str(proposal), "-"], capture_output=True, text=True).stdout
+    assert offered != project.scenarios[3].name and figures[3].share_layover > 0.05
+    assert f". {offered}" in " ".join(summary.split())

@@ -88,10 +88,22 @@ def test_the_terrain_page_has_the_offered_options_figures_of_evaluate_json(propo
     }
     for label, value in expected.items():
         assert f"{label} {value}" in page, (label, value)
-    # The offered steep look lays over on Pine Mountain: the page must show a share that is not nil.
-    assert terrain["share_layover"] > 0.05
     for words in ("first-order", "the DEM is taken as the truth", "no atmospheric refraction"):
         assert words in page, words
+
+
+def test_with_a_dem_the_default_offer_is_judged_over_the_terrain(proposal):
+    # Of the options that meet the requirement over the flat block, the cheapest of those whose share
+    # within it over the DEM (rounded down to 0.1 %, as the bid states it) is the highest.  On Jacksboro the
+    # steep look (option 4) meets it on flat ground but lays over on Pine Mountain: it is not offered.
+    _path, pages, scenarios = proposal
+    meeting = [k for k, s in enumerate(scenarios, 1) if s["block"]["share_within_requirement"] >= 1.0]
+    best = max(math.floor(scenarios[k - 1]["terrain"]["share_within_requirement"] * 1000 + 1e-9) for k in meeting)
+    closest = [k for k in meeting
+               if math.floor(scenarios[k - 1]["terrain"]["share_within_requirement"] * 1000 + 1e-9) == best]
+    expected = min(closest, key=lambda k: (scenarios[k - 1]["bid"]["total"], k))
+    assert offered_number(pages[0]) == expected
+    assert 4 in meeting and expected != 4 and scenarios[3]["terrain"]["share_layover"] > 0.05
 
 
 def test_the_summary_states_the_offered_options_share_over_the_terrain(proposal):
