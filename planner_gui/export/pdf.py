@@ -458,7 +458,7 @@ def _profile_drawing(evaluation: Evaluation, required_m: float, width: float) ->
     plot.xValueAxis.valueMin, plot.xValueAxis.valueMax = finite[0][0], finite[-1][0]
     for axis in (plot.xValueAxis, plot.yValueAxis):
         axis.labels.fontName, axis.labels.fontSize = body, 7.5
-    plot.xValueAxis.labelTextFormat = "%.0f"
+    plot.xValueAxis.labelTextFormat = "%g"  # half-km ticks on a narrow region: 2.5, not 2
     plot.yValueAxis.labelTextFormat = "%.0f"
     drawing.add(plot)
     drawing.add(String(plot.x + plot.width / 2, 4, "x (km): ground range across track" +
