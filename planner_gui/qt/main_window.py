@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import threading
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QRect, QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QGuiApplication, QKeySequence
@@ -49,6 +49,9 @@ from .views.cost_chart import ChartPoint, CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
 from .views.terrain_map import TerrainMapView
 from .views.whatif import WhatIfView
+
+if TYPE_CHECKING:
+    from .search_dialog import SearchDialog
 
 ORGANISATION = "StereoRadarPlanner"
 APPLICATION = "planner-gui"
@@ -127,6 +130,7 @@ class MainWindow(QMainWindow):
         self.model.terrain_ready.connect(self._show_terrain_figures)
         self.document.name_changed.connect(self._update_title)
         self._export_thread: threading.Thread | None = None
+        self.search_dialog: SearchDialog | None = None
         self._shown: tuple[int | None, Scenario | None] | None = None
 
         self._build_views()
@@ -535,6 +539,9 @@ class MainWindow(QMainWindow):
         self.views_panel.shutdown()
         self.terrain_map.shutdown()
         self.whatif.shutdown()
+        if self.search_dialog is not None:
+            self.search_dialog.shutdown()
+            self.search_dialog.close()
         self.document.terrain.clear_queue()
         event.accept()
 
@@ -726,8 +733,12 @@ class MainWindow(QMainWindow):
             return
         current = self.current_row()
         row = 0 if current is None else current
-        self.search_dialog = SearchDialog(self.document.scenarios[row], self.document.project.bid, self.editor,
-                                          row + 1, self, block=self.document.project.block)
+        if self.search_dialog is not None:  # one dialog at a time: the old one's search stops with it
+            self.search_dialog.close()
+            self.search_dialog.deleteLater()
+        project = self.document.project
+        self.search_dialog = SearchDialog(self.document.scenarios[row], project.bid, self.editor, row + 1, self,
+                                          block=project.block, dem_path=terrain_path(project, self.files.path))
         self.search_dialog.show()
 
     def show_whatif(self) -> None:

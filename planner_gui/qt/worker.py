@@ -7,7 +7,7 @@ new Python thread state.  A job reports back through a queued Qt signal of an ob
 from __future__ import annotations
 
 import threading
-from typing import Callable, Iterable
+from typing import Any, Callable, Iterable
 
 from ..core.plan_error import PlanError
 
@@ -17,6 +17,14 @@ def start_thread(target: Callable[[], None], name: str) -> threading.Thread:
     thread = threading.Thread(target=target, name=name, daemon=True)
     thread.start()
     return thread
+
+
+def emit_if_alive(signal: Any, *args: object) -> None:
+    """Emit ``signal`` from a worker thread; nothing when its object is gone (the window closed meanwhile)."""
+    try:
+        signal.emit(*args)
+    except RuntimeError:
+        pass
 
 
 def join_all(threads: Iterable[threading.Thread | None], msecs: int = -1) -> bool:

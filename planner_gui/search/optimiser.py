@@ -44,7 +44,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from types import SimpleNamespace
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -62,6 +62,9 @@ from ..geo.located import LocatedBlock
 from ..project.bidding import block_result, scenario_bid
 from ..project.scenario import MIN_HEIGHT_M, Scenario
 from ..textformat import percent
+
+if TYPE_CHECKING:
+    from ..terrain.evaluate import TerrainFigures
 
 DEFAULT_ALTITUDE_ABOVE_TERRAIN_M = 3_000.0
 DEFAULT_ALTITUDE_STEP_M = 500.0
@@ -130,6 +133,9 @@ class Plan:
     block_share_within_requirement: float
     stereo_share: float
     mean_sigma_z_m: float
+    terrain: TerrainFigures | None = None
+    """The figures over the DEM once re-checked there (`planner_gui.search.terrain`); the share and mean above
+    are then those over the DEM."""
 
 
 @dataclass(frozen=True)

@@ -50,9 +50,10 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     -------
     SearchResult
         Plans that reach ``result.within`` over the DEM, cheapest first, their block share and mean σz those
-        over the DEM; the Pareto front of those.  When the terrain drops the flat search's best,
-        ``binding`` is ``"terrain"`` and ``binding_words`` names the cheapest dropped plan and its figures;
-        when it drops every plan, no best and ``reason`` says so with the best share reached over the DEM.
+        over the DEM, their ``terrain`` the figures there (LE90, shadow, layover …); the Pareto front of those.
+        When the terrain drops the flat search's best, ``binding`` is ``"terrain"`` and ``binding_words``
+        names the cheapest dropped plan and its figures; when it drops every plan, no best and ``reason``
+        says so with the best share reached over the DEM.
     """
     if not result.plans:
         return result
@@ -72,7 +73,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
         checked += 1
         if figures.share_within_requirement >= result.within - _SHARE_SLACK:
             kept.append(dataclasses.replace(plan, block_share_within_requirement=figures.share_within_requirement,
-                                            mean_sigma_z_m=figures.mean_sigma_z_m))
+                                            mean_sigma_z_m=figures.mean_sigma_z_m, terrain=figures))
         else:
             dropped.append((plan, figures))
         report((number + 1) / max(len(result.plans), 1))

@@ -127,6 +127,8 @@ def make_window(qtbot, settings, dialogs, state_dir):
         if window.views_panel is not None:
             window.views_panel.shutdown()
         window.terrain_map.shutdown()
+        if window.search_dialog is not None:
+            window.search_dialog.shutdown()
 
 
 @pytest.fixture

@@ -111,3 +111,18 @@ def test_over_a_located_block_the_plans_are_costed_over_the_polygon(window, qtbo
     assert best is not None
     assert best.bid_total == pytest.approx(scenario_bid(best.scenario, project.bid, project.block).total, rel=1e-12)
     assert best.bid_total < bid_cost(best.scenario, project.bid).total  # lines clipped to the polygon cost less
+
+
+def test_without_terrain_the_plans_are_ranked_on_the_flat_block(window, qtbot):
+    from planner_gui.search.optimiser import search
+
+    dialog = open_dialog(window)
+    run_to_the_end(qtbot, dialog)
+    project = window.document.project
+    expected = search(project.scenarios[0], project.bid, dialog.bounds(), block=project.block)
+    assert [p.scenario for p in dialog.result.plans] == [p.scenario for p in expected.plans]
+    assert dialog.result.best.bid_total == pytest.approx(expected.best.bid_total, rel=1e-12)
+    headers = [dialog.table.horizontalHeaderItem(c).text() for c in range(dialog.table.columnCount())]
+    assert headers == ["Plan", "Bid total", "Lines", "Mean σz (m)", "Within requirement", "Pareto"]
+    assert "DEM" not in dialog.summary.text() and "terrain" not in dialog.summary.text()
+    assert expected.binding_words in dialog.summary.text()
