@@ -429,11 +429,13 @@ def optimise_text(project: Project, result: Any) -> str:
         lines.append(f"No plan: {result.reason}")
         return "\n".join(lines)
     best = result.best
+    where = "the block" if best.terrain is None else "the DEM"
     lines += [f"Cheapest: {best.scenario.name}",
               f"  bid total {best.bid_total:,.0f} {currency}, {best.lines} lines, mean σz {best.mean_sigma_z_m:.1f} m "
-              f"over the block, {percent(best.block_share_within_requirement)} of it within the requirement",
+              f"over {where}, {percent(best.block_share_within_requirement)} of the block within the requirement"
+              + ("" if best.terrain is None else f", LE90 {best.terrain.le90_m:.1f} m"),
               f"  what stops it from being cheaper: {result.binding_words}", "",
-              "Pareto front (money against mean σz over the block):"]
+              f"Pareto front (money against mean σz over {where}):"]
     rows = [(p.scenario.name, f"{p.bid_total:,.0f}", str(p.lines), f"{p.mean_sigma_z_m:.1f}") for p in result.pareto]
     lines += format_table(("Plan", f"Bid total ({currency})", "Lines", "Mean σz (m)"), rows)
     return "\n".join(lines)

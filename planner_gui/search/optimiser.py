@@ -979,10 +979,14 @@ def _best_share_and_reason(base: Scenario, bounds: SearchBounds, engine: _Engine
 
 
 def plan_json(plan: Plan) -> dict[str, Any]:
-    """A plan as SPEC §13's JSON: every scenario field, then its bid total and block figures."""
-    return {**plan.scenario.to_dict(), "bid_total": plan.bid_total,
+    """A plan as SPEC §13's JSON: every scenario field, then its bid total and block figures (and, once
+    re-checked over a DEM, its ``terrain`` figures as ``evaluate --json`` gives them)."""
+    data = {**plan.scenario.to_dict(), "bid_total": plan.bid_total,
             "block_share_within_requirement": plan.block_share_within_requirement,
             "mean_sigma_z_m": plan.mean_sigma_z_m if math.isfinite(plan.mean_sigma_z_m) else None}
+    if plan.terrain is not None:  # re-checked over a DEM: the share and mean above are the DEM's
+        data["terrain"] = plan.terrain.to_json()
+    return data
 
 
 def result_json(result: SearchResult) -> dict[str, Any]:

@@ -85,8 +85,8 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     if cheaper_dropped:
         plan, figures = cheaper_dropped[0]
         said = (f"{plan.scenario.name} ({plan.bid_total:,.0f}) meets σz ≤ {result.required_sigma_z_m:,.1f} m "
-                f"over {percent(plan.block_share_within_requirement)} of the flat block but over only "
-                f"{percent(figures.share_within_requirement)} of the DEM's cells (shadow "
+                f"over {percent(plan.block_share_within_requirement)} of the flat block but over the DEM only "
+                f"{percent(figures.share_within_requirement)} (shadow "
                 f"{percent(figures.share_shadow)}, layover {percent(figures.share_layover)}, no stereo "
                 f"{percent(figures.share_no_stereo)})")
         if kept:

@@ -12,6 +12,7 @@ import pytest
 from planner_gui.project import fileformat
 from planner_gui.project.terrain import project_dem, scenario_terrain
 from planner_gui.resources import resources_dir
+from planner_gui.project.scenario import FIELD_NAMES, Scenario
 from planner_gui.search.optimiser import SearchBounds, search
 from planner_gui.search.terrain import over_terrain
 
@@ -81,3 +82,13 @@ def test_optimise_on_a_terrain_project_ranks_over_the_dem():
     assert data["binding"] == "terrain"
     assert data["best"]["block_share_within_requirement"] == pytest.approx(1.0, abs=1e-12)
     assert data["best"]["mode"] == "parallel" and data["best"]["look"] == "same-side"
+    # Each plan re-checked over the DEM carries its figures there, as `evaluate --json` gives them.
+    project = fileformat.load(EXAMPLE)
+    dem = project_dem(project, EXAMPLE)
+    for plan in [data["best"]] + data["pareto"]:
+        scenario = Scenario.create(**{k: plan[k] for k in FIELD_NAMES if k in plan})
+        expected = scenario_terrain(dataclasses.replace(project, scenarios=[scenario]), 0, dem).figures
+        assert plan["terrain"]["le90_m"] == pytest.approx(expected.le90_m, rel=1e-9)
+        assert plan["terrain"]["share_shadow"] == pytest.approx(expected.share_shadow, abs=1e-12)
+        assert plan["terrain"]["share_within_requirement"] == pytest.approx(plan["block_share_within_requirement"],
+                                                                            abs=1e-12)
