@@ -25,6 +25,7 @@ from ..project.units import format_number
 from ..viewdata import Comparison, compare_scenarios, shared_levels
 from .views.heatmap import SigmaHeatmap
 from .views.profile import SigmaProfile
+from .worker import emit_if_alive
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -162,10 +163,7 @@ class ComparisonDialog(QDialog):
                 result: object = compare_scenarios(first, second, grid, bid, located)
             except Exception as exc:  # noqa: BLE001 - shown in the dialog, never lost in the thread
                 result = exc
-            try:
-                relay.finished.emit(result)
-            except RuntimeError:  # the dialog is gone
-                pass
+            emit_if_alive(relay.finished, result)
 
         # A Python thread, not a pool job: a located block's map calls pyproj (see qt/compute.py).
         self.thread = threading.Thread(target=job, name="planner-compare", daemon=True)

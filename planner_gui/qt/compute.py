@@ -26,7 +26,7 @@ from ..viewdata import (  # noqa: F401  (the views import these from here)
     prepare_view_data,
     resolution_for,
 )
-from .worker import join_all, start_thread
+from .worker import emit_if_alive, join_all, start_thread
 
 
 class _Relay(QObject):
@@ -102,10 +102,7 @@ class AsyncEvaluator(QObject):
                                                    located)
             except Exception as exc:  # noqa: BLE001 - reported to the UI, never lost in the thread
                 result = exc
-            try:
-                relay.finished.emit(generation, result)
-            except RuntimeError:  # the window is gone: nobody is waiting for the result
-                pass
+            emit_if_alive(relay.finished, generation, result)  # nothing when the window is gone
 
         self._thread = start_thread(job, "planner-views")
 

@@ -24,6 +24,7 @@ from ...terrain.evaluate import TerrainFigures
 from ...project.units import edit_text, format_number, parse_field
 from ...textformat import percent
 from ..messages import column_tooltip, format_cell
+from ..worker import emit_if_alive
 from .undo import ProjectEditor
 
 ModelIndex = QModelIndex | QPersistentModelIndex
@@ -359,10 +360,7 @@ class ScenarioTableModel(QAbstractTableModel):
         return ""
 
     def _relay_terrain(self) -> None:
-        try:
-            self._terrain_computed.emit()
-        except RuntimeError:  # the model is gone (the window closed)
-            pass
+        emit_if_alive(self._terrain_computed)  # nothing when the model is gone (the window closed)
 
     def _on_terrain_computed(self) -> None:
         if len(self.document):

@@ -24,15 +24,8 @@ from ...project.terrain import scenario_terrain, terrain_path
 from ...terrain.dem import Dem, read_dem
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data
-from ..worker import join_all
+from ..worker import emit_if_alive, join_all
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
-
-
-def _emit(signal, *args) -> None:
-    try:
-        signal.emit(*args)
-    except RuntimeError:  # the window closed meanwhile
-        pass
 
 
 class _Relay(QObject):
@@ -132,7 +125,7 @@ class TerrainMapView(QWidget):
         def job() -> None:
             try:
                 dem = self._read_dem(path)
-                result = scenario_terrain(snapshot, 0, dem, lambda f: _emit(relay.progress, generation, f),
+                result = scenario_terrain(snapshot, 0, dem, lambda f: emit_if_alive(relay.progress, generation, f),
                                           cancel.is_set)
                 outcome: object = terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
             except TerrainCancelled:
@@ -141,10 +134,7 @@ class TerrainMapView(QWidget):
                 outcome = error
             except Exception as error:  # noqa: BLE001 - shown in the tab, never lost in the thread
                 outcome = RuntimeError(f"{type(error).__name__}: {error}")
-            try:
-                relay.finished.emit(generation, outcome)
-            except RuntimeError:  # the window closed meanwhile
-                pass
+            emit_if_alive(relay.finished, generation, outcome)
 
         self._threads = [t for t in self._threads if t.is_alive()]
         thread = threading.Thread(target=job, name="terrain", daemon=True)

@@ -48,7 +48,7 @@ from ...search.sweep import (
     sweep_fields,
 )
 from ..models.undo import ProjectEditor
-from ..worker import join_all
+from ..worker import emit_if_alive, join_all
 from .style import COLOR_MAP, REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
 
 DEFAULT_POINTS = 25
@@ -61,13 +61,6 @@ SHARE_LEVEL = 1.0 - 1e-9
 class _Relay(QObject):
     progress = Signal(int, float)
     finished = Signal(int, object)
-
-
-def _emit(signal, *args) -> None:
-    try:
-        signal.emit(*args)
-    except RuntimeError:  # the window closed meanwhile
-        pass
 
 
 class _AxisControls:
@@ -278,7 +271,7 @@ class WhatIfView(QWidget):
         def job() -> None:
             try:
                 outcome: object = (sweep(base, bid, x_field, xs, y_field, ys, block,
-                                         progress=lambda f: _emit(relay.progress, generation, f),
+                                         progress=lambda f: emit_if_alive(relay.progress, generation, f),
                                          cancelled=cancel.is_set), key)
             except SweepCancelled:
                 outcome = None
@@ -286,7 +279,7 @@ class WhatIfView(QWidget):
                 outcome = error
             except Exception as error:  # noqa: BLE001 - shown in the tab, never lost in the thread
                 outcome = RuntimeError(f"{type(error).__name__}: {error}")
-            _emit(relay.finished, generation, outcome)
+            emit_if_alive(relay.finished, generation, outcome)
 
         self._threads = [t for t in self._threads if t.is_alive()]
         thread = threading.Thread(target=job, name="what-if", daemon=True)
