@@ -55,5 +55,13 @@ def test_the_panel_header_gives_the_terrain_figures(make_window, qtbot, terrain_
     text = header.text()
     assert f"{expected.cells:,} DEM cells" in text and f"LE90 {expected.le90_m:,.1f} m" in text
     assert f"mean σz <b>{expected.mean_sigma_z_m:,.1f} m</b>" in text
+    # As the label draws it: a share under 1 % ("< 1 %") must not open a tag that hides the rest.
+    from PySide6.QtGui import QTextDocument
+
+    document = QTextDocument()
+    document.setHtml(text)
+    shown = document.toPlainText()
+    assert (f"shadow {percent(expected.share_shadow)}, layover {percent(expected.share_layover)}, "
+            f"no stereo {percent(expected.share_no_stereo)}") in shown
     window.terrain_map.wait()
     window.document.terrain.wait(20)

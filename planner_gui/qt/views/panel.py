@@ -280,18 +280,18 @@ def summary_html(data: ViewData, terrain: TerrainState = None) -> str:
         parts.append(
             f"mean σz <b>{ev.mean_sigma_z_m:,.0f} m</b> (min {ev.min_sigma_z_m:,.0f}, max {ev.max_sigma_z_m:,.0f}), "
             f"<a href='#le90' style='color:inherit; text-decoration:none'>LE90</a> {ev.le90_m:,.0f} m; "
-            f"within {s.required_sigma_z_m:g} m: <b>{percent(block.share_within_requirement)} of {where}</b> "
-            f"({percent(ev.share_within_requirement)} of the region)")
+            f"within {s.required_sigma_z_m:g} m: <b>{_percent(block.share_within_requirement)} of {where}</b> "
+            f"({_percent(ev.share_within_requirement)} of the region)")
     else:
         parts.append("<b>no stereo geometry</b> (the rays meet at less than 1°)")
     if block.stereo_share < 1.0:
         gap = f": {_escape(block.gap_words)}" if block.gap_words else ""
-        parts.append(f" · <span style='color:#D62728'><b>stereo {percent(block.stereo_share)} of {where}</b>{gap}"
+        parts.append(f" · <span style='color:#D62728'><b>stereo {_percent(block.stereo_share)} of {where}</b>{gap}"
                      "</span>")
     else:
         parts.append(f" · stereo 100 % of {where}")
     if ev.no_geometry_share > 0 and math.isfinite(ev.mean_sigma_z_m):
-        share = "< 1%" if ev.no_geometry_share < 0.005 else f"{ev.no_geometry_share:.0%}"
+        share = _percent(ev.no_geometry_share)
         parts.append(f" · {share} of the region without stereo geometry")
     parts.append(f" · relative cost {ev.relative_cost.total:.2f}")
     if ev.mode.combines_pairs(s):
@@ -311,8 +311,8 @@ def terrain_html(terrain: TerrainState, required_m: float) -> str:
     figures = (f"mean σz <b>{f.mean_sigma_z_m:,.1f} m</b>, LE90 {f.le90_m:,.1f} m; "
                if math.isfinite(f.mean_sigma_z_m) else "<b>no visible stereo</b>; ")
     return (f"over the terrain ({f.cells:,} DEM cells): {figures}within {required_m:g} m: "
-            f"<b>{percent(f.share_within_requirement)}</b>; shadow {percent(f.share_shadow)}, "
-            f"layover {percent(f.share_layover)}, no stereo {percent(f.share_no_stereo)}")
+            f"<b>{_percent(f.share_within_requirement)}</b>; shadow {_percent(f.share_shadow)}, "
+            f"layover {_percent(f.share_layover)}, no stereo {_percent(f.share_no_stereo)}")
 
 
 def check_html(check: SimulationCheck, scenario: Scenario | None) -> str:
@@ -327,3 +327,8 @@ def check_html(check: SimulationCheck, scenario: Scenario | None) -> str:
 
 def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _percent(share: float) -> str:
+    """`percent` in rich text: its "< 1 %" would open a tag and hide the rest of the line."""
+    return _escape(percent(share))
