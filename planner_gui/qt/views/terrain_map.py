@@ -15,7 +15,7 @@ import threading
 from pathlib import Path
 
 import pyqtgraph as pg
-from PySide6.QtCore import QObject, QRectF, Signal
+from PySide6.QtCore import QObject, QRectF, Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QVBoxLayout, QWidget
 
 from ...core.plan_error import PlanError
@@ -24,6 +24,7 @@ from ...project.terrain import scenario_terrain, terrain_path
 from ...terrain.dem import Dem, read_dem
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data
+from ...textformat import percent
 from ..worker import emit_if_alive, join_all
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
@@ -60,6 +61,7 @@ class TerrainMapView(QWidget):
 
         self.status = QLabel("No terrain: add \"terrain\": {\"path\": \"DEM.asc\"} to the located block.")
         self.status.setWordWrap(True)
+        self.status.setTextFormat(Qt.TextFormat.PlainText)  # "< 1 %" is no tag
         self.progress = QProgressBar()
         self.progress.setRange(0, 100)
         self.progress.setMaximumWidth(160)
@@ -208,9 +210,9 @@ class TerrainMapView(QWidget):
         f = data.result.figures
         set_title(self.plot, f"σz over the terrain ({f.cells:,} DEM cells)")
         self.status.setText(
-            f"mean σz {f.mean_sigma_z_m:.1f} m, LE90 {f.le90_m:.1f} m; {f.share_within_requirement:.0%} within "
-            f"{data.required_m:g} m; shadow {f.share_shadow:.0%}, layover {f.share_layover:.0%}, no stereo "
-            f"{f.share_no_stereo:.0%}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
+            f"mean σz {f.mean_sigma_z_m:.1f} m, LE90 {f.le90_m:.1f} m; {percent(f.share_within_requirement)} within "
+            f"{data.required_m:g} m; shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
+            f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
         rect = data.rect
         self.plot.setRange(xRange=(rect[0], rect[0] + rect[2]), yRange=(rect[1], rect[1] + rect[3]), padding=0.02)
 
