@@ -282,7 +282,7 @@ def search(base: Scenario, bid: BidInputs, bounds: SearchBounds = SearchBounds()
         plans = _plans(base, engine, lanes, required)
         if block is not None:
             plans = _located_plans(base, bid, block, engine, lanes, bounds.within, cancelled)
-        binding, binding_words = _binding(base, bid, bounds, engine, lanes, plans, altitudes) \
+        binding, binding_words = _binding(base, bid, bounds, engine, lanes, plans, altitudes, block) \
             if plans else (None, "")
         best_share, reason = _best_share_and_reason(base, bounds, engine, lanes, required, plans, altitudes)
     finally:
@@ -902,11 +902,24 @@ def _lane_of(lanes: list[_Lane], plan: Plan) -> _Lane:
 
 
 def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engine, lanes: list[_Lane],
-             plans: list[Plan], altitudes: np.ndarray) -> tuple[str, str]:
+             plans: list[Plan], altitudes: np.ndarray, block: LocatedBlock | None = None) -> tuple[str, str]:
     best = plans[0]
     lane = _lane_of(lanes, best)
     # The lanes' costs are over the block's extent: compare the best plan's on the same footing.
     best_total = float(lane.config.costs[lane.found[0]])  # type: ignore[index]
+
+    def quoted(config: _Config, lane_altitudes, index: int) -> tuple[float, str]:
+        """A plan's bid as the sentence quotes it: over the polygon with a located block (the best plan's
+        footing), else over the extent; and its lines and money in words."""
+        if block is None:
+            return float(config.costs[index]), f"{int(config.lines[index])} lines, {float(config.costs[index]):,.0f}"
+        cost = scenario_bid(_scenario_of(config, lane_altitudes, index), bid, block)
+        return float(cost.total), f"{cost.lines} lines over the polygon, {cost.total:,.0f}"
+
+    def _scenario_of(config: _Config, lane_altitudes, index: int) -> Scenario:
+        return base.with_changes(**_changes(config, lane_altitudes, float(config.spacings[index])),
+                                 required_sigma_z_m=engine.required)
+
     # Would an altitude beyond a bound give a cheaper plan of the same configuration?
     step = bounds.altitude_step_m
     low, high = float(altitudes[0]), float(altitudes[-1])
@@ -922,8 +935,10 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
         probe = _Lane(lane.config, moved)  # type: ignore[arg-type]
         engine.extra_candidates += engine.run([probe], None, None)
         if probe.found is not None and lane.config.costs[probe.found[0]] < best_total:
-            return key, (f"the {word} altitude allowed ({bound:,.0f} m): at {bound + beyond:,.0f} m the same mode "
-                         f"would cost {lane.config.costs[probe.found[0]]:,.0f}")
+            total, _words = quoted(lane.config, moved, probe.found[0])
+            if block is None or total < best.bid_total:
+                return key, (f"the {word} altitude allowed ({bound:,.0f} m): at {bound + beyond:,.0f} m the same "
+                             f"mode would cost {total:,.0f}")
     if lane.next_class > 0:
         # The same mode and altitude with the next fewer lines.
         cheaper_lane, cheaper_class = lane, lane.next_class - 1
@@ -942,9 +957,18 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
     pick = int(np.argmax(shares))
     share, stereo = float(shares[pick]), float(stereos[pick])
     index = int(cheaper[pick])
-    what = plan_name(base.with_changes(**_changes(config, cheaper_lane.altitudes, float(config.spacings[index]))))
-    fewer = (f"the next cheaper plan ({what}: {int(config.lines[index])} lines, "
-             f"{float(config.costs[index]):,.0f})")
+    scenario = _scenario_of(config, cheaper_lane.altitudes, index)
+    what = plan_name(scenario)
+    total, words = quoted(config, cheaper_lane.altitudes, index)
+    if block is not None:  # its shares over the polygon, as the best plan's
+        from ..core.evaluation import evaluate
+        from ..geo.layout import PATTERN_RESOLUTION
+
+        figures = block_result(scenario, evaluate(scenario, PATTERN_RESOLUTION), bid, block)
+        share, stereo = figures.share_within_requirement, figures.stereo_share
+    # Over a polygon fewer lines over the extent need not cost less than the best plan's clipped lines.
+    which = "the next cheaper plan" if block is None or total < best.bid_total else "the next plan with fewer lines"
+    fewer = f"{which} ({what}: {words})"
     if stereo < bounds.within - _SHARE_SLACK:
         return "coverage", f"the coverage: {fewer} leaves {percent(1 - stereo)} of the block without stereo"
     return "requirement", (f"the requirement: {fewer} meets σz ≤ {engine.required:,.1f} m over only "

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -91,6 +92,16 @@ def test_the_best_located_plan_is_costed_and_checked_over_the_polygon(located, l
     # The plan the search finds over the extent, costed over the polygon, is dearer: the polygon changed it.
     unlocated = search(located.scenarios[0], located.bid).best
     assert scenario_bid(unlocated.scenario, located.bid, located.block).total > best.bid_total
+
+
+def test_what_binds_a_located_plan_is_told_in_bids_over_the_polygon(located_result):
+    # The sentence compares the best plan with a cheaper one: both over the polygon, not its extent.
+    words = located_result.binding_words
+    found = re.search(r"(\d+) lines over the polygon, ([\d,]+)\)", words)
+    assert found, words
+    assert int(found.group(1)) > 0
+    assert float(found.group(2).replace(",", "")) < located_result.best.bid_total
+    assert located_result.binding in ("coverage", "requirement")
 
 
 @pytest.mark.slow
