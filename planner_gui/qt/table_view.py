@@ -173,7 +173,7 @@ def parse_tsv(text: str) -> list[list[str]]:
     if not text:
         return []
     rows = list(csv.reader(io.StringIO(text), delimiter="\t", quotechar='"'))
-    width = max(len(r) for r in rows)
+    width = max(1, max(len(r) for r in rows))  # a blank line is one empty cell (csv reads it as no field)
     return [r + [""] * (width - len(r)) for r in rows]
 
 

@@ -166,6 +166,8 @@ def test_tsv_quoting_round_trip() -> None:
     assert parse_tsv(to_tsv(rows)) == rows
     assert parse_tsv("") == []
     assert parse_tsv("1\t2\n3\n") == [["1", "2"], ["3", ""]]
+    # Blank lines (old Mac line ends "\r\r" included) are rows of one empty cell, never rows of none.
+    assert parse_tsv("\r\r") == [[""]] and parse_tsv("\n\n\n") == [[""], [""]]
 
 
 def test_fill_down_is_one_step(window) -> None:
