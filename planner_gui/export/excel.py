@@ -30,6 +30,7 @@ import io
 import math
 import re
 import os
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -66,7 +67,7 @@ from ..geo.layout import located_plan
 from ..project.fields import replace_unsafe
 from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
-from ..project.scenario import Scenario
+from ..project.scenario import Scenario, with_unique_names
 from ..project.schema import BID_FIELD, SCENARIO_FIELD
 from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
@@ -357,6 +358,8 @@ def export_workbook(
     """
     if resolution < 1:
         raise ValueError("resolution must be at least 1")
+    # The Summary looks its offer up by name: a name repeated further down is numbered in the workbook.
+    project = dataclasses.replace(project, scenarios=with_unique_names(project.scenarios))
     scenarios = list(project.scenarios)
     total_steps = len(scenarios) + 1
     report = progress or (lambda _done, _total: None)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 from ..core.geometry import Combination, Look, Mode, Reduction, has_two_altitudes
 from ..core.modes import not_applicable, viewing_mode
@@ -107,6 +107,34 @@ def reset_inapplicable(scenario: Scenario, keep: set[str] = frozenset()) -> Scen
     resets = {name: DEFAULTS[name] for name in FIELD_NAMES
               if name not in keep and not mode.applies(name) and getattr(scenario, name) != DEFAULTS[name]}
     return dataclasses.replace(scenario, **resets) if resets else scenario
+
+
+MAX_NAME = 200
+"""The longest name the app gives a scenario it makes (a copy, a search's plan, a numbered duplicate)."""
+
+
+def unique_name(base: str, taken: set[str] | frozenset[str]) -> str:
+    """``base`` (cut to fit `MAX_NAME` with a number), or ``base 2``, ``base 3`` … if that is taken."""
+    base = base[:MAX_NAME - 6]
+    if base not in taken:
+        return base
+    number = 2
+    while f"{base} {number}" in taken:
+        number += 1
+    return f"{base} {number}"
+
+
+def with_unique_names(scenarios: Sequence[Scenario]) -> list[Scenario]:
+    """The scenarios, each name repeated further down numbered (``name 2`` …): a bid's lists and look-ups
+    go by name, and two options of one name would show the first's figures for both."""
+    every = {scenario.name for scenario in scenarios}  # a number never takes a name used further down
+    seen: set[str] = set()
+    unique = []
+    for scenario in scenarios:
+        name = scenario.name if scenario.name not in seen else unique_name(scenario.name, every | seen)
+        seen.add(name)
+        unique.append(scenario if name == scenario.name else dataclasses.replace(scenario, name=name))
+    return unique
 
 
 def scenario_from_dict(data: Any) -> Scenario:

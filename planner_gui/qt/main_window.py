@@ -31,7 +31,7 @@ from ..core.plan_error import PlanError
 from ..core.presets import PRESETS
 from ..project import commands as cmd
 from ..project.project import Project
-from ..project.scenario import Scenario
+from ..project.scenario import MAX_NAME, Scenario, unique_name
 from ..project.table import TERRAIN_KEY, ProjectDocument
 from ..project.terrain import project_dem, terrain_path
 from ..resources import example_project_path
@@ -60,7 +60,6 @@ DEFAULT_SIZE = (1500, 950)
 FRAME_ALLOWANCE = (16, 40)
 MIN_TABLE_ROWS = 6
 """Table rows the window keeps visible however the docks are dragged (and on a 1366×768 screen)."""
-MAX_NAME = 200
 
 
 def safe_file_stem(name: str, fallback: str = "bid") -> str:
@@ -631,14 +630,7 @@ class MainWindow(QMainWindow):
     # Scenario commands ---------------------------------------------------------------
 
     def _unique_name(self, base: str) -> str:
-        taken = {s.name for s in self.document.scenarios}
-        base = base[:MAX_NAME - 6]
-        if base not in taken:
-            return base
-        number = 2
-        while f"{base} {number}" in taken:
-            number += 1
-        return f"{base} {number}"
+        return unique_name(base, {s.name for s in self.document.scenarios})
 
     def add_scenario(self) -> None:
         current = self.current_row()

@@ -40,7 +40,7 @@ from ..core.modes import REGISTRY
 from ..core.plan_error import PlanError
 from ..geo.located import LocatedBlock
 from ..project import commands as cmd
-from ..project.scenario import Scenario
+from ..project.scenario import Scenario, unique_name
 from ..search.optimiser import (
     DEFAULT_ALTITUDE_ABOVE_TERRAIN_M,
     DEFAULT_ALTITUDE_STEP_M,
@@ -60,7 +60,6 @@ from .worker import emit_if_alive, join_all, start_thread
 COLUMNS = ("Plan", "Bid total", "Lines", "Mean σz (m)", "Within requirement", "Pareto")
 TERRAIN_COLUMNS = ("Plan", "Bid total", "Lines", "Mean σz (m)\nover the DEM", "Within req.\nover the DEM",
                    "LE90 (m)\nover the DEM", "Shadow", "Layover", "No stereo", "Pareto")
-MAX_NAME = 200
 FLAT_WIDTH, TERRAIN_WIDTH = 900, 1340
 """The dialog's width without and with the terrain's columns (a plan's name then still fits on one line)."""
 FRAME_ALLOWANCE_PX = 16
@@ -386,7 +385,7 @@ class SearchDialog(QDialog):
         taken = {s.name for s in self.editor.document.scenarios}
         scenarios = []
         for plan in plans:
-            name = _unique(plan.scenario.name[:MAX_NAME - 6], taken)
+            name = unique_name(plan.scenario.name, taken)
             taken.add(name)
             scenarios.append(plan.scenario.with_changes(name=name))
         rows = tuple(range(self.insert_row, self.insert_row + len(scenarios)))
@@ -423,10 +422,3 @@ def _metres_text(value: float) -> str:
     return f"{value:.1f}" if math.isfinite(value) else "—"
 
 
-def _unique(name: str, taken: set[str]) -> str:
-    if name not in taken:
-        return name
-    number = 2
-    while f"{name} {number}" in taken:
-        number += 1
-    return f"{name} {number}"

@@ -49,7 +49,12 @@ def summaries(tmp_path_factory):
                 {"selected_scenario": other, "margin_pct": 20.0, "tax_pct": 5.0})
     edit_inputs(sources / "full.xlsx", sources / "blank.xlsx", {"ground_speed_kmh": None})
     edit_inputs(sources / "full.xlsx", sources / "zero.xlsx", {"ground_speed_kmh": 0.0})
-    names = ("full", "offer", "blank", "zero")
+    # Two options of one name: the second offered (the app's selected row) must show its own figures.
+    twins = list(project.scenarios)
+    twins[2] = dataclasses.replace(twins[2], name=twins[0].name)
+    export_workbook(dataclasses.replace(project, scenarios=twins), sources / "twins.xlsx", resolution=RESOLUTION,
+                    offered=2)
+    names = ("full", "offer", "blank", "zero", "twins")
     books = recalculate([sources / f"{n}.xlsx" for n in names], base / "out", base / "profile")
     return project, dict(zip(names, map(load_values, books)))
 
@@ -72,6 +77,17 @@ def test_the_summary_offers_the_cheapest_option_meeting_the_requirement_with_mar
     texts = [c.value for row in summary.iter_rows() for c in row if isinstance(c.value, str)]
     assert "Ministry of Lands" in texts and "EUR" in texts
     assert not any(t.startswith("⚠") for t in texts)
+
+
+def test_an_option_named_as_another_is_numbered_and_offered_with_its_own_figures(summaries):
+    project, books = summaries
+    wb = books["twins"]
+    name = project.scenarios[0].name
+    assert named_value(wb, "selected_scenario") == f"{name} 2"
+    assert named_value(wb, "offered_row") == 3
+    total = bid_cost(project.scenarios[2], FULL_BID).total
+    assert total != pytest.approx(bid_cost(project.scenarios[0], FULL_BID).total, rel=1e-6)
+    assert named_value(wb, "grand_total") == pytest.approx(total * 1.15 * 1.08, rel=1e-12)
 
 
 def test_picking_another_option_and_editing_margin_and_tax_flow_through(summaries):
