@@ -29,8 +29,9 @@ def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitu
     """Shadow and layover bits along range profiles.
 
     In float32, as the DEM's heights: the tests compare a cell with the running extreme of its nearer
-    cells, not differences of heights, so single precision decides them as double would but for rays that
-    graze the terrain within a millionth.
+    cells, and the slant ranges are compared less a constant that keeps their small differences near the
+    track, so single precision decides them as double would but for rays that graze the terrain within
+    a millionth of the quantities compared.
 
     Parameters
     ----------
@@ -50,8 +51,18 @@ def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitu
     g = np.asarray(ground_range_m, dtype=np.float32)
     above = np.float32(altitude_m) - z
     tan_depression = above / g
-    slant_sq = np.square(above, out=above)
-    slant_sq += g * g
+    # Layover compares slant ranges R² = G² + (H − z)²; less a constant, (H − z_ref)², whose H² would
+    # swamp G² near the track in single precision (flat ground 2 m cells under 12 km laid over itself).
+    reference = np.float32(altitude_m - (float(np.nanmean(z)) if np.isfinite(z).any() else 0.0))
+    offset = above - reference
+    above += reference
+    scale = np.abs(offset)
+    scale *= above
+    slant_sq = np.multiply(offset, above, out=offset)  # R² − (H − z_ref)², in place
+    squares = g * g
+    slant_sq += squares
+    scale += squares
+    scale *= _RELATIVE_TOLERANCE
     # Exclusive running extremes: the nearer cells only.  fmin/fmax skip NaN (no height: no effect).
     nearer = np.empty_like(tan_depression)
     nearer[:, 0] = np.inf
@@ -61,7 +72,7 @@ def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitu
         bits = np.greater(tan_depression, nearer).view(np.uint8)  # SHADOW = 1: True as a byte
         nearer[:, 0] = -np.inf
         np.fmax.accumulate(slant_sq[:, :-1], axis=1, out=nearer[:, 1:])
-        nearer *= np.float32(1.0) + _RELATIVE_TOLERANCE
+        nearer += scale
         layover = np.less_equal(slant_sq, nearer).view(np.uint8)
     layover <<= 1
     bits |= layover

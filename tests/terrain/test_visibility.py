@@ -27,6 +27,25 @@ def test_flat_ground_is_seen_everywhere():
     assert not profile_visibility(np.full((3, G.size), 200.0, dtype=np.float32), G, H).any()
 
 
+@pytest.mark.parametrize("step, altitude, height", [(2.0, 12_000.0, 0.0), (1.0, 12_000.0, 1_500.0),
+                                                    (0.5, 20_000.0, 300.0), (30.0, 3_000.0, 2_900.0)])
+def test_flat_ground_next_to_the_track_on_fine_cells_is_seen_and_a_small_step_still_lays_over(step, altitude,
+                                                                                              height):
+    # From G = 1 step: R² grows by about 2·G·step a cell, far below H² and, at 12 km, below a float32 step
+    # of H²: compared as H² + G² in single precision the first hundred metres laid over themselves.
+    ground = np.arange(1, 3001) * step
+    assert not profile_visibility(np.full((2, ground.size), height, dtype=np.float32), ground, altitude).any()
+    # A step 1 m up after cell 199: the cells past it whose slant range is at most cell 199's lay over
+    # (past the step R grows again), nothing else is hidden.
+    z = np.full(ground.size, height, dtype=np.float32)
+    z[200:] += 1.0
+    k = np.arange(ground.size)
+    expected = (k >= 200) & (np.hypot(ground, altitude - height - 1.0) <= math.hypot(ground[199], altitude - height))
+    found = profile_visibility(z[None, :], ground, altitude)[0]
+    np.testing.assert_array_equal((found & LAYOVER) > 0, expected)
+    assert not (found & SHADOW).any()
+
+
 @pytest.mark.parametrize("slope_deg, shadowed", [(40.0, True), (20.0, False)])
 def test_a_plane_tilted_away_steeper_than_the_depression_angle_is_in_shadow(slope_deg, shadowed):
     # Flat to the edge at G0, then falling away at the slope.  The edge is seen at depression atan(H/G0)
