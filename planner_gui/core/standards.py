@@ -124,8 +124,8 @@ def _binned(sigma: np.ndarray, weight: np.ndarray | None) -> tuple[np.ndarray, n
     weighted mean σ.
 
     Within a bin erf(e/(σ√2)) is linear in σ to first order, so the bin's mean stands for its points but
-    for a second-order term: with bins a ten-thousandth wide (σ over three decades) the radius moves by
-    about 1e-9 of itself, far inside erf's own 1.5e-7.
+    for a second-order term: with bins about 2e-4 wide in log σ (σ over three decades) the radius moves by
+    a few 1e-9 of itself, far inside erf's own 1.5e-7.
     """
     log_sigma = np.log(sigma)
     low, high = float(log_sigma.min()), float(log_sigma.max())

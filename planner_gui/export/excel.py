@@ -376,7 +376,8 @@ def export_workbook(
     _write_inputs(workbook, inputs_ws, project)
 
     evaluations: list[Evaluation] = []
-    terrains: list[TerrainResult] | None = [] if dem is not None and project.block is not None else None
+    # Each scenario's figures over the DEM; its whole result (grids) only while its map is drawn.
+    terrains: list[TerrainFigures] | None = [] if dem is not None and project.block is not None else None
     scale = GridScale.of(scenarios)
     for index, scenario in enumerate(scenarios):
         evaluation = evaluate(scenario, resolution)
@@ -384,13 +385,14 @@ def export_workbook(
         grid_ws = workbook.create_sheet(grid_sheet_title(index))
         _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution, scale)
         if terrains is not None:
-            terrains.append(scenario_terrain(project, index, dem))
-            _write_terrain_map(grid_ws, project, scenario, terrains[-1], evaluation.is_2d)
+            result = scenario_terrain(project, index, dem)
+            _write_terrain_map(grid_ws, project, scenario, result, evaluation.is_2d)
+            terrains.append(result.figures)
         report(index + 1, total_steps)
 
     _write_scenarios(scenarios_ws, project, evaluations, terrains)
     chosen = offered if offered is not None and 0 <= offered < len(scenarios) else offered_scenario(
-        project, evaluations, None if terrains is None else [t.figures for t in terrains])
+        project, evaluations, terrains)
     _write_summary(workbook, summary_ws, project, evaluations, chosen, terrain=terrains is not None)
     _write_chart_sheet(chart_ws, project)
     _write_lines_sheet(lines_ws, project)
@@ -652,9 +654,8 @@ TERRAIN_COLUMNS = ("terrain_mean", "terrain_le90", "terrain_share", "terrain_sha
                    "terrain_no_stereo")
 
 
-def _terrain_values(result: TerrainResult) -> dict[str, Any]:
+def _terrain_values(f: TerrainFigures) -> dict[str, Any]:
     """The Scenarios sheet's terrain columns: the share within the requirement rounded down, as the block's."""
-    f = result.figures
     return {"terrain_mean": _number(f.mean_sigma_z_m), "terrain_le90": _number(f.le90_m),
             "terrain_share": share_down(f.share_within_requirement), "terrain_shadow": f.share_shadow,
             "terrain_layover": f.share_layover, "terrain_no_stereo": f.share_no_stereo}
@@ -680,7 +681,7 @@ def _title_font(text: str) -> Font:
 
 
 def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Evaluation],
-                     terrains: Sequence[TerrainResult] | None = None) -> None:
+                     terrains: Sequence[TerrainFigures] | None = None) -> None:
     # Title and notes are single-line, unmerged cells in column A that run on over the (empty)
     # cells to their right: they print whole on the first page, which starts at column A.
     put_text(ws["A1"], project.name).font = _title_font(project.name)

@@ -24,6 +24,7 @@ import math
 import os
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -53,8 +54,11 @@ MAX_GRID_NODES = 40_000_000
 _PARTNER_TOLERANCE_M = 1.0
 CHUNK_CELLS = 131_072
 SOURCES = ("range", "across", "vertical", "orthogonality")
-WORKERS = max(1, min(4, os.cpu_count() or 1))
-"""Threads of the visibility and pair passes (pure numpy: no pyproj, no GEOS in them)."""
+WORKERS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                    else os.cpu_count() or 1))
+"""Threads of the grid's bands, the lines' visibility and the pairs: numpy (which lets go of the GIL in its
+loops) and, for a DEM in another CRS, pyproj's transformations (thread-safe in Python threads since 3.1);
+no GEOS (shapely prepares geometries in place)."""
 
 Progress = Callable[[float], None]
 Cancelled = Callable[[], bool]
@@ -106,6 +110,16 @@ class TerrainResult:
     """The block-aligned grid the visibility was found on, for `incidence_deg`."""
     grid_node: np.ndarray | None = None
     """(block cells,) int32: each block cell's nearest node of ``grid`` (flat index)."""
+
+    @cached_property
+    def _block_cells(self) -> np.ndarray:
+        return np.flatnonzero(self.mask.ravel() != OUTSIDE)
+
+    def cell_of(self, row: int, column: int) -> int | None:
+        """The index among the block cells (as in ``variances``) of DEM cell (row, column); None outside."""
+        flat = row * self.dem.shape[1] + column
+        k = int(np.searchsorted(self._block_cells, flat))
+        return k if k < self._block_cells.size and self._block_cells[k] == flat else None
 
     def incidence_deg(self, cell: int) -> list[tuple[int, float]]:
         """(line number, local incidence angle in degrees) of every image of block cell ``cell``'s pairs
@@ -295,25 +309,28 @@ def _inside(polygon, x: np.ndarray, y: np.ndarray, tile: int = 32) -> np.ndarray
     crosses are tested point by point (a block of a million DEM cells: about a tenth of them)."""
     rows, cols = x.shape
     inside = np.zeros(x.shape, dtype=bool)
-    tiles_down, tiles_across = -(-rows // tile), -(-cols // tile)
-    bounds = []
-    for values, fill in ((x, np.inf), (y, np.inf), (x, -np.inf), (y, -np.inf)):
-        # Each tile's extreme by one reduction: the grid padded to whole tiles with a neutral value.
-        padded = np.full((tiles_down * tile, tiles_across * tile), fill)
-        padded[:rows, :cols] = values
-        tiles = padded.reshape(tiles_down, tile, tiles_across, tile)
-        bounds.append((tiles.min(axis=(1, 3)) if fill > 0 else tiles.max(axis=(1, 3))).ravel())
-    boxes = shapely.box(*bounds)
+    tiles_across = -(-cols // tile)
     shapely.prepare(polygon)
-    within = shapely.contains_properly(polygon, boxes)
-    apart = shapely.disjoint(polygon, boxes)
-    for k in np.flatnonzero(~within & ~apart):
-        i, j = divmod(int(k), tiles_across)
-        part = (slice(i * tile, (i + 1) * tile), slice(j * tile, (j + 1) * tile))
-        inside[part] = shapely.contains_xy(polygon, x[part], y[part])
-    for k in np.flatnonzero(within):
-        i, j = divmod(int(k), tiles_across)
-        inside[i * tile:(i + 1) * tile, j * tile:(j + 1) * tile] = True
+    for top in range(0, rows, tile):
+        # One band of tiles at a time: each tile's extremes by one reduction over the band padded to whole
+        # tiles with a neutral value (a copy of a band, not of the grid).
+        band = slice(top, min(top + tile, rows))
+        bounds = []
+        for values, fill in ((x, np.inf), (y, np.inf), (x, -np.inf), (y, -np.inf)):
+            padded = np.full((tile, tiles_across * tile), fill)
+            padded[:band.stop - band.start, :cols] = values[band]
+            tiles = padded.reshape(tile, tiles_across, tile)
+            bounds.append(tiles.min(axis=(0, 2)) if fill > 0 else tiles.max(axis=(0, 2)))
+        with np.errstate(invalid="ignore"):  # coordinates pyproj could not transform (inf): outside
+            boxes = shapely.box(*bounds)
+            within = shapely.contains_properly(polygon, boxes)
+            apart = shapely.disjoint(polygon, boxes)
+        for j in np.flatnonzero(~within & ~apart):
+            part = (band, slice(j * tile, (j + 1) * tile))
+            with np.errstate(invalid="ignore"):
+                inside[part] = shapely.contains_xy(polygon, x[part], y[part])
+        for j in np.flatnonzero(within):
+            inside[band, j * tile:(j + 1) * tile] = True
     return inside
 
 

@@ -56,8 +56,7 @@ class TerrainViewData:
         if code == OUTSIDE:
             return "   ".join(parts + ["outside the block"])
         sigma = float(self.result.sigma_z_m[i, j])
-        flat = np.flatnonzero(self.result.mask.ravel() != OUTSIDE)
-        k = int(np.searchsorted(flat, i * cols + j))
+        k = self.result.cell_of(i, j)
         if math.isfinite(sigma):
             parts.append(f"σz {sigma:.2f} m")
             variances = {s: float(v[k]) for s, v in self.result.variances.items()}

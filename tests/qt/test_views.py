@@ -264,7 +264,7 @@ def test_the_header_says_no_stereo_geometry_in_words(qtbot, panel):
     show(qtbot, panel, partly)
     share = evaluate(partly, DEFAULT_RESOLUTION).no_geometry_share
     assert 0 < share < 1
-    assert f"{share:.0%} of the region without stereo geometry" in panel.header.text()
+    assert f"{round(100 * share)} % of the region without stereo geometry" in panel.header.text()
 
 
 @pytest.mark.qt_log_ignore("This plugin does not support propagateSizeHints")
