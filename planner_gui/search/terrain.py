@@ -14,6 +14,7 @@ import math
 import time
 from typing import Callable
 
+from ..core.plan_error import PlanError
 from ..geo.located import LocatedBlock
 from ..terrain.dem import Dem
 from ..terrain.evaluate import TerrainCancelled, TerrainFigures, evaluate_terrain
@@ -53,7 +54,15 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
         over the DEM, their ``terrain`` the figures there (LE90, shadow, layover …); the Pareto front of those.
         When the terrain drops the flat search's best, ``binding`` is ``"terrain"`` and ``binding_words``
         names the cheapest dropped plan and its figures; when it drops every plan, no best and ``reason``
-        says so with the best share reached over the DEM.
+        says so with the best share reached over the DEM.  A plan whose swaths the DEM does not cover (the
+        modes' footprints differ) is left unchecked and out, and the words name the cheapest such plan.
+
+    Raises
+    ------
+    PlanError
+        The DEM covers none of the plans' swaths (the first plan's message): nothing could be checked.
+    SearchCancelled
+        ``cancelled()`` returned True.
     """
     if not result.plans:
         return result
@@ -62,6 +71,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     stop = cancelled or (lambda: False)
     kept: list[Plan] = []
     dropped: list[tuple[Plan, TerrainFigures]] = []
+    unchecked: list[tuple[Plan, PlanError]] = []  # plans whose swaths the DEM does not cover (modes differ)
     checked = 0
     for number, plan in enumerate(result.plans):
         if len(kept) >= keep:
@@ -70,6 +80,10 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
             figures = evaluate_terrain(plan.scenario, block, dem, run_in_m, cancelled=stop).figures
         except TerrainCancelled:
             raise SearchCancelled() from None
+        except PlanError as error:
+            unchecked.append((plan, error))
+            report((number + 1) / max(len(result.plans), 1))
+            continue
         checked += 1
         if figures.share_within_requirement >= result.within - _SHARE_SLACK:
             kept.append(dataclasses.replace(plan, block_share_within_requirement=figures.share_within_requirement,
@@ -100,6 +114,17 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
                       f"{percent(result.within)} of the block: the best reached "
                       f"{percent(best[1].share_within_requirement)} ({best[0].scenario.name}); the cheapest, "
                       + said)
+    if unchecked and not (kept or dropped):
+        raise unchecked[0][1]  # the DEM covers no plan: the caller keeps the flat ranking, with the reason
+    cheaper_unchecked = [(p, e) for p, e in unchecked if not kept or p.bid_total < kept[0].bid_total]
+    if cheaper_unchecked:
+        plan, error = cheaper_unchecked[0]
+        note = (f"{len(cheaper_unchecked)} cheaper plan(s) could not be checked over the DEM; the cheapest, "
+                f"{plan.scenario.name} ({plan.bid_total:,.0f}): {error.message}")
+        if kept:
+            words = f"{words}; {note}" if words else note
+        else:
+            reason = f"{reason}; {note}"
     return dataclasses.replace(result, candidates=result.candidates + checked,
                                seconds=result.seconds + time.perf_counter() - started, plans=tuple(kept),
                                pareto=_pareto(kept), best_share=best_share, binding=binding,

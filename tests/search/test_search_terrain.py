@@ -7,14 +7,17 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+from planner_gui.core.plan_error import PlanError
 from planner_gui.project import fileformat
+from planner_gui.project.scenario import FIELD_NAMES, Scenario
 from planner_gui.project.terrain import project_dem, scenario_terrain
 from planner_gui.resources import resources_dir
-from planner_gui.project.scenario import FIELD_NAMES, Scenario
 from planner_gui.search.optimiser import SearchBounds, search
 from planner_gui.search.terrain import over_terrain
+from planner_gui.terrain.dem import Dem
 
 EXAMPLE = resources_dir() / "examples" / "terrain-jacksboro.json"
 
@@ -72,6 +75,26 @@ def test_a_plan_the_terrain_keeps_is_unchanged_but_for_its_figures(jacksboro):
     assert checked.binding == flat.binding
     assert checked.best.block_share_within_requirement == pytest.approx(
         terrain_share(project, dem, flat.best.scenario), abs=1e-12)
+
+
+def test_plans_whose_swaths_leave_the_dem_are_named_and_left_out_the_others_checked(jacksboro):
+    # The DEM cut to the block's latitudes (± about 1.5 km): the parallel plans' swaths lie east and west
+    # of the block, inside it; the right angle's crossing set looks north from below the block: outside.
+    project, dem = jacksboro
+    centres = dem.y0 - (np.arange(dem.shape[0]) + 0.5) * dem.dy
+    rows = np.flatnonzero((centres > 36.515) & (centres < 36.665))
+    cut = Dem(dem.heights_m[rows[0]:rows[-1] + 1], dem.x0, dem.y0 - rows[0] * dem.dy, dem.dx, dem.dy, dem.crs,
+              path="cut.asc")
+    flat = search(project.scenarios[0], project.bid, SearchBounds(within=1.0))
+    crossing = [p for p in flat.plans if p.scenario.mode == "right-angle"]
+    assert crossing and min(p.bid_total for p in crossing) < flat.plans[-1].bid_total
+    checked = over_terrain(flat, project.block, cut, project.bid.run_in_m)
+    assert checked.best is not None and all(p.scenario.mode != "right-angle" for p in checked.plans)
+    assert "could not be checked over the DEM" in checked.binding_words
+    assert "cut.asc: the DEM does not cover the block and the lines' swaths" in checked.binding_words
+    with pytest.raises(PlanError):  # a DEM that covers no plan: nothing to check
+        west = Dem(dem.heights_m[:, :40], dem.x0, dem.y0, dem.dx, dem.dy, dem.crs, path="west.asc")
+        over_terrain(flat, project.block, west, project.bid.run_in_m)
 
 
 def test_optimise_on_a_terrain_project_ranks_over_the_dem():
