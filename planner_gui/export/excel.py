@@ -55,7 +55,7 @@ from openpyxl.worksheet.datavalidation import DataValidation
 from openpyxl.worksheet.hyperlink import Hyperlink
 from openpyxl.worksheet.worksheet import Worksheet
 
-from ..core.cost import CEIL_DECIMALS, bid_cost, block_plan
+from ..core.cost import CEIL_DECIMALS, block_plan
 from ..core.elevation_error import SOURCES
 from ..core.evaluation import Evaluation, evaluate
 from ..core.modes import viewing_mode
@@ -64,6 +64,7 @@ from ..core.standards import PLAIN_REQUIREMENT
 from ..geo.crs import to_wgs84
 from ..geo.formats import line_records
 from ..geo.layout import located_plan
+from ..project.bidding import block_result, scenario_bid
 from ..project.fields import replace_unsafe
 from ..project.model_text import modes_paragraphs
 from ..project.project import BID_FIELD_INFO, BID_FIELD_MAX, Project
@@ -730,10 +731,12 @@ def _write_scenarios(ws: Worksheet, project: Project, evaluations: Sequence[Eval
     for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
         row = FIRST_SCENARIO_ROW + index
         values = _scenario_values(index, scenario, evaluation)
-        if project.block is not None:
+        if project.block is not None:  # the lines and the block's shares over the polygon
             plan = located_plan(scenario, project.block, project.bid.run_in_m)
             values["located_lines"] = plan.line_count
             values["imaged_km"] = sum(line.length_m for line in plan.lines) / 1000.0
+            values["stereo_share"] = share_down(plan.stereo_share)
+            values["share"] = share_down(plan.share_within_requirement)
         if terrains is not None:
             values.update(_terrain_values(terrains[index]))
         formulas = scenario_formulas(row)
@@ -1334,8 +1337,10 @@ def offered_scenario(project: Project, evaluations: Sequence[Evaluation],
     for index, scenario in enumerate(scenarios):
         if wanted and scenario.name == wanted:
             return index
-    totals = [bid_cost(scenario, project.bid).total for scenario in scenarios]
-    meeting = [i for i, e in enumerate(evaluations) if e.block.share_within_requirement >= 1.0]
+    # The bid and the block's figures over the polygon when the block is located, as the sheets give them.
+    totals = [scenario_bid(scenario, project.bid, project.block).total for scenario in scenarios]
+    meeting = [i for i, (s, e) in enumerate(zip(scenarios, evaluations))
+               if block_result(s, e, project.bid, project.block).share_within_requirement >= 1.0]
     candidates = meeting or list(range(len(scenarios)))
     if terrain is not None:
         over_dem = {i: share_down(terrain[i].share_within_requirement) or 0.0 for i in candidates}

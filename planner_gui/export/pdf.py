@@ -41,11 +41,12 @@ from reportlab.pdfbase.ttfonts import TTFont
 from reportlab.platypus import (Image, KeepTogether, PageBreak, Paragraph, SimpleDocTemplate, Spacer, Table,
                                 TableStyle)
 
-from ..core.cost import BidCost, bid_cost, block_plan
+from ..core.cost import BidCost, block_plan
 from ..core.evaluation import Evaluation, evaluate
 from ..core.plan_error import PlanError
 from ..core.standards import requirement_statement
 from ..project.atomic import write_bytes_atomically
+from ..project.bidding import block_result, scenario_bid
 from ..project.fields import replace_unsafe
 from ..project.project import Project
 from ..project.scenario import Scenario
@@ -273,7 +274,7 @@ def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered:
                                  subject="Radar stereo mapping flight plan and bid", creator=APP_NAME)
     scenario = project.scenarios[offered]
     evaluation = evaluations[offered]
-    cost = bid_cost(scenario, project.bid)
+    cost = scenario_bid(scenario, project.bid, project.block)
     offered_terrain = terrain.figures[offered] if terrain is not None else None
     story: list = []
     story += _summary_page(project, scenario, evaluation, cost, styles, offered_terrain)
@@ -331,7 +332,7 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
 
     story.append(Paragraph("Offered option", styles["heading"]))
     story.append(Paragraph(_text(f"{project.scenarios.index(scenario) + 1}. {scenario.name}"), styles["bold"]))
-    block = evaluation.block
+    block = block_result(scenario, evaluation, project.bid, project.block)  # over the polygon when located
     accuracy = [
         ["Viewing mode", _text(evaluation.mode.label)],
         ["Required σz (1σ)", f"{_metres(scenario.required_sigma_z_m)} m"],
@@ -622,10 +623,11 @@ def _comparison_page(project: Project, evaluations: Sequence[Evaluation], offere
     rows = [["#", "Scenario", "Mean σz (m)", "LE90 (m)", "Within req. (block)", "Stereo (block)",
              "Rel. cost", f"Grand total ({currency})"]]
     for index, (scenario, evaluation) in enumerate(zip(project.scenarios, evaluations)):
-        cost = bid_cost(scenario, project.bid)
+        cost = scenario_bid(scenario, project.bid, project.block)
+        block = block_result(scenario, evaluation, project.bid, project.block)
         rows.append([str(index + 1), _option_name(index, offered, scenario, styles),
                      _metres(evaluation.mean_sigma_z_m), _metres(evaluation.le90_m),
-                     _share(evaluation.block.share_within_requirement), _share(evaluation.block.stereo_share),
+                     _share(block.share_within_requirement), _share(block.stereo_share),
                      f"{evaluation.relative_cost.total:.2f}", _money(cost.grand_total)])
     story.append(_options_table(rows, [8 * mm, 64 * mm, 16 * mm, 15 * mm, 18 * mm, 18 * mm, 14 * mm, 25 * mm],
                                 offered, styles))

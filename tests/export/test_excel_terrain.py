@@ -94,3 +94,24 @@ def test_the_workbook_offers_what_the_proposal_offers_judged_over_the_dem(export
     summary = subprocess.run(["pdftotext", "-l", "1", str(proposal), "-"], capture_output=True, text=True).stdout
     assert offered != project.scenarios[3].name and figures[3].share_layover > 0.05
     assert f". {offered}" in " ".join(summary.split())
+
+
+def test_a_located_blocks_shares_on_the_scenarios_sheet_are_the_polygons(exported):
+    # As the table and `evaluate --json`: the located plan's shares over the polygon, not over L × B.
+    from planner_gui.core.evaluation import evaluate
+    from planner_gui.project.bidding import block_result
+
+    workbook, project, _figures = exported
+    ws = workbook["Scenarios"]
+    differs = False
+    for index, scenario in enumerate(project.scenarios):
+        evaluation = evaluate(scenario, 16)
+        located = block_result(scenario, evaluation, project.bid, project.block)
+        row = FIRST_SCENARIO_ROW + index
+        assert ws[f"{COLUMN_LETTER['share']}{row}"].value == pytest.approx(
+            floor_share(located.share_within_requirement), abs=1e-12)
+        assert ws[f"{COLUMN_LETTER['stereo_share']}{row}"].value == pytest.approx(
+            floor_share(located.stereo_share), abs=1e-12)
+        differs |= floor_share(located.share_within_requirement) != floor_share(
+            evaluation.block.share_within_requirement)
+    assert differs  # on this example the polygon's shares are not the extent's

@@ -128,6 +128,24 @@ def test_the_comparison_lists_every_option_over_the_terrain(proposal):
                                nearest(t["share_no_stereo"])), scenario["name"]
 
 
+def test_a_located_projects_prices_and_shares_are_the_polygons_as_evaluate_json_gives_them(proposal):
+    # The bid and the block's figures of a located block are over the polygon (clipped lines, its area),
+    # as the table, the workbook and `evaluate --json` give them, never over its extent L × B.
+    _path, pages, scenarios = proposal
+    section = pages[3].split("Over the terrain", 1)[0]
+    rows = {int(m.group(1)): (m.group(2), m.group(3), m.group(4)) for m in re.finditer(
+        r"^\s*(\d+)\s.*?\s([\d.]+ %)\s+([\d.]+ %)\s+[\d.]+\s+([\d,]+)\s*$", section, re.M)}
+    assert set(rows) == set(range(1, len(scenarios) + 1)), section
+    for index, scenario in enumerate(scenarios, start=1):
+        block, bid = scenario["block"], scenario["bid"]
+        assert block["located"]
+        assert rows[index] == (down(block["share_within_requirement"]), down(block["stereo_share"]),
+                               f"{bid['grand_total']:,.0f}"), scenario["name"]
+    summary = flat(pages[0])
+    offered = scenarios[offered_number(pages[0]) - 1]
+    assert f"Grand total (USD) {offered['bid']['grand_total']:,.0f}" in summary
+
+
 @pytest.mark.skipif(PDFIMAGES is None, reason="pdfimages (poppler-utils) lists the PDF's pictures")
 def test_the_terrain_map_is_embedded_on_the_terrain_page(proposal):
     path, _pages, _scenarios = proposal
