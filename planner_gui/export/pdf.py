@@ -30,7 +30,7 @@ from typing import Callable, Sequence
 from xml.sax.saxutils import escape
 
 from reportlab.graphics.charts.lineplots import LinePlot
-from reportlab.graphics.shapes import Drawing, Line, Rect, String
+from reportlab.graphics.shapes import Drawing, Line, Polygon, Rect, String
 from reportlab.lib import colors
 from reportlab.lib.enums import TA_RIGHT
 from reportlab.lib.pagesizes import A4
@@ -45,6 +45,7 @@ from ..core.cost import BidCost, block_plan
 from ..core.evaluation import Evaluation, evaluate
 from ..core.plan_error import PlanError
 from ..core.standards import requirement_statement
+from ..geo.layout import located_plan
 from ..project.atomic import write_bytes_atomically
 from ..project.bidding import block_result, scenario_bid
 from ..project.fields import replace_unsafe
@@ -474,13 +475,21 @@ def _profile_drawing(evaluation: Evaluation, required_m: float, width: float) ->
 
 def _plan_drawing(scenario: Scenario, project: Project, width: float,
                   styles: dict[str, ParagraphStyle]) -> Drawing | Paragraph:
-    """The block (L along the lines, B across) and every flight line to scale, as seen from above."""
+    """The block (L along the lines, B across; a located block's polygon) and every flight line to scale, as
+    seen from above (the lines clipped to the polygon, as the bid counts them)."""
+    bid = project.bid
     try:
-        plan = block_plan(scenario, project.bid)
+        plan = (block_plan(scenario, bid) if project.block is None
+                else located_plan(scenario, project.block, bid.run_in_m))
     except PlanError as error:
         return Paragraph(_text(f"No plan: {error.rule}"), styles["body"])
-    bid = project.bid
-    length_km, width_km = bid.block_length_m / 1000.0, bid.block_width_m / 1000.0
+    if project.block is None:
+        length_km, width_km = bid.block_length_m / 1000.0, bid.block_width_m / 1000.0
+        outline = None
+    else:  # block coordinates: x across from the extent's edge, y along
+        polygon = project.block.frame.polygon_block
+        width_km, length_km = polygon.bounds[2] / 1000.0, polygon.bounds[3] / 1000.0
+        outline = [(x / 1000.0, y / 1000.0) for x, y in polygon.exterior.coords]
     height = 80 * mm
     drawing = Drawing(width, height)
     body = _fonts()[0]
@@ -492,8 +501,12 @@ def _plan_drawing(scenario: Scenario, project: Project, width: float,
     unit = min((width - 2 * margin) / max(span_x, 1e-9), (height - 2 * margin) / max(span_y, 1e-9))
     left = margin - min([0.0, *across]) * unit
     bottom = margin + run_km * unit
-    drawing.add(Rect(left, bottom, width_km * unit, length_km * unit, fillColor=colors.HexColor("#EEF3E6"),
-                     strokeColor=INK, strokeWidth=0.6))
+    if outline is None:
+        drawing.add(Rect(left, bottom, width_km * unit, length_km * unit, fillColor=colors.HexColor("#EEF3E6"),
+                         strokeColor=INK, strokeWidth=0.6))
+    else:
+        drawing.add(Polygon([value for x, y in outline for value in (left + x * unit, bottom + y * unit)],
+                            fillColor=colors.HexColor("#EEF3E6"), strokeColor=INK, strokeWidth=0.6))
     if len(plan.lines) <= 400:
         for line in plan.lines:
             start, end = sorted((line.start_m / 1000.0, line.end_m / 1000.0))
@@ -505,7 +518,8 @@ def _plan_drawing(scenario: Scenario, project: Project, width: float,
             else:  # the crossing set runs across the block, at ``across`` along its length
                 y = bottom + line.across_m / 1000.0 * unit
                 drawing.add(Line(left + start * unit, y, left + end * unit, y, strokeColor=colour, strokeWidth=0.9))
-    drawing.add(String(left, 6, f"{len(plan.lines)} lines; block {length_km:,.1f} km along the lines × "
+    what = "block" if outline is None else f"area of interest {project.block.frame.area_km2:,.1f} km², extent"
+    drawing.add(String(left, 6, f"{len(plan.lines)} lines; {what} {length_km:,.1f} km along the lines × "
                                 f"{width_km:,.1f} km across", fontName=body, fontSize=7.5))
     return drawing
 

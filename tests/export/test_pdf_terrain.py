@@ -144,6 +144,8 @@ def test_a_located_projects_prices_and_shares_are_the_polygons_as_evaluate_json_
     summary = flat(pages[0])
     offered = scenarios[offered_number(pages[0]) - 1]
     assert f"Grand total (USD) {offered['bid']['grand_total']:,.0f}" in summary
+    # The plan drawn is the polygon's, with the lines the bid counts.
+    assert f"{offered['block']['lines']} lines; area of interest" in flat(pages[1])
 
 
 @pytest.mark.skipif(PDFIMAGES is None, reason="pdfimages (poppler-utils) lists the PDF's pictures")
