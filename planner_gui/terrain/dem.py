@@ -124,6 +124,10 @@ class Dem:
         x, y = self.from_crs(crs, easting, northing)
         return self.sample(x, y)
 
+    def is_in(self, crs: str) -> bool:
+        """Whether the DEM's grid is in ``crs`` (its points need no transformation)."""
+        return _same_crs(crs, self.crs)
+
     def from_crs(self, crs: str, easting, northing):
         """Points of ``crs`` in the DEM's CRS."""
         if _same_crs(crs, self.crs):

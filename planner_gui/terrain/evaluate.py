@@ -56,9 +56,9 @@ CHUNK_CELLS = 131_072
 SOURCES = ("range", "across", "vertical", "orthogonality")
 WORKERS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                     else os.cpu_count() or 1))
-"""Threads of the grid's bands, the lines' visibility and the pairs: numpy (which lets go of the GIL in its
-loops) and, for a DEM in another CRS, pyproj's transformations (thread-safe in Python threads since 3.1);
-no GEOS (shapely prepares geometries in place)."""
+"""Threads of the grid's bands (a DEM in the planning CRS), the lines' visibility and the pairs: numpy, which
+lets go of the GIL in its loops; no pyproj (a DEM in another CRS is sampled in the calling thread) and no
+GEOS (shapely prepares geometries in place)."""
 
 Progress = Callable[[float], None]
 Cancelled = Callable[[], bool]
@@ -447,7 +447,13 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
         e, n = frame.to_en(*np.meshgrid(gx, gy[part]))
         heights[part], outside[part] = dem.sample_in(block.crs, e, n)
 
-    _in_parallel(pool, sample, [(slice(top, min(top + band, rows)),) for top in range(0, rows, band)], done)
+    bands = [(slice(top, min(top + band, rows)),) for top in range(0, rows, band)]
+    if dem.is_in(block.crs):
+        _in_parallel(pool, sample, bands, done)
+    else:  # pyproj transforms here, in one thread (pyproj issue #1499: threads sharing a Transformer)
+        for count, job in enumerate(bands, 1):
+            sample(*job)
+            done(count / len(bands))
     missing = 0
     if outside.any():
         # The polygon and the swaths' footprints; only nodes outside the DEM are tested against the polygon.
