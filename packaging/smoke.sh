@@ -248,6 +248,14 @@ if bare "$CLI" evaluate "$TERRAIN" --json >"$tmp/terrain.json" 2>"$tmp/terrain.e
 else
     fail "evaluate --json over the terrain example" "$tmp/terrain.err"
 fi
+# The proposal of the terrain example: its terrain page (the map through Pillow, embedded by reportlab).
+if bare "$CLI" export "$TERRAIN" -o "$tmp/terrain/bid.pdf" >"$tmp/terrain.out" 2>"$tmp/terrain.err" \
+    && { ! command -v pdftotext >/dev/null 2>&1 || { pdftotext "$tmp/terrain/bid.pdf" "$tmp/terrain/bid.txt" \
+    && grep -q "Accuracy over the terrain" "$tmp/terrain/bid.txt"; }; }; then
+    pass "export -o bid.pdf of the terrain example: $(stat -c %s "$tmp/terrain/bid.pdf") bytes, a terrain page"
+else
+    fail "export -o bid.pdf of the terrain example" "$tmp/terrain.err"
+fi
 
 # 8. No network: the bundled programs make no connect/sendto system call to an IPv4 or IPv6 address
 #    (tests/packaging/test_no_network.py proves the same for the source, and that the check can fail).
