@@ -86,8 +86,12 @@ def make_block(polygon: Any, heading_deg: Any = None, crs: Any = None, holes: An
     ring = _ring(polygon, f"{where}.polygon")
     hole_rings = tuple(_ring(h, f"{where}.holes[{i}]") for i, h in enumerate(holes or ()))
     if crs is None:
-        centroid = Polygon(ring).centroid
-        crs = utm_crs_for(centroid.x, centroid.y)
+        # Longitudes unwrapped from the first vertex: a ring across the antimeridian (179.8° … −179.8°) has
+        # its centroid at 180°, not at 0°, half the world away.
+        lon = np.array([p[0] for p in ring])
+        lon = lon[0] + (lon - lon[0] + 180.0) % 360.0 - 180.0
+        centroid = Polygon(zip(lon, [p[1] for p in ring])).centroid
+        crs = utm_crs_for((centroid.x + 180.0) % 360.0 - 180.0, centroid.y)
     if not isinstance(crs, str):
         raise PlanError(f"{where}.crs", crs, "must be text such as \"EPSG:32610\"")
     try:

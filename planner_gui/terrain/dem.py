@@ -11,6 +11,7 @@ import math
 import os
 import struct
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,7 @@ class Dem:
 
     @property
     def is_geographic(self) -> bool:
-        return CRS.from_user_input(self.crs).is_geographic
+        return _is_geographic(self.crs)
 
     def cell_size_m(self) -> tuple[float, float]:
         """(east, north) size of a cell in metres.
@@ -129,10 +130,14 @@ class Dem:
         return _same_crs(crs, self.crs)
 
     def from_crs(self, crs: str, easting, northing):
-        """Points of ``crs`` in the DEM's CRS."""
+        """Points of ``crs`` in the DEM's CRS (in degrees: longitudes on the DEM's side of the antimeridian,
+        from its western edge eastward, so a grid from 179.6° to 180.4° holds the points at −179.8°)."""
         if _same_crs(crs, self.crs):
             return np.asarray(easting, dtype=float), np.asarray(northing, dtype=float)
-        return transformer(crs, self.crs).transform(easting, northing)
+        x, y = transformer(crs, self.crs).transform(easting, northing)
+        if self.is_geographic:
+            x = self.x0 + np.mod(np.asarray(x, dtype=float) - self.x0, 360.0)
+        return x, y
 
     def to_crs(self, crs: str, x, y):
         """Points of the DEM's CRS in ``crs``."""
@@ -143,6 +148,11 @@ class Dem:
 
 def _same_crs(a: str, b: str) -> bool:
     return a == b or CRS.from_user_input(a) == CRS.from_user_input(b)
+
+
+@lru_cache(maxsize=32)
+def _is_geographic(crs: str) -> bool:
+    return CRS.from_user_input(crs).is_geographic
 
 
 def read_dem(path: str | os.PathLike[str], max_cells: int = MAX_DEM_CELLS) -> Dem:

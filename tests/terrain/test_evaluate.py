@@ -13,7 +13,7 @@ import pytest
 import shapely
 from paper_equations import equation_3, equation_11
 
-from pyproj import Transformer
+from pyproj import Geod, Transformer
 
 from planner_gui.core.plan_error import PlanError
 from planner_gui.geo.crs import to_planning
@@ -376,3 +376,33 @@ def test_the_tiled_polygon_test_is_shapelys_point_by_point():
     expected = shapely.contains_xy(polygon, x, y)
     assert 0.2 < expected.mean() < 0.8
     np.testing.assert_array_equal(_inside(polygon, x, y), expected)
+
+
+def test_a_block_and_a_dem_across_the_antimeridian_give_the_flat_model():
+    # A ring from 179.8° E to 179.8° W, its UTM zone from a centroid at 180° (not at 0°, half the world
+    # away), and a DEM in degrees from 179.6° to 180.4°: every cell east of 180° is found (−179.9° is 180.1°
+    # of the grid), and σz is Eq. 3 at the ground range from the lines as on any flat DEM.
+    ring = [(179.8, -16.5), (-179.8, -16.5), (-179.8, -16.1), (179.8, -16.1)]
+    the_block = make_block(ring, heading_deg=0.0)
+    assert the_block.crs in ("EPSG:32701", "EPSG:32760")
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    cell = 0.002
+    west, north = 179.6, -15.9
+    rows, cols = round(0.8 / cell), round(0.8 / cell)
+    dem = Dem(np.full((rows, cols), TERRAIN, dtype=np.float32), west, north, cell, cell, "EPSG:4326")
+    result = evaluate_terrain(scenario, the_block, dem)
+    r, c = np.nonzero(result.mask != OUTSIDE)
+    xs, ys = dem.centres()
+    assert xs[c].max() > 180.0 and xs[c].min() < 180.0  # cells on both sides of the antimeridian
+    e, n = Transformer.from_crs("EPSG:4326", the_block.crs, always_xy=True).transform(xs[c], ys[r])
+    x = np.asarray(the_block.frame.to_block(e, n)[0])
+    lines = located_plan(scenario, the_block, 0.0).lines
+    g = nearest_ground_range(x, [line.across_m for line in lines], 2000.0, 5000.0)
+    stereo = g + 2000.0 <= 7000.0
+    assert stereo.mean() > 0.5
+    expected = np.sqrt([equation_3(gi, gi + 2000.0, 4000.0 - TERRAIN, 3.0, 5.0, 5.0) for gi in g[stereo]])
+    np.testing.assert_allclose(result.sigma_z_m[r, c][stereo], expected, rtol=2e-6)
+    # The block's area: the same ring's geodesic area, to the UTM scale 3° from the central meridian.
+    area, _perimeter = Geod(ellps="WGS84").polygon_area_perimeter([179.8, 180.2, 180.2, 179.8],
+                                                                   [-16.5, -16.5, -16.1, -16.1])
+    assert the_block.frame.area_km2 == pytest.approx(abs(area) / 1e6, rel=3e-3)
