@@ -21,17 +21,18 @@ import numpy as np
 
 SHADOW = 1
 LAYOVER = 2
-# Float32 slack (a few units in the last place): flat ground must never shadow or lay over itself.
-_RELATIVE_TOLERANCE = np.float32(1e-6)
+# Slack for float rounding: flat ground must never shadow or lay over itself.
+_SHADOW_TOLERANCE = np.float32(1e-6)  # tangents in float32: a few units in its last place
+_LAYOVER_TOLERANCE = 1e-9  # slant ranges squared in float64
 
 
 def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitude_m: float) -> np.ndarray:
     """Shadow and layover bits along range profiles.
 
-    In float32, as the DEM's heights: the tests compare a cell with the running extreme of its nearer
-    cells, and the slant ranges are compared less a constant that keeps their small differences near the
-    track, so single precision decides them as double would but for rays that graze the terrain within
-    a millionth of the quantities compared.
+    Shadow compares depression tangents in float32, as the DEM's heights: a cell against the running
+    minimum of its nearer cells, which single precision decides as double would but for rays that graze the
+    terrain within a millionth.  Layover compares slant ranges, R² = G² + (H − z)², in float64: next to the
+    track R² grows by about 2·G·Δg a cell, below a float32 step of H² under a high aircraft.
 
     Parameters
     ----------
@@ -51,29 +52,24 @@ def profile_visibility(heights_m: np.ndarray, ground_range_m: np.ndarray, altitu
     g = np.asarray(ground_range_m, dtype=np.float32)
     above = np.float32(altitude_m) - z
     tan_depression = above / g
-    # Layover compares slant ranges R² = G² + (H − z)²; less a constant, (H − z_ref)², whose H² would
-    # swamp G² near the track in single precision (flat ground 2 m cells under 12 km laid over itself).
-    reference = np.float32(altitude_m - (float(np.nanmean(z)) if np.isfinite(z).any() else 0.0))
-    offset = above - reference
-    above += reference
-    scale = np.abs(offset)
-    scale *= above
-    slant_sq = np.multiply(offset, above, out=offset)  # R² − (H − z_ref)², in place
-    squares = g * g
-    slant_sq += squares
-    scale += squares
-    scale *= _RELATIVE_TOLERANCE
     # Exclusive running extremes: the nearer cells only.  fmin/fmax skip NaN (no height: no effect).
     nearer = np.empty_like(tan_depression)
     nearer[:, 0] = np.inf
     np.fmin.accumulate(tan_depression[:, :-1], axis=1, out=nearer[:, 1:])
-    nearer *= np.float32(1.0) + _RELATIVE_TOLERANCE
+    nearer *= np.float32(1.0) + _SHADOW_TOLERANCE
     with np.errstate(invalid="ignore"):
         bits = np.greater(tan_depression, nearer).view(np.uint8)  # SHADOW = 1: True as a byte
-        nearer[:, 0] = -np.inf
-        np.fmax.accumulate(slant_sq[:, :-1], axis=1, out=nearer[:, 1:])
-        nearer += scale
-        layover = np.less_equal(slant_sq, nearer).view(np.uint8)
+    del tan_depression, nearer
+    slant_sq = np.subtract(float(altitude_m), z, dtype=np.float64)
+    np.square(slant_sq, out=slant_sq)
+    g64 = np.asarray(ground_range_m, dtype=np.float64)
+    slant_sq += g64 * g64
+    farthest = np.empty_like(slant_sq)
+    farthest[:, 0] = -np.inf
+    np.fmax.accumulate(slant_sq[:, :-1], axis=1, out=farthest[:, 1:])
+    farthest *= 1.0 + _LAYOVER_TOLERANCE
+    with np.errstate(invalid="ignore"):
+        layover = np.less_equal(slant_sq, farthest).view(np.uint8)
     layover <<= 1
     bits |= layover
     return bits

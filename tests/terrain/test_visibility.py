@@ -46,6 +46,20 @@ def test_flat_ground_next_to_the_track_on_fine_cells_is_seen_and_a_small_step_st
     assert not (found & SHADOW).any()
 
 
+@pytest.mark.parametrize("step", [0.5, 1.0, 2.0])
+def test_a_lake_next_to_the_track_below_a_far_plateau_is_seen(step):
+    # Flat water at 0 m from G = 1 step, a 2 km plateau beyond: R² of the lake grows by about 2·G·step a
+    # cell however high the plateau lies; only the plateau's near edge, which a nearer slant range equals,
+    # may lay over.  (Comparing R² less a constant fixed by the whole profile laid the lake over.)
+    ground = np.arange(1, 4001) * step
+    z = np.zeros((1, ground.size), dtype=np.float32)
+    z[0, 2000:] = 2000.0
+    found = profile_visibility(z, ground, 12_000.0)[0]
+    assert not found[:2000].any()
+    expected = np.hypot(ground[2000:], 10_000.0) <= math.hypot(ground[1999], 12_000.0)
+    np.testing.assert_array_equal((found[2000:] & LAYOVER) > 0, expected)
+
+
 @pytest.mark.parametrize("slope_deg, shadowed", [(40.0, True), (20.0, False)])
 def test_a_plane_tilted_away_steeper_than_the_depression_angle_is_in_shadow(slope_deg, shadowed):
     # Flat to the edge at G0, then falling away at the slope.  The edge is seen at depression atan(H/G0)
