@@ -294,16 +294,16 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.command == "evaluate":
         # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
         evaluations = (evaluate(s, args.resolution) for s in project.scenarios)
-        if args.json:
-            from .project.terrain import project_dem
+        from .project.terrain import project_dem
 
-            dem = project_dem(project, args.project)
-            for note in dem.notes if dem is not None else ():
-                print(f"planner-gui: note: {note}", file=sys.stderr)
+        dem = project_dem(project, args.project)
+        for note in dem.notes if dem is not None else ():
+            print(f"planner-gui: note: {note}", file=sys.stderr)
+        if args.json:
             write_output(json.dumps(evaluation_json(project, evaluations, args.resolution, dem), indent=2,
                                     allow_nan=False))
         else:
-            write_output(evaluation_table(project, evaluations))
+            write_output(evaluation_table(project, evaluations, dem))
         return 0
     suffix = args.output.suffix.lower()
     if suffix not in (".xlsx", ".pdf"):
@@ -667,8 +667,9 @@ def evaluation_json(project: Project, evaluations: Iterable[Evaluation], resolut
     }
 
 
-def evaluation_table(project: Project, evaluations: Iterable[Evaluation]) -> str:
-    """The evaluate command's table, one row a scenario (``evaluations`` consumed one at a time)."""
+def evaluation_table(project: Project, evaluations: Iterable[Evaluation], dem: Any = None) -> str:
+    """The evaluate command's table, one row a scenario (``evaluations`` consumed one at a time); with
+    ``dem`` (the project's DEM) a second table of the figures over the terrain."""
     headers = ("Scenario", "Mean σz", "Min", "Max", "LE90", "Stereo", "≤ req.", "Rel. cost",
                f"Total ({project.bid.currency})")
     rows = []
@@ -693,7 +694,26 @@ def evaluation_table(project: Project, evaluations: Iterable[Evaluation]) -> str
              "σz in metres, 1σ, over each scenario's stereo region; 'Stereo' is the share of the block with "
              "stereo and '≤ req.' the share of the block within the requirement", ""]
     lines += format_table(headers, rows)
+    if dem is not None and project.block is not None:
+        lines += ["", *terrain_table(project, dem)]
     return "\n".join(lines + (["", "Warnings and notes:"] + notes if notes else []))
+
+
+def terrain_table(project: Project, dem: Any) -> list[str]:
+    """The figures of every scenario over the project's DEM (SPEC §12), as `evaluate --json`'s ``terrain``."""
+    from .project.terrain import scenario_terrain
+
+    rows, cells = [], 0
+    for index, scenario in enumerate(project.scenarios):
+        f = scenario_terrain(project, index, dem).figures
+        cells = f.cells
+        rows.append((scenario.name, _metres(f.mean_sigma_z_m), _metres(f.le90_m),
+                     percent(f.share_within_requirement), percent(f.share_shadow), percent(f.share_layover),
+                     percent(f.share_no_stereo)))
+    name = Path(dem.path).name if dem.path else "the DEM"
+    return [f"Over the terrain ({name}, {cells:,} cells in the block, each weighed by its ground): σz from the "
+            "lines' heights above each cell; shadow, layover and no stereo fail the requirement",
+            "", *format_table(("Scenario", "Mean σz", "LE90", "≤ req.", "Shadow", "Layover", "No stereo"), rows)]
 
 
 def _metres(value: float) -> str:

@@ -53,6 +53,23 @@ def test_evaluate_json_without_terrain_has_no_terrain_key():
     assert all("terrain" not in s for s in json.loads(result.stdout)["scenarios"])
 
 
+def test_evaluate_text_has_a_table_over_the_terrain_with_the_json_figures():
+    from planner_gui.textformat import percent
+
+    text = run("evaluate", str(EXAMPLE), "--resolution", "16")
+    data = run("evaluate", str(EXAMPLE), "--json", "--resolution", "16")
+    assert text.returncode == data.returncode == 0, text.stderr
+    section = text.stdout.split("Over the terrain (jacksboro.asc, ", 1)[1]
+    for scenario in json.loads(data.stdout)["scenarios"]:
+        t = scenario["terrain"]
+        row = next(line for line in section.splitlines() if line.startswith(scenario["name"]))
+        expected = [f"{t['mean_sigma_z_m']:.1f}", f"{t['le90_m']:.1f}", percent(t["share_within_requirement"]),
+                    percent(t["share_shadow"]), percent(t["share_layover"]), percent(t["share_no_stereo"])]
+        assert row[len(scenario["name"]):].split() == " ".join(expected).split(), row
+    plain = run("evaluate", str(resources_dir() / "examples" / "gems-1975.json"), "--resolution", "8")
+    assert "Over the terrain" not in plain.stdout
+
+
 def test_terrain_writes_sigma_and_mask_on_the_dems_grid_with_prj(tmp_path):
     sigma_path, mask_path = tmp_path / "sigma.asc", tmp_path / "mask.asc"
     result = run("terrain", str(EXAMPLE), "--scenario", "4", "-o", str(sigma_path), "--mask", str(mask_path))
