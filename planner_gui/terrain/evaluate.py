@@ -368,7 +368,6 @@ class _VisibilityGrid:
         along = slice(in_along[0], in_along[-1] + 1)
         return (along, order), profile_visibility(heights[along][:, order], ground[order], line.altitude_m)
 
-
     def incidence_deg(self, node: int, line: FlightLine) -> float:
         """`local_incidence_deg` of ``line`` at grid node ``node`` (flat index), from its neighbours."""
         rows, cols = self.heights.shape
