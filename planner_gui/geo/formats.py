@@ -55,6 +55,39 @@ class LineRecord:
     def row(self) -> tuple:
         return tuple(getattr(self, name) for name in CSV_COLUMNS)
 
+    def parts(self) -> list[list[tuple[float, float]]]:
+        """The line as [lon, lat] parts: one, or two split at ±180° when it crosses the antimeridian."""
+        return _line_parts((self.start_lon, self.start_lat), (self.end_lon, self.end_lat))
+
+
+def _line_parts(start: tuple[float, float], end: tuple[float, float]) -> list[list[tuple[float, float]]]:
+    (lon0, lat0), (lon1, lat1) = start, end
+    if abs(lon1 - lon0) <= 180.0:
+        return [[start, end]]
+    # Unwrapped, the line runs the short way; it meets the antimeridian at a latitude between its ends.
+    east = lon1 + 360.0 if lon1 < lon0 else lon1 - 360.0
+    edge = 180.0 if east > lon0 else -180.0
+    lat = lat0 + (lat1 - lat0) * (edge - lon0) / (east - lon0)
+    return [[start, (edge, lat)], [(-edge, lat), end]]
+
+
+def _split_at_antimeridian(geometry: BaseGeometry) -> BaseGeometry:
+    """A lon/lat geometry whose longitudes jump across ±180° (a block over the antimeridian) as the parts
+    each side of it (RFC 7946 §3.1.9), so that GIS software does not draw it around the world."""
+    lon = shapely.get_coordinates(geometry)[:, 0]
+    if lon.size == 0 or lon.max() - lon.min() <= 180.0:
+        return geometry
+
+    def unwrapped(coordinates: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.where(coordinates[:, 0] < 0.0, coordinates[:, 0] + 360.0, coordinates[:, 0]),
+                                coordinates[:, 1:]])
+
+    whole = shapely.transform(geometry, unwrapped, include_z=geometry.has_z)
+    west = whole.intersection(shapely.box(-180.0, -90.0, 180.0, 90.0))
+    east = shapely.transform(whole.intersection(shapely.box(180.0, -90.0, 540.0, 90.0)),
+                             lambda c: np.column_stack([c[:, 0] - 360.0, c[:, 1:]]))
+    return shapely.union(west, east) if not (west.is_empty or east.is_empty) else (east if west.is_empty else west)
+
 
 def line_heading_deg(line: FlightLine, block_heading_deg: float) -> float:
     """Grid bearing of the direction flown: set A along the block's heading, set B at +90°."""
@@ -84,7 +117,7 @@ def _lonlat_geometry(geometry: BaseGeometry, crs: str) -> dict:
     def to_lonlat(coordinates: np.ndarray) -> np.ndarray:
         return np.column_stack(to_wgs84(crs, coordinates[:, 0], coordinates[:, 1]))
 
-    return mapping(shapely.transform(geometry, to_lonlat))
+    return mapping(_split_at_antimeridian(shapely.transform(geometry, to_lonlat)))
 
 
 def _polygons(geometry: dict) -> list[list[list[list[float]]]]:
@@ -103,15 +136,20 @@ def features(plan: LocatedPlan) -> list[dict]:
     crs = plan.frame.crs
     out = []
     for record in line_records(plan):
-        out.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": [
-            [record.start_lon, record.start_lat, record.altitude_m], [record.end_lon, record.end_lat, record.altitude_m]]},
-            "properties": {"kind": "line", "line": record.line, "set": record.set, "altitude_m": record.altitude_m,
-                           "heading_deg": round(record.heading_deg, 6), "look": record.look,
-                           "length_m": round(record.length_m, 3)}})
+        parts = [[[lon, lat, record.altitude_m] for lon, lat in part] for part in record.parts()]
+        geometry = ({"type": "LineString", "coordinates": parts[0]} if len(parts) == 1 else
+                    {"type": "MultiLineString", "coordinates": parts})
+        out.append({"type": "Feature", "geometry": geometry,
+                    "properties": {"kind": "line", "line": record.line, "set": record.set,
+                                   "altitude_m": record.altitude_m, "heading_deg": round(record.heading_deg, 6),
+                                   "look": record.look, "length_m": round(record.length_m, 3)}})
     block = plan.frame.block
     ring = [list(p) for p in block.polygon] + [list(block.polygon[0])]
     holes = [[list(p) for p in h] + [list(h[0])] for h in block.holes]
-    out.append({"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring, *holes]},
+    outline = {"type": "Polygon", "coordinates": [ring, *holes]}
+    if max(p[0] for p in ring) - min(p[0] for p in ring) > 180.0:  # across the antimeridian: in parts
+        outline = mapping(_split_at_antimeridian(shapely.Polygon(ring, holes)))
+    out.append({"type": "Feature", "geometry": outline,
                 "properties": {"kind": "block", "heading_deg": block.heading_deg, "crs": crs,
                                "area_km2": round(plan.frame.area_km2, 6)}})
     for line, swath in zip(plan.lines, plan.swaths_en):
@@ -180,19 +218,21 @@ def kml(plan: LocatedPlan, name: str) -> dict[str, bytes]:
     for record in line_records(plan):
         description = (f"Line {record.line}, set {record.set}: heading {record.heading_deg:.1f}°, look "
                        f"{record.look}, altitude {record.altitude_m:,.0f} m, {record.length_m / 1000:,.2f} km")
+        strings = "".join("<LineString><altitudeMode>absolute</altitudeMode><coordinates>"
+                          + " ".join(f"{lon:.8f},{lat:.8f},{record.altitude_m:.1f}" for lon, lat in part)
+                          + "</coordinates></LineString>" for part in record.parts())
+        if len(record.parts()) > 1:
+            strings = f"<MultiGeometry>{strings}</MultiGeometry>"
         lines.append(f"<Placemark><name>Line {record.line}</name><description>{escape(description)}</description>"
-                     "<styleUrl>#line</styleUrl><LineString><altitudeMode>absolute</altitudeMode><coordinates>"
-                     f"{record.start_lon:.8f},{record.start_lat:.8f},{record.altitude_m:.1f} "
-                     f"{record.end_lon:.8f},{record.end_lat:.8f},{record.altitude_m:.1f}</coordinates></LineString>"
-                     "</Placemark>")
+                     f"<styleUrl>#line</styleUrl>{strings}</Placemark>")
     block_feature = next(f for f in features(plan) if f["properties"]["kind"] == "block")
     swaths = [_kml_polygon(p, "swath", f"Swath of line {line.number}")
               for line, swath in zip(plan.lines, plan.swaths_en)
               for p in _polygons(_lonlat_geometry(swath, crs))]
     stereo = [_kml_polygon(p, "stereo", "Stereo coverage", f"{plan.stereo_share:.1%} of the block")
               for p in _polygons(_lonlat_geometry(plan.stereo_en, crs))]
-    folders = [("Flight lines", lines), ("Block", [_kml_polygon(block_feature["geometry"]["coordinates"], "block",
-                                                               "Area of interest")]),
+    folders = [("Flight lines", lines), ("Block", [_kml_polygon(p, "block", "Area of interest")
+                                                  for p in _polygons(block_feature["geometry"])]),
                ("Swaths", swaths), ("Stereo coverage", stereo)]
     body = "".join(f"<Folder><name>{escape(title)}</name>{''.join(items)}</Folder>" for title, items in folders)
     text = ('<?xml version="1.0" encoding="UTF-8"?><kml xmlns="http://www.opengis.net/kml/2.2"><Document>'
@@ -218,8 +258,7 @@ def shapefile_lines(plan: LocatedPlan) -> dict[str, bytes]:
             else:
                 writer.field(DBF_NAMES[name], "N", 19, 8 if name.endswith(("_lat", "_lon")) else 3)
         for record in line_records(plan):
-            writer.linez([[[record.start_lon, record.start_lat, record.altitude_m],
-                           [record.end_lon, record.end_lat, record.altitude_m]]])
+            writer.linez([[[lon, lat, record.altitude_m] for lon, lat in part] for part in record.parts()])
             writer.record(*record.row())
     prj = CRS.from_epsg(4326).to_wkt(version="WKT1_ESRI")
     return {".shp": shp.getvalue(), ".shx": shx.getvalue(), ".dbf": dbf.getvalue(), ".prj": prj.encode("ascii")}

@@ -292,3 +292,62 @@ def test_typed_or_pasted_coordinates_read_as_a_ring():
     assert parse_coordinates(wkt)[:3] == [(-122.61, 47.02), (-122.10, 47.02), (-122.10, 47.35)]
     with pytest.raises(PlanError, match="line 2 is not a longitude and a latitude"):
         parse_coordinates("-122.61, 47.02\nforty-seven\n1, 2\n")
+
+
+ACROSS_180 = [(179.8, -16.5), (-179.8, -16.5), (-179.8, -16.1), (179.8, -16.1)]
+
+
+def _lonlat_segments(geometry: dict):
+    """Every [lon, lat] pair of consecutive coordinates in a GeoJSON geometry."""
+    def lines(coordinates, depth):
+        if depth == 0:
+            yield coordinates
+        else:
+            for c in coordinates:
+                yield from lines(c, depth - 1)
+
+    depth = {"LineString": 0, "MultiLineString": 1, "Polygon": 1, "MultiPolygon": 2}[geometry["type"]]
+    for line in lines(geometry["coordinates"], depth):
+        for a, b in zip(line, line[1:]):
+            yield a, b
+
+
+def test_a_block_across_the_antimeridian_is_exported_in_parts_each_side_of_it(tmp_path):
+    # RFC 7946 §3.1.9: a geometry crossing ±180° is split there, or GIS software draws it around the world.
+    # Checked here: no segment jumps over 180° of longitude, every longitude within ±180°, the block's parts
+    # hold the ring's geodesic area, each line's parts its length, and GDAL reads the files.
+    from pyproj import Geod
+
+    block = make_block(ACROSS_180, heading_deg=0.0)
+    plan = located_plan(Scenario.create(altitude_m=6000.0, near_range_m=2000.0, swath_m=5000.0, spacing_m=2000.0,
+                                        terrain_m=0.0, required_sigma_z_m=30.0), block, 0.0)
+    data = json.loads(flight_line_files(plan, ".geojson", "t")[".geojson"])
+    geod = Geod(ellps="WGS84")
+    crossing = 0
+    for feature in data["features"]:
+        geometry = feature["geometry"]
+        for (lon0, _lat0, *_), (lon1, _lat1, *_) in _lonlat_segments(geometry):
+            assert -180.0 <= lon0 <= 180.0 and -180.0 <= lon1 <= 180.0
+            assert abs(lon1 - lon0) < 180.0, feature["properties"]
+        if feature["properties"]["kind"] == "line" and geometry["type"] == "MultiLineString":
+            crossing += 1
+            length = sum(geod.line_length([p[0] for p in part], [p[1] for p in part])
+                         for part in geometry["coordinates"])
+            assert length == pytest.approx(feature["properties"]["length_m"], rel=2e-3)  # UTM scale 3° off
+    assert crossing > 0  # east-west crossing lines of this block (heading 0: set A runs north–south)
+    block_feature = next(f for f in data["features"] if f["properties"]["kind"] == "block")
+    assert block_feature["geometry"]["type"] == "MultiPolygon"
+    area = sum(abs(geod.polygon_area_perimeter([p[0] for p in polygon[0]], [p[1] for p in polygon[0]])[0])
+               for polygon in block_feature["geometry"]["coordinates"])
+    expected = abs(geod.polygon_area_perimeter([179.8, 180.2, 180.2, 179.8], [-16.5, -16.5, -16.1, -16.1])[0])
+    assert area == pytest.approx(expected, rel=1e-5)  # the cut at 180° on the chord, not on the geodesic
+    for suffix in (".geojson", ".kml", ".shp"):
+        for extension, content in flight_line_files(plan, suffix, "t").items():
+            (tmp_path / f"lines{extension}").write_bytes(content)
+        if shutil.which("ogrinfo"):
+            result = subprocess.run(["ogrinfo", "-ro", "-al", "-geom=SUMMARY", str(tmp_path / f"lines{suffix}")],
+                                    capture_output=True, text=True, timeout=60)
+            assert result.returncode == 0, (suffix, result.stderr)
+    shp = shapefile.Reader(str(tmp_path / "lines.shp"))
+    assert any(len(shape.parts) == 2 for shape in shp.shapes())
+    assert all(-180.0 <= x <= 180.0 for shape in shp.shapes() for x, _y in shape.points)
