@@ -461,6 +461,11 @@ def _write_terrain(project: Project, args: argparse.Namespace) -> int:
     if dem is None:
         raise PlanError("", str(args.project), f"{args.project}: the project has no terrain: add "
                                                '"terrain": {"path": "DEM.asc"} to project.block')
+    for output in [args.output] + ([args.mask] if args.mask else []):
+        for written in (output, output.with_suffix(".prj")):
+            if _same_file(written, Path(dem.path)) or _same_file(written, Path(dem.path).with_suffix(".prj")):
+                raise PlanError("--output" if output == args.output else "--mask", str(output),
+                                f"would overwrite the project's DEM ({dem.path}): give the grid another name")
     if args.scenario > len(project.scenarios):
         raise PlanError("--scenario", args.scenario, f"the project has {len(project.scenarios)} scenarios")
     result = scenario_terrain(project, args.scenario - 1, dem)
@@ -556,14 +561,18 @@ def check_table(result: SimulationCheck) -> str:
     return "\n".join(lines + ["", result.summary_words()])
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file (the same path, or a link to it); False if either does not exist."""
+    if os.path.abspath(a) == os.path.abspath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
 def _refuse_overwriting_the_input(project: Path, output: Path) -> None:
-    same = os.path.abspath(project) == os.path.abspath(output)
-    if not same:
-        try:
-            same = os.path.samefile(project, output)
-        except OSError:
-            same = False  # the output does not exist yet
-    if same:
+    if _same_file(project, output):
         raise PlanError("--output", str(output), "is the project file itself: writing it would destroy the "
                                                  "project; give the workbook another name")
 

@@ -120,6 +120,19 @@ def test_terrain_refuses_other_names_and_overwriting_the_project(tmp_path):
     assert "scenarios" in run("terrain", str(EXAMPLE), "--scenario", "99", "-o", str(tmp_path / "s.asc")).stderr
 
 
+def test_terrain_never_writes_over_the_projects_dem(tmp_path):
+    shutil.copytree(EXAMPLE.parent / "terrain", tmp_path / "terrain")
+    project = tmp_path / "p.json"
+    shutil.copy(EXAMPLE, project)
+    dem = tmp_path / "terrain" / "jacksboro.asc"
+    before = dem.read_bytes(), dem.with_suffix(".prj").read_bytes()
+    for flags in (["-o", str(dem)], ["-o", str(tmp_path / "s.asc"), "--mask", str(dem)]):
+        result = run("terrain", str(project), *flags)
+        assert result.returncode == 1 and "would overwrite the project's DEM" in result.stderr
+        assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert (dem.read_bytes(), dem.with_suffix(".prj").read_bytes()) == before
+
+
 def test_terrain_path_survives_a_round_trip_and_is_relative_to_the_project_file(tmp_path):
     from planner_gui.project.terrain import terrain_path
 
