@@ -9,6 +9,7 @@ paste, a fill-down or a preset is one `SetCells` and so one undo step.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Union
 
@@ -265,8 +266,16 @@ def contiguous_runs(rows: tuple[int, ...]) -> list[tuple[int, int]]:
 
 
 def locate_block(project: Project, block: LocatedBlock | None) -> SetBlock:
-    """A `SetBlock` to ``block``; the bid's block length and width become the polygon's extent."""
+    """A `SetBlock` to ``block``; the bid's block length and width become the polygon's extent.
+
+    The old block's keys the new one does not set (its DEM, ``terrain``, above all) stay with the block:
+    editing or re-importing the area of interest keeps the project's terrain.
+    """
     bid = project.bid
+    if block is not None and project.block is not None:
+        kept = {key: value for key, value in project.block.extra.items() if key not in block.extra}
+        if kept:
+            block = dataclasses.replace(block, extra={**kept, **block.extra})
     if block is not None:
         frame = block.frame
         bid = project.with_bid_changes(block_length_m=round(frame.length_m, 1), block_width_m=round(frame.width_m, 1))

@@ -173,3 +173,20 @@ def test_summary_is_the_core_evaluation_and_matches_the_paper() -> None:
     assert summary.share_within_requirement == expected.block.share_within_requirement
     assert summary.stereo_share == 1.0
     assert document.summaries.summary(first, document.project.bid) == summary
+
+
+def test_a_new_area_of_interest_keeps_the_projects_dem_and_removing_the_block_drops_it():
+    # Found trying the app: OK in Edit Area of Interest (or `block` again) silently dropped the terrain.
+    from planner_gui.geo.located import make_block
+    from planner_gui.project import commands, fileformat
+    from planner_gui.resources import resources_dir
+
+    project = fileformat.load(resources_dir() / "examples" / "terrain-jacksboro.json")
+    terrain = project.block.extra["terrain"]
+    turned = make_block([list(p) for p in project.block.polygon], heading_deg=90.0)
+    assert "terrain" not in turned.extra
+    commands.apply(project, commands.locate_block(project, turned))
+    assert project.block.heading_deg == 90.0 and project.block.extra["terrain"] == terrain
+    assert fileformat.loads(fileformat.dumps(project)).block.extra["terrain"] == terrain
+    commands.apply(project, commands.locate_block(project, None))
+    assert project.block is None
