@@ -20,6 +20,7 @@ import numpy as np
 
 from .project import commands
 from .project.flight_lines import write_flight_lines
+from .project.terrain import rebase_terrain
 from .project.bidding import block_result, scenario_bid
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.plan_error import PlanError
@@ -357,7 +358,7 @@ def _set_block(project: Project, args: argparse.Namespace) -> int:
     commands.apply(project, commands.locate_block(project, block))
     frame = block.frame
     try:
-        fileformat.save(project, args.output)
+        fileformat.save(rebase_terrain(project, args.project, args.output), args.output)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}: block of {frame.area_km2:,.1f} km², {frame.length_m / 1000:,.1f} km along "
@@ -394,7 +395,7 @@ def _optimise(args: argparse.Namespace) -> int:
 
         result = over_terrain(result, project.block, dem, project.bid.run_in_m)
     if args.output is not None:
-        _write_optimised(project, result, args.output)
+        _write_optimised(project, result, args.output, args.project)
     if args.json:
         write_output(json.dumps(result_json(result), indent=2, allow_nan=False))
     else:
@@ -402,8 +403,9 @@ def _optimise(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_optimised(project: Project, result: Any, output: Path) -> None:
-    """The project with the best and the Pareto plans appended as scenarios, written atomically."""
+def _write_optimised(project: Project, result: Any, output: Path, project_file: Path) -> None:
+    """The project with the best and the Pareto plans appended as scenarios, written atomically (its DEM's
+    path made relative to ``output``)."""
     if result.best is None:
         print(f"planner-gui: no plan meets the requirement: {output} not written", file=sys.stderr)
         return
@@ -414,7 +416,7 @@ def _write_optimised(project: Project, result: Any, output: Path) -> None:
         added.append(plan.scenario.with_changes(name=f"Pareto {number}: {plan.scenario.name}"))
     out = dataclasses.replace(project, scenarios=list(project.scenarios) + added)
     try:
-        fileformat.save(out, output)
+        fileformat.save(rebase_terrain(out, project_file, output), output)
     except OSError as error:
         raise PlanError("--output", str(output), f"cannot write: {error.strerror or error}") from None
 

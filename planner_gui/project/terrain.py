@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import threading
 from collections import OrderedDict
@@ -25,6 +26,28 @@ def terrain_path(project: Project, project_file: str | os.PathLike[str] | None) 
     if not path.is_absolute() and project_file is not None:
         path = Path(project_file).resolve().parent / path
     return path
+
+
+def rebase_terrain(project: Project, origin: str | os.PathLike[str] | None,
+                   destination: str | os.PathLike[str]) -> Project:
+    """``project`` as written at ``destination``: its DEM's relative path, taken from ``origin`` (the file it
+    was read from), made relative to ``destination`` instead (absolute when the two share no folder but the
+    root, as the bundled example and Documents).  Save As to another folder, an autosave or ``-o`` would
+    otherwise point at no DEM."""
+    dem = terrain_path(project, origin) if origin is not None else None
+    if dem is None or Path(project.block.extra["terrain"]["path"]).is_absolute():
+        return project
+    dem, folder = dem.resolve(), Path(destination).resolve().parent
+    try:
+        shared = Path(os.path.commonpath([dem, folder]))
+        text = Path(os.path.relpath(dem, folder)).as_posix() if shared != Path(shared.anchor) else str(dem)
+    except ValueError:  # another drive (Windows)
+        text = str(dem)
+    terrain = project.block.extra["terrain"]
+    if text == terrain["path"]:
+        return project
+    block = dataclasses.replace(project.block, extra={**project.block.extra, "terrain": {**terrain, "path": text}})
+    return dataclasses.replace(project, block=block)
 
 
 def project_dem(project: Project, project_file: str | os.PathLike[str] | None) -> Dem | None:

@@ -23,6 +23,7 @@ from ..project import fileformat
 from ..project.atomic import TEMPORARY_NAME, write_bytes_atomically
 from ..project.project import Project
 from ..project.scenario import Scenario
+from ..project.terrain import rebase_terrain
 from .models.undo import ProjectEditor
 
 MAX_RECENT = 8
@@ -309,8 +310,9 @@ class ProjectFiles(QObject):
         if answer == Dialogs.CANCEL:
             self.status.emit(f"Not saved: {path.name}")
             return False
+        project = rebase_terrain(self.editor.document.project, self.path, path)  # its DEM from the new folder
         try:
-            fileformat.save(self.editor.document.project, path)
+            fileformat.save(project, path)
         except (OSError, PlanError, ValueError) as error:
             reason = getattr(error, "strerror", None) or str(error)
             self.dialogs.error("Cannot save the project", f"{path}\n\n{reason}")
@@ -318,6 +320,7 @@ class ProjectFiles(QObject):
             return False
         if path != self.path or self.is_example:
             self._hold_open_lock(path)
+        self.editor.document.project.block = project.block  # the DEM's path as written, relative to ``path``
         self.path = path
         self.is_example = False
         self._on_disk = fingerprint(path)
@@ -459,7 +462,8 @@ class ProjectFiles(QObject):
             info = {"path": None if self.path is None or self.is_example else str(self.path),
                     "saved_at": time.strftime("%Y-%m-%d %H:%M:%S"), "pid": os.getpid()}
             write_bytes_atomically(self.autosave_info_path, json.dumps(info).encode("utf-8"))
-            fileformat.save(self.editor.document.project, self.autosave_path)
+            fileformat.save(rebase_terrain(self.editor.document.project, self.path, self.autosave_path),
+                            self.autosave_path)
         except (OSError, ValueError) as error:
             reason = getattr(error, "strerror", None) or str(error)
             self.autosave_error = (f"Autosave failed: {reason} ({self.autosave_dir}). Unsaved changes are "

@@ -158,3 +158,25 @@ def test_a_dem_without_prj_is_taken_as_wgs84_and_the_commands_say_so(tmp_path):
         result = run(*args)
         assert result.returncode == 0, result.stderr
         assert "jacksboro.asc has no .prj beside it" in result.stderr and "WGS 84" in result.stderr
+
+
+def test_a_project_written_elsewhere_by_block_or_optimise_still_finds_its_dem(tmp_path):
+    # The DEM's path is relative to the project file: written into another folder it is made relative to
+    # the new file, and `block` (a new area of interest) keeps it.
+    shutil.copytree(EXAMPLE.parent / "terrain", tmp_path / "terrain")
+    project = tmp_path / "p.json"
+    shutil.copy(EXAMPLE, project)
+    aoi = tmp_path / "aoi.geojson"
+    ring = json.loads(project.read_text())["project"]["block"]["polygon"]
+    aoi.write_text(json.dumps({"type": "Feature", "properties": {},
+                               "geometry": {"type": "Polygon", "coordinates": [ring + [ring[0]]]}}))
+    (tmp_path / "sub").mkdir()
+    located = tmp_path / "sub" / "turned.json"
+    assert run("block", str(project), "--aoi", str(aoi), "--heading", "90", "-o", str(located)).returncode == 0
+    assert json.loads(located.read_text())["project"]["block"]["terrain"]["path"] == "../terrain/jacksboro.asc"
+    optimised = tmp_path / "sub" / "deeper" / "opt.json"
+    optimised.parent.mkdir()
+    assert run("optimise", str(located), "-o", str(optimised)).returncode == 0
+    data = run("evaluate", str(optimised), "--json", "--resolution", "8")
+    assert data.returncode == 0, data.stderr
+    assert all("terrain" in s for s in json.loads(data.stdout)["scenarios"])

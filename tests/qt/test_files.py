@@ -283,3 +283,32 @@ def test_save_as_suggests_documents_for_the_example_and_the_files_folder_after(w
     dialogs.save_path_answer = None
     window.files.save_as()
     assert Path(dialogs.suggested[1]) == tmp_path / "mine.json"  # the current file, in its folder
+
+
+def test_save_as_elsewhere_and_the_autosave_keep_the_projects_dem(make_window, dialogs, tmp_path: Path) -> None:
+    # Found trying the app: the DEM's path is relative to the project file, and Save As to another folder
+    # (the example to Documents, above all) wrote it unchanged: the saved project had no terrain.
+    import shutil
+
+    from planner_gui.project.terrain import project_dem
+    from planner_gui.resources import resources_dir
+
+    source = tmp_path / "src"
+    shutil.copytree(resources_dir() / "examples" / "terrain", source / "terrain")
+    shutil.copy(resources_dir() / "examples" / "terrain-jacksboro.json", source / "p.json")
+    window = make_window(source / "p.json")
+    dem = (source / "terrain" / "jacksboro.asc").resolve()
+    for target, stored in ((source / "sub" / "inside.json", "../terrain/jacksboro.asc"),
+                           (tmp_path / "other" / "saved.json", "../src/terrain/jacksboro.asc")):
+        target.parent.mkdir()
+        dialogs.save_path_answer = str(target)
+        assert window.files.save_as()
+        saved = load(target)
+        assert saved.block.extra["terrain"]["path"] == stored  # relative, as the folders are moved together
+        assert Path(project_dem(saved, target).path).resolve() == dem
+    edit(window, 0, "altitude_m", "5 km")
+    assert window.files.autosave()
+    recovered = load(window.files.autosave_path)
+    assert Path(project_dem(recovered, window.files.autosave_path).path).resolve() == dem
+    window.terrain_map.wait()
+    window.document.terrain.wait(20)
