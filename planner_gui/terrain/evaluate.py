@@ -15,7 +15,7 @@ Visibility (shadow, layover) is found per line along its range direction on a gr
 nearest grid node.  A pair counts only where both of its images see the cell.
 
 Mask codes: 0 visible stereo, 1 shadow, 2 layover, 3 both, 4 no usable stereo pair for another reason
-(outside the swaths, convergence < 1°, no height in the DEM).
+(outside the swaths, convergence < 1°, no height in the DEM, a line less than 10 m above the cell).
 """
 
 from __future__ import annotations
@@ -47,11 +47,13 @@ VISIBLE, SHADOW, LAYOVER, SHADOW_AND_LAYOVER, NO_STEREO = 0, 1, 2, 3, 4
 OUTSIDE = 255
 """Mask value of DEM cells outside the block."""
 MASK_WORDS = {VISIBLE: "visible stereo", SHADOW: "shadow", LAYOVER: "layover", SHADOW_AND_LAYOVER:
-              "shadow and layover", NO_STEREO: "no usable stereo pair (outside the swaths, convergence < 1° or "
-              "no height)"}
+              "shadow and layover", NO_STEREO: "no usable stereo pair (outside the swaths, convergence < 1°, "
+              "no height, or a line under 10 m above the ground)"}
 MAX_GRID_NODES = 40_000_000
 """The most nodes of the block-aligned visibility grid (coarser than the DEM beyond this)."""
 _PARTNER_TOLERANCE_M = 1.0
+MIN_HEIGHT_ABOVE_M = 10.0
+"""The least height of a line above a cell it images (a scenario's least altitude above its terrain)."""
 CHUNK_CELLS = 131_072
 SOURCES = ("range", "across", "vertical", "orthogonality")
 WORKERS = max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
@@ -617,7 +619,7 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
                                      (near_pos[complete], g1[complete], tz[complete]))
             cells = slice(offset, offset + x.size) if every and attempt == 0 else chosen + offset
             near_bits = seen_codes.at(plan.ids[near_pos_c], cells)
-            v1 = plan.altitude[near_pos_c] - z_c
+            v1 = _height_above(plan.altitude[near_pos_c], z_c)
             pairs, information = [], []
             all_convergent = np.ones(chosen.size, dtype=bool)
             pair_bits_any = np.zeros(chosen.size, dtype=np.uint8)
@@ -625,8 +627,8 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
             if plan.one_altitude:  # every pair at h = H − z: the near line's terms once
                 pair_variances = equal_altitude_pairs(g1_c, v1, [g2 for _j, g2 in far], budget)
             else:
-                pair_variances = [parallel_pair_variances(g1_c, v1, g2, plan.altitude[jc] - z_c, budget)
-                                  for jc, g2 in far]
+                pair_variances = [parallel_pair_variances(g1_c, v1, g2, _height_above(plan.altitude[jc], z_c),
+                                                          budget) for jc, g2 in far]
             for (jc, _g2), variances in zip(far, pair_variances):
                 total = total_variance(variances)
                 convergent = np.isfinite(total)
@@ -651,6 +653,14 @@ def _parallel_pairs(scenario, mode: ParallelMode, lines, seen_codes, x, y, z, bu
         todo, after_ground, after_index = todo[left], g1[left], near[left]
     combined["orthogonality"] = np.zeros(x.shape)
     return combined, geometric, bits, used
+
+
+def _height_above(altitude: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A line's height above the cells, NaN where it flies lower than `MIN_HEIGHT_ABOVE_M` over them (or
+    under the ground): no image there, so no pair (mask code 4), never a σz from a negative height."""
+    height = altitude - z
+    with np.errstate(invalid="ignore"):
+        return np.where(height >= MIN_HEIGHT_ABOVE_M, height, np.nan)
 
 
 def _combine_usable(pairs: list[dict[str, np.ndarray]], information: list[np.ndarray]) -> dict[str, np.ndarray]:
@@ -687,7 +697,7 @@ def _crossing_pairs(lines, seen_codes, x, y, z, budget, offset: int = 0):
     cells = np.arange(offset, offset + x.size)
     pair_bits = seen_codes.at(np.maximum(near_a, 0), cells) | seen_codes.at(np.maximum(near_b, 0), cells)
     altitude = np.array([line.altitude_m for line in lines] + [np.nan])
-    h = altitude[np.where(near_a >= 0, near_a, -1)] - z
+    h = _height_above(altitude[np.where(near_a >= 0, near_a, -1)], z)
     usable = geometric & (pair_bits == 0)
     with np.errstate(invalid="ignore", divide="ignore"):
         variances = right_angle_variances(np.where(geometric, range_a, 0.0), np.where(geometric, range_b, 0.0),

@@ -406,3 +406,22 @@ def test_a_block_and_a_dem_across_the_antimeridian_give_the_flat_model():
     area, _perimeter = Geod(ellps="WGS84").polygon_area_perimeter([179.8, 180.2, 180.2, 179.8],
                                                                    [-16.5, -16.5, -16.1, -16.1])
     assert the_block.frame.area_km2 == pytest.approx(abs(area) / 1e6, rel=3e-3)
+
+
+def test_ground_the_lines_fly_into_has_no_stereo_and_no_sigma():
+    # A plateau at 4.5 km under lines at 4 km (found trying it: σz from a negative height, and numpy's
+    # divide-by-zero warnings on the terminal): no image there, so no pair, mask code 4; the rest as flat.
+    import warnings
+
+    scenario = Scenario.create(**{**SAME_SIDE, "altitude_m": 4000.0, "terrain_m": 0.0}, spacing_m=2000.0,
+                               coverage=2)
+    flat = evaluate_terrain(scenario, block(), utm_dem(fill=250.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = evaluate_terrain(scenario, block(), utm_dem(lambda e: np.where(e > 745_000.0, 3_995.0, 250.0)))
+    inside = result.mask != OUTSIDE
+    high = inside & (result.dem.heights_m > 3_990.0)
+    assert high.sum() > 1000
+    assert (result.mask[high] == NO_STEREO).all() and np.isnan(result.sigma_z_m[high]).all()
+    low = inside & ~high & (flat.mask == VISIBLE)
+    assert np.isfinite(result.sigma_z_m[low]).mean() > 0.5
