@@ -409,7 +409,7 @@ def test_a_block_and_a_dem_across_the_antimeridian_give_the_flat_model():
 
 
 def test_ground_the_lines_fly_into_has_no_stereo_and_no_sigma():
-    # A plateau at 4.5 km under lines at 4 km (found trying it: σz from a negative height, and numpy's
+    # A plateau at 4.5 km, above lines at 4 km (found trying it: σz from a negative height, and numpy's
     # divide-by-zero warnings on the terminal): no image there, so no pair, mask code 4; the rest as flat.
     import warnings
 
@@ -418,9 +418,9 @@ def test_ground_the_lines_fly_into_has_no_stereo_and_no_sigma():
     flat = evaluate_terrain(scenario, block(), utm_dem(fill=250.0))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        result = evaluate_terrain(scenario, block(), utm_dem(lambda e: np.where(e > 745_000.0, 3_995.0, 250.0)))
+        result = evaluate_terrain(scenario, block(), utm_dem(lambda e: np.where(e > 745_000.0, 4_500.0, 250.0)))
     inside = result.mask != OUTSIDE
-    high = inside & (result.dem.heights_m > 3_990.0)
+    high = inside & (result.dem.heights_m > 4_000.0)
     assert high.sum() > 1000
     assert (result.mask[high] == NO_STEREO).all() and np.isnan(result.sigma_z_m[high]).all()
     low = inside & ~high & (flat.mask == VISIBLE)
