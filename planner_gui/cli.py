@@ -722,8 +722,8 @@ def terrain_table(project: Project, dem: Any) -> list[str]:
                      percent(f.share_within_requirement), percent(f.share_shadow), percent(f.share_layover),
                      percent(f.share_no_stereo)))
     name = Path(dem.path).name if dem.path else "the DEM"
-    return [f"Over the terrain ({name}, {cells:,} cells in the block, each weighed by its ground): σz from the "
-            "lines' heights above each cell; shadow, layover and no stereo fail the requirement",
+    return [f"Over the terrain ({name}, {cells:,} cells in the block, each weighted by the ground it covers): "
+            "σz from the lines' heights above each cell; shadow, layover and no stereo fail the requirement",
             "", *format_table(("Scenario", "Mean σz", "LE90", "≤ req.", "Shadow", "Layover", "No stereo"), rows)]
 
 

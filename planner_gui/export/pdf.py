@@ -151,7 +151,9 @@ def _share(value: float) -> str:
 def _fraction(value: float) -> str:
     """A share to the nearest 0.1 %, as the workbook shows shadow, layover and no stereo (not a claim, so not
     rounded down like `_share`)."""
-    return f"{value * 100:.1f} %" if math.isfinite(value) else "—"
+    if not math.isfinite(value):
+        return "—"
+    return "< 0.1 %" if 0.0 < value < 0.0005 else f"{value * 100:.1f} %"  # some, never shown as none
 
 
 def _pct(value: float) -> str:
@@ -529,8 +531,8 @@ TERRAIN_ASSUMPTIONS = (
     "terms); the DEM is taken as the truth (its own errors and its resampling are not propagated; shadow and "
     "layover are as fine as its cells); straight rays, no atmospheric refraction or delay; the sensor at the "
     "line's altitude above the DEM's datum; terrain outside the DEM neither shadows nor lays over. Each cell of "
-    "the block weighs as the ground it covers. Shadow, layover and ground without a usable stereo pair fail the requirement and are "
-    "left out of the mean σz and the LE90.")
+    "the block counts by the ground it covers. Shadow, layover and ground without a usable stereo pair fail the "
+    "requirement and are left out of the mean σz and the LE90.")
 MAP_MAX_WIDTH = 120 * mm
 MAP_MAX_HEIGHT = 150 * mm
 

@@ -967,7 +967,8 @@ def _binding(base: Scenario, bid: BidInputs, bounds: SearchBounds, engine: _Engi
         figures = block_result(scenario, evaluate(scenario, PATTERN_RESOLUTION), bid, block)
         share, stereo = figures.share_within_requirement, figures.stereo_share
     # Over a polygon fewer lines over the extent need not cost less than the best plan's clipped lines.
-    which = "the next cheaper plan" if block is None or total < best.bid_total else "the next plan with fewer lines"
+    which = ("the next cheaper plan" if block is None or total < best.bid_total
+             else "the next plan with fewer lines over the polygon's extent")
     fewer = f"{which} ({what}: {words})"
     if stereo < bounds.within - _SHARE_SLACK:
         return "coverage", f"the coverage: {fewer} leaves {percent(1 - stereo)} of the block without stereo"

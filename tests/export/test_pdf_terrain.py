@@ -41,7 +41,8 @@ def down(share: float) -> str:
 
 
 def nearest(share: float) -> str:
-    return f"{share * 100:.1f} %"
+    """A share to the nearest 0.1 %; under 0.05 % but not none, "< 0.1 %" (never shown as none)."""
+    return "< 0.1 %" if 0 < share < 0.0005 else f"{share * 100:.1f} %"
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +118,7 @@ def test_the_comparison_lists_every_option_over_the_terrain(proposal):
     _path, pages, scenarios = proposal
     section = pages[3].split("Over the terrain", 1)[1]
     number = r"([\d.]+)"
-    share = r"([\d.]+ %)"
+    share = r"((?:< )?[\d.]+ %)"
     rows = {int(m.group(1)): m.groups()[1:] for m in re.finditer(
         rf"^\s*(\d+)\s.*?\s{number}\s+{number}\s+{share}\s+{share}\s+{share}\s+{share}\s*$", section, re.M)}
     assert set(rows) == set(range(1, len(scenarios) + 1))
