@@ -6,7 +6,7 @@ import numpy as np
 
 
 def contour_segments(
-    field_values: np.ndarray, level: float, x: np.ndarray, y: np.ndarray
+    field_values: np.ndarray, level: float, x: np.ndarray, y: np.ndarray, where: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Marching squares: the segments where ``field_values`` crosses ``level``.
 
@@ -18,6 +18,10 @@ def contour_segments(
         The value of the contour.
     x, y : ndarray, shape (len(x),) and (len(y),)
         The grid's coordinates, increasing.
+    where : bool ndarray, optional
+        The samples the line may pass between (the field's shape): a cell with a corner outside them gets
+        no segment, so the line ends at their edge instead of outlining it (σz's requirement line stops at
+        the masked ground and the block's edge).
 
     Returns
     -------
@@ -34,7 +38,11 @@ def contour_segments(
     y = np.asarray(y, dtype=float)
     above = (f > 0).view(np.int8)
     corners = above[:-1, :-1] + above[:-1, 1:] + above[1:, :-1] + above[1:, 1:]
-    rows, cols = np.nonzero((corners > 0) & (corners < 4))  # only the cells the line crosses
+    crossed = (corners > 0) & (corners < 4)  # only the cells the line crosses
+    if where is not None:
+        w = np.asarray(where, dtype=bool)
+        crossed &= w[:-1, :-1] & w[:-1, 1:] & w[1:, :-1] & w[1:, 1:]
+    rows, cols = np.nonzero(crossed)
     if rows.size == 0:
         return np.zeros(0), np.zeros(0)
     # Corners of each crossed cell, counter-clockwise from (row, col); edges bottom, right, top, left.

@@ -471,8 +471,16 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
         km2 = missing * step * step / 1e6
         raise PlanError("", dem.path, f"{dem.path}: the DEM does not cover the block and the lines' swaths: "
                                       f"{share:.1%} of them ({km2:,.1f} km²) lies outside it; use a DEM that "
-                                      "covers the polygon and every line's swath")
+                                      f"covers the polygon and every line's swath ({_reach(frame, footprints)})")
     return _VisibilityGrid(min_x, min_y, step, heights)
+
+
+def _reach(frame, footprints) -> str:
+    """How far the swaths reach beyond the block's extent, in words (where a DEM must extend to)."""
+    x0, y0, x1, y1 = frame.polygon_block.bounds
+    across = max([0.0] + [max(x0 - f[0], f[2] - x1) for f in footprints]) / 1000.0
+    along = max([0.0] + [max(y0 - f[1], f[3] - y1) for f in footprints]) / 1000.0
+    return f"they reach up to {across:,.1f} km beyond the block across the lines and {along:,.1f} km along them"
 
 
 def _dem_spacing_m(dem: Dem, block: LocatedBlock) -> float:

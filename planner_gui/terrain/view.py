@@ -12,9 +12,10 @@ from ..core.contour import contour_segments
 from ..geo.crs import WGS84
 from .evaluate import MASK_WORDS, OUTSIDE, SHADOW, LAYOVER, SHADOW_AND_LAYOVER, NO_STEREO, TerrainResult
 
-# The masks' colours (RGB): shadow dark blue, layover orange, both magenta, no stereo grey.
+# The masks' colours (RGB): shadow near-black (a blue read as viridis' low σz), layover orange, both
+# magenta, no stereo grey.
 MASK_COLORS: dict[int, tuple[int, int, int]] = {
-    SHADOW: (30, 60, 160), LAYOVER: (240, 140, 20), SHADOW_AND_LAYOVER: (200, 40, 160), NO_STEREO: (150, 150, 150),
+    SHADOW: (25, 25, 25), LAYOVER: (240, 140, 20), SHADOW_AND_LAYOVER: (200, 40, 160), NO_STEREO: (150, 150, 150),
 }
 # viridis at five stops, for σz (matplotlib's values).
 _VIRIDIS = np.array([(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], dtype=float)
@@ -94,9 +95,9 @@ def terrain_view_data(result: TerrainResult, required_m: float, block_frame) -> 
     rgba = np.empty((rows, cols, 4), dtype=np.uint8)
     rgba[:, :, :3] = np.clip(rgb, 0, 255).astype(np.uint8)
     rgba[:, :, 3] = 255
-    # The contour: rows south to north (increasing y); masked cells count as above the requirement.
+    # The contour: rows south to north (increasing y), between visible cells only.
     field = np.where(visible, sigma, np.inf)[::-1]
-    contour = contour_segments(field, required_m, xs, ys[::-1])
+    contour = contour_segments(field, required_m, xs, ys[::-1], where=visible[::-1])  # not round the masks
     lines = []
     for line in result.lines:
         (x0, y0), (x1, y1) = line.endpoints_xy()

@@ -83,3 +83,20 @@ def test_a_nan_region_beside_a_crossing_keeps_the_line_closed():
     assert on_axis[:, 0].max() == pytest.approx(0.75, abs=1e-12)
     assert not np.any((points[:, 0] > 0.8 + 1e-9) & (np.abs(points[:, 1]) < 0.2 - 1e-9))
     assert_closed(found)
+
+
+def test_where_keeps_the_line_off_the_cells_left_out():
+    # σz = distance from the origin; the requirement line is the circle r = 5.  The cells of the left half
+    # are left out (masked ground): only the right half-circle is drawn, and no line runs along the mask's
+    # edge, which `NaN counts as above` alone would draw.
+    x = np.linspace(-10.0, 10.0, 81)
+    y = np.linspace(-10.0, 10.0, 81)
+    r = np.hypot(*np.meshgrid(x, y))
+    kept = np.meshgrid(x, y)[0] >= 0.0
+    sx, sy = contour_segments(np.where(kept, r, np.nan), 5.0, x, y, where=kept)
+    points = np.isfinite(sx)
+    assert points.any()
+    assert np.allclose(np.hypot(sx[points], sy[points]), 5.0, atol=0.02)
+    assert (sx[points] >= 0.0).all()
+    outlined, _ = contour_segments(np.where(kept, r, np.nan), 5.0, x, y)
+    assert np.nanmax(np.abs(np.hypot(outlined, _) - 5.0)) > 1.0  # without it the mask's edge is drawn too
