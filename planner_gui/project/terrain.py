@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..core.plan_error import PlanError
+from ..geo.located import LocatedBlock
 from ..terrain.dem import Dem, read_dem
 from ..terrain.evaluate import Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
 from .project import Project
@@ -28,6 +29,29 @@ def terrain_path(project: Project, project_file: str | os.PathLike[str] | None) 
     return path
 
 
+def stored_dem_path(dem: str | os.PathLike[str], project_file: str | os.PathLike[str] | None) -> str:
+    """How a project file at ``project_file`` names the DEM: relative to its folder, absolute when the two
+    share no folder but the root (the bundled example and Documents) or the project is not saved yet."""
+    dem = Path(dem).resolve()
+    if project_file is None:
+        return str(dem)
+    folder = Path(project_file).resolve().parent
+    try:
+        shared = Path(os.path.commonpath([dem, folder]))
+    except ValueError:  # another drive (Windows)
+        return str(dem)
+    return Path(os.path.relpath(dem, folder)).as_posix() if shared != Path(shared.anchor) else str(dem)
+
+
+def with_dem(project: Project, dem: str | os.PathLike[str], project_file: str | os.PathLike[str] | None
+             ) -> LocatedBlock:
+    """The project's located block naming ``dem`` as its terrain (as stored in ``project_file``)."""
+    if project.block is None:
+        raise PlanError("project.block", None, "a DEM needs a located block: import an area of interest first")
+    terrain = {**project.block.extra.get("terrain", {}), "path": stored_dem_path(dem, project_file)}
+    return dataclasses.replace(project.block, extra={**project.block.extra, "terrain": terrain})
+
+
 def rebase_terrain(project: Project, origin: str | os.PathLike[str] | None,
                    destination: str | os.PathLike[str]) -> Project:
     """``project`` as written at ``destination``: its DEM's relative path, taken from ``origin`` (the file it
@@ -37,12 +61,7 @@ def rebase_terrain(project: Project, origin: str | os.PathLike[str] | None,
     dem = terrain_path(project, origin) if origin is not None else None
     if dem is None or Path(project.block.extra["terrain"]["path"]).is_absolute():
         return project
-    dem, folder = dem.resolve(), Path(destination).resolve().parent
-    try:
-        shared = Path(os.path.commonpath([dem, folder]))
-        text = Path(os.path.relpath(dem, folder)).as_posix() if shared != Path(shared.anchor) else str(dem)
-    except ValueError:  # another drive (Windows)
-        text = str(dem)
+    text = stored_dem_path(dem, destination)
     terrain = project.block.extra["terrain"]
     if text == terrain["path"]:
         return project

@@ -1,4 +1,4 @@
-"""File ▸ Import Area of Interest and File ▸ Export Flight Lines (the located block, SPEC §11)."""
+"""File ▸ Import Area of Interest, Set Terrain (DEM) and Export Flight Lines (the located block, SPEC §11-12)."""
 
 from __future__ import annotations
 
@@ -24,11 +24,14 @@ from ..geo.aoi import parse_coordinates, read_aoi
 from ..geo.located import make_block
 from ..project import commands as cmd
 from ..project.flight_lines import write_flight_lines
+from ..project.terrain import with_dem
+from ..terrain.dem import read_dem
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
 
 AOI_FILTER = "Area of interest (*.kml *.kmz *.geojson *.json *.shp);;All files (*)"
+DEM_FILTER = "DEM (*.asc *.tif *.tiff);;All files (*)"
 LINE_FILTERS = {
     ".kml": "KML (*.kml)", ".kmz": "KMZ (*.kmz)", ".geojson": "GeoJSON (*.geojson)",
     ".shp": "Shapefile (*.shp)", ".csv": "CSV (*.csv)", ".gpx": "GPX (*.gpx)",
@@ -53,6 +56,11 @@ class BlockActions:
         self.remove_action = QAction("&Remove Area of Interest", window)
         self.remove_action.setStatusTip("Back to the unlocated block of the bid inputs' length and width")
         self.remove_action.triggered.connect(lambda: self.remove_block())
+        self.terrain_action = QAction("Set &Terrain (DEM)…", window)
+        self.terrain_action.setStatusTip("The located block's DEM (ESRI ASCII grid or GeoTIFF): σz over the "
+                                         "real terrain, with shadow and layover")
+        self.terrain_action.triggered.connect(lambda: self.set_terrain())
+        self.ask_dem: Callable[[], str] = self._ask_dem
         self.ask_open: Callable[[], str] = self._ask_open
         self.ask_save: Callable[[str], str] = self._ask_save
         self.ask_part: Callable[[int], int | None] = self._ask_part
@@ -98,6 +106,31 @@ class BlockActions:
             return window.editor.submit(cmd.locate_block(window.document.project, block)) is None
         return False
 
+    def set_terrain(self, path: str | None = None) -> bool:
+        """Name a DEM for the located block (one undo step), read first so that a bad file is refused now."""
+        window = self.window
+        project = window.document.project
+        if project.block is None:
+            window.dialogs.error("No located block", "Import an area of interest first (File ▸ Import Area of "
+                                                     "Interest): a DEM needs the block on the Earth.")
+            return False
+        path = path or self.ask_dem()
+        if not path:
+            return False
+        try:
+            dem = read_dem(path)
+            saved = None if window.files.is_example else window.files.path
+            block = with_dem(project, path, saved)
+        except PlanError as error:
+            window.dialogs.error("Cannot use the DEM", error.message)
+            return False
+        command = cmd.SetBlock(project.block, block, project.bid, project.bid, label="Set the terrain (DEM)")
+        if window.editor.submit(command) is not None:
+            return False
+        rows, cols = dem.shape
+        window.show_status(f"Terrain: {Path(path).name}, {cols:,} × {rows:,} cells; σz over it on the Terrain tab")
+        return True
+
     def remove_block(self) -> bool:
         window = self.window
         if window.document.project.block is None:
@@ -132,6 +165,10 @@ class BlockActions:
         window.show_status(f"Wrote {plan.line_count} lines ({plan.line_km:,.0f} line-km) to "
                            + ", ".join(p.name for p in written))
         return True
+
+    def _ask_dem(self) -> str:
+        path, _ = QFileDialog.getOpenFileName(self.window, "Set the terrain (DEM)", str(Path.home()), DEM_FILTER)
+        return path
 
     def _ask_open(self) -> str:
         path, _ = QFileDialog.getOpenFileName(self.window, "Import area of interest", str(Path.home()), AOI_FILTER)

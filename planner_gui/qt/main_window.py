@@ -314,7 +314,8 @@ class MainWindow(QMainWindow):
         file_menu.addAction(self.export_pdf_action)
         file_menu.addSeparator()
         file_menu.addActions([self.block_actions.import_action, self.block_actions.edit_action,
-                              self.block_actions.remove_action, self.block_actions.export_action])
+                              self.block_actions.terrain_action, self.block_actions.remove_action,
+                              self.block_actions.export_action])
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)
 

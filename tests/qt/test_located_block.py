@@ -146,3 +146,26 @@ print(sum(d.plan.map is not None for d in ready))
     result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
     assert int(result.stdout.strip().splitlines()[-1]) >= 6
+
+
+def test_file_set_terrain_names_the_dem_in_one_undo_step_and_the_terrain_tab_draws_it(make_window, qtbot, tmp_path,
+                                                                                     dialogs):
+    # Found trying the app: a DEM could be added only by editing the project file.
+    import shutil
+
+    shutil.copytree(resources_dir() / "examples" / "terrain", tmp_path / "terrain")
+    data = json.loads((resources_dir() / "examples" / "terrain-jacksboro.json").read_text())
+    del data["project"]["block"]["terrain"]
+    project_file = tmp_path / "p.json"
+    project_file.write_text(json.dumps(data))
+    window = make_window(project_file)
+    assert not window.block_actions.set_terrain(str(tmp_path / "terrain" / "jacksboro.prj"))  # not a DEM
+    assert dialogs.errors and "jacksboro.prj" in dialogs.errors[-1][1]
+    assert "terrain" not in window.document.project.block.extra
+    assert window.block_actions.set_terrain(str(tmp_path / "terrain" / "jacksboro.asc"))
+    assert window.document.project.block.extra["terrain"] == {"path": "terrain/jacksboro.asc"}
+    qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=20_000)
+    window.undo_stack.undo()
+    assert "terrain" not in window.document.project.block.extra
+    window.terrain_map.wait()
+    window.document.terrain.wait(20)
