@@ -66,6 +66,17 @@ plan's own lines (below 100 % when same-side lines are more than W/n apart: part
 and <b>within req.</b> in the table is the share of the <i>block</i> with σz ≤ the requirement, ground
 without stereo counting as failing. The region's share stays in the panel and the JSON.</p>
 
+<h3>Terrain</h3>
+<p>With a DEM (File ▸ Set Terrain (DEM)…, once the block is located: an ESRI ASCII grid or a GeoTIFF, any
+CRS) σz is computed at every DEM cell of the block from the plan's real lines and each line's height above
+the cell. A pair counts only where both of its images see the cell: <b>shadow</b> where nearer terrain
+rises above the ray to the sensor, <b>layover</b> where the slant range does not grow with ground range
+(a slope facing the sensor steeper than its look). The <b>Terrain</b> tab draws σz over a hillshade, the
+masks in their colours (shadow near-black, layover orange, both magenta, no usable pair grey) and the
+requirement line between visible cells; hovering shows the height, σz, the mask reason and the local
+incidence angle from each image. Masked cells fail the requirement. The DEM is taken as the truth, first
+order, no atmosphere; over it the scenario's Terrain (m) is not used for σz.</p>
+
 <h3>Accuracy requirement</h3>
 <p>The share of the region (and of the block) with σz ≤ the requirement. Conversions: NMAS contour interval σz = CI / (2 × 1.6449);
 RMSEz = σz; LE90 = 1.6449 σz; LE95 = 1.96 σz (for one point). The LE90 of the region in the views'
@@ -78,7 +89,8 @@ distributions), not 1.6449 × the mean σz.</p>
 own treatment); the combined σz is therefore somewhat optimistic for n ≥ 3 with “all”.</li>
 <li>The same ground swath (near range and width) is assumed at every altitude; this reproduces the
 paper's Table 2 at 6 km.</li>
-<li>Errors are statistically independent, first order (small errors), flat terrain within a model.</li>
+<li>Errors are statistically independent, first order (small errors), flat terrain within a model (over a
+DEM: each cell's own height, see Terrain).</li>
 <li>Averages are plain means over the evaluation region, uniform in ground area.</li>
 <li>Table 2, n = 4 “all data”: the stated method gives about 12 % more than the paper prints
 (≈ 68, 119, 21, 37 m against 60, 106, 19, 33 m); the paper's arithmetic there cannot be recovered from its
