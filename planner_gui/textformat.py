@@ -32,6 +32,11 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> list[
     return [line(headers), "  ".join("-" * w for w in widths), *(line(r) for r in rows)]
 
 
+def metres(value: float, decimals: int = 1) -> str:
+    """A length in metres to ``decimals`` places, with thousands separators; "—" when there is none (NaN)."""
+    return f"{value:,.{decimals}f}" if math.isfinite(value) else "—"
+
+
 def percent(share: float) -> str:
     """A share (0–1) as a whole per cent, never rounded up to 100 % or down to 0 % when it is neither."""
     if not math.isfinite(share):

@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
 
 from ..core.simulation import DEFAULT_POINTS, DEFAULT_TRIALS, CheckCancelled, SimulationCheck, check_by_simulation
 from ..project.scenario import Scenario
+from ..textformat import metres
 
 COLUMNS = ("G (km)", "Paper σz (m)", "Rigorous σz (m)", "Simulated σz (m)", "± s.e. (m)", "Sim./rig.")
 
@@ -140,18 +141,14 @@ class CheckDialog(QDialog):
         self.table.setRowCount(len(result.points))
         for row, p in enumerate(result.points):
             difference = p.relative_difference
-            cells = (f"{p.ground_range_m / 1000:.2f}", _metres(p.paper_sigma_z_m), _metres(p.rigorous_sigma_z_m),
-                     _metres(p.monte_carlo_sigma_z_m), _metres(p.monte_carlo_standard_error_m),
+            cells = (f"{p.ground_range_m / 1000:.2f}", metres(p.paper_sigma_z_m), metres(p.rigorous_sigma_z_m),
+                     metres(p.monte_carlo_sigma_z_m), metres(p.monte_carlo_standard_error_m),
                      "—" if not math.isfinite(difference) else f"{difference:+.1%}")
             for column, text in enumerate(cells):
                 self.table.setItem(row, column, QTableWidgetItem(text))
         self.table.resizeColumnsToContents()
         self.table.show()
         self.resize(self.width(), 520)
-
-
-def _metres(value: float) -> str:
-    return "—" if not math.isfinite(value) else f"{value:,.1f}"
 
 
 def _escape(text: str) -> str:

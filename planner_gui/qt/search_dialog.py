@@ -9,7 +9,6 @@ through the `ProjectEditor`).
 
 from __future__ import annotations
 
-import math
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,7 +52,7 @@ from ..search.optimiser import (
 )
 from ..search.terrain import over_terrain
 from ..terrain.dem import read_dem
-from ..textformat import percent
+from ..textformat import metres, percent
 from .models.undo import ProjectEditor
 from .worker import emit_if_alive, join_all, start_thread
 
@@ -405,20 +404,16 @@ def _figure_cells(plan: Plan) -> list[QTableWidgetItem]:
     """The plan's bid total, lines, mean σz and share within the requirement; over a DEM also its LE90 and
     its shares of shadow, layover and no stereo there."""
     cells = [_NumberItem(f"{plan.bid_total:,.0f}", plan.bid_total), _NumberItem(str(plan.lines), plan.lines),
-             _NumberItem(_metres_text(plan.mean_sigma_z_m), plan.mean_sigma_z_m),
+             _NumberItem(metres(plan.mean_sigma_z_m), plan.mean_sigma_z_m),
              _share_item(plan.block_share_within_requirement)]
     if plan.terrain is not None:
         terrain = plan.terrain
-        cells += [_NumberItem(_metres_text(terrain.le90_m), terrain.le90_m), _share_item(terrain.share_shadow),
+        cells += [_NumberItem(metres(terrain.le90_m), terrain.le90_m), _share_item(terrain.share_shadow),
                   _share_item(terrain.share_layover), _share_item(terrain.share_no_stereo)]
     return cells
 
 
 def _share_item(share: float) -> _NumberItem:
     return _NumberItem(percent(share), share)
-
-
-def _metres_text(value: float) -> str:
-    return f"{value:.1f}" if math.isfinite(value) else "—"
 
 

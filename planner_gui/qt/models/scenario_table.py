@@ -22,7 +22,7 @@ from ...project.table import COLUMNS, TERRAIN_KEY, Column
 from ...project.terrain import PENDING
 from ...terrain.evaluate import TerrainFigures
 from ...project.units import edit_text, format_number, parse_field
-from ...textformat import percent
+from ...textformat import metres, percent
 from ..messages import column_tooltip, format_cell
 from ..worker import emit_if_alive
 from .undo import ProjectEditor
@@ -352,8 +352,8 @@ class ScenarioTableModel(QAbstractTableModel):
     def _terrain_tip(self, row: int) -> str:
         figures = self.document.terrain_figures(row)
         if isinstance(figures, TerrainFigures):
-            return (f"Over the DEM ({figures.cells:,} cells): mean σz {figures.mean_sigma_z_m:.2f} m, "
-                    f"LE90 {figures.le90_m:.2f} m, shadow {percent(figures.share_shadow)}, layover "
+            return (f"Over the DEM ({figures.cells:,} cells): mean σz {metres(figures.mean_sigma_z_m, 2)} m, "
+                    f"LE90 {metres(figures.le90_m, 2)} m, shadow {percent(figures.share_shadow)}, layover "
                     f"{percent(figures.share_layover)}, no stereo {percent(figures.share_no_stereo)}")
         if isinstance(figures, str) and figures != PENDING:
             return f"Terrain refused: {figures}"

@@ -24,7 +24,7 @@ from ...project.terrain import scenario_terrain, terrain_path
 from ...terrain.dem import Dem, read_dem
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data
-from ...textformat import percent
+from ...textformat import metres, percent
 from ..worker import emit_if_alive, join_all
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
@@ -210,7 +210,8 @@ class TerrainMapView(QWidget):
         f = data.result.figures
         set_title(self.plot, f"σz over the terrain ({f.cells:,} DEM cells)")
         self.status.setText(
-            f"mean σz {f.mean_sigma_z_m:.1f} m, LE90 {f.le90_m:.1f} m; {percent(f.share_within_requirement)} within "
+            f"mean σz {metres(f.mean_sigma_z_m)} m, LE90 {metres(f.le90_m)} m; "
+            f"{percent(f.share_within_requirement)} within "
             f"{data.required_m:g} m; shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
             f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
         rect = data.rect
