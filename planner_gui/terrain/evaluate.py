@@ -186,7 +186,8 @@ def evaluate_terrain(scenario, block: LocatedBlock, dem: Dem, run_in_m: float = 
     # the cores.
     pool = ThreadPoolExecutor(max_workers=WORKERS)
     try:
-        grid = _visibility_grid(dem, block, lines, pool, lambda done: step(0.1 + 0.2 * done))
+        grid = _visibility_grid(dem, block, lines, pool, lambda done: step(0.1 + 0.2 * done),
+                                f'"{scenario.name}"' if scenario.name else "")
         seen_codes = _LineCodes(grid, len(lines), x, y)
         # In chunks of cells: the pairs' temporaries stay a few tens of MB whatever the DEM.
         variances = {s: np.empty(x.size, dtype=np.float32) for s in SOURCES}
@@ -416,10 +417,10 @@ class _LineCodes:
 
 
 def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...], pool: ThreadPoolExecutor,
-                     done: Progress) -> _VisibilityGrid:
+                     done: Progress, whose: str = "") -> _VisibilityGrid:
     """The block-aligned grid over the polygon, the swaths and the ground toward the lines, sampled in
     bands on ``pool`` (``done``: the fraction sampled); refuses a DEM that does not cover the polygon and
-    the swaths."""
+    the swaths (``whose``: the scenario the lines are, named in the message)."""
     frame = block.frame
     min_x, min_y, max_x, max_y = frame.polygon_block.bounds
     footprints = []
@@ -469,7 +470,8 @@ def _visibility_grid(dem: Dem, block: LocatedBlock, lines: tuple[FlightLine, ...
         needed_area = shapely.union_all([frame.polygon_block] + [shapely.box(*f) for f in footprints]).area
         share = min(missing * step * step / needed_area, 1.0)
         km2 = missing * step * step / 1e6
-        raise PlanError("", dem.path, f"{dem.path}: the DEM does not cover the block and the lines' swaths: "
+        of = f" of {whose}" if whose else ""
+        raise PlanError("", dem.path, f"{dem.path}: the DEM does not cover the block and the lines' swaths{of}: "
                                       f"{share:.1%} of them ({km2:,.1f} km²) lies outside it; use a DEM that "
                                       f"covers the polygon and every line's swath ({_reach(frame, footprints)})")
     return _VisibilityGrid(min_x, min_y, step, heights)

@@ -231,7 +231,7 @@ def test_nodata_holes_are_cells_without_stereo_and_leave_the_rest_flat():
 
 
 def test_a_dem_that_does_not_cover_the_block_and_the_swaths_is_refused_saying_how_much_is_missing():
-    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2)
+    scenario = Scenario.create(**SAME_SIDE, spacing_m=2000.0, coverage=2, name="Tight DEM")
     dem = utm_dem(margin=1_000.0)  # the swaths of the first lines reach 2 km west of the block
     dem = Dem(dem.heights_m, dem.x0, dem.y0, dem.dx, dem.dy, CRS, path="small.asc")
     with pytest.raises(PlanError) as caught:
@@ -239,6 +239,11 @@ def test_a_dem_that_does_not_cover_the_block_and_the_swaths_is_refused_saying_ho
     message = caught.value.message
     assert message.startswith("small.asc: the DEM does not cover the block and the lines' swaths")
     assert "% of them (" in message and "km²) lies outside it" in message
+    assert 'swaths of "Tight DEM"' in message  # which scenario (only some modes' swaths may leave the DEM)
+    lines = located_plan(scenario, block(), 0.0).lines
+    width = block().frame.polygon_block.bounds[2]
+    beyond = max(max(-(line.across_m + 2000.0), line.across_m + 7000.0 - width) for line in lines) / 1000.0
+    assert f"they reach up to {beyond:.1f} km beyond the block across the lines" in message
 
 
 def test_progress_reaches_one_and_cancel_stops():
