@@ -19,6 +19,19 @@ def start_thread(target: Callable[[], None], name: str) -> threading.Thread:
     return thread
 
 
+def job_outcome(work: Callable[[], object], cancelled: type[BaseException]) -> object:
+    """What a job sends back: ``work()``'s result; None when it raised ``cancelled``; a `PlanError` as it
+    is; any other failure as a RuntimeError naming it (shown in the window, never lost in the thread)."""
+    try:
+        return work()
+    except cancelled:
+        return None
+    except PlanError as error:
+        return error
+    except Exception as error:  # noqa: BLE001 - reported to the UI
+        return RuntimeError(f"{type(error).__name__}: {error}")
+
+
 def emit_if_alive(signal: Any, *args: object) -> None:
     """Emit ``signal`` from a worker thread; nothing when its object is gone (the window closed meanwhile)."""
     try:

@@ -18,14 +18,13 @@ import pyqtgraph as pg
 from PySide6.QtCore import QObject, QRectF, Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QVBoxLayout, QWidget
 
-from ...core.plan_error import PlanError
 from ...project.project import Project
 from ...project.terrain import scenario_terrain, terrain_path
 from ...terrain.dem import Dem, read_dem
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data
 from ...textformat import metres, percent
-from ..worker import emit_if_alive, join_all
+from ..worker import emit_if_alive, job_outcome, join_all, start_thread
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
 
@@ -124,24 +123,15 @@ class TerrainMapView(QWidget):
         relay = self._relay
         snapshot = Project(name=project.name, bid=project.bid, scenarios=[scenario], block=block)
 
-        def job() -> None:
-            try:
-                dem = self._read_dem(path)
-                result = scenario_terrain(snapshot, 0, dem, lambda f: emit_if_alive(relay.progress, generation, f),
-                                          cancel.is_set)
-                outcome: object = terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
-            except TerrainCancelled:
-                outcome = None
-            except PlanError as error:
-                outcome = error
-            except Exception as error:  # noqa: BLE001 - shown in the tab, never lost in the thread
-                outcome = RuntimeError(f"{type(error).__name__}: {error}")
-            emit_if_alive(relay.finished, generation, outcome)
+        def work() -> object:
+            result = scenario_terrain(snapshot, 0, self._read_dem(path),
+                                      lambda f: emit_if_alive(relay.progress, generation, f), cancel.is_set)
+            return terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
 
-        self._threads = [t for t in self._threads if t.is_alive()]
-        thread = threading.Thread(target=job, name="terrain", daemon=True)
-        self._threads.append(thread)
-        thread.start()
+        def job() -> None:
+            emit_if_alive(relay.finished, generation, job_outcome(work, TerrainCancelled))
+
+        self._threads = [t for t in self._threads if t.is_alive()] + [start_thread(job, "terrain")]
 
     def cancel(self) -> None:
         """Raise the running computation's cancel flag."""

@@ -48,7 +48,7 @@ from ...search.sweep import (
     sweep_fields,
 )
 from ..models.undo import ProjectEditor
-from ..worker import emit_if_alive, join_all
+from ..worker import emit_if_alive, job_outcome, join_all, start_thread
 from .style import COLOR_MAP, REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
 
 DEFAULT_POINTS = 25
@@ -268,23 +268,15 @@ class WhatIfView(QWidget):
         self.compute_button.setText("Cancel")
         self.message.setText(f"Computing {len(xs) * len(ys):,} plans …")
 
-        def job() -> None:
-            try:
-                outcome: object = (sweep(base, bid, x_field, xs, y_field, ys, block,
-                                         progress=lambda f: emit_if_alive(relay.progress, generation, f),
-                                         cancelled=cancel.is_set), key)
-            except SweepCancelled:
-                outcome = None
-            except PlanError as error:
-                outcome = error
-            except Exception as error:  # noqa: BLE001 - shown in the tab, never lost in the thread
-                outcome = RuntimeError(f"{type(error).__name__}: {error}")
-            emit_if_alive(relay.finished, generation, outcome)
+        def work() -> object:
+            return (sweep(base, bid, x_field, xs, y_field, ys, block,
+                          progress=lambda f: emit_if_alive(relay.progress, generation, f),
+                          cancelled=cancel.is_set), key)
 
-        self._threads = [t for t in self._threads if t.is_alive()]
-        thread = threading.Thread(target=job, name="what-if", daemon=True)
-        self._threads.append(thread)
-        thread.start()
+        def job() -> None:
+            emit_if_alive(relay.finished, generation, job_outcome(work, SweepCancelled))
+
+        self._threads = [t for t in self._threads if t.is_alive()] + [start_thread(job, "what-if")]
         return True
 
     def cancel(self) -> None:
