@@ -571,11 +571,9 @@ def optimise_text(project: Project, result: Any) -> str:
 
 
 def _write_terrain(project: Project, args: argparse.Namespace) -> int:
-    from .project.atomic import write_files_atomically
-    from .project.sigma_grids import check_grid_outputs
+    from .project.sigma_grids import check_grid_outputs, write_sigma_grids
     from .project.terrain import terrain_path
-    from .terrain.window_grids import GridCanvas, prj_of
-    from .terrain.windows import default_scheduler, evaluate_by_windows
+    from .terrain.windows import default_scheduler
 
     for output in [args.output] + ([args.mask] if args.mask else []):
         _refuse_overwriting_the_input(args.project, output)
@@ -584,27 +582,12 @@ def _write_terrain(project: Project, args: argparse.Namespace) -> int:
         raise PlanError("", str(args.project), f"{args.project}: the project has no located block: set one with "
                                                "planner-gui block PROJECT --aoi FILE -o OUT.json")
     index = pick_scenario(project, args.scenario)
-    path = terrain_path(project, args.project)
-    if path is None:
+    if terrain_path(project, args.project) is None:
         raise PlanError("", str(args.project), f"{args.project}: the project has no terrain: add "
                                                '"terrain": {"path": "DEM.asc"} to project.block')
-    # By windows (SPEC §19): a window of the DEM in memory at a time, the grids written window by window,
-    # cropped to the block's cells (SPEC §18) whatever the DEM's size.
-    targets = [args.output] + ([args.mask] if args.mask else [])
-    sidecars = [t.with_suffix(".prj") for t in targets if t.suffix.lower() == ".asc"]
-    with GridCanvas(Path(os.path.realpath(args.output)).parent) as canvas:
-        result = evaluate_by_windows(project.scenarios[index], project.block, path, project.bid.run_in_m,
-                                     sink=canvas, scheduler=args.scheduler or default_scheduler())
-
-        def write(temporaries: list[Path]) -> None:
-            canvas.write(result, temporaries[0], temporaries[1] if args.mask else None, args.output, args.mask)
-            for temporary in temporaries[len(targets):]:
-                temporary.write_text(prj_of(result), encoding="utf-8")
-
-        try:  # the grids and their .prj as one set: all replaced, or none
-            write_files_atomically(targets + sidecars, write)
-        except OSError as error:
-            raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
+    written = write_sigma_grids(project, index, args.output, args.mask, args.project,
+                                scheduler=args.scheduler or default_scheduler())
+    result, targets = written.result, written.paths
     for note in result.notes:
         print(f"planner-gui: note: {note}", file=sys.stderr)
     f = result.figures

@@ -27,6 +27,7 @@ Every figure is the planner's (`core.cost.bid_cost`, `core.evaluation.evaluate`,
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import os
@@ -809,9 +810,11 @@ MAP_MAX_WIDTH = 120 * mm
 MAP_MAX_HEIGHT = 150 * mm
 
 
-def _dem_grid(dem: Dem) -> str:
+def _dem_grid(dem: Dem, sampled: int = 1) -> str:
     """The DEM's grid in words: columns × rows (of the file, when a window of it was read) and the cell size, in
-    arc-seconds and metres for degrees."""
+    arc-seconds and metres for degrees (``dem`` a grid of every ``sampled``-th cell a side: the file's cell)."""
+    if sampled > 1:
+        dem = dataclasses.replace(dem, dx=dem.dx / sampled, dy=dem.dy / sampled)
     rows, cols = dem.whole_shape or dem.shape
     east_m, north_m = dem.cell_size_m()
     if dem.is_geographic:
@@ -838,7 +841,7 @@ def _terrain_page(project: Project, offered: int, result: TerrainResult, styles:
                                    "(shadow, layover) is masked."), styles["small"]), Spacer(1, 2 * mm)]
     rows = [
         ["DEM", _text(_dem_name(result.dem))],
-        ["Grid", _text(_dem_grid(result.dem))],
+        ["Grid", _text(_dem_grid(result.dem, result.sampled))],
         ["Cells in the block", f"{f.cells:,}"],
         ["Required σz (1σ)", f"{_metres(required_m)} m"],
         ["Mean σz over the visible cells (1σ)", f"{_metres(f.mean_sigma_z_m)} m"],

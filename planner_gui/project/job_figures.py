@@ -16,7 +16,8 @@ from typing import Any
 
 from ..core.evaluation import DEFAULT_RESOLUTION, evaluate
 from ..core.plan_error import PlanError
-from ..terrain.evaluate import TerrainFigures, evaluate_terrain
+from ..terrain.evaluate import TerrainFigures
+from ..terrain.source import terrain_figures
 from .bidding import block_result
 from .job import block_as_project
 from .project import Project
@@ -70,7 +71,7 @@ def job_block_figures(project: Project, project_file: str | os.PathLike[str] | N
         terrain, note = None, ""
         if dem is not None:
             try:
-                terrain = evaluate_terrain(scenario, alone.block, dem, alone.bid.run_in_m).figures
+                terrain = terrain_figures(scenario, alone.block, dem, alone.bid.run_in_m)
             except PlanError as error:  # its swaths leave the DEM: the block keeps its flat figures
                 note = error.message
         figures.append(JobBlockFigures(block.name, scenario.name, flat.stereo_share, flat.share_within_requirement,

@@ -7,25 +7,25 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ..core.plan_error import PlanError
-from ..terrain.dem import Dem, GRID_FORMATS, NODATA_OUT, cropped, grid_files, window_of
-from ..terrain.evaluate import OUTSIDE, Cancelled, Progress, TerrainResult
-from .atomic import write_set_atomically
+from ..terrain.dem import GRID_FORMATS
+from ..terrain.evaluate import Cancelled, Progress
+from ..terrain.window_grids import GridCanvas, prj_of
+from ..terrain.windows import WindowedTerrain, evaluate_by_windows
+from .atomic import write_files_atomically
 from .outputs import refuse_protected
 from .project import Project
-from .terrain import project_dem, scenario_terrain
+from .terrain import terrain_path
 
 
 @dataclass(frozen=True)
 class WrittenGrids:
-    """What `write_sigma_grids` wrote: the evaluation, its DEM's reading notes and the grid files."""
+    """What `write_sigma_grids` wrote: the evaluation (its figures and DEM's reading notes) and the files."""
 
-    result: TerrainResult
+    result: WindowedTerrain
     notes: tuple[str, ...]
     paths: tuple[Path, ...]
-    """The σz grid, then the mask when asked (each with its ``.prj`` beside it)."""
+    """The σz grid, then the mask when asked (an ASCII grid with its ``.prj`` beside it)."""
 
 
 def check_grid_outputs(project: Project, output: Path, mask: Path | None, project_file: Path | None) -> None:
@@ -43,10 +43,13 @@ def check_grid_outputs(project: Project, output: Path, mask: Path | None, projec
 
 def write_sigma_grids(project: Project, index: int, output: Path, mask: Path | None = None,
                       project_file: Path | None = None, progress: Progress | None = None,
-                      cancelled: Cancelled | None = None, dem: Dem | None = None) -> WrittenGrids:
-    """Scenario ``index``'s (0-based) σz over the project's DEM to ``output`` (.asc or .tif), and its mask codes
-    to ``mask`` when given (``dem``: the project's DEM when the caller has read it), cropped to the block's window of the DEM (cells outside the block NODATA), each
-    with its ``.prj``; all the files replaced, or none.
+                      cancelled: Cancelled | None = None, scheduler: str | None = None) -> WrittenGrids:
+    """Scenario ``index``'s (0-based) σz over the project's DEM to ``output`` (.asc or .tif), and its mask
+    codes to ``mask`` when given, cropped to the block's cells (cells outside the block NODATA), an ASCII
+    grid with its ``.prj``; all the files replaced, or none.
+
+    By windows (SPEC §19): a window of the DEM in memory at a time, the grids written window by window
+    (`terrain.window_grids.GridCanvas`), whatever the DEM's size; ``scheduler`` as `windows.run_windows`.
 
     Raises
     ------
@@ -60,21 +63,24 @@ def write_sigma_grids(project: Project, index: int, output: Path, mask: Path | N
     if project.block is None:
         raise PlanError("project.block", None, "the project has no located block: import an area of interest "
                                                "first")
-    dem = project_dem(project, project_file) if dem is None else dem
-    if dem is None:
+    if not 0 <= index < len(project.scenarios):
+        raise PlanError("--scenario", index + 1, f"the project has {len(project.scenarios)} scenarios")
+    path = terrain_path(project, project_file)
+    if path is None:
         raise PlanError("project.block", None, "the project has no terrain: set a DEM first")
-    result = scenario_terrain(project, index, dem, progress, cancelled)
-    # Cropped to the block's window (SPEC §18): the cells outside it are NODATA whatever the DEM's size.
-    window = window_of(result.mask != OUTSIDE)
-    grid = cropped(dem, window)
-    grids = [(output, grid_files(output, result.sigma_z_m[window], grid, NODATA_OUT, 3))]
-    if mask is not None:
-        codes = result.mask[window].astype(np.float32)
-        codes[result.mask[window] == OUTSIDE] = np.nan
-        grids.append((mask, grid_files(mask, codes, grid, NODATA_OUT, 0)))
-    files = {target: data for _path, written in grids for target, data in written.items()}
-    try:  # the grids and their .prj as one set: all replaced, or none
-        write_set_atomically(files)
-    except OSError as error:
-        raise PlanError("--output", str(output), f"cannot write: {error.strerror or error}") from None
-    return WrittenGrids(result, tuple(dem.notes), tuple(path for path, _ in grids))
+    targets = [output] + ([mask] if mask is not None else [])
+    sidecars = [t.with_suffix(".prj") for t in targets if t.suffix.lower() == ".asc"]
+    with GridCanvas(Path(os.path.realpath(output)).parent) as canvas:
+        result = evaluate_by_windows(project.scenarios[index], project.block, path, project.bid.run_in_m,
+                                     sink=canvas, progress=progress, cancelled=cancelled, scheduler=scheduler)
+
+        def write(temporaries: list[Path]) -> None:
+            canvas.write(result, temporaries[0], temporaries[1] if mask is not None else None, output, mask)
+            for temporary in temporaries[len(targets):]:
+                temporary.write_text(prj_of(result), encoding="utf-8")
+
+        try:  # the grids and their .prj as one set: all replaced, or none
+            write_files_atomically(targets + sidecars, write)
+        except OSError as error:
+            raise PlanError("--output", str(output), f"cannot write: {error.strerror or error}") from None
+    return WrittenGrids(result, result.notes, tuple(targets))

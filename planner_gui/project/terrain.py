@@ -17,8 +17,9 @@ from ..core.plan_error import PlanError
 from ..geo import safe_paths
 from ..geo.layout import located_lines
 from ..geo.located import LocatedBlock
-from ..terrain.dem import Dem, read_dem
-from ..terrain.evaluate import Cancelled, Progress, TerrainCancelled, TerrainFigures, TerrainResult, evaluate_terrain
+from ..terrain.dem import Dem, DemTooLarge, read_dem
+from ..terrain.evaluate import Cancelled, Progress, TerrainCancelled, TerrainFigures, TerrainResult
+from ..terrain.source import DemFile, DemSource, open_dem, terrain_result
 from .project import Project
 
 
@@ -62,13 +63,16 @@ COVERAGE_SAMPLES = 64
 """Points a side of the grid over the block's polygon at which `check_dem_covers` samples the DEM."""
 
 
-def check_dem_covers(dem: Dem, block: LocatedBlock) -> None:
+def check_dem_covers(dem: DemSource, block: LocatedBlock) -> None:
     """Refuse (`PlanError` naming the file) a DEM that leaves part of the block's polygon uncovered.
 
     Sampled at a ``COVERAGE_SAMPLES`` × ``COVERAGE_SAMPLES`` grid over the polygon (its vertices too): a
     DEM of another place (Tennessee under a block in Nevada) is refused when it is chosen, not when a
-    scenario is later evaluated, exported or checked from the command line.
+    scenario is later evaluated, exported or checked from the command line.  A `DemFile` is sampled on its
+    window under the polygon (an overview of it when that is too large to hold).
     """
+    if isinstance(dem, DemFile):
+        dem = dem_under_block(dem.path, block)
     polygon = block.frame.polygon_en
     x0, y0, x1, y1 = polygon.bounds
     gx, gy = np.meshgrid(np.linspace(x0, x1, COVERAGE_SAMPLES), np.linspace(y0, y1, COVERAGE_SAMPLES))
@@ -86,11 +90,19 @@ def check_dem_covers(dem: Dem, block: LocatedBlock) -> None:
 
 def dem_under_block(path: str | os.PathLike[str], block: LocatedBlock) -> Dem:
     """The DEM's window under the block's polygon (the rest of the grid is never read: a 7201 × 7201 tile
-    under a 6 km block reads a few hundred cells a side), for `check_dem_covers`."""
+    under a 6 km block reads a few hundred cells a side), for `check_dem_covers`; an overview of it (2, 4, 8 …
+    cells averaged a side) when the window is more than one read takes."""
     polygon = block.frame.polygon_en
     ring = np.asarray(shapely.segmentize(polygon.exterior, max(polygon.length / 256.0, 1.0)).coords)
+    factor = 1
     try:
-        return read_dem(path, under=(block.crs, ring[:, 0], ring[:, 1]))
+        while True:
+            try:
+                return read_dem(path, under=(block.crs, ring[:, 0], ring[:, 1]), factor=factor)
+            except DemTooLarge:
+                if Path(path).suffix.lower() == ".asc":
+                    raise
+                factor *= 2
     except PlanError as error:
         if "lies wholly outside" not in error.rule:
             raise
@@ -137,10 +149,11 @@ _SHARED_LOCK = threading.Lock()
 _shared: tuple[tuple, Dem] | None = None
 
 
-def shared_dem(path: str | os.PathLike[str]) -> Dem:
-    """`read_dem` through one cache the app's readers share (the Terrain tab, the table's figures, File ▸ Set
-    Terrain): a project opened reads its DEM once, not once a view.  Keyed by the file's path, size and
-    modification time; a second reader waits for the first rather than reading it again.
+def shared_dem(path: str | os.PathLike[str]) -> DemSource:
+    """The DEM read whole through one cache the app's readers share (the Terrain tab, the table's figures,
+    File ▸ Set Terrain, the what-if map): a project opened reads its DEM once, not once a view.  Keyed by the
+    file's path, size and modification time; a second reader waits for the first rather than reading it
+    again.  A DEM too large to hold is a `DemFile` (evaluated by windows, SPEC §19).
 
     Raises
     ------
@@ -153,22 +166,33 @@ def shared_dem(path: str | os.PathLike[str]) -> Dem:
     with _SHARED_LOCK:
         if key is not None and _shared is not None and _shared[0] == key:
             return _shared[1]
-        dem = read_dem(path)
+        dem = open_dem(path)
         if key is not None:
             _shared = (key, dem)
         return dem
 
 
-def project_dem(project: Project, project_file: str | os.PathLike[str] | None, whole: bool = False) -> Dem | None:
+def shared_scenario_dem(path: str | os.PathLike[str], project: Project) -> DemSource:
+    """`shared_dem`; for a DEM too large to hold, its window under ``project``'s scenarios when that fits
+    one read (a 6 km block on a 7201 × 7201 tile), else the `DemFile`."""
+    dem = shared_dem(path)
+    if isinstance(dem, Dem) or project.block is None:
+        return dem
+    return open_dem(path, under=terrain_extent(project))
+
+
+def project_dem(project: Project, project_file: str | os.PathLike[str] | None,
+                whole: bool = False) -> DemSource | None:
     """The project's DEM read (`PlanError` naming the file when it cannot be), or None without terrain.
 
     Only the window under the block and every scenario's lines and swaths is read (SPEC §18), unless
-    ``whole``: the figures over it are those over the whole grid.
+    ``whole``: the figures over it are those over the whole grid.  When that is more than one read takes, a
+    `DemFile`: the evaluations read it by windows (SPEC §19).
     """
     path = terrain_path(project, project_file)
     if path is None:
         return None
-    return read_dem(path) if whole else read_dem(path, under=terrain_extent(project))
+    return open_dem(path) if whole else open_dem(path, under=terrain_extent(project))
 
 
 EXTENT_MARGIN = 0.01
@@ -209,14 +233,15 @@ def terrain_extent(project: Project, edge_points: int = 33) -> tuple[str, np.nda
     return block.crs, np.asarray(e), np.asarray(n)
 
 
-def scenario_terrain(project: Project, index: int, dem: Dem, progress: Progress | None = None,
+def scenario_terrain(project: Project, index: int, dem: DemSource, progress: Progress | None = None,
                      cancelled: Cancelled | None = None) -> TerrainResult:
-    """σz and the masks of scenario ``index`` (0-based) over ``dem`` at the project's located block."""
+    """σz and the masks of scenario ``index`` (0-based) over ``dem`` at the project's located block
+    (`terrain.source.terrain_result`: by windows for a `DemFile`)."""
     if project.block is None:
         raise PlanError("project.block", None, "terrain needs a located block")
     if not 0 <= index < len(project.scenarios):
         raise PlanError("--scenario", index + 1, f"the project has {len(project.scenarios)} scenarios")
-    return evaluate_terrain(project.scenarios[index], project.block, dem, project.bid.run_in_m, progress, cancelled)
+    return terrain_result(project.scenarios[index], project.block, dem, project.bid.run_in_m, progress, cancelled)
 
 
 PENDING = "…"
@@ -238,7 +263,7 @@ class TerrainFigureCache:
     def __init__(self, size: int = 256) -> None:
         self._size = size
         self._results: OrderedDict[tuple, TerrainFigures | str] = OrderedDict()
-        self._queue: list[tuple[tuple, Any, Any, float, Path]] = []
+        self._queue: list[tuple[tuple, Any, Any, Any, Path]] = []
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._dem: tuple[tuple[str, float], Dem] | None = None
@@ -266,7 +291,7 @@ class TerrainFigureCache:
             if key in self._in_flight:
                 return PENDING
             if all(item[0] != key for item in self._queue):
-                self._queue.append((key, scenario, project.block, project.bid.run_in_m, path))
+                self._queue.append((key, scenario, project.block, project.bid, path))
             if self._thread is None:
                 self._thread = threading.Thread(target=self._work, name="terrain-figures", daemon=True)
                 self._thread.start()
@@ -302,8 +327,8 @@ class TerrainFigureCache:
                 self._in_flight.add(key)
         stored = False
         try:
-            result = evaluate_terrain(scenario, project.block, self._read(path, key[1]), project.bid.run_in_m,
-                                      progress, cancelled)
+            result = terrain_result(scenario, project.block, self._read(path, project), project.bid.run_in_m,
+                                    progress, cancelled)
         except PlanError as error:
             self._store(key, error.message)
             stored = True
@@ -350,11 +375,13 @@ class TerrainFigureCache:
                 if not self._queue:
                     self._thread = None
                     return
-                key, scenario, block, run_in_m, path = self._queue.pop(0)
+                key, scenario, block, bid, path = self._queue.pop(0)
+                run_in_m = bid.run_in_m
                 done = threading.Event()
                 self._working = (key, done)
             try:
-                result = evaluate_terrain(scenario, block, self._read(path, key[1]), run_in_m)
+                alone = Project(name="", bid=bid, scenarios=[scenario], block=block)
+                result = terrain_result(scenario, block, self._read(path, alone), run_in_m)
                 outcome: TerrainFigures | str = result.figures
                 with self._lock:
                     self._worked = (key, result)
@@ -368,8 +395,8 @@ class TerrainFigureCache:
                 done.set()
             self._store(key, outcome)
 
-    def _read(self, path: Path, modified: float) -> Dem:
-        return shared_dem(path)
+    def _read(self, path: Path, project: Project) -> DemSource:
+        return shared_scenario_dem(path, project)
 
 
 def _modified(path: Path) -> float:

@@ -25,6 +25,7 @@ from ..geo.located import make_block
 from ..project import commands as cmd
 from ..project.flight_lines import write_flight_lines
 from ..project.terrain import check_dem_covers, shared_dem, with_dem
+from ..terrain.dem import Dem
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -138,8 +139,12 @@ class BlockActions:
         command = cmd.SetBlock(project.block, block, project.bid, project.bid, label="Set the terrain (DEM)")
         if window.editor.submit(command) is not None:
             return False
-        rows, cols = dem.shape
-        window.show_status(f"Terrain: {Path(path).name}, {cols:,} × {rows:,} cells; σz over it on the Terrain tab")
+        if isinstance(dem, Dem):
+            rows, cols = dem.shape
+            size = f"{cols:,} × {rows:,} cells"
+        else:
+            size = "too large to hold: evaluated by windows"
+        window.show_status(f"Terrain: {Path(path).name}, {size}; σz over it on the Terrain tab")
         return True
 
     def remove_block(self) -> bool:

@@ -20,8 +20,8 @@ from typing import Callable
 from ..core.plan_error import PlanError
 from ..geo.located import LocatedBlock
 from ..terrain.dem import Dem
-from ..terrain.evaluate import TerrainCancelled, TerrainFigures, evaluate_terrain
-from ..terrain.overview import overview
+from ..terrain.evaluate import TerrainCancelled, TerrainFigures
+from ..terrain.source import DemSource, cell_probe, dem_overview, reach, terrain_figures
 from ..textformat import percent
 from .optimiser import Plan, SearchCancelled, SearchResult, _pareto
 
@@ -49,15 +49,15 @@ class TerrainSearchResult(SearchResult):
     """The overview's cells are this many DEM cells a side."""
 
 
-def overview_factor(dem: Dem, block: LocatedBlock, cells: int | None = None) -> int:
+def overview_factor(dem: DemSource, block: LocatedBlock, cells: int | None = None) -> int:
     """The decimation that leaves about ``cells`` (`SCREEN_CELLS`) DEM cells in the block (1: no overview)."""
     cells = SCREEN_CELLS if cells is None else cells
-    east, north = dem.cell_size_m()
+    east, north = cell_probe(dem, block).cell_size_m()
     in_block = block.frame.polygon_en.area / max(east * north, 1e-9)
     return max(1, int(math.floor(math.sqrt(in_block / max(cells, 1)))))
 
 
-def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: float = 0.0,
+def over_terrain(result: SearchResult, block: LocatedBlock, dem: DemSource, run_in_m: float = 0.0,
                  progress: Callable[[float], None] | None = None, cancelled: Callable[[], bool] | None = None,
                  keep: int = KEEP_PLANS, screen: bool = True) -> TerrainSearchResult:
     """``result`` with its plans re-checked and re-ranked over ``dem`` at the located ``block``.
@@ -68,8 +68,8 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
         The flat search's result (`planner_gui.search.optimiser.search`).
     block : LocatedBlock
         The project's located block (polygon, heading, planning CRS).
-    dem : Dem
-        The project's DEM.
+    dem : Dem or DemFile
+        The project's DEM (a `DemFile`: its overview read under the plans' ground, the checks by windows).
     run_in_m : float
         The bid's run-in plus run-out (passed on to the located plan).
     progress, cancelled : callable, optional
@@ -109,11 +109,12 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     finalists = list(result.plans)
     screened_out: set[int] = set()
     if factor > 1:
-        coarse = overview(dem, factor)
+        under = None if isinstance(dem, Dem) else reach(block, [plan.scenario for plan in result.plans], run_in_m)
+        coarse = dem_overview(dem, factor, under)
         finalists = []
         for number, plan in enumerate(result.plans):
             try:
-                figures = evaluate_terrain(plan.scenario, block, coarse, run_in_m, cancelled=stop).figures
+                figures = terrain_figures(plan.scenario, block, coarse, run_in_m, cancelled=stop)
             except TerrainCancelled:
                 raise SearchCancelled() from None
             except PlanError:  # the overview's edge: the full resolution says
@@ -130,7 +131,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
         if len(kept) >= keep:
             break
         try:
-            figures = evaluate_terrain(plan.scenario, block, dem, run_in_m, cancelled=stop).figures
+            figures = terrain_figures(plan.scenario, block, dem, run_in_m, cancelled=stop)
         except TerrainCancelled:
             raise SearchCancelled() from None
         except PlanError as error:

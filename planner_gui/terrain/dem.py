@@ -191,7 +191,8 @@ Bounds = tuple[str, np.ndarray, np.ndarray]
 """Where a windowed read must reach: a CRS and the x, y of points (a ring, densified) in it."""
 
 
-def read_dem(path: str | os.PathLike[str], max_cells: int = MAX_DEM_CELLS, under: Bounds | None = None) -> Dem:
+def read_dem(path: str | os.PathLike[str], max_cells: int = MAX_DEM_CELLS, under: Bounds | None = None,
+             factor: int = 1) -> Dem:
     """The DEM in ``path``: any single-band raster GDAL reads, or an ESRI ASCII grid (``.asc``).
 
     Parameters
@@ -203,6 +204,9 @@ def read_dem(path: str | os.PathLike[str], max_cells: int = MAX_DEM_CELLS, under
     under : (crs, x, y), optional
         Read only the window that holds these points (plus `WINDOW_PAD_CELLS` cells on every side), the
         rest of the grid is never read; None reads the whole grid.
+    factor : int
+        Read the heights averaged over ``factor`` × ``factor`` cells (GDAL's average resampling, from the
+        file's own overviews where it has them): the DEM's overview, ``max_cells`` counted on it.
 
     Raises
     ------
@@ -216,10 +220,11 @@ def read_dem(path: str | os.PathLike[str], max_cells: int = MAX_DEM_CELLS, under
     try:
         with np.errstate(over="ignore", invalid="ignore"):
             if path.suffix.lower() == ".asc":
-                return _nonfinite_as_nodata(_read_ascii(path, max_cells, under))
+                dem = _nonfinite_as_nodata(_read_ascii(path, max_cells, under))
+                return dem if factor <= 1 else _averaged(dem, factor)
             if path.suffix.lower() == ".vrt":
                 _check_vrt(path)
-            return _nonfinite_as_nodata(_read_gdal(path, max_cells, under))
+            return _nonfinite_as_nodata(_read_gdal(path, max_cells, under, max(int(factor), 1)))
     except PlanError:
         raise
     except MemoryError:
@@ -289,13 +294,25 @@ def _nonfinite_as_nodata(dem: Dem) -> Dem:
 
 
 
+class DemTooLarge(PlanError):
+    """The grid (or the window) asked for holds more cells than one read takes: evaluated by windows instead
+    (`planner_gui.terrain.source`), or refused where a whole grid is needed."""
+
+
 def _too_many(path: Path, rows: int, cols: int, cap: int, what: str = "declares") -> PlanError:
-    return _error(path, f"{what} {rows:,} × {cols:,} = {rows * cols:,} cells: more than the {cap:,} the planner "
-                        "holds; cut or resample the DEM to the block")
+    where = safe_paths.shown(path)
+    return DemTooLarge("", where, f"{where}: {what} {rows:,} × {cols:,} = {rows * cols:,} cells: more than the "
+                                  f"{cap:,} the planner reads at once")
 
 
 # -- any raster, through GDAL ------------------------------------------------------------------------------
-def _read_gdal(path: Path, max_cells: int, under: Bounds | None) -> Dem:
+def _averaged(dem: Dem, factor: int) -> Dem:
+    from .overview import overview
+
+    return overview(dem, factor)
+
+
+def _read_gdal(path: Path, max_cells: int, under: Bounds | None, factor: int = 1) -> Dem:
     import rasterio
     from rasterio.errors import NotGeoreferencedWarning, RasterioError
     from rasterio.windows import Window
@@ -314,7 +331,8 @@ def _read_gdal(path: Path, max_cells: int, under: Bounds | None) -> Dem:
                 raise _error(path, f"holds complex numbers ({dataset.dtypes[0]}): a DEM's heights are real numbers")
             rows, cols = dataset.height, dataset.width
             if rows * cols > MAX_DECLARED_CELLS:
-                raise _too_many(path, rows, cols, MAX_DECLARED_CELLS)
+                raise _error(path, f"declares {rows:,} × {cols:,} = {rows * cols:,} cells: more than the "
+                                   f"{MAX_DECLARED_CELLS:,} any DEM of the Earth needs; the header is damaged")
             _check_size_against_file(path, dataset)
             transform = dataset.transform
             if transform.b != 0 or transform.d != 0:
@@ -330,11 +348,20 @@ def _read_gdal(path: Path, max_cells: int, under: Bounds | None) -> Dem:
             window = Window(0, 0, cols, rows)
             if under is not None:
                 window = _window_under(path, probe, rows, cols, under, south_up)
-            if window.height * window.width > max_cells:
-                raise _too_many(path, window.height, window.width, max_cells,
-                                "declares" if under is None else "needs a window of")
+            shape = (-(-int(window.height) // factor), -(-int(window.width) // factor))
+            if shape[0] * shape[1] > max_cells:
+                raise _too_many(path, shape[0], shape[1], max_cells,
+                                "declares" if under is None and factor == 1 else "needs a window of")
             try:
-                data = dataset.read(1, window=window)
+                if factor > 1:  # whole k × k blocks (the last may reach past the grid: GDAL fills them, masked)
+                    from rasterio.enums import Resampling
+
+                    window = Window(window.col_off, window.row_off, shape[1] * factor, shape[0] * factor)
+                    data = dataset.read(1, window=window, out_shape=shape, resampling=Resampling.average,
+                                        boundless=False) if _inside(window, rows, cols) else \
+                        _boundless_average(dataset, window, shape)
+                else:
+                    data = dataset.read(1, window=window)
             except RasterioError as error:
                 raise _error(path, f"cannot be read: the file is truncated or damaged ({_gdal_reason(error, path)})") \
                     from None
@@ -356,8 +383,32 @@ def _read_gdal(path: Path, max_cells: int, under: Bounds | None) -> Dem:
         row_top = rows - (window.row_off + window.height)
     else:
         row_top = window.row_off
-    return Dem(heights, x0 + window.col_off * dx, top - row_top * dy, dx, dy, crs, str(path), notes,
-               whole_shape=None if under is None else (rows, cols))
+    if factor > 1:
+        notes = notes + (f"overview: {factor} × {factor} cells averaged",)
+    return Dem(heights, x0 + window.col_off * dx, top - row_top * dy, dx * factor, dy * factor, crs, str(path),
+               notes, whole_shape=None if under is None and factor == 1 else (rows, cols))
+
+
+def _inside(window, rows: int, cols: int) -> bool:
+    return window.col_off + window.width <= cols and window.row_off + window.height <= rows
+
+
+def _boundless_average(dataset, window, shape: tuple[int, int]):
+    """The average of k × k blocks where the last blocks reach past the grid: the grid's cells read, padded
+    with NaN, and averaged here (GDAL's boundless read would count the fill as heights)."""
+    from rasterio.windows import Window
+
+    rows, cols = dataset.height, dataset.width
+    inner = Window(window.col_off, window.row_off, min(window.width, cols - window.col_off),
+                   min(window.height, rows - window.row_off))
+    data = dataset.read(1, window=inner, masked=True).astype(np.float64).filled(np.nan)
+    padded = np.full((int(window.height), int(window.width)), np.nan)
+    padded[:data.shape[0], :data.shape[1]] = data
+    k = int(window.height) // shape[0]
+    blocks = padded.reshape(shape[0], k, shape[1], k)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(blocks, axis=(1, 3)).astype(np.float32)
 
 
 @contextlib.contextmanager
@@ -474,8 +525,11 @@ def _read_ascii(path: Path, max_cells: int, under: Bounds | None = None) -> Dem:
         head = stream.read(MAX_HEADER_BYTES)
         header, offset = _ascii_header(path, head)
         cols, rows = int(header["ncols"]), int(header["nrows"])
-        if cols * rows > max_cells:
-            raise _too_many(path, rows, cols, max_cells)
+        if cols * rows > max_cells:  # no index to read a window by: read whole, so refused (not DemTooLarge)
+            raise _error(path, f"declares {rows:,} × {cols:,} = {rows * cols:,} cells: more than the {max_cells:,} "
+                               "the planner reads at once, and an ASCII grid can only be read whole; convert it to "
+                               "a GeoTIFF (gdal_translate -co COMPRESS=DEFLATE -co TILED=YES DEM.asc DEM.tif), "
+                               "which is read by windows")
         # Every height takes at least a byte: a header that declares more than the file holds is refused
         # unread (a short file is counted below, in words).
         size = os.fstat(stream.fileno()).st_size

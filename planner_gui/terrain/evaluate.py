@@ -110,6 +110,9 @@ class TerrainResult:
     """The block-aligned grid the visibility was found on, for `incidence_deg`."""
     grid_node: np.ndarray | None = None
     """(block cells,) int32: each block cell's nearest node of ``grid`` (flat index)."""
+    sampled: int = 1
+    """The grids hold every ``sampled``-th DEM cell a side (a block too large to map whole, evaluated by
+    windows: `terrain.source.terrain_result`); ``dem`` is then that sampled grid, the figures every cell's."""
 
     @cached_property
     def _block_cells(self) -> np.ndarray:

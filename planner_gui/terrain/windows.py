@@ -80,15 +80,18 @@ class WindowPart:
     mask: np.ndarray
     """(rows, columns) uint8 mask codes, `OUTSIDE` beyond the window's cells."""
     notes: tuple[str, ...] = ()
+    heights_m: np.ndarray | None = None
+    """(rows, columns) float32: the DEM's heights there (the map's hillshade)."""
     error: str = ""
     """The `PlanError`'s message when the window could not be evaluated (said by the caller, in one line)."""
 
 
-def evaluate_window(job: WindowJob, cancelled: Cancelled | None = None) -> WindowPart:
+def evaluate_window(job: WindowJob, cancelled: Cancelled | None = None,
+                    progress: Progress | None = None) -> WindowPart:
     """`evaluate_terrain` of one window (a module function: Dask sends it to its workers)."""
     try:
         dem = job.dem if job.dem is not None else read_dem(job.path, under=job.read)
-        result = evaluate_terrain(job.scenario, job.block, dem, job.run_in_m, cancelled=cancelled,
+        result = evaluate_terrain(job.scenario, job.block, dem, job.run_in_m, progress, cancelled,
                                   window_m=job.window_m)
     except PlanError as error:  # as words: an exception with arguments of its own is not sent back whole
         return WindowPart(job.index, math.nan, math.nan, np.zeros((0, 0), np.float32), np.zeros((0, 0), np.uint8),
@@ -100,7 +103,8 @@ def evaluate_window(job: WindowJob, cancelled: Cancelled | None = None) -> Windo
                           dem.notes)
     part = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
     return WindowPart(job.index, dem.x0 + part[1].start * dem.dx, dem.y0 - part[0].start * dem.dy,
-                      result.sigma_z_m[part].copy(), result.mask[part].copy(), dem.notes)
+                      result.sigma_z_m[part].copy(), result.mask[part].copy(), dem.notes,
+                      dem.heights_m[part].copy())
 
 
 @dataclass(frozen=True)
@@ -242,7 +246,7 @@ def default_scheduler() -> str:
 
 
 def run_windows(jobs: Iterable[WindowJob], scheduler: str | None = None, cancelled: Cancelled | None = None,
-                in_flight: int = 2) -> Iterator[WindowPart]:
+                in_flight: int = 2, progress: Progress | None = None) -> Iterator[WindowPart]:
     """Every job's `WindowPart`, as they finish.
 
     Parameters
@@ -253,6 +257,9 @@ def run_windows(jobs: Iterable[WindowJob], scheduler: str | None = None, cancell
         address of a dask.distributed scheduler (``tcp://host:8786``), ``in_flight`` windows a worker.
     in_flight : int
         Windows computed at once (each takes a window's memory until its part is taken).
+    progress : callable, optional
+        In process only: the fraction done of all the jobs, within each window too (the others report as
+        windows finish, through `evaluate_by_windows`).
 
     Raises
     ------
@@ -264,10 +271,12 @@ def run_windows(jobs: Iterable[WindowJob], scheduler: str | None = None, cancell
     stop = cancelled or (lambda: False)
     jobs = list(jobs)
     if scheduler in (None, "", IN_PROCESS):
-        for job in jobs:
+        for number, job in enumerate(jobs):
             if stop():
                 raise TerrainCancelled()
-            yield evaluate_window(job, stop)
+            inner = None if progress is None else (
+                lambda fraction, n=number: progress((n + fraction) / len(jobs)))
+            yield evaluate_window(job, stop, inner)
         return
     if scheduler == THREADS:
         dask = _dask("dask")
@@ -451,7 +460,7 @@ def evaluate_by_windows(scenario, block: LocatedBlock, dem: Dem | str | os.PathL
     sums = FigureSums(scenario.required_sigma_z_m, plan.reference.is_geographic)
     notes: list[str] = list(plan.reference.notes)
     low, high = [math.inf, math.inf], [-math.inf, -math.inf]
-    for count, part in enumerate(run_windows(plan.jobs, scheduler, cancelled), 1):
+    for count, part in enumerate(run_windows(plan.jobs, scheduler, cancelled, progress=report), 1):
         if part.error:
             raise PlanError("", plan.reference.path, part.error)
         notes += [note for note in part.notes if note not in notes]
@@ -470,19 +479,52 @@ def evaluate_by_windows(scenario, block: LocatedBlock, dem: Dem | str | os.PathL
 
 
 class ArraySink:
-    """The parts gathered on the canvas in memory (a DEM small enough to hold: tests, the app's map)."""
+    """The parts gathered on the canvas in memory, every ``factor``-th cell a side (1: all of them; None: the
+    smallest factor that keeps the canvas within ``max_cells``): the app's map and the exports' pictures of a
+    block of any size, the figures staying those of every cell (`FigureSums`)."""
 
-    def __init__(self) -> None:
+    def __init__(self, factor: int | None = 1, max_cells: int = 4_000_000) -> None:
+        self.factor = factor
+        self.max_cells = max_cells
         self.sigma_z_m: np.ndarray | None = None
         self.mask: np.ndarray | None = None
+        self.heights_m: np.ndarray | None = None
 
     def __call__(self, plan: WindowPlan, part: WindowPart) -> None:
         if self.mask is None:
-            shape = plan.canvas[2:]
+            rows, cols = plan.canvas[2:]
+            if self.factor is None:
+                self.factor = max(1, math.ceil(math.sqrt(rows * cols / max(self.max_cells, 1))))
+            k = self.factor
+            shape = (-(-rows // k), -(-cols // k))
             self.sigma_z_m = np.full(shape, np.nan, dtype=np.float32)
             self.mask = np.full(shape, OUTSIDE, dtype=np.uint8)
+            self.heights_m = np.full(shape, np.nan, dtype=np.float32)
         row, col = plan.place(part)
-        _merge(self.sigma_z_m, self.mask, row, col, part)
+        k = int(self.factor or 1)
+        offset = k // 2  # the cell in the middle of each k × k block stands for it
+        rows = np.arange((offset - row) % k, part.mask.shape[0], k)
+        cols = np.arange((offset - col) % k, part.mask.shape[1], k)
+        if rows.size == 0 or cols.size == 0:
+            return
+        target = (slice((row + int(rows[0])) // k, (row + int(rows[0])) // k + rows.size),
+                  slice((col + int(cols[0])) // k, (col + int(cols[0])) // k + cols.size))
+        taken = np.ix_(rows, cols)
+        mask = part.mask[taken]
+        own = mask != OUTSIDE  # the windows' cells are disjoint: only the part's own cells are written
+        self.sigma_z_m[target] = np.where(own, part.sigma_z_m[taken], self.sigma_z_m[target])
+        self.mask[target] = np.where(own, mask, self.mask[target])
+        if part.heights_m is not None:
+            held = self.heights_m[target]
+            self.heights_m[target] = np.where(np.isnan(held), part.heights_m[taken], held)
+
+    def dem(self, plan: WindowPlan) -> Dem:
+        """The gathered heights as a `Dem` on the sampled grid (its corner the canvas's)."""
+        corner = plan.canvas_dem()
+        k = int(self.factor or 1)
+        heights = self.heights_m if self.heights_m is not None else np.zeros((0, 0), np.float32)
+        return Dem(heights, corner.x0, corner.y0, corner.dx * k, corner.dy * k, corner.crs, corner.path,
+                   corner.notes, plan.reference.whole_shape)
 
 
 def _merge(sigma: np.ndarray, mask: np.ndarray, row: int, col: int, part: WindowPart) -> None:

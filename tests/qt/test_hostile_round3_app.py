@@ -70,6 +70,7 @@ def test_set_terrain_refuses_a_huge_bogus_dem_without_reading_it(make_window, di
 def test_a_project_opened_reads_its_dem_once(make_window, qtbot, terrain_project, monkeypatch) -> None:
     import planner_gui.project.terrain as project_terrain
     import planner_gui.qt.views.terrain_map as terrain_map
+    import planner_gui.terrain.source as source
     from planner_gui.terrain import dem as dem_module
 
     reads: list[str] = []
@@ -79,7 +80,7 @@ def test_a_project_opened_reads_its_dem_once(make_window, qtbot, terrain_project
             reads.append(str(path))
         return dem_module.read_dem(path, *args, **kwargs)
 
-    for module in (project_terrain, terrain_map):
+    for module in (project_terrain, terrain_map, source):
         monkeypatch.setattr(module, "read_dem", counting, raising=False)
     monkeypatch.setattr(project_terrain, "_shared", None, raising=False)  # nothing from another test
     window = make_window(terrain_project)

@@ -119,13 +119,13 @@ def test_the_selected_row_is_evaluated_over_the_dem_once_for_the_map_and_its_fig
     from planner_gui.terrain.evaluate import TerrainFigures
 
     calls = []
-    original = terrain_module.evaluate_terrain
+    original = terrain_module.terrain_result
 
     def counted(scenario, *args, **kwargs):
         calls.append(scenario)
         return original(scenario, *args, **kwargs)
 
-    monkeypatch.setattr(terrain_module, "evaluate_terrain", counted)
+    monkeypatch.setattr(terrain_module, "terrain_result", counted)
     window = make_window(terrain_project)
     window.side_tabs.setCurrentWidget(window.bid_editor.parentWidget().parentWidget())  # not the chart
     qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=60_000)

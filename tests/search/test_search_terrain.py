@@ -162,3 +162,22 @@ def test_optimise_says_how_many_plans_it_checked_over_the_dem():
     # The Jacksboro block's 24,000 cells are fewer than an overview would be worth: every plan checked in full.
     line = next(line for line in result.stdout.splitlines() if line.startswith("over the DEM: "))
     assert line.endswith("checked at full resolution") and "screened" not in line
+
+
+def test_over_a_dem_too_large_to_hold_the_search_finds_the_held_dems_best(jacksboro, monkeypatch):
+    # SPEC §19: a DEM beyond one read is screened on an overview GDAL reads under the plans' ground and its
+    # finalists checked by windows; the best is the held DEM's, with the same figures.
+    import planner_gui.search.terrain as terrain
+    from planner_gui.terrain.source import DemFile
+
+    project, dem = jacksboro
+    tif = resources_dir() / "examples" / "terrain" / "jacksboro.tif"
+    monkeypatch.setattr(terrain, "SCREEN_CELLS", 3_000)
+    flat = search(project.scenarios[0], project.bid, SearchBounds(within=0.9))
+    held = over_terrain(flat, project.block, dem, project.bid.run_in_m, keep=2)
+    windowed = over_terrain(flat, project.block, DemFile(str(tif)), project.bid.run_in_m, keep=2)
+    assert windowed.overview_factor == held.overview_factor == 2 and windowed.screened == held.screened
+    assert windowed.best.scenario == held.best.scenario
+    for name in ("share_within_requirement", "share_shadow", "share_layover"):
+        assert getattr(windowed.best.terrain, name) == pytest.approx(getattr(held.best.terrain, name), abs=1e-12)
+    assert windowed.best.terrain.le90_m == pytest.approx(held.best.terrain.le90_m, rel=1e-6)

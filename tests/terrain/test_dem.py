@@ -96,7 +96,7 @@ def test_a_header_declaring_too_many_cells_is_refused_before_reading(tmp_path):
     with pytest.raises(PlanError, match="10,000,000,000 cells: more than the 25,000,000"):
         read_dem(path)
     write_asc(tmp_path / "small.asc", [[1, 2, 3]], prj=UTM16_PRJ)
-    with pytest.raises(PlanError, match="more than the 2 the planner holds"):
+    with pytest.raises(PlanError, match="more than the 2 the planner reads at once.*convert it to a GeoTIFF"):
         read_dem(tmp_path / "small.asc", max_cells=2)
 
 

@@ -20,8 +20,8 @@ from PySide6.QtCore import QObject, QRectF, Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QVBoxLayout, QWidget
 
 from ...project.project import Project
-from ...project.terrain import TerrainFigureCache, scenario_terrain, shared_dem, terrain_path
-from ...terrain.dem import Dem
+from ...project.terrain import TerrainFigureCache, scenario_terrain, shared_scenario_dem, terrain_path
+from ...terrain.source import DemSource
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled, TerrainResult
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data, viridis_rgb
 from ...textformat import metres, percent
@@ -145,7 +145,7 @@ class TerrainMapView(QWidget):
             if cache is not None:  # the window's figures cache keeps this row's figures: one evaluation
                 result = cache.compute(snapshot, project_file, 0, report, cancel.is_set)
             else:
-                result = scenario_terrain(snapshot, 0, self._read_dem(path), report, cancel.is_set)
+                result = scenario_terrain(snapshot, 0, self._read_dem(path, snapshot), report, cancel.is_set)
             return terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
 
         def job() -> None:
@@ -182,8 +182,8 @@ class TerrainMapView(QWidget):
         """Block until the workers are idle (shutdown, tests); False if one is still running after ``msecs``."""
         return join_all(list(self._threads), msecs)
 
-    def _read_dem(self, path: Path) -> Dem:
-        return shared_dem(path)  # one read shared with the table's terrain figures
+    def _read_dem(self, path: Path, project: Project) -> DemSource:
+        return shared_scenario_dem(path, project)  # one read shared with the table's terrain figures
 
     # -- results -------------------------------------------------------------------------------
     def _on_progress(self, generation: int, fraction: float) -> None:

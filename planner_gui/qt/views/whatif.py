@@ -44,7 +44,8 @@ from ...project import commands as cmd
 from ...project.scenario import Scenario
 from ...project.schema import SCENARIO_FIELD
 from ...project.terrain import shared_dem
-from ...terrain.overview import overview, overview_factor
+from ...terrain.overview import overview_factor
+from ...terrain.source import cell_probe, dem_overview, reach
 from ...search.sweep import (
     FIGURES,
     MAX_POINTS_PER_AXIS,
@@ -64,6 +65,9 @@ DEFAULT_POINTS = 25
 INVALID_RGBA = (215, 215, 215, 255)
 CURRENT_COLOR = "#D62728"
 SHARE_LEVEL = 1.0 - 1e-9
+WHATIF_REACH = 1.0
+"""Over a DEM too large to hold, the overview is read this many times the base plan's ground's diagonal
+beyond it on every side (the map's plans reach further than the base plan)."""
 """The requirement's contour: where the block's share within the requirement reaches 100 %."""
 
 
@@ -312,9 +316,11 @@ class WhatIfView(QWidget):
         def work() -> object:
             dem, caption = None, ""
             if dem_path is not None and block is not None:
-                whole = shared_dem(dem_path)
-                factor = overview_factor(whole, block.frame.area_km2 * 1e6)
-                dem, caption = overview(whole, factor), overview_caption(whole, factor)
+                whole = shared_dem(dem_path)  # too large to hold: its overview read under the plans' ground
+                probe = cell_probe(whole, block)
+                factor = overview_factor(probe, block.frame.area_km2 * 1e6)
+                under = None if whole is probe else reach(block, [base], bid.run_in_m, grow=WHATIF_REACH)
+                dem, caption = dem_overview(whole, factor, under), overview_caption(probe, factor)
             return (sweep(base, bid, x_field, xs, y_field, ys, block,
                           progress=lambda f: emit_if_alive(relay.progress, generation, f),
                           cancelled=cancel.is_set, dem=dem, run_in_m=bid.run_in_m), key, caption)
