@@ -1,6 +1,7 @@
 """Terrain at any size (SPEC §19, issue 22): time and peak memory of `planner-gui terrain -o` against cells.
 
 Run:  python benchmarks/terrain_size.py [--sizes 1201 3601 7201 20000] [--schedulers none threads local:2]
+                                        [--commands terrain evaluate]
 
 For each size N a synthetic N × N DEM (relief of sines and ridges, 0–900 m, on 30 m cells in UTM 16N (20 m over 10,000²), a tiled
 Deflate GeoTIFF written strip by strip; 20,000² as a VRT of four tiles) is put under a block that fills it but
@@ -9,7 +10,8 @@ after another; ``threads``; ``local:N``, a dask.distributed LocalCluster) and wr
 as GeoTIFFs.  Printed: the block's cells, the wall time, its
 ratio to the smallest size's and the ratio of time per cell (1.00 is linear), and the process's peak
 resident memory (ru_maxrss, everything the process holds: Python, numpy, GDAL's cache) against the 1 GB of
-SPEC §19.
+SPEC §19.  ``--commands evaluate`` runs ``planner-gui evaluate --json`` as well: the route of the app's table
+and Terrain tab, the workbook and the proposal (the figures by windows, the map sampled to 4 M cells).
 """
 
 from __future__ import annotations
@@ -120,10 +122,13 @@ def make_project(folder: Path, size: int, dem: Path) -> Path:
     return path
 
 
-def run(project: Path, folder: Path, scheduler: str) -> tuple[float, float, str]:
-    """(seconds, peak resident MB, the command's line) of one `planner-gui terrain` in its own process."""
+def run(project: Path, folder: Path, scheduler: str, verb: str = "terrain") -> tuple[float, float, str]:
+    """(seconds, peak resident MB, the command's line) of one `planner-gui terrain` (or ``evaluate --json``,
+    its scheduler ignored) in its own process."""
     command = [sys.executable, "-m", "planner_gui", "terrain", str(project), "-o", str(folder / "sigma.tif"),
                "--mask", str(folder / "mask.tif"), "--scheduler", scheduler]
+    if verb == "evaluate":
+        command = [sys.executable, "-m", "planner_gui", "evaluate", str(project), "--json"]
     started = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _pid, status, usage = os.wait4(child.pid, 0)
@@ -131,6 +136,8 @@ def run(project: Path, folder: Path, scheduler: str) -> tuple[float, float, str]
     out, err = child.stdout.read(), child.stderr.read()
     if os.waitstatus_to_exitcode(status) != 0:
         raise SystemExit(f"{' '.join(command)} failed: {err}")
+    if verb == "evaluate":
+        out = f"evaluated: {json.loads(out)['scenarios'][0]['terrain']['cells']:,} cells of the block"
     return seconds, usage.ru_maxrss / 1024.0, out.strip()
 
 
@@ -140,6 +147,8 @@ def main() -> None:
     parser.add_argument("--schedulers", nargs="+", default=["none"],
                         help="each size run on each: none, threads, an address, or local:N (a dask.distributed "
                              "LocalCluster of N one-thread worker processes started here)")
+    parser.add_argument("--commands", nargs="+", default=["terrain"], choices=["terrain", "evaluate"],
+                        help="terrain -o (the grids written) and/or evaluate --json (the figures, as the app)")
     parser.add_argument("--folder", type=Path, default=None, help="where the DEMs are made (default: a temporary one)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(dir=args.folder) as scratch:
@@ -150,28 +159,31 @@ def main() -> None:
             dem = make_dem(folder, size)
             project = make_project(folder, size, dem)
             print(f"  {size}²: DEM made in {time.perf_counter() - made:.0f} s", flush=True)
-            for scheduler in args.schedulers:
-                seconds, peak, said = run_on(project, folder, scheduler)
+            runs = [("terrain", s) for s in args.schedulers if "terrain" in args.commands]
+            runs += [("evaluate", "none")] if "evaluate" in args.commands else []
+            for verb, scheduler in runs:
+                seconds, peak, said = run_on(project, folder, scheduler, verb)
                 cells = int(said.split(": ", 1)[1].split(" cells", 1)[0].replace(",", ""))
-                rows.append((size, scheduler, cells, seconds, peak))
-                print(f"  {size}², {scheduler}: {cells:,} cells of the block, {seconds:.1f} s, peak {peak:,.0f} MB",
+                rows.append((size, f"{verb} {scheduler}" if verb == "terrain" else verb, cells, seconds, peak))
+                print(f"  {size}², {rows[-1][1]}: {cells:,} cells of the block, {seconds:.1f} s, peak {peak:,.0f} MB",
                       flush=True)
             for stale in folder.glob(f"dem{size}*"):
                 stale.unlink()
     base_cells, base_seconds = rows[0][2], rows[0][3]
-    print(f"\nplanner-gui terrain -o (GeoTIFF σz and mask), {os.cpu_count()} CPUs; ratios to the first row")
-    print("| DEM | scheduler | cells in the block | time (s) | time ratio | time per cell, ratio | peak memory (MB) |")
+    print(f"\nplanner-gui terrain -o (GeoTIFF σz and mask) and evaluate --json, {os.cpu_count()} CPUs; ratios to "
+          "the first row")
+    print("| DEM | command, scheduler | cells in the block | time (s) | time ratio | time per cell, ratio | peak memory (MB) |")
     print("|---|---|---:|---:|---:|---:|---:|")
     for size, scheduler, cells, seconds, peak in rows:
         print(f"| {size:,} × {size:,} | {scheduler} | {cells:,} | {seconds:.1f} | {seconds / base_seconds:.1f} | "
               f"{(seconds / cells) / (base_seconds / base_cells):.2f} | {peak:,.0f} |")
 
 
-def run_on(project: Path, folder: Path, scheduler: str) -> tuple[float, float, str]:
+def run_on(project: Path, folder: Path, scheduler: str, verb: str = "terrain") -> tuple[float, float, str]:
     """`run`, with ``local:N`` a LocalCluster started for the run (its workers' memory is not the command's:
     the peak is the command's process only)."""
     if not scheduler.startswith("local:"):
-        return run(project, folder, scheduler)
+        return run(project, folder, scheduler, verb)
     from distributed import LocalCluster
 
     with LocalCluster(n_workers=int(scheduler.split(":", 1)[1]), threads_per_worker=1, processes=True,

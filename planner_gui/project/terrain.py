@@ -72,7 +72,7 @@ def check_dem_covers(dem: DemSource, block: LocatedBlock) -> None:
     window under the polygon (an overview of it when that is too large to hold).
     """
     if isinstance(dem, DemFile):
-        dem = dem_under_block(dem.path, block)
+        dem = dem.held if dem.held is not None else dem_under_block(dem.path, block)
     polygon = block.frame.polygon_en
     x0, y0, x1, y1 = polygon.bounds
     gx, gy = np.meshgrid(np.linspace(x0, x1, COVERAGE_SAMPLES), np.linspace(y0, y1, COVERAGE_SAMPLES))

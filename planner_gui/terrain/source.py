@@ -1,5 +1,6 @@
 """The DEM as the evaluations take it, whatever its size (SPEC §19): held in memory when the window of it a
-project needs fits one read (`dem.MAX_DEM_CELLS`), else a `DemFile` evaluated by windows (`windows`).
+project needs is small enough to evaluate whole (`HELD_CELLS`), else a `DemFile` evaluated by windows
+(`windows`).
 
 Every consumer — the table's terrain figures, the Terrain tab's map, the workbook, the proposal, the lines'
 low-confidence areas, ``evaluate``, the search — asks here, so a DEM too large to hold is evaluated the same
@@ -19,12 +20,14 @@ import numpy as np
 from ..core.plan_error import PlanError
 from ..geo.layout import located_plan
 from ..geo.located import LocatedBlock
-from .dem import MAX_DEM_CELLS, Bounds, Dem, DemTooLarge, read_dem
+from .dem import Bounds, Dem, DemTooLarge, read_dem
 from .evaluate import Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
 from .overview import overview
 
-HELD_CELLS = MAX_DEM_CELLS
-"""The most cells of a DEM (or of its window under the block) held in memory; beyond, a `DemFile`."""
+HELD_CELLS = 4_000_000
+"""The most cells of a DEM (or of its window under the block) held and evaluated whole; beyond, a `DemFile`
+evaluated by windows.  A whole evaluation takes about 140 bytes a cell at its peak (10.9 M cells: 1.56 GB,
+`benchmarks/terrain_size.py --commands evaluate`), a window of 1,024² about 300 MB: so SPEC §19's 1 GB holds."""
 MAP_CELLS = 4_000_000
 """The most cells of a map (σz, mask, heights) built from a windowed evaluation: 36 MB."""
 
@@ -36,10 +39,13 @@ class DemFile:
 
     path: str
     notes: tuple[str, ...] = ()
+    held: Dem | None = None
+    """An ESRI ASCII grid (no index to read a window by) read once, whole: its windows are cut from it."""
 
     @property
-    def name(self) -> str:
-        return os.path.basename(self.path)
+    def windows_source(self) -> Dem | str:
+        """What `windows.evaluate_by_windows` reads: the held grid, or the file."""
+        return self.held if self.held is not None else self.path
 
 
 DemSource = Dem | DemFile
@@ -54,8 +60,12 @@ def open_dem(path: str | os.PathLike[str], under: Bounds | None = None, max_cell
     PlanError
         As `read_dem` (missing, damaged, an ASCII grid too large to read whole …).
     """
+    limit = HELD_CELLS if max_cells is None else max_cells
+    if os.fspath(path).lower().endswith(".asc"):  # read whole whatever the window (`dem.MAX_DEM_CELLS` at most)
+        dem = read_dem(path, under=under)
+        return dem if dem.shape[0] * dem.shape[1] <= limit else DemFile(str(path), dem.notes, dem)
     try:
-        return read_dem(path, HELD_CELLS if max_cells is None else max_cells, under)
+        return read_dem(path, limit, under)
     except DemTooLarge:
         return DemFile(str(path))
 
@@ -77,7 +87,8 @@ def terrain_result(scenario, block: LocatedBlock, dem: DemSource, run_in_m: floa
     from .windows import ArraySink, evaluate_by_windows
 
     sink = ArraySink(factor=None, max_cells=map_cells)
-    windowed = evaluate_by_windows(scenario, block, dem.path, run_in_m, sink, progress, cancelled, scheduler)
+    windowed = evaluate_by_windows(scenario, block, dem.windows_source, run_in_m, sink, progress, cancelled,
+                                   scheduler)
     sampled = sink.dem(windowed.plan)
     sampled = dataclasses.replace(sampled, notes=windowed.notes + _sampled_note(sink.factor))
     return TerrainResult(sampled, sink.sigma_z_m, sink.mask, {}, located_plan(scenario, block, run_in_m).lines,
@@ -98,7 +109,8 @@ def terrain_figures(scenario, block: LocatedBlock, dem: DemSource, run_in_m: flo
         return evaluate_terrain(scenario, block, dem, run_in_m, progress, cancelled).figures
     from .windows import evaluate_by_windows
 
-    return evaluate_by_windows(scenario, block, dem.path, run_in_m, None, progress, cancelled, scheduler).figures
+    return evaluate_by_windows(scenario, block, dem.windows_source, run_in_m, None, progress, cancelled,
+                               scheduler).figures
 
 
 def dem_overview(dem: DemSource, factor: int, under: Bounds | None = None) -> Dem:
@@ -110,15 +122,15 @@ def dem_overview(dem: DemSource, factor: int, under: Bounds | None = None) -> De
     PlanError
         As `read_dem` (the overview too is more than one read takes: a larger ``factor`` is needed).
     """
-    if isinstance(dem, Dem):
-        return overview(dem, factor)
+    if isinstance(dem, Dem) or dem.held is not None:
+        return overview(dem if isinstance(dem, Dem) else dem.held, factor)
     return read_dem(dem.path, under=under, factor=factor)
 
 
 def cell_probe(dem: DemSource, block: LocatedBlock) -> Dem:
     """``dem`` itself, or of a `DemFile` a few cells of it at the block's centre: its grid and cell size."""
-    if isinstance(dem, Dem):
-        return dem
+    if isinstance(dem, Dem) or dem.held is not None:
+        return dem if isinstance(dem, Dem) else dem.held
     cx, cy = block.frame.polygon_en.centroid.coords[0]
     return read_dem(dem.path, under=(block.crs, np.array([cx]), np.array([cy])))
 

@@ -64,6 +64,8 @@ def test_evaluate_and_export_by_windows_when_the_window_is_too_large_to_hold(cap
     expected = evaluated(capsys, small)
     monkeypatch.setattr("planner_gui.terrain.source.HELD_CELLS", 5_000)  # less than the block's window
     assert_same(evaluated(capsys, big), expected)
+    assert main(["evaluate", str(big)]) == 0
+    assert f"Over the terrain (big.vrt, {expected[0]['cells']:,} cells in the block" in capsys.readouterr().out
     pdf = tmp_path / "bid.pdf"
     assert main(["export", str(big), "-o", str(pdf)]) == 0
     text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True, text=True, check=True).stdout

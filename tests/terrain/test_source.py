@@ -109,3 +109,23 @@ def test_the_overview_of_a_file_is_the_mean_of_its_cells(rough_file, factor):
     assert np.isnan(expected).any() or np.isfinite(coarse.heights_m).all()
     # The held route averages the same cells when its corner is the same.
     assert read_dem(path, factor=factor).dx == pytest.approx(factor * held.dx)
+
+
+def test_an_ascii_grid_beyond_what_is_held_is_read_once_and_evaluated_by_windows(rough_file, tmp_path):
+    import shutil
+    import subprocess
+
+    if shutil.which("gdal_translate") is None:
+        pytest.skip("gdal-bin is not installed")
+    held, path = rough_file
+    asc = tmp_path / "rough.asc"
+    subprocess.run(["gdal_translate", "-q", "-of", "AAIGrid", path, str(asc)], check=True)  # GDAL writes it
+    opened = open_dem(asc, max_cells=1_000)
+    assert isinstance(opened, DemFile) and opened.held is not None and opened.held.shape == held.shape
+    block = make_block(RING, heading_deg=10.0, crs=CRS)
+    scenario = Scenario.create(**SAME_SIDE)
+    expected = evaluate_terrain(scenario, block, held).figures
+    found = terrain_figures(scenario, block, opened)
+    assert found.cells == expected.cells
+    assert found.share_within_requirement == pytest.approx(expected.share_within_requirement, abs=1e-12)
+    assert found.le90_m == pytest.approx(expected.le90_m, rel=1e-6)
