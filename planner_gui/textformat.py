@@ -47,3 +47,10 @@ def percent(share: float) -> str:
     if 0.0 < value < 0.5:
         return "< 1 %"
     return f"{value:.0f} %"
+
+
+def ordinal(number: int) -> str:
+    """``1st``, ``2nd``, ``3rd``, ``4th`` … ``11th``, ``12th``, ``13th``, ``21st``."""
+    if 10 <= number % 100 <= 20:
+        return f"{number}th"
+    return f"{number}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(number % 10, 'th')}"

@@ -271,6 +271,8 @@ class TerrainFigureCache:
         """Keys a caller of `compute` is computing (the Terrain map): not queued for the worker too."""
         self._working: tuple[tuple, threading.Event] | None = None
         """The key the worker is evaluating now, and an event set when it is done."""
+        self._working_fraction = 0.0
+        """How far the worker's evaluation is (0 … 1): shown by a `compute` waiting for it."""
         self._worked: tuple[tuple, TerrainResult] | None = None
         """The worker's last whole result: `compute` takes it rather than evaluate the same key again."""
         self.ready: list[Callable[[], None]] = []
@@ -313,7 +315,8 @@ class TerrainFigureCache:
             working = self._working
         if working is not None and working[0] == key:  # the worker took this row first: wait for its result
             while not working[1].wait(0.05) and not (cancelled is not None and cancelled()):
-                pass
+                if progress is not None:  # the worker's progress, as the caller's own would be
+                    progress(self._working_fraction)
             if cancelled is not None and cancelled():
                 with self._lock:
                     self._in_flight.discard(key)
@@ -343,6 +346,9 @@ class TerrainFigureCache:
             if not stored:  # cancelled or failed: whoever was told PENDING asks again (and queues it)
                 for callback in list(self.ready):
                     callback()
+
+    def _note_progress(self, fraction: float) -> None:
+        self._working_fraction = fraction  # a float's store is atomic: read by `compute`'s wait without the lock
 
     def _key(self, path: Path, scenario: Any, project: Project) -> tuple:
         return (str(path), _modified(path), scenario, project.block, project.bid.run_in_m)
@@ -379,9 +385,10 @@ class TerrainFigureCache:
                 run_in_m = bid.run_in_m
                 done = threading.Event()
                 self._working = (key, done)
+                self._working_fraction = 0.0
             try:
                 alone = Project(name="", bid=bid, scenarios=[scenario], block=block)
-                result = terrain_result(scenario, block, self._read(path, alone), run_in_m)
+                result = terrain_result(scenario, block, self._read(path, alone), run_in_m, self._note_progress)
                 outcome: TerrainFigures | str = result.figures
                 with self._lock:
                     self._worked = (key, result)

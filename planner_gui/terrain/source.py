@@ -20,6 +20,7 @@ import numpy as np
 from ..core.plan_error import PlanError
 from ..geo.layout import located_plan
 from ..geo.located import LocatedBlock
+from ..textformat import ordinal
 from .dem import Bounds, Dem, DemTooLarge, read_dem
 from .evaluate import Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
 from .overview import overview
@@ -98,7 +99,8 @@ def terrain_result(scenario, block: LocatedBlock, dem: DemSource, run_in_m: floa
 def _sampled_note(factor: int | None) -> tuple[str, ...]:
     if not factor or factor <= 1:
         return ()
-    return (f"evaluated by windows; the map shows every {factor}th cell a side (the figures are over every cell)",)
+    return (f"evaluated by windows; the map shows every {ordinal(factor)} cell a side (the figures are over every "
+             "cell)",)
 
 
 def terrain_figures(scenario, block: LocatedBlock, dem: DemSource, run_in_m: float = 0.0,

@@ -66,7 +66,7 @@ def test_a_dem_file_gives_the_held_dems_figures_and_a_sampled_map(rough_file, mo
     block_cells = inside & (sampled.mask != OUTSIDE)  # heights are kept under the block's cells
     np.testing.assert_array_equal(dem.heights_m[block_cells], held.heights_m[rows[block_cells], cols[block_cells]])
     assert np.count_nonzero(sampled.mask != OUTSIDE) == pytest.approx(cells / k**2, rel=0.1)
-    assert any(f"every {k}th cell" in note for note in dem.notes)
+    assert any(f"every {k}{'rd' if k == 3 else 'th'} cell" in note for note in dem.notes)
     assert terrain_figures(scenario, block, DemFile(path)) == f
 
 

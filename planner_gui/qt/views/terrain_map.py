@@ -24,7 +24,7 @@ from ...project.terrain import TerrainFigureCache, scenario_terrain, shared_scen
 from ...terrain.source import DemSource
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled, TerrainResult
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data, viridis_rgb
-from ...textformat import metres, percent
+from ...textformat import metres, ordinal, percent
 from ..worker import emit_if_alive, job_outcome, join_all, start_thread
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
@@ -229,7 +229,9 @@ class TerrainMapView(QWidget):
             f"mean σz {metres(f.mean_sigma_z_m)} m, LE90 {metres(f.le90_m)} m; "
             f"{percent(f.share_within_requirement)} within "
             f"{data.required_m:g} m; shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
-            f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
+            f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m"
+            + (f"; evaluated by windows, the map shows every {ordinal(data.result.sampled)} cell a side"
+               if data.result.sampled > 1 else ""))
         rect = data.rect
         self.plot.setRange(xRange=(rect[0], rect[0] + rect[2]), yRange=(rect[1], rect[1] + rect[3]), padding=0.02)
 
