@@ -353,7 +353,7 @@ def _read_gdal(path: Path, max_cells: int, under: Bounds | None, factor: int = 1
                 raise _too_many(path, shape[0], shape[1], max_cells,
                                 "declares" if under is None and factor == 1 else "needs a window of")
             try:
-                if factor > 1:  # whole k × k blocks (the last may reach past the grid: GDAL fills them, masked)
+                if factor > 1:  # whole k × k blocks; where the last reach past the grid, averaged here
                     from rasterio.enums import Resampling
 
                     window = Window(window.col_off, window.row_off, shape[1] * factor, shape[0] * factor)
