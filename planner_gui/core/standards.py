@@ -192,11 +192,15 @@ def _erf_polynomial(t: np.ndarray) -> np.ndarray:
 
 
 def _normal_quantile(p: float) -> float:
-    """Two-sided standard-normal quantile z with erf(z/√2) = p (bisection)."""
+    """Two-sided standard-normal quantile z with erf(z/√2) = p (bisection on the C library's erf: a scalar,
+    so not `erf`'s numpy arrays, 100 × faster; only a guess and a bracket for `_mixture_radius`)."""
     lo, hi = 0.0, 40.0
+    root_half = math.sqrt(0.5)
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if float(erf(mid / np.sqrt(2.0))) < p:
+        if mid in (lo, hi):  # converged to the last bit
+            break
+        if math.erf(mid * root_half) < p:
             lo = mid
         else:
             hi = mid
