@@ -248,6 +248,21 @@ if bare "$CLI" evaluate "$TERRAIN" --json >"$tmp/terrain.json" 2>"$tmp/terrain.e
 else
     fail "evaluate --json over the terrain example" "$tmp/terrain.err"
 fi
+# Terrain of any size (SPEC §19): a 7201 × 7201 VRT (GDAL's gdalbuildvrt, when installed) holding the example's
+# tile, more cells than one read takes: read under the block, evaluated, the same cells as the tile.
+if command -v gdalbuildvrt >/dev/null 2>&1; then
+    tile="$BUNDLE/_internal/resources/examples/terrain/jacksboro.tif"
+    gdalbuildvrt -q -te -86.91375 33.232083333333335 -80.91291666666666 39.23291666666667 -tr 0.0008333333333333334 \
+        0.0008333333333333334 -vrtnodata -9999 "$tmp/terrain/big.vrt" "$tile"
+    sed "s#\"terrain/jacksboro.asc\"#\"$tmp/terrain/big.vrt\"#" "$TERRAIN" >"$tmp/terrain/big.json"
+    if bare "$CLI" evaluate "$tmp/terrain/big.json" --json >"$tmp/big.json" 2>"$tmp/big.err" \
+        && grep -q '"share_layover"' "$tmp/big.json" \
+        && [[ "$(grep -o '"cells": [0-9]*' "$tmp/big.json" | head -1)" == "$(grep -o '"cells": [0-9]*' "$tmp/terrain.json" | head -1)" ]]; then
+        pass "evaluate --json over a 7201 × 7201 VRT: $(grep -o '"cells": [0-9]*' "$tmp/big.json" | head -1), as over the tile"
+    else
+        fail "evaluate --json over a 7201 × 7201 VRT" "$tmp/big.err"
+    fi
+fi
 # Satellites (SPEC §20): the sensor presets and the validation table read from the bundle.
 SATELLITE="$BUNDLE/_internal/resources/examples/satellite-stereo.json"
 if bare "$CLI" evaluate "$SATELLITE" --json >"$tmp/satellite.json" 2>"$tmp/satellite.err" \
