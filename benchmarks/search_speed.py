@@ -31,7 +31,7 @@ from planner_gui.core.evaluation import evaluate
 from planner_gui.core.plan_error import PlanError
 from planner_gui.project import fileformat
 from planner_gui.resources import example_project_path
-from planner_gui.search import optimiser
+from planner_gui.search import engine
 from planner_gui.search.optimiser import SearchBounds, search
 
 GOAL_CANDIDATES_PER_S = 50_000
@@ -102,10 +102,10 @@ def main() -> None:
     rate = candidates / seconds
 
     # The same search with every candidate evaluated on all its samples (no screen).
-    strides = optimiser.SCREEN_STRIDES
-    optimiser.SCREEN_STRIDES = ()
+    strides = engine.SCREEN_STRIDES
+    engine.SCREEN_STRIDES = ()
     unscreened = search(base, project.bid, SearchBounds())
-    optimiser.SCREEN_STRIDES = strides
+    engine.SCREEN_STRIDES = strides
 
     sample = plain_candidates(base, args.plain)
     start = time.perf_counter()

@@ -1,7 +1,7 @@
 """One σz model (SPEC §16): the images at a point, and the ways of combining them.
 
 Every path that computes σz — the region (`core.evaluation`), the block (`core.block`), the polygon
-(`geo.layout`), the search's engine (`search.optimiser`) and the DEM (`terrain`) — builds the
+(`geo.layout`), the search's engine (`search.engine`) and the DEM (`terrain`) — builds the
 `Images` of its points and calls `combine` (right angle: `right_angle_combination`, Eq. 11 with the
 nearest image of each set).  Nothing else decides which images a point has or how they make σz.
 

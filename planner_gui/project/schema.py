@@ -315,7 +315,7 @@ IMAGE_FIELDS: tuple[FieldSpec, ...] = (
         ("sigma_along_m", "σ along", "1σ along-track position or timing error"))),
 )
 
-# The search's bounds (`planner_gui.search.optimiser.SearchBounds`): the dialog's labels and the words of its
+# The search's bounds (`planner_gui.search.bounds.SearchBounds`): the dialog's labels and the words of its
 # refusals, one place (issue 24 item 12: a refusal named the field ``altitude_max_m``).
 SEARCH_FIELDS: tuple[FieldSpec, ...] = (
     FieldSpec("modes", "Modes", "", "choice", "The viewing modes the search may try"),
