@@ -42,7 +42,8 @@ from ..project.scenario import with_unique_names
 from ..project.accuracy_statement import AccuracyStatement, accuracy_statement
 from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
-from ..terrain.evaluate import TerrainFigures
+from ..terrain.evaluate import TerrainCancelled, TerrainFigures
+from .cancel import Cancelled, ExportCancelled, stop_if_cancelled
 from .limits import check_export_size
 from .sorties_sheet import write_sorties_sheet
 from .workbook.chart import _write_chart_sheet
@@ -88,6 +89,7 @@ def export_workbook(
     progress: Progress | None = None,
     offered: int | None = None,
     dem: Dem | None = None,
+    cancelled: Cancelled | None = None,
 ) -> int | None:
     """Write the project's bid workbook (.xlsx), atomically; return the scenario (0-based) its Summary offers.
 
@@ -102,8 +104,9 @@ def export_workbook(
         statistics and the pictures.  The σz numbers on the grid sheets use at
         most `GRID_CAP_2D` (right angle) or `PROFILE_CAP` (parallel) samples.
     progress : callable, optional
-        Called as ``progress(done, total)`` as scenarios are written (from the
-        calling thread; the GUI runs this in a worker).
+        Called as ``progress(done, total)`` from the calling thread (the GUI runs this in a worker):
+        ``total`` is the scenarios + 2; ``done`` counts the scenarios written, then the other sheets
+        (``done == total - 1`` while the file is saved), then the save.
     offered : int, optional
         The scenario (0-based) the Summary offers, such as the app's selected
         row; by default `offered_scenario` picks it.
@@ -111,6 +114,9 @@ def export_workbook(
         The project's DEM (`planner_gui.project.terrain.project_dem`): each scenario's figures over the
         terrain go on the Scenarios sheet and in the Summary's accuracy statement, its terrain map on its
         grid sheet.
+    cancelled : callable, optional
+        Looked at between the steps (and within a scenario's figures over the DEM): True stops the export
+        with `ExportCancelled` and the file is not touched (a save under way is thrown away).
 
     Raises
     ------
@@ -118,6 +124,8 @@ def export_workbook(
         The file cannot be written.
     PlanError
         The DEM does not cover the block and a scenario's swaths.
+    ExportCancelled
+        ``cancelled()`` returned True.
     """
     if resolution < 1:
         raise ValueError("resolution must be at least 1")
@@ -125,7 +133,7 @@ def export_workbook(
     # The Summary looks its offer up by name: a name repeated further down is numbered in the workbook.
     project = dataclasses.replace(project, scenarios=with_unique_names(project.scenarios))
     scenarios = list(project.scenarios)
-    total_steps = len(scenarios) + 1
+    total_steps = len(scenarios) + 2
     report = progress or (lambda _done, _total: None)
     report(0, total_steps)
 
@@ -146,12 +154,16 @@ def export_workbook(
     statements: list[AccuracyStatement] | None = [] if terrains is not None else None  # RMSEz over the DEM
     scale = GridScale.of(scenarios)
     for index, scenario in enumerate(scenarios):
+        stop_if_cancelled(cancelled)
         evaluation = evaluate(scenario, resolution, project.bid.block)
         evaluations.append(evaluation)
         grid_ws = workbook.create_sheet(grid_sheet_title(index))
         _write_grid_sheet(grid_ws, index, scenario, evaluation, resolution, scale)
         if terrains is not None:
-            result = scenario_terrain(project, index, dem)
+            try:
+                result = scenario_terrain(project, index, dem, cancelled=cancelled)
+            except TerrainCancelled:
+                raise ExportCancelled() from None
             _write_terrain_map(grid_ws, project, scenario, result, evaluation.is_2d)
             terrains.append(result.figures)
             statements.append(accuracy_statement(scenario, evaluation, project.bid, project.block, result))
@@ -176,15 +188,21 @@ def export_workbook(
     for ws in workbook.worksheets:
         _page_header(ws, project.name)
     workbook.active = 0
-    _save_atomically(workbook, Path(path))
+    stop_if_cancelled(cancelled)
+    report(total_steps - 1, total_steps)
+    _save_atomically(workbook, Path(path), cancelled)
     report(total_steps, total_steps)
     return chosen
 
 
-def _save_atomically(workbook: Workbook, path: Path) -> None:
+def _save_atomically(workbook: Workbook, path: Path, cancelled: Cancelled | None = None) -> None:
     from ..project.atomic import write_file_atomically  # imported here: the rest of this module is edited elsewhere
 
-    write_file_atomically(path, workbook.save)
+    def save(temporary: Path) -> None:
+        workbook.save(temporary)
+        stop_if_cancelled(cancelled)  # cancelled while saving: the temporary goes, the file is untouched
+
+    write_file_atomically(path, save)
 
 
 def _set_properties(workbook: Workbook, project: Project) -> None:

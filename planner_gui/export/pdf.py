@@ -65,7 +65,8 @@ from ..project.project import Project
 from ..project.scenario import Scenario
 from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
-from ..terrain.evaluate import TerrainFigures, TerrainResult
+from ..terrain.evaluate import TerrainCancelled, TerrainFigures, TerrainResult
+from .cancel import Cancelled, ExportCancelled, stop_if_cancelled
 from .excel import APP_NAME, CITATION, GridScale, offered_scenario, share_down
 from .heatmap import image_size, render_sigma_png
 from .map_furniture import scale_bar_length_m, scale_bar_words, true_north_deg
@@ -190,21 +191,31 @@ class ProposalTerrain:
 
 
 def proposal_terrain(project: Project, dem: Dem, offered: int | None, evaluations: Sequence[Evaluation],
-                     progress: Callable[[int], None] | None = None) -> tuple[int, ProposalTerrain]:
+                     progress: Callable[[int], None] | None = None,
+                     cancelled: Cancelled | None = None) -> tuple[int, ProposalTerrain]:
     """Every scenario over ``dem`` by `scenario_terrain` (as the workbook and ``evaluate --json``), and the
     offered scenario: ``offered``, or `excel.offered_scenario` judged over the DEM when None.  Only the
     offered scenario's whole result is kept (the others' grids are dropped once their figures are taken;
-    a default offer is computed once more once known); ``progress(done)`` after each scenario.
+    a default offer is computed once more once known); ``progress(done)`` after each scenario; ``cancelled()``
+    True stops with `ExportCancelled`.
 
     Raises
     ------
     PlanError
         The DEM does not cover the block and a scenario's swaths (the message names the file).
+    ExportCancelled
+        ``cancelled()`` returned True.
     """
     figures: list[TerrainFigures] = []
     offered_result: TerrainResult | None = None
+    def over_dem(index: int) -> TerrainResult:
+        try:
+            return scenario_terrain(project, index, dem, cancelled=cancelled)
+        except TerrainCancelled:
+            raise ExportCancelled() from None
+
     for index in range(len(project.scenarios)):
-        result = scenario_terrain(project, index, dem)
+        result = over_dem(index)
         figures.append(result.figures)
         if index == offered:
             offered_result = result
@@ -213,7 +224,7 @@ def proposal_terrain(project: Project, dem: Dem, offered: int | None, evaluation
     if offered is None:
         offered = offered_scenario(project, evaluations, figures)
         assert offered is not None
-        offered_result = scenario_terrain(project, offered, dem)
+        offered_result = over_dem(offered)
     assert offered_result is not None
     return offered, ProposalTerrain(tuple(figures), offered_result)
 
@@ -225,6 +236,7 @@ def export_proposal(
     progress: Progress | None = None,
     offered: int | None = None,
     dem: Dem | None = None,
+    cancelled: Cancelled | None = None,
 ) -> int | None:
     """Write the project's bid as a PDF proposal, atomically; return the scenario (0-based) it offers (None: a
     project of images scenarios only, whose proposal is their page).
@@ -238,7 +250,8 @@ def export_proposal(
     resolution : int
         Samples per axis of each scenario's evaluation region.
     progress : callable, optional
-        Called as ``progress(done, total)`` as scenarios are evaluated.
+        Called as ``progress(done, total)`` as scenarios are evaluated (then over the DEM), ``done ==
+        total - 1`` while the pages are laid out and saved.
     offered : int, optional
         The scenario (0-based) offered; by default `excel.offered_scenario`
         picks it (the bid's offered option, else the cheapest that meets the
@@ -249,6 +262,8 @@ def export_proposal(
         option's figures over the terrain, a page its figures and terrain map,
         and the comparison every option's figures.  Without it the proposal
         has no terrain section.
+    cancelled : callable, optional
+        Looked at between the steps: True stops with `ExportCancelled`, the file untouched.
 
     Raises
     ------
@@ -257,6 +272,8 @@ def export_proposal(
         and a scenario's swaths.
     OSError
         The file cannot be written.
+    ExportCancelled
+        ``cancelled()`` returned True.
     """
     scenarios = list(project.scenarios)
     if not scenarios and project.images:  # images scenarios only (SPEC §20): their page is the proposal
@@ -268,18 +285,22 @@ def export_proposal(
     with_terrain = dem is not None and project.block is not None
     total_steps = len(scenarios) * (2 if with_terrain else 1) + 1
     evaluations: list[Evaluation] = []
+    report(0, total_steps)
     for index, scenario in enumerate(scenarios):
+        stop_if_cancelled(cancelled)
         evaluations.append(evaluate(scenario, resolution, project.bid.block))
         report(index + 1, total_steps)
     chosen = offered if offered is not None and 0 <= offered < len(scenarios) else None
     terrain = None
     if with_terrain:
         chosen, terrain = proposal_terrain(project, dem, chosen, evaluations,
-                                           lambda done: report(len(scenarios) + done, total_steps))
+                                           lambda done: report(len(scenarios) + done, total_steps), cancelled)
     elif chosen is None:
         chosen = offered_scenario(project, evaluations)
     assert chosen is not None
+    stop_if_cancelled(cancelled)
     data = proposal_bytes(project, evaluations, chosen, terrain)
+    stop_if_cancelled(cancelled)
     write_bytes_atomically(Path(path), data)
     report(total_steps, total_steps)
     return chosen

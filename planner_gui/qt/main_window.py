@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import copy
 import math
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
-from PySide6.QtCore import QByteArray, QItemSelectionModel, QObject, QRect, QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QByteArray, QItemSelectionModel, QRect, QSettings, Qt, QTimer
 from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QGuiApplication, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
@@ -18,7 +17,6 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMenu,
     QMessageBox,
-    QProgressDialog,
     QScrollArea,
     QTabWidget,
     QToolBar,
@@ -48,7 +46,7 @@ from .sigma_grid_export import SigmaGridExporter
 from .shortcuts import SHORTCUTS
 from .table_view import ScenarioTableView
 from .block_actions import BlockActions
-from .worker import failure_text, start_thread
+from .export_progress import CANCELLED as EXPORT_CANCELLED, ExportJob, step_words
 from .comparison import ComparisonActions
 from .views.cost_chart import ChartPoint, CostAccuracyChart
 from .views.panel import ScenarioViewsPanel
@@ -80,20 +78,6 @@ def app_settings() -> QSettings:
     """The user's settings (an INI file; tests redirect it with QSettings.setPath)."""
     return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANISATION, APPLICATION)
 
-
-
-
-EXPORT_CANCELLED = "\x00cancelled"
-"""What the export's worker reports when Cancel stopped it (no reason a person would read)."""
-
-
-class _ExportCancelled(Exception):
-    """Raised from the export's progress callback once Cancel is pressed."""
-
-
-class _ExportRelay(QObject):
-    progress = Signal(int, int)
-    finished = Signal(str)  # empty: success; else the reason
 
 
 class MainWindow(QMainWindow):
@@ -145,7 +129,7 @@ class MainWindow(QMainWindow):
         self.model.edit_accepted.connect(lambda _row, _column, text: self.show_status(text))
         self.model.terrain_ready.connect(self._show_terrain_figures)
         self.document.name_changed.connect(self._update_title)
-        self._export_thread: threading.Thread | None = None
+        self.export_job: ExportJob | None = None  # the Excel export's worker and progress box
         self.search_dialog: SearchDialog | None = None
         self._shown: tuple[int | None, Scenario | None] | None = None
 
@@ -596,7 +580,7 @@ class MainWindow(QMainWindow):
         self._default_dock_layout()
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802
-        if self._export_thread is not None and self._export_thread.is_alive():
+        if self.export_job is not None and self.export_job.running:
             self.show_status("Wait for the Excel export to finish")
             event.ignore()
             return
@@ -872,7 +856,7 @@ class MainWindow(QMainWindow):
             self.dialogs.error("Excel export is not available",
                                f"This build of the planner cannot write Excel files ({error}).")
             return False
-        if self._export_thread is not None and self._export_thread.is_alive():
+        if self.export_job is not None and self.export_job.running:
             self.show_status("An export is already running")
             return False
         if path is None:
@@ -884,27 +868,16 @@ class MainWindow(QMainWindow):
             path += ".xlsx"
         project = copy.deepcopy(self.document.project)  # the worker reads a snapshot, never the live project
         project_file = self.files.path  # its DEM, read in the worker
-        steps = max(1, len(project.scenarios) + 1)
-        progress = QProgressDialog("Writing the bid workbook…", "Cancel", 0, steps, self)
-        progress.setWindowTitle("Export bid to Excel")
-        progress.setWindowModality(Qt.WindowModality.WindowModal)
-        progress.setMinimumDuration(300)
-        progress.setAutoReset(False)
-        cancelled = threading.Event()
-        progress.canceled.connect(cancelled.set)
-        self.export_cancel = cancelled
-        relay = _ExportRelay(self)
-        relay.progress.connect(lambda done, total: (
-            progress.setMaximum(max(total, 1)), progress.setValue(done),
-            progress.setLabelText(f"Writing the bid workbook… scenario {min(done + 1, total - 1)} of {total - 1}"
-                                  if done < total - 1 else "Writing the bid workbook… the summary")))
-
+        scenarios = len(project.scenarios)
         outcome: dict[str, tuple[str, str]] = {}
 
+        def work(report: Callable[[int, int], None], cancelled: Callable[[], bool]) -> None:
+            # The same offer as the command line's: the bid's offered option, else the cheapest compliant.
+            offered = export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=report,
+                                      dem=project_dem(project, project_file), cancelled=cancelled)
+            outcome["offer"] = self.offer_note(project, offered)
+
         def finished(reason: str) -> None:
-            progress.reset()
-            progress.deleteLater()
-            relay.deleteLater()
             if reason == EXPORT_CANCELLED:
                 self.show_status(f"Export cancelled: {path} was not written")
             elif reason:
@@ -916,27 +889,10 @@ class MainWindow(QMainWindow):
                 if warning:
                     self.dialogs.warning("The offered option misses the requirement", warning)
 
-        relay.finished.connect(finished)
-
-        def report(done: int, total: int) -> None:
-            if cancelled.is_set():
-                raise _ExportCancelled  # before the workbook is saved: nothing is written
-            relay.progress.emit(done, total)
-
-        def work() -> None:
-            try:
-                # The same offer as the command line's: the bid's offered option, else the cheapest compliant.
-                offered = export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=report,
-                                          dem=project_dem(project, project_file))
-                outcome["offer"] = self.offer_note(project, offered)
-            except _ExportCancelled:
-                relay.finished.emit(EXPORT_CANCELLED)
-            except Exception as error:  # noqa: BLE001 - the worker must always report back
-                relay.finished.emit(failure_text(error))
-            else:
-                relay.finished.emit("")
-
-        self._export_thread = start_thread(work, "excel-export")
+        self.export_job = ExportJob(self, "Export bid to Excel",
+                                    lambda done, total: step_words(done, total, scenarios, "bid workbook"),
+                                    work, "excel-export")
+        self.export_job.finished.connect(finished)
         return True
 
     def suggested_export_path(self) -> Path:

@@ -1,36 +1,45 @@
-"""File ▸ Export Bid as PDF: the proposal (`planner_gui.export.pdf`) written off the UI thread."""
+"""File ▸ Export Bid as PDF: the proposal (`planner_gui.export.pdf`) written off the UI thread, behind a progress
+box with Cancel (`export_progress.ExportJob`)."""
 
 from __future__ import annotations
 
 import copy
-import threading
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
-from PySide6.QtCore import QObject, Signal
+from PySide6.QtCore import QObject
 from PySide6.QtWidgets import QFileDialog
 
 from ..core.evaluation import DEFAULT_RESOLUTION
 from ..project.terrain import project_dem
-from .worker import failure_text, start_thread
+from .export_progress import CANCELLED, ExportJob, step_words
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
+
+
+def proposal_step_words(done: int, total: int, scenarios: int) -> str:
+    """The progress box's line: `export_proposal` evaluates every scenario, then, with a DEM (``total`` is
+    then 2 × scenarios + 1), every scenario over it, then lays the pages out and saves them."""
+    if scenarios <= done < total - 1:
+        return f"Writing the proposal… scenario {done - scenarios + 1} of {scenarios} over the DEM"
+    return step_words(done, total, scenarios, "proposal")
 
 
 class ProposalExporter(QObject):
     """Writes the window's project as a PDF proposal offering what the command line offers: the bid's offered
     option (Scenario ▸ Offer to the Client), else the cheapest that meets the requirement."""
 
-    finished = Signal(str)  # empty: success; else the reason
-
     def __init__(self, window: "MainWindow") -> None:
         super().__init__(window)
         self.window = window
-        self.thread: threading.Thread | None = None
+        self.job: ExportJob | None = None
         self._path = ""
         self._offer = ("", "")  # (what was offered, a warning), set by the worker before it reports
-        self.finished.connect(self._finished)
+
+    @property
+    def running(self) -> bool:
+        return self.job is not None and self.job.running
 
     def export(self, path: str | None = None) -> bool:
         """Ask for a file (unless ``path``), then write the proposal in a worker; False if nothing started."""
@@ -41,7 +50,7 @@ class ProposalExporter(QObject):
             window.dialogs.error("PDF export is not available",
                                  f"This build of the planner cannot write PDF files ({error}).")
             return False
-        if self.thread is not None and self.thread.is_alive():
+        if self.running:
             window.show_status("A PDF export is already running")
             return False
         project = copy.deepcopy(window.document.project)  # the worker reads a snapshot
@@ -61,22 +70,29 @@ class ProposalExporter(QObject):
         project_file = window.files.path  # its DEM, read in the worker
         self._offer = ("", "")
         window.show_status("Writing the PDF proposal…")
+        scenarios = len(project.scenarios)
 
-        def work() -> None:
-            try:
-                offered = export_proposal(project, path, resolution=DEFAULT_RESOLUTION,
-                                          dem=project_dem(project, project_file))
-                self._offer = window.offer_note(project, offered)
-            except Exception as error:  # noqa: BLE001 - the worker must always report back
-                self.finished.emit(failure_text(error))
-            else:
-                self.finished.emit("")
+        def work(report: Callable[[int, int], None], cancelled: Callable[[], bool]) -> None:
+            offered = export_proposal(project, path, resolution=DEFAULT_RESOLUTION, progress=report,
+                                      dem=project_dem(project, project_file), cancelled=cancelled)
+            self._offer = window.offer_note(project, offered)
 
-        self.thread = start_thread(work, "pdf-export")
+        self.job = ExportJob(window, "Export bid as PDF",
+                             lambda done, total: proposal_step_words(done, total, scenarios),
+                             work, "pdf-export")
+        self.job.finished.connect(self._finished)
         return True
 
+    def wait(self, msecs: int = -1) -> bool:
+        """Block until the worker is done (closing, tests); False if it still runs after ``msecs``."""
+        from .worker import join_all
+
+        return join_all([None if self.job is None else self.job.thread], msecs)
+
     def _finished(self, reason: str) -> None:
-        if reason:
+        if reason == CANCELLED:
+            self.window.show_status(f"PDF export cancelled: {self._path} was not written")
+        elif reason:
             self.window.dialogs.error("Cannot export the bid", f"{self._path}\n\n{reason}")
             self.window.show_status("PDF export failed")
         else:

@@ -300,10 +300,10 @@ def test_the_write_is_atomic(tmp_path, project, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bid.xlsx"]
 
 
-def test_progress_reports_every_scenario_then_the_save(tmp_path, project):
+def test_progress_reports_every_scenario_then_the_sheets_then_the_save(tmp_path, project):
     calls: list[tuple[int, int]] = []
     export_workbook(project, tmp_path / "bid.xlsx", resolution=4, progress=lambda d, t: calls.append((d, t)))
-    total = len(project.scenarios) + 1
+    total = len(project.scenarios) + 2
     assert calls == [(done, total) for done in range(total + 1)]
 
 
@@ -477,3 +477,27 @@ def test_no_number_format_names_a_currency(workbook, project):
         for row in ws.iter_rows():
             for c in row:
                 assert currency not in c.number_format and "USD" not in c.number_format, (ws.title, c)
+
+
+@pytest.mark.parametrize("stop_after", [1, 3, "save"])
+def test_a_cancelled_export_leaves_the_previous_file_and_no_temporary(tmp_path, project, stop_after):
+    # Issue 24, item 8: Cancel at a scenario, or while the file is saved, writes nothing.
+    from planner_gui.export.cancel import ExportCancelled
+
+    path = tmp_path / "bid.xlsx"
+    path.write_bytes(b"the previous bid")
+    calls: list[int] = []
+
+    def progress(done: int, total: int) -> None:
+        calls.append(done)
+
+    def cancelled() -> bool:
+        if stop_after == "save":  # the sheets are written, the workbook is being saved
+            return bool(calls) and calls[-1] == len(project.scenarios) + 1
+        return len(calls) > stop_after
+
+    with pytest.raises(ExportCancelled):
+        export_workbook(project, path, resolution=4, progress=progress, cancelled=cancelled)
+    assert path.read_bytes() == b"the previous bid"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bid.xlsx"]
+    assert calls[-1] == (len(project.scenarios) + 1 if stop_after == "save" else stop_after)

@@ -218,10 +218,9 @@ def test_the_default_layout_fits_a_long_name_and_every_column(window, qtbot) -> 
 def test_export_bid_can_be_cancelled_and_then_writes_nothing(window, qtbot, tmp_path: Path) -> None:
     # Issue 24, item 8: a 20 s export behind a "0 %" box with no Cancel.
     target = tmp_path / "bid.xlsx"
-    window.export_cancel = None
     assert window.export_bid(str(target))
-    window.export_cancel.set()  # as the dialog's Cancel button does
-    qtbot.waitUntil(lambda: not window._export_thread.is_alive(), timeout=60_000)
+    window.export_job.box.canceled.emit()  # as the dialog's Cancel button does
+    qtbot.waitUntil(lambda: not window.export_job.running, timeout=60_000)
     qtbot.waitUntil(lambda: "cancelled" in window.statusBar().currentMessage(), timeout=10_000)
     assert not target.exists()
     assert not list(tmp_path.glob("*.xlsx*"))  # no partial or temporary file left
