@@ -52,7 +52,7 @@ from ..search.optimiser import (
     search,
 )
 from ..search.terrain import over_terrain
-from ..terrain.dem import read_dem
+from ..project.terrain import shared_dem
 from ..textformat import metres, percent
 from .messages import describe
 from .models.undo import ProjectEditor
@@ -115,9 +115,11 @@ def run_search(base: Scenario, bid: BidInputs, bounds: SearchBounds, block: Loca
                   block=block)
     if not with_dem or not flat.plans:
         return SearchOutcome(flat)
-    phase(f"Checking the cheapest plans over {dem_path.name}…")
     try:
-        checked = over_terrain(flat, block, read_dem(dem_path), bid.run_in_m,
+        phase(f"Reading {dem_path.name}…")
+        dem = shared_dem(dem_path)  # the copy the window's Terrain tab and table already read, if any
+        phase(f"Checking the cheapest plans over {dem_path.name}…")
+        checked = over_terrain(flat, block, dem, bid.run_in_m,
                                progress=lambda f: progress(flat_share + (1.0 - flat_share) * f),
                                cancelled=cancelled)
     except PlanError as error:

@@ -25,7 +25,7 @@ from ..project.bidding import JobBid, job_bid
 from ..project.job import block_as_project, validate_job
 from ..project.project import Project
 from ..project.sortie_files import job_json
-from ..project.terrain import project_dem
+from ..project.terrain import project_dem, terrain_path
 from ..textformat import percent
 from .optimiser import Plan, SearchBounds, SearchResult, plan_json, result_json, search
 from .terrain import over_terrain
@@ -96,11 +96,16 @@ def search_block(project: Project, name: str, bounds: SearchBounds,
     check_ceiling(project, bounds)
     searched, index = block_as_project(project, name)
     base = searched.scenarios[index]
-    result = search(base, searched.bid, bounds, progress=progress, cancelled=cancelled, block=searched.block)
+    report = progress or (lambda fraction: None)
+    # With a DEM the flat search fills half of the block's progress and the check over the DEM the rest.
+    flat_share = 0.5 if terrain_path(searched, project_file) is not None else 1.0
+    result = search(base, searched.bid, bounds, progress=lambda f: report(flat_share * f), cancelled=cancelled,
+                    block=searched.block)
     # The whole grid: the search tries plans whose swaths reach beyond the project's scenarios'.
     dem = project_dem(searched, project_file, whole=True)
     if dem is not None:
-        result = over_terrain(result, searched.block, dem, searched.bid.run_in_m, cancelled=cancelled)
+        result = over_terrain(result, searched.block, dem, searched.bid.run_in_m,
+                              lambda f: report(flat_share + (1.0 - flat_share) * f), cancelled)
     return base.name, result
 
 

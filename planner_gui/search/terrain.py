@@ -73,7 +73,10 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     run_in_m : float
         The bid's run-in plus run-out (passed on to the located plan).
     progress, cancelled : callable, optional
-        As `search`: the fraction of the plans checked; True stops with `SearchCancelled`.
+        As `search`: ``progress(fraction)``, 0 … 1, rising within each plan's evaluation too (the screen on the
+        overview fills the first half when there is one, the checks at full resolution the rest; 1 at the
+        end, also when the checks stop early at ``keep`` plans); ``cancelled()`` True stops with
+        `SearchCancelled`.
     keep : int
         Stop once this many plans pass over the DEM (the ranking's cheapest).
     screen : bool
@@ -101,6 +104,12 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     started = time.perf_counter()
     report = progress or (lambda fraction: None)
     stop = cancelled or (lambda: False)
+
+    def within(low: float, high: float) -> Callable[[float], None]:
+        """One plan's evaluation reported as the share ``low`` … ``high`` of the whole."""
+        return lambda fraction: report(high if fraction >= 1.0 else low + (high - low) * max(fraction, 0.0))
+
+    report(0.0)
     kept: list[Plan] = []
     dropped: list[tuple[Plan, TerrainFigures]] = []
     unchecked: list[tuple[Plan, PlanError]] = []  # plans whose swaths the DEM does not cover (modes differ)
@@ -111,9 +120,11 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
     if factor > 1:
         coarse = overview(dem, factor)
         finalists = []
+        share = 0.5 / len(result.plans)
         for number, plan in enumerate(result.plans):
             try:
-                figures = evaluate_terrain(plan.scenario, block, coarse, run_in_m, cancelled=stop).figures
+                figures = evaluate_terrain(plan.scenario, block, coarse, run_in_m,
+                                           within(number * share, (number + 1) * share), stop).figures
             except TerrainCancelled:
                 raise SearchCancelled() from None
             except PlanError:  # the overview's edge: the full resolution says
@@ -124,18 +135,20 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
                 else:
                     dropped.append((plan, figures))
                     screened_out.add(id(plan))
-            report(0.5 * (number + 1) / len(result.plans))
+            report((number + 1) * share)
     start = 0.5 if factor > 1 else 0.0
+    step = (1.0 - start) / max(len(finalists), 1)
     for number, plan in enumerate(finalists):
         if len(kept) >= keep:
             break
         try:
-            figures = evaluate_terrain(plan.scenario, block, dem, run_in_m, cancelled=stop).figures
+            figures = evaluate_terrain(plan.scenario, block, dem, run_in_m,
+                                       within(start + number * step, start + (number + 1) * step), stop).figures
         except TerrainCancelled:
             raise SearchCancelled() from None
         except PlanError as error:
             unchecked.append((plan, error))
-            report(start + (1.0 - start) * (number + 1) / max(len(finalists), 1))
+            report(start + (number + 1) * step)
             continue
         checked += 1
         if figures.share_within_requirement >= result.within - _SHARE_SLACK:
@@ -143,7 +156,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
                                             mean_sigma_z_m=figures.mean_sigma_z_m, terrain=figures))
         else:
             dropped.append((plan, figures))
-        report(start + (1.0 - start) * (number + 1) / max(len(finalists), 1))
+        report(start + (number + 1) * step)
     dropped.sort(key=lambda item: result.plans.index(item[0]))
     kept.sort(key=lambda p: (p.bid_total, p.mean_sigma_z_m if math.isfinite(p.mean_sigma_z_m) else math.inf))
     cheaper_dropped = [(p, f) for p, f in dropped if not kept or p.bid_total < kept[0].bid_total]
@@ -180,6 +193,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: Dem, run_in_m: 
             words = f"{words}; {note}" if words else note
         else:
             reason = f"{reason}; {note}"
+    report(1.0)  # also when the checks stopped at `keep` plans before the last finalist
     fields = {field.name: getattr(result, field.name) for field in dataclasses.fields(SearchResult)}
     return TerrainSearchResult(**{**fields, "candidates": result.candidates + checked,
                                   "seconds": result.seconds + time.perf_counter() - started, "plans": tuple(kept),

@@ -109,10 +109,15 @@ def test_progress_goes_through_the_search_then_the_dem_and_the_ui_keeps_turning(
     dialog._relay.phase.connect(lambda _text: ticks.start())
     run_to_the_end(qtbot, dialog)
     ticks.stop()
+    reading = events.index("Reading jacksboro.asc…")
     phase = events.index("Checking the cheapest plans over jacksboro.asc…")
-    before, after = events[:phase], [e for e in events[phase + 1:] if e != "tick"]
+    assert reading < phase
+    before = [e for e in events[:phase] if isinstance(e, float)]
+    after = [e for e in events[phase + 1:] if isinstance(e, float)]
     assert before and max(before) <= 0.5 and after and min(after) >= 0.5
     assert before + after == sorted(before + after)
+    # The check over the DEM moves the bar before its end (issue 24, item 8), and ends it at 1.
+    assert any(0.5 < e < 1.0 for e in after) and after[-1] == 1.0
     assert dialog.progress.value() == 1000
     # The event loop ran while the DEM was checked (a check on the UI thread would give no tick).
     assert events.count("tick") >= 5

@@ -162,3 +162,23 @@ def test_optimise_says_how_many_plans_it_checked_over_the_dem():
     # The Jacksboro block's 24,000 cells are fewer than an overview would be worth: every plan checked in full.
     line = next(line for line in result.stdout.splitlines() if line.startswith("over the DEM: "))
     assert line.endswith("checked at full resolution") and "screened" not in line
+
+
+def test_progress_rises_through_the_screen_and_the_checks_to_one(jacksboro, monkeypatch):
+    # Issue 24, item 8: with terrain the bar sat still for seconds; it now moves within each plan's evaluation
+    # (the screen on the overview the first half, the checks the rest) and ends at 1 even when the checks stop
+    # early at `keep` plans.
+    import planner_gui.search.terrain as terrain
+
+    project, dem = jacksboro
+    monkeypatch.setattr(terrain, "SCREEN_CELLS", 3_000)  # a 1/2 overview, as above
+    flat = search(project.scenarios[0], project.bid, SearchBounds(within=0.9))
+    seen: list[float] = []
+    screened = over_terrain(flat, project.block, dem, project.bid.run_in_m, progress=seen.append, keep=1)
+    assert screened.overview_factor == 2 and screened.checked < len(flat.plans)
+    assert seen[0] == 0.0 and seen[-1] == 1.0
+    assert all(b >= a - 1e-12 for a, b in zip(seen, seen[1:]))
+    screening = [f for f in seen if 0.0 < f < 0.5]
+    # More reports than plans screened: the bar moves inside a plan's evaluation, not only between plans.
+    assert len(set(screening)) > len(flat.plans)
+    assert max(f for f in seen if f < 1.0) > 0.5  # the checks at full resolution reported too
