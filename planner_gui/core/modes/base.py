@@ -48,6 +48,8 @@ class ViewingMode:
 
     key: str = ""
     label: str = ""
+    colour: str = "808080"
+    """The mode's colour where plans are drawn by mode (the workbook's cost charts), as RRGGBB hex."""
     is_2d: bool = False
     sigma_grows_with_range: bool = False
     """True when σz never decreases with the ground range from the lines (the search counts rows by bisection)."""

@@ -15,6 +15,7 @@ MIN_REGION_M = 10.0
 class OppositeSide(ParallelMode):
     key = "opposite-side"
     label = "Parallel, opposite side"
+    colour = "482576"
     far_sign = -1
     fields = COMMON_FIELDS | {"look", "altitude2_m"}
     region_rule = ("two facing lines d apart: where both swaths reach, G1 from max(near, d − near − W) "

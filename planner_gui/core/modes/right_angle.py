@@ -14,6 +14,7 @@ from .base import COMMON_FIELDS, ViewingMode
 class RightAngle(ViewingMode):
     key = "right-angle"
     label = "Right angle"
+    colour = "D9822B"
     is_2d = True
     sigma_grows_with_range = True  # Eq. 11 grows with x and y (x, y ≥ 0)
     fields = (COMMON_FIELDS - {"earth"}) | {"sigma_ortho_deg"}  # Eq. 11 is flat

@@ -13,6 +13,7 @@ from .base import COMMON_FIELDS, BlockPart, ParallelMode, check_positive_spacing
 class SameSide(ParallelMode):
     key = "same-side"
     label = "Parallel, same side"
+    colour = "2A788E"
     fields = COMMON_FIELDS | {"look", "altitude2_m", "coverage", "reduction", "combination"}
     region_rule = ("n lines every d: the ground every line sees, G from near to near + W − (n − 1)·d "
                    "(n = 2, d = 15 km: 9–31 km, Figure 4).")

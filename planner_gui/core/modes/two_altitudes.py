@@ -25,6 +25,7 @@ class _TwoAltitudes(ParallelMode):
 class TwoAltitudesStacked(_TwoAltitudes):
     key = "two-altitudes-stacked"
     label = "Parallel, two altitudes stacked"
+    colour = "3E9B36"
     region_rule = "two lines over one track at altitude_m and altitude2_m: G from near to near + W."
     lines_rule = "2·⌈B/W⌉ lines: a track every W, flown once at each altitude."
     cost_rule = "collection 0.5 (two lines per swath width); reduction 2/4."
@@ -48,6 +49,7 @@ class TwoAltitudesStacked(_TwoAltitudes):
 class TwoAltitudesOffset(_TwoAltitudes):
     key = "two-altitudes-offset"
     label = "Parallel, two altitudes offset"
+    colour = "7AB648"
     region_rule = "the farther line d behind at altitude2_m: G from near to near + W − d."
     lines_rule = "⌈B/d⌉ + 1 lines every d, alternating between altitude_m and altitude2_m."
     cost_rule = "collection W/(4d), as same-side lines every d; reduction 2/4."

@@ -29,19 +29,10 @@ from .common import BOLD, CURRENCY_NAME, FONT_NAME, NOTE_FONT, SCENARIOS_SHEET, 
 
 # --- charts ----------------------------------------------------------------------------------------------
 
-# Colours of the viewing modes on the charts (a mode registered later gets grey).
-MODE_COLOURS = {
-    "same-side": "2A788E",
-    "two-altitudes-stacked": "3E9B36",
-    "two-altitudes-offset": "7AB648",
-    "opposite-side": "482576",
-    "right-angle": "D9822B",
-}
-
-
 def _mode_colour(scenario: Scenario) -> tuple[str, str]:
+    """The scenario's viewing mode's colour on the charts and its label: the mode's own (`ViewingMode.colour`)."""
     mode = viewing_mode(scenario)
-    return MODE_COLOURS.get(mode.key, "808080"), mode.label
+    return mode.colour, mode.label
 
 
 LABEL_POSITIONS = {"r": (1.0, 0.0), "l": (-1.0, 0.0), "t": (0.0, 1.0), "b": (0.0, -1.0)}
