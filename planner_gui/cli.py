@@ -17,15 +17,15 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from .project import commands
-from .project.flight_lines import write_flight_lines
-from .project.terrain import rebase_terrain
 from .project.bidding import block_result, scenario_bid
 from .project.client_price import client_price
 from .core.evaluation import DEFAULT_RESOLUTION, Evaluation, evaluate
 from .core.geometry import combination_label
 from .core.plan_error import PlanError
 from .geo.safe_paths import one_line
-from .project.outputs import refuse_protected, same_file
+# The commands' own modules are imported where a command needs them: `project.terrain`, `project.outputs` and
+# the lines bring pyproj, shapely and the DEM's readers, which a project without a located block never needs
+# (issue 24, item 14: most of a one-scenario `evaluate`'s start).
 from .core.simulation import DEFAULT_TRIALS, MAX_TRIALS, MIN_TRIALS, SimulationCheck, check_by_simulation
 from .project import fileformat
 from .project.project import Project
@@ -352,9 +352,11 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.command == "evaluate":
         # One scenario at a time: each Evaluation (its grids) is dropped once its figures are taken.
         evaluations = (evaluate(s, args.resolution, project.bid.block) for s in project.scenarios)
-        from .project.terrain import project_dem
+        dem = None
+        if project.block is not None:  # a DEM needs a located block: without one, no terrain module is loaded
+            from .project.terrain import project_dem
 
-        dem = project_dem(project, args.project)
+            dem = project_dem(project, args.project)
         for note in dem.notes if dem is not None else ():
             print(f"planner-gui: note: {note}", file=sys.stderr)
         if args.json:
@@ -385,6 +387,20 @@ def _run_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def refuse_protected(outputs: Sequence[Path], project: Project, project_file: Path) -> None:
+    """`project.outputs.refuse_protected`, imported when a command writes a file."""
+    from .project.outputs import refuse_protected as refuse
+
+    refuse(outputs, project, project_file)
+
+
+def rebase_terrain(project: Project, origin: Path | None, output: Path) -> Project:
+    """`project.terrain.rebase_terrain`, imported when a command writes a project."""
+    from .project.terrain import rebase_terrain as rebase
+
+    return rebase(project, origin, output)
+
+
 def _positive(text: str) -> int:
     try:
         value = int(text)
@@ -399,6 +415,8 @@ def _write_lines(project: Project, args: argparse.Namespace) -> int:
     if project.block is None:
         raise PlanError("", str(args.project), f"{args.project}: the project has no located block: set one with "
                                                "planner-gui block PROJECT --aoi FILE -o OUT.json")
+    from .project.flight_lines import write_flight_lines
+
     index = pick_scenario(project, args.scenario)
     plan, written = write_flight_lines(project, index, args.output, args.project)
     write_output(f"wrote {plan.line_count} lines ({plan.line_km:,.1f} line-km) of scenario {index + 1} to "
@@ -410,7 +428,7 @@ def _set_block(project: Project, args: argparse.Namespace) -> int:
     from .geo.aoi import read_aoi
     from .geo.located import make_block
 
-    from .project.terrain import check_dem_covers, dem_under_block, with_dem
+    from .project.terrain import check_dem_covers, dem_under_block, rebase_terrain, with_dem
 
     if args.aoi is None and args.dem is None:
         raise PlanError("--aoi", None, "give --aoi (the block), --dem (its terrain) or both")
@@ -700,6 +718,8 @@ def check_table(result: SimulationCheck) -> str:
 
 
 def _refuse_overwriting_the_input(project: Path, output: Path) -> None:
+    from .project.outputs import same_file
+
     if same_file(project, output):
         raise PlanError("--output", str(output), "is the project file itself: writing it would destroy the "
                                                  "project; give the workbook another name")
@@ -821,7 +841,12 @@ def evaluation_json(project: Project, evaluations: Iterable[Evaluation], resolut
     """The ``evaluate --json`` object; ``evaluations`` is consumed one at a time (it may be a generator);
     each scenario gets ``terrain`` figures over ``dem`` (the project's DEM) when given; each block of the job
     its figures, over its own DEM when it names one (relative to ``project_file``)."""
-    from .project.sortie_files import job_json
+    def job_json(project: Project, project_file: Path | None, resolution: int) -> dict[str, Any] | None:
+        if project.job is None or not project.job.blocks:  # no job: its modules (the DEM's too) stay unloaded
+            return None
+        from .project.sortie_files import job_json as sorties_json
+
+        return sorties_json(project, project_file, resolution)
 
     return {
         "project": project.name,

@@ -1,13 +1,19 @@
-"""Coordinate reference systems: the planning CRS and transformations (pyproj, offline database)."""
+"""Coordinate reference systems: the planning CRS and transformations (pyproj, offline database).
+
+pyproj is imported by the functions that use it, not with this module: a command on a project without a
+located block never needs PROJ, and importing it is most of the command line's start (issue 24, item 14).
+"""
 
 from __future__ import annotations
 
 import re
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pyproj import CRS, Proj, Transformer
-from pyproj.exceptions import CRSError
+
+if TYPE_CHECKING:
+    from pyproj import CRS, Transformer
 
 from ..core.plan_error import PlanError
 
@@ -51,6 +57,9 @@ def user_crs(text: str, where: str) -> CRS:
     PlanError
         It names a file, or pyproj cannot read it.
     """
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
     refuse_file_references(text, where)
     try:
         return CRS.from_user_input(text)
@@ -86,6 +95,9 @@ def planning_crs(text: str) -> CRS:
         refuse_file_references(text, "crs")
     except PlanError as error:
         raise PlanError("crs", text, error.rule.removeprefix("crs: ")) from None
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
     try:
         crs = CRS.from_user_input(text)
     except CRSError as error:
@@ -107,6 +119,8 @@ def parsed_crs(text: str) -> CRS:
     pyproj.exceptions.CRSError
         The text is no CRS.
     """
+    from pyproj import CRS
+
     return CRS.from_user_input(text)
 
 
@@ -119,6 +133,8 @@ def same_crs(a: str, b: str) -> bool:
 @lru_cache(maxsize=64)
 def transformer(source: str, target: str) -> Transformer:
     """A cached always-x-y (longitude, latitude first) transformer between two CRS."""
+    from pyproj import Transformer
+
     return Transformer.from_crs(parsed_crs(source), parsed_crs(target), always_xy=True)
 
 
@@ -165,6 +181,8 @@ def _check_planning_crs(text: str, lon: tuple[float, ...], lat: tuple[float, ...
         raise PlanError("crs", text, f"has an area of use ({_degrees(use.west, use.south)} to "
                                      f"{_degrees(use.east, use.north)}) that does not hold the block: use a CRS whose "
                                      f"area of use holds it, such as its UTM zone ({_suggestion(lon_a, lat_a)})")
+    from pyproj import Proj
+
     factors = Proj(crs).get_factors(lon_a, lat_a, errcheck=False)
     k = np.asarray(factors.parallel_scale, dtype=float)
     h = np.asarray(factors.meridional_scale, dtype=float)
@@ -204,6 +222,9 @@ def _suggestion(lon: np.ndarray, lat: np.ndarray) -> str:
 
 def crs_from_wkt(wkt: str, where: str) -> CRS:
     """The CRS of a ``.prj`` file's WKT, or `PlanError` naming ``where``."""
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
     refuse_file_references(wkt, where)
     try:
         return CRS.from_wkt(wkt)

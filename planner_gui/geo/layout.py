@@ -12,10 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import lru_cache
-
-import shapely
-from shapely.geometry import box
-from shapely.geometry.base import BaseGeometry
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +21,10 @@ from ..core.evaluation import DEFAULT_RESOLUTION, error_budget
 from ..core.modes import viewing_mode
 from ..core.plan import Block, FlightLine, LineTotals, look_side
 from .located import BlockFrame, LocatedBlock
+
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+# shapely is imported where the lines meet the polygon: an unlocated block never needs it (issue 24, item 14).
 
 # Evaluations for the stereo pattern only (the block figures do not depend on the grid).
 PATTERN_RESOLUTION = 64
@@ -54,6 +55,8 @@ class LocatedPlan(LineTotals):
 
 def _clip(line: FlightLine, frame: BlockFrame) -> tuple[float, float] | None:
     """The along-track extent of the polygon within the line's swath, or None when the swath misses it."""
+    from shapely.geometry import box
+
     s0, s1 = line.swath_across_m()
     big = 1e9
     strip = box(s0, -big, s1, big) if line.set == "A" else box(-big, s0, big, s1)
@@ -79,6 +82,8 @@ def located_lines(scenario, block: LocatedBlock, run_in_m: float
 @lru_cache(maxsize=256)
 def _located_lines(scenario, block: LocatedBlock, run_in_m: float
                    ) -> tuple[tuple[FlightLine, ...], tuple[BaseGeometry, ...]]:
+    from shapely.geometry import box
+
     frame = block.frame
     mode = viewing_mode(scenario)
     plan = mode.layout(scenario, Block(frame.length_m, frame.width_m, run_in_m))
@@ -120,6 +125,9 @@ def polygon_weights(block: LocatedBlock, two_d: bool, resolution: int) -> np.nda
 
     Parallel modes: the area of the polygon in each band across the extent (exact); right angle: each
     cell's area where its centre is inside the polygon."""
+    import shapely
+    from shapely.geometry import box
+
     frame = block.frame
     probe = Block(frame.length_m, frame.width_m)
     from ..core.modes import RIGHT_ANGLE, SAME_SIDE
@@ -138,5 +146,8 @@ def polygon_weights(block: LocatedBlock, two_d: bool, resolution: int) -> np.nda
 
 def _bands(intervals: list[tuple[float, float]]) -> BaseGeometry:
     """Bands across the block (x from a to b, every y) as one geometry."""
+    import shapely
+    from shapely.geometry import box
+
     big = 1e9
     return shapely.union_all([box(a, -big, b, big) for a, b in intervals]) if intervals else box(0, 0, 0, 0)

@@ -4,6 +4,9 @@
 right of the heading), ``y`` along them, both from the corner of the polygon's extent, so that the core's
 unlocated L × B layout (`planner_gui.core.plan`) applies with L and B the polygon's extent along and across
 the heading.
+
+shapely (and pyproj, `geo.crs`) is imported where a block is made or framed, not with this module: a project
+without a located block never needs them (issue 24, item 14).
 """
 
 from __future__ import annotations
@@ -11,15 +14,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import shapely
-from shapely.geometry import Polygon
-from shapely.validation import explain_validity
 
 from ..core.plan_error import PlanError
 from .crs import centred_tm_crs, check_planning_crs, planning_crs, to_planning, to_wgs84, utm_crs_for
+
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
 
 MAX_VERTICES = 20_000
 Ring = tuple[tuple[float, float], ...]
@@ -90,6 +93,8 @@ def make_block(polygon: Any, heading_deg: Any = None, crs: Any = None, holes: An
         # its centroid at 180°, not at 0°, half the world away.
         lon = np.array([p[0] for p in ring])
         lon = lon[0] + (lon - lon[0] + 180.0) % 360.0 - 180.0
+        from shapely.geometry import Polygon
+
         centroid = Polygon(zip(lon, [p[1] for p in ring])).centroid
         crs = default_crs(ring, (centroid.x + 180.0) % 360.0 - 180.0, centroid.y)
     if not isinstance(crs, str):
@@ -100,6 +105,8 @@ def make_block(polygon: Any, heading_deg: Any = None, crs: Any = None, holes: An
         raise error.within(where) from None
     shape = _planning_polygon(ring, hole_rings, crs)
     if not shape.is_valid:
+        from shapely.validation import explain_validity
+
         raise PlanError(f"{where}.polygon", f"{len(ring)} points",
                         f"is not a simple polygon: {explain_validity(shape)}")
     if shape.area <= 0:
@@ -127,6 +134,8 @@ def default_crs(ring: Ring, longitude: float, latitude: float) -> str:
 
 
 def _planning_polygon(ring: Ring, holes: tuple[Ring, ...], crs: str) -> Polygon:
+    from shapely.geometry import Polygon
+
     def project(points: Ring) -> list[tuple[float, float]]:
         lon, lat = np.array(points).T
         e, n = to_planning(crs, lon, lat)
@@ -148,6 +157,8 @@ class BlockFrame:
     """The polygon in the planning CRS and in block coordinates (x across, y along the heading, metres)."""
 
     def __init__(self, block: LocatedBlock) -> None:
+        import shapely.affinity
+
         self.block = block
         self.crs = block.crs
         self.polygon_en = _planning_polygon(block.polygon, block.holes, block.crs)
@@ -181,6 +192,8 @@ class BlockFrame:
 
     def block_to_en_geometry(self, geometry):
         """A shapely geometry in block coordinates, in the planning CRS."""
+        import shapely.affinity
+
         ox, oy = self._offset
         c, s = self._cos, self._sin
         # E = (x + ox)·c + (y + oy)·s ; N = −(x + ox)·s + (y + oy)·c

@@ -16,10 +16,9 @@ import functools
 import itertools
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
-from pyproj import Geod
 
 from ..core.flying_order import EXACT_LINES, shorter_order
 from ..core.plan import FlightLine
@@ -31,7 +30,25 @@ from ..core.wind import along_bearings_h, dubins_h
 from .layout import located_lines
 from .located import LocatedBlock
 
-GEOD = Geod(ellps="WGS84")
+if TYPE_CHECKING:
+    from pyproj import Geod
+
+
+@functools.lru_cache(maxsize=1)
+def geod() -> "Geod":
+    """The WGS 84 ellipsoid's geodesics, made on first use: a project without a job never imports pyproj
+    (issue 24, item 14)."""
+    from pyproj import Geod
+
+    return Geod(ellps="WGS84")
+
+
+def __getattr__(name: str) -> Any:
+    if name == "GEOD":  # the name other modules import
+        return geod()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 ORDER_GAIN_H = 1e-6
 """Flight hours (3.6 ms) an order must save to be flown instead of the file's (float noise is not a gain)."""
 
@@ -110,7 +127,7 @@ class SortiePlan:
 
 def great_circle_m(a: tuple[float, float], b: tuple[float, float]) -> float:
     """Geodesic distance on WGS 84 between two (lon, lat) points (m)."""
-    return float(GEOD.inv(a[0], a[1], b[0], b[1])[2])
+    return float(geod().inv(a[0], a[1], b[0], b[1])[2])
 
 
 FERRY_PIECE_M = 200_000.0
@@ -120,13 +137,13 @@ FERRY_PIECE_M = 200_000.0
 def ferry_hours(a: tuple[float, float], b: tuple[float, float], speed_kmh: float, wind: Wind) -> float:
     """Hours of the great circle from ``a`` to ``b`` (lon, lat) at ``speed_kmh`` through the air, each point
     at the ground speed of the wind triangle along the great circle's azimuth there (`core.wind`)."""
-    azimuth, _back, distance = GEOD.inv(a[0], a[1], b[0], b[1])
+    azimuth, _back, distance = geod().inv(a[0], a[1], b[0], b[1])
     if wind.speed_kmh == 0 or distance == 0:
         return float(distance) / 1000.0 / speed_kmh
 
     def bearings(along):
         count = len(along)
-        _lon, _lat, back = GEOD.fwd([a[0]] * count, [a[1]] * count, [azimuth] * count, list(along))
+        _lon, _lat, back = geod().fwd([a[0]] * count, [a[1]] * count, [azimuth] * count, list(along))
         return np.radians(np.asarray(back) + 180.0)
 
     return along_bearings_h(float(distance), bearings, speed_kmh, wind, max(1, math.ceil(distance / FERRY_PIECE_M)))
@@ -168,7 +185,7 @@ def flown_lines(block: JobBlock, aircraft: Aircraft, wind: Wind, run_in_m: float
         lon, lat = frame.to_lonlat(list(xs), list(ys))
         points = [(float(lon[k]), float(lat[k])) for k in range(4)]
         bearing = math.radians(_grid_bearing_deg(line, block.located.heading_deg))
-        track = float(GEOD.inv(*points[1], *points[2])[0]) % 360.0 if line.length_m > 0 else math.degrees(bearing)
+        track = float(geod().inv(*points[1], *points[2])[0]) % 360.0 if line.length_m > 0 else math.degrees(bearing)
         result.append(FlownLine(
             block.name, line.number, line, points[0], points[1], points[2], points[3],
             (float(east[0]), float(north[0]), bearing), (float(east[3]), float(north[3]), bearing),
@@ -186,7 +203,7 @@ def turned_round(flown: FlownLine, wind: Wind, true_airspeed_kmh: float) -> Flow
     entry = (flown.exit_en[0], flown.exit_en[1], (flown.exit_en[2] + math.pi) % (2 * math.pi))
     leave = (flown.entry_en[0], flown.entry_en[1], (flown.entry_en[2] + math.pi) % (2 * math.pi))
     track = (flown.track_deg + 180.0) % 360.0 if line.length_m <= 0 else \
-        float(GEOD.inv(*flown.end_lonlat, *flown.start_lonlat)[0]) % 360.0
+        float(geod().inv(*flown.end_lonlat, *flown.start_lonlat)[0]) % 360.0
     return FlownLine(flown.block, flown.line, line, flown.exit_lonlat, flown.end_lonlat, flown.start_lonlat,
                      flown.entry_lonlat, entry, leave, track, ground_speed_kmh(true_airspeed_kmh, track, wind))
 

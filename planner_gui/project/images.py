@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import shapely
 
 from ..core.cost import BidInputs, LineItem
 from ..core.image_scenario import ImagesScenario, point_result
@@ -48,6 +47,8 @@ def block_offsets(project: Project, per_axis: int = 24) -> tuple[np.ndarray, np.
         xs = min_x + (np.arange(per_axis) + 0.5) * (max_x - min_x) / per_axis
         ys = min_y + (np.arange(per_axis) + 0.5) * (max_y - min_y) / per_axis
         grid_x, grid_y = np.meshgrid(xs, ys)
+        import shapely  # here: an unlocated block never needs it (issue 24, item 14)
+
         inside = shapely.contains_xy(shape, grid_x, grid_y)
         return grid_x[inside] - centre.x, grid_y[inside] - centre.y
     block = project.bid.block

@@ -13,9 +13,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
-from shapely.geometry import Point
-from shapely.ops import nearest_points
-
 from ..core.plan_error import PlanError
 from ..core.sorties import Aircraft, DayRule, Wind
 from ..geo.crs import to_planning, to_wgs84
@@ -181,6 +178,9 @@ def _check_reach(job: Job, block: JobBlock, where: str) -> None:
     if not (math.isfinite(float(east)) and math.isfinite(float(north))):
         nearest_lonlat = block.located.polygon[0]
     else:
+        from shapely.geometry import Point
+        from shapely.ops import nearest_points
+
         _, nearest = nearest_points(Point(float(east), float(north)), block.located.frame.polygon_en.exterior)
         lon, lat = to_wgs84(crs, nearest.x, nearest.y)
         nearest_lonlat = (float(lon), float(lat))
