@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-
+from decimal import ROUND_HALF_UP, Decimal
 from typing import Sequence
 
 
@@ -47,3 +47,20 @@ def percent(share: float) -> str:
     if 0.0 < value < 0.5:
         return "< 1 %"
     return f"{value:.0f} %"
+
+
+RELATIVE_COST_DECIMALS = 3
+"""Places of the relative cost (Table 1) wherever it is shown: its usual values are eighths (1.125, 0.625)."""
+RELATIVE_COST_NUMBER_FORMAT = "0." + "0" * RELATIVE_COST_DECIMALS
+"""The workbook's number format for it: a spreadsheet shows what `relative_cost_text` says."""
+
+
+def relative_cost_text(value: float) -> str:
+    """The relative cost (Graham 1975, Table 1: normal stereo = 1) as the table, the panel, the chart, the
+    workbook and the proposal all show it: `RELATIVE_COST_DECIMALS` places, a half rounded away from zero after
+    taking 15 significant digits, as a spreadsheet rounds its number format (so 1.125 is 1.125 everywhere and
+    1.0625 is 1.063 everywhere, where ``f"{x:.2f}"`` gave 1.12 and Excel's ``0.00`` 1.13); "—" for none."""
+    if not math.isfinite(value):
+        return "—"
+    places = Decimal(1).scaleb(-RELATIVE_COST_DECIMALS)
+    return str(Decimal(f"{value:.15g}").quantize(places, rounding=ROUND_HALF_UP))

@@ -67,6 +67,7 @@ from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
 from ..terrain.evaluate import TerrainCancelled, TerrainFigures, TerrainResult
 from .cancel import Cancelled, ExportCancelled, stop_if_cancelled
+from ..textformat import relative_cost_text
 from .excel import APP_NAME, CITATION, GridScale, offered_scenario, share_down
 from .heatmap import image_size, render_sigma_png
 from .map_furniture import scale_bar_length_m, scale_bar_words, true_north_deg
@@ -942,7 +943,8 @@ def _comparison_page(project: Project, evaluations: Sequence[Evaluation], offere
         rows.append([str(number), _option_name(index, offered, scenario, styles),
                      _metres(evaluation.mean_sigma_z_m), _metres(evaluation.le90_m),
                      _share(block.share_within_requirement), _share(block.stereo_share),
-                     f"{evaluation.relative_cost.total:.2f}", _money(client_price(cost, project.bid).grand_total)])
+                     relative_cost_text(evaluation.relative_cost.total),
+                     _money(client_price(cost, project.bid).grand_total)])
     # Satellite imagery offered beside the flights (SPEC §20): the price of the imagery page (`imagery_price`).
     for number, figure in enumerate(imagery, len(numbers) + 1):
         block = figure.block

@@ -9,6 +9,7 @@ from openpyxl.utils import get_column_letter
 from ...core.cost import CEIL_DECIMALS
 from ...project.accuracy_statement import rmse_label
 from ...project.schema import SCENARIO_FIELD
+from ...textformat import RELATIVE_COST_NUMBER_FORMAT
 from .common import AREA_NAME, CHECK_INPUTS, INPUT_PROBLEMS_NAME, METRES, METRES_1, MONEY, SHARE
 # Scenarios: row 1 the title, rows 2-4 the notes (one short line each, so that each prints whole on
 # page 1 without merged cells), row 5 the column groups, row 6 the headers, then one row a scenario.
@@ -62,7 +63,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("terrain_shadow", "Terrain: shadow (%)", "accuracy", 9, SHARE),
     Column("terrain_layover", "Terrain: layover (%)", "accuracy", 9, SHARE),
     Column("terrain_no_stereo", "Terrain: no stereo (%)", "accuracy", 9, SHARE),
-    Column("relative_cost", "Relative cost", "accuracy", 8, "0.00"),
+    Column("relative_cost", "Relative cost", "accuracy", 8, RELATIVE_COST_NUMBER_FORMAT),
     # The line rule of the scenario's mode: per strip × ⌈extent / strip⌉ + extra, for each set.
     Column("strip_a", "Strip A (m)", "money", 9, METRES),
     Column("per_strip_a", "Lines per strip A", "money", 7, "0"),

@@ -24,7 +24,7 @@ from ...project.table import COLUMNS, TERRAIN_KEY, Column, ScenarioSummary, proj
 from ...project.terrain import PENDING
 from ...terrain.evaluate import TerrainFigures
 from ...project.units import edit_text, format_number, parse_field
-from ...textformat import metres, percent
+from ...textformat import metres, percent, relative_cost_text
 from ..messages import column_tooltip, format_cell
 from ..worker import emit_if_alive
 from .undo import ProjectEditor
@@ -393,7 +393,7 @@ class ScenarioTableModel(QAbstractTableModel):
             if column.key in SHARE_COLUMNS:
                 return percent(value).removesuffix(" %")
             if column.key == "relative_cost":
-                return f"{value:.3f}"
+                return relative_cost_text(value)
             return format_number(round(value))
         return format_cell(column.key, value)
 

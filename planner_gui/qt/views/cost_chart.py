@@ -20,7 +20,7 @@ from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ...core.pareto import pareto_front_order
-from ...textformat import percent
+from ...textformat import percent, relative_cost_text
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
 
 PASS_COLOR = "#009E73"
@@ -430,7 +430,7 @@ class CostAccuracyChart(QWidget):
         front = " (Pareto front)" if row in self.front_rows else ""
         verdict = "meets" if point.passes else "does not meet"
         lines = [f"{row + 1}. {point.name}{front}",
-                 f"bid {point.bid_total:,.0f} {self.currency}".rstrip() + f", relative cost {point.relative_cost:.3f}",
+                 f"bid {point.bid_total:,.0f} {self.currency}".rstrip() + f", relative cost {relative_cost_text(point.relative_cost)}",
                  f"mean σz {point.mean_sigma_z_m:.1f} m; {verdict} {point.required_sigma_z_m:g} m over the block "
                  f"({percent(point.share_within_requirement)} within)"]
         if point.has_stereo_gaps:

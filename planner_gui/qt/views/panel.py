@@ -19,7 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ...textformat import percent
+from ...textformat import percent, relative_cost_text
 from ...core.cost import BidInputs
 from ...core.geometry import combination_label
 from ...geo.located import LocatedBlock
@@ -294,7 +294,7 @@ def summary_html(data: ViewData, terrain: TerrainState = None) -> str:
     if ev.no_geometry_share > 0 and math.isfinite(ev.mean_sigma_z_m):
         share = _percent(ev.no_geometry_share)
         parts.append(f" · {share} of the region without stereo geometry")
-    parts.append(f" · relative cost {ev.relative_cost.total:.2f}")
+    parts.append(f" · relative cost {relative_cost_text(ev.relative_cost.total)}")
     if ev.mode.combines_pairs(s):
         # SPEC §16: which combination the figures are, the paper's labelled optimistic for n ≥ 3.
         parts.append(f" · combination: <i>{_escape(combination_label(s))}</i>")
