@@ -81,15 +81,15 @@ class ExportJob(QObject):
         return self.thread.is_alive()
 
     def _cancel_pressed(self) -> None:
-        self.cancel.set()
-        self.box.setLabelText("Cancelling… (the file is not written)")
+        self.cancel.set()  # the box hides itself; the worker stops at its next step
 
     def _show_step(self, done: int, total: int) -> None:
+        if self.cancel.is_set():  # a step queued before Cancel: the hidden box must not show again
+            return
         self.steps.append((done, total))
         self.box.setMaximum(max(total, 1))
         self.box.setValue(min(done, total))
-        if not self.cancel.is_set():
-            self.box.setLabelText(self._words(done, total))
+        self.box.setLabelText(self._words(done, total))
 
     def _close_box(self, _outcome: str) -> None:
         self.box.reset()

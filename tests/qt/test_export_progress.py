@@ -54,7 +54,7 @@ def test_cancelling_the_excel_export_writes_no_file(window, qtbot, tmp_path: Pat
     with qtbot.waitSignal(job.finished, timeout=EXPORT_TIMEOUT_MS) as finished:
         pass
     assert pressed and finished.args == [CANCELLED]
-    assert not job.running
+    qtbot.waitUntil(lambda: not job.running, timeout=10_000)  # the thread ends just after it reports
     assert "Export cancelled" in window.statusBar().currentMessage()
     assert only_files(out) == []  # neither the workbook nor its temporary
     # The box said how far it was before the end: some step between the first and the last.
@@ -111,7 +111,7 @@ def test_cancelling_the_pdf_export_writes_no_file(make_window, qtbot, terrain_pr
     with qtbot.waitSignal(exporter.job.finished, timeout=EXPORT_TIMEOUT_MS) as finished:
         pass
     assert pressed and finished.args == [CANCELLED]
-    assert exporter.wait(0)
+    assert exporter.wait(10_000)  # the thread ends just after it reports
     assert "PDF export cancelled" in window.statusBar().currentMessage()
     assert only_files(out) == []
     assert exporter.job.steps[-1][1] == 2 * n + 1  # each scenario, then each over the DEM, then the pages
