@@ -36,7 +36,7 @@ def step_words(done: int, total: int, scenarios: int, what: str) -> str:
 
 class ExportJob(QObject):
     """One export's worker thread and its progress box; ``finished`` carries "" (written), `CANCELLED` or
-    the reason it failed, on the UI thread."""
+    the reason it failed, on the UI thread.  `start` runs it (connect to ``finished`` first)."""
 
     progressed = Signal(int, int)
     finished = Signal(str)
@@ -57,6 +57,8 @@ class ExportJob(QObject):
         self.finished.connect(self._close_box)
         self.steps: list[tuple[int, int]] = []
         """Every step shown, in order (read by the tests)."""
+        self.labels: list[str] = []
+        """The box's line at each step."""
 
         def report(done: int, total: int) -> None:
             if self.cancel.is_set():
@@ -74,11 +76,17 @@ class ExportJob(QObject):
                 outcome = ""
             emit_if_alive(self.finished, outcome)
 
-        self.thread = start_thread(run, thread_name)
+        self._run, self._thread_name = run, thread_name
+        self.thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        """Start the worker (once)."""
+        assert self.thread is None
+        self.thread = start_thread(self._run, self._thread_name)
 
     @property
     def running(self) -> bool:
-        return self.thread.is_alive()
+        return self.thread is not None and self.thread.is_alive()
 
     def _cancel_pressed(self) -> None:
         self.cancel.set()  # the box hides itself; the worker stops at its next step
@@ -87,9 +95,11 @@ class ExportJob(QObject):
         if self.cancel.is_set():  # a step queued before Cancel: the hidden box must not show again
             return
         self.steps.append((done, total))
+        self.labels.append(self._words(done, total))
+        self.box.setLabelText(self.labels[-1])
         self.box.setMaximum(max(total, 1))
+        # Last: a modal box's setValue runs the event loop, which may show the next steps first.
         self.box.setValue(min(done, total))
-        self.box.setLabelText(self._words(done, total))
 
     def _close_box(self, _outcome: str) -> None:
         self.box.reset()

@@ -893,6 +893,7 @@ class MainWindow(QMainWindow):
                                     lambda done, total: step_words(done, total, scenarios, "bid workbook"),
                                     work, "excel-export")
         self.export_job.finished.connect(finished)
+        self.export_job.start()
         return True
 
     def suggested_export_path(self) -> Path:

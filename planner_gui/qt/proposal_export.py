@@ -81,6 +81,7 @@ class ProposalExporter(QObject):
                              lambda done, total: proposal_step_words(done, total, scenarios),
                              work, "pdf-export")
         self.job.finished.connect(self._finished)
+        self.job.start()
         return True
 
     def wait(self, msecs: int = -1) -> bool:

@@ -72,13 +72,12 @@ def test_the_excel_box_counts_every_scenario_then_the_sheets_then_the_save(windo
     target = tmp_path / "bid.xlsx"
     assert window.export_bid(str(target))
     job = window.export_job
-    labels = []
-    job.progressed.connect(lambda done, total: labels.append(job.box.labelText()))
     with qtbot.waitSignal(job.finished, timeout=EXPORT_TIMEOUT_MS) as finished:
         pass
     assert finished.args == [""]
     n = len(window.document.project.scenarios)
     assert job.steps == [(done, n + 2) for done in range(n + 3)]
+    labels = job.labels
     assert labels[1] == f"Writing the bid workbook… scenario 2 of {n}"
     assert labels[-3] == "Writing the bid workbook… the summary and the comparison"
     assert labels[-2] == labels[-1] == "Saving the bid workbook…"
