@@ -142,7 +142,7 @@ def test_the_app_exports_the_proposal_and_workbook_of_images_scenarios(make_wind
     assert not dialogs.errors and target.read_bytes().startswith(b"%PDF")
     book = tmp_path / "satellite.xlsx"
     assert window.export_bid(str(book))
-    qtbot.waitUntil(lambda: window._export_thread is None or not window._export_thread.is_alive(), timeout=60_000)
+    qtbot.waitUntil(lambda: window.export_job is None or not window.export_job.running, timeout=60_000)
     qtbot.waitUntil(lambda: book.exists() or bool(dialogs.errors), timeout=60_000)
     assert not dialogs.errors
     assert "Images" in openpyxl.load_workbook(book).sheetnames
