@@ -111,11 +111,13 @@ class ImagesPanel(QWidget):
         form.addRow("", buttons)
         layout.addWidget(box)
 
-        self.map = pg.PlotWidget()
-        paper_plot(self.map, "The selected scenario's footprints over the block (km from its centre, north up)")
-        self.map.setAspectLocked(True)
-        self.map.setMinimumHeight(240)
-        layout.addWidget(self.map, 2)
+        self._map: pg.PlotWidget | None = None
+        """Built when first drawn (issue 24, item 16: a hidden tab's plot cost the window's opening)."""
+        self._layout = layout
+        self._stale = True
+        """The list is not the project's: refreshed when the tab is next shown (never computed while hidden)."""
+        self.refreshes = 0
+        """How many times the list was computed (`images_figures`), for tests."""
 
         self._sensor_changed(self.sensor.currentText())
         self.set_image_count(2)
@@ -248,7 +250,40 @@ class ImagesPanel(QWidget):
 
     # Showing --------------------------------------------------------------------------------------------
 
+    @property
+    def map(self) -> pg.PlotWidget:
+        """The footprints' map, built on first use."""
+        if self._map is None:
+            self._map = pg.PlotWidget()
+            paper_plot(self._map, "The selected scenario's footprints over the block (km from its centre, north up)")
+            self._map.setAspectLocked(True)
+            self._map.setMinimumHeight(240)
+            self._layout.addWidget(self._map, 2)
+            self._map.show()  # a child added to a shown widget is hidden until shown
+        return self._map
+
+    def shown(self) -> bool:
+        """The tab is on screen, or will be when its window is shown (the current tab of a dock not closed)."""
+        return self.isVisibleTo(self.window())
+
+    def showEvent(self, event) -> None:  # noqa: N802
+        super().showEvent(event)
+        self.catch_up()
+
+    def catch_up(self) -> None:
+        """Refresh the list if the project changed while the tab was hidden (the window calls it when the tab
+        becomes the current one)."""
+        if self._stale and self.shown():
+            self.refresh()
+
     def refresh(self) -> None:
+        """The list of the project's images scenarios and their figures; while the tab is hidden only marked
+        stale (`images_figures` costs ~10 ms of the UI thread on every change of the project)."""
+        if not self.shown():
+            self._stale = True
+            return
+        self._stale = False
+        self.refreshes += 1
         project = self.document.project
         try:
             figures = images_figures(project)

@@ -104,13 +104,13 @@ class JobPanel(QWidget):
             forms.addWidget(box, *places[section])
         layout.addLayout(forms)
 
-        self.map = pg.PlotWidget()
-        paper_plot(self.map, "Blocks, base (▲) and sorties")
-        self.map.setAspectLocked(True)
-        self.map.setLabel("bottom", "Longitude (°)")
-        self.map.setLabel("left", "Latitude (°)")
-        self.map.setMinimumHeight(260)
-        layout.addWidget(self.map, 2)
+        self._map: pg.PlotWidget | None = None
+        """Built when first drawn (issue 24, item 16: a hidden tab's plot cost the window's opening)."""
+        self._map_stale = True
+        """The map is not the job's: drawn when the tab is next shown (never while hidden)."""
+        self._layout = layout
+        self._map_place = layout.count()
+        layout.addStretch(2)  # where the map goes once built
         self.schedule = QTableWidget(0, 6)
         self.schedule.setHorizontalHeaderLabels(["Sortie", "Day", "Lines", "Ferry (h)", "Flight (h)", "Left (h)"])
         self.schedule.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
@@ -256,20 +256,16 @@ class JobPanel(QWidget):
             widget.setEnabled(job is not None)
         self._show_fields(job)
         self._show_blocks(job, [s.name for s in project.scenarios])
-        self.map.clear()
         self.schedule.setRowCount(0)
         if job is None:
+            self._update_map()
             self.days.setText("No job: the bid prices the one block with the typed transit and turn time.")
             return
         # Longitudes within 180° of the base's (or the first block's): a job astride 180° drawn in one piece.
         reference = job.base.lon if job.base is not None else (job.blocks[0].located.polygon[0][0] if job.blocks
                                                               else 0.0)
         self._reference_lon = reference
-        for block in job.blocks:
-            x, y = zip(*(block.located.polygon + block.located.polygon[:1]))
-            self.map.plot([near(lon, reference) for lon in x], list(y), pen=pg.mkPen("#333333", width=2))
-        if job.base is not None:
-            self.map.plot([job.base.lon], [job.base.lat], pen=None, symbol="t1", symbolBrush="#D62728", symbolSize=12)
+        self._update_map()
         if not job.blocks:
             self.days.setText("Add a block from an area-of-interest file.")
             return
@@ -349,6 +345,7 @@ class JobPanel(QWidget):
                               f"({result.bid.flight_hours:,.1f} flight hours). Set the base to plan sorties.")
             return
         self._show_sorties(plan)
+        self._update_map()
         days = plan.days
         self.days.setText(
             f"Job bid: {result.bid.total:,.0f} {project.bid.currency} before margin and tax. "
@@ -384,9 +381,60 @@ class JobPanel(QWidget):
             area.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
             self.blocks.setItem(row, 2, area)
 
-    def _show_sorties(self, plan) -> None:
+    # The map: drawn only when shown -------------------------------------------------------------------
+
+    @property
+    def map(self) -> pg.PlotWidget:
+        """The job's map (built on first use, drawn if it is not the job's)."""
+        if self._map is None:
+            self._map = pg.PlotWidget()
+            paper_plot(self._map, "Blocks, base (▲) and sorties")
+            self._map.setAspectLocked(True)
+            self._map.setLabel("bottom", "Longitude (°)")
+            self._map.setLabel("left", "Latitude (°)")
+            self._map.setMinimumHeight(260)
+            stretch = self._layout.itemAt(self._map_place)
+            self._layout.removeItem(stretch)
+            self._layout.insertWidget(self._map_place, self._map, 2)
+            self._map.show()  # a child added to a shown widget is hidden until shown
+        if self._map_stale:
+            self._draw_map(self._map)
+        return self._map
+
+    def shown(self) -> bool:
+        """The tab is on screen, or will be when its window is shown (the current tab of a dock not closed)."""
+        return self.isVisibleTo(self.window())
+
+    def showEvent(self, event) -> None:  # noqa: N802
+        super().showEvent(event)
+        self.catch_up()
+
+    def catch_up(self) -> None:
+        """Draw the map if the job changed while the tab was hidden (the window calls it when the tab becomes
+        the current one)."""
+        if self._map_stale and self.shown():
+            self.map  # noqa: B018 - builds and draws it
+
+    def _update_map(self) -> None:
+        self._map_stale = True
+        self.catch_up()
+
+    def _draw_map(self, plot: pg.PlotWidget) -> None:
+        """The blocks, the base and, once planned, the sorties (longitudes near `_reference_lon`)."""
+        self._map_stale = False
+        plot.clear()
+        job, reference = self.document.project.job, self._reference_lon
+        if job is None:
+            return
+        for block in job.blocks:
+            x, y = zip(*(block.located.polygon + block.located.polygon[:1]))
+            plot.plot([near(lon, reference) for lon in x], list(y), pen=pg.mkPen("#333333", width=2))
+        if job.base is not None:
+            plot.plot([job.base.lon], [job.base.lat], pen=None, symbol="t1", symbolBrush="#D62728", symbolSize=12)
+        plan = None if self.result is None else self.result.sorties
+        if plan is None:
+            return
         base = (plan.base.lon, plan.base.lat)
-        self.schedule.setRowCount(len(plan.sorties))
         for row, sortie in enumerate(plan.sorties):
             colour = SORTIE_COLOURS[row % len(SORTIE_COLOURS)]
             points = [base]
@@ -395,8 +443,12 @@ class JobPanel(QWidget):
                 points += [flown.entry_lonlat, flown.exit_lonlat]
             points.append(base)
             x, y = zip(*points)
-            self.map.plot([near(lon, self._reference_lon) for lon in x], list(y), pen=pg.mkPen(colour, width=1.5),
-                          name=f"Sortie {sortie.number}")
+            plot.plot([near(lon, reference) for lon in x], list(y), pen=pg.mkPen(colour, width=1.5),
+                      name=f"Sortie {sortie.number}")
+
+    def _show_sorties(self, plan) -> None:
+        self.schedule.setRowCount(len(plan.sorties))
+        for row, sortie in enumerate(plan.sorties):
             values = (sortie.number, sortie.day, len(sortie.lines), f"{sortie.ferry_h:.2f}", f"{sortie.flight_h:.2f}",
                       f"{sortie.reserve_left_h:.2f}")
             for column, value in enumerate(values):

@@ -210,6 +210,7 @@ class MainWindow(QMainWindow):
         job_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
         job_scroll.setWidget(self.job_panel)
         side.addTab(job_scroll, "Job")
+        self.job_tab = job_scroll
         from .images_panel import ImagesPanel  # SPEC §20: images scenarios from the sensor presets
 
         self.images_panel = ImagesPanel(self.editor)
@@ -224,8 +225,19 @@ class MainWindow(QMainWindow):
         self.history.setEmptyLabel("Opened")
         side.addTab(self.history, "History")
         self.side_tabs = side
+        # A hidden tab draws nothing (issue 24, item 16): each catches up when it becomes the current one.
+        side.currentChanged.connect(self._side_tab_shown)
         self.side_dock = self._dock("Cost and bid", "SideDock", side, Qt.DockWidgetArea.BottomDockWidgetArea)
         self._default_dock_layout()
+
+    def _side_tab_shown(self, _index: int) -> None:
+        current = self.side_tabs.currentWidget()
+        if current is self.terrain_map:
+            self.terrain_map.catch_up()
+        elif current is self.images_tab:
+            self.images_panel.catch_up()
+        elif current is self.job_tab:
+            self.job_panel.catch_up()
 
     def _default_dock_layout(self) -> None:
         # The table keeps the full width on top; the views and the cost chart share the bottom,
@@ -674,7 +686,9 @@ class MainWindow(QMainWindow):
     def _show_terrain_figures(self) -> None:
         self._chart_timer.start()  # the chart's points are the terrain figures in a DEM project
         column = self.model.column_of(TERRAIN_KEY)
-        self.table.setColumnHidden(column, terrain_path(self.document.project, self.files.path) is None)
+        hidden = terrain_path(self.document.project, self.files.path) is None
+        if self.table.isColumnHidden(column) != hidden:  # the table lays its columns out again on each call
+            self.table.setColumnHidden(column, hidden)
         row = self.current_row()
         self.views_panel.set_terrain(None if row is None else self.document.terrain_figures(row))
 

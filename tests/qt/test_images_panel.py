@@ -32,6 +32,7 @@ def _file(tmp_path, only: bool = False):
 def test_a_project_with_images_scenarios_opens_and_lists_them(make_window, tmp_path):
     window = make_window(str(_file(tmp_path)))
     assert len(window.document.project.scenarios) == 2 and len(window.document.project.images) == 1
+    window.side_tabs.setCurrentWidget(window.images_tab)  # the list is computed when its tab shows
     panel = window.images_panel
     assert panel.list.rowCount() == 1
     assert panel.list.item(0, 0).text() == "3" and panel.list.item(0, 1).text() == "RADARSAT-1 F1/F5"
@@ -49,6 +50,7 @@ def test_only_images_scenarios_open_on_the_satellite_tab(make_window, tmp_path):
 def test_the_pickers_add_a_crossing_pair_undoably_and_it_saves(make_window, tmp_path):
     path = _file(tmp_path)
     window = make_window(str(path))
+    window.side_tabs.setCurrentWidget(window.images_tab)  # the list is computed when its tab shows
     panel = window.images_panel
     panel.name.setText("Crossing passes")
     panel.sensor.setCurrentText("RADARSAT-1")
@@ -105,6 +107,7 @@ def test_the_map_shows_the_selected_scenario_s_footprints(make_window, tmp_path)
     from planner_gui.project.images import footprints_en
 
     window = make_window(str(_file(tmp_path)))
+    window.side_tabs.setCurrentWidget(window.images_tab)  # the list is computed when its tab shows
     panel = window.images_panel
     panel.sensor.setCurrentText("RADARSAT-1")
     (beam1, pass1, _s1), (beam2, pass2, _s2) = panel.image_rows
@@ -153,3 +156,39 @@ def test_opening_the_satellite_example_counts_its_images_scenarios(make_window) 
 
     window = make_window(resources_dir() / "examples" / "satellite-stereo.json")
     assert "2 scenarios and 2 images scenarios" in window.statusBar().currentMessage()
+
+
+def test_the_figures_are_not_computed_while_the_tab_is_hidden(make_window, tmp_path):
+    # Issue 24, item 16: images_figures ran on the UI thread on every change of the project, the tab hidden.
+    from planner_gui.qt import images_panel as module
+
+    calls = []
+    real = module.images_figures
+    module.images_figures = lambda project: calls.append(1) or real(project)
+    try:
+        window = make_window(str(_file(tmp_path)))
+        panel = window.images_panel
+        assert window.side_tabs.currentWidget() is not window.images_tab
+        offer(window, 0)
+        assert calls == [] and panel._map is None  # nothing computed, no plot built
+        window.side_tabs.setCurrentWidget(window.images_tab)
+        assert calls == [1] and panel.list.rowCount() == 1
+        window.side_tabs.setCurrentIndex(0)
+        offer(window, 1)
+        assert calls == [1]
+        window.side_tabs.setCurrentWidget(window.images_tab)
+        assert calls == [1, 1]
+        window.side_tabs.setCurrentIndex(0)
+        window.side_tabs.setCurrentWidget(window.images_tab)  # nothing changed meanwhile: not computed again
+        assert calls == [1, 1]
+    finally:
+        module.images_figures = real
+
+
+def offer(window, row):
+    """A change of the bid (the offered option): the images panel's refresh follows every such change."""
+    from planner_gui.project import commands as cmd
+
+    old, name = window.document.project.bid.selected_scenario, window.document.scenarios[row].name
+    assert window.editor.submit(cmd.SetBid("selected_scenario", old, name)) is None
+    assert window.document.project.bid.selected_scenario == name

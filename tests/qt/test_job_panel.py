@@ -158,3 +158,26 @@ def test_a_job_astride_the_antimeridian_is_drawn_in_one_piece(make_window, tmp_p
     xs = [x for item in panel.map.listDataItems() for x in item.getData()[0]]
     assert len(xs) > 4
     assert min(xs) > 177.0 and max(xs) < 180.5
+
+
+def test_the_map_is_built_and_drawn_only_when_the_tab_shows(make_window, qtbot):
+    # Issue 24, item 16: the Job tab's plot was built with the window and redrawn, hidden, on every change.
+    window = make_window(str(JOB))
+    window.show()
+    qtbot.waitExposed(window)
+    panel = window.job_panel
+    assert panel.wait() and panel.result is not None and panel.result.sorties is not None
+    assert window.side_tabs.currentWidget() is not window.job_tab
+    assert panel._map is None
+    window.side_tabs.setCurrentWidget(window.job_tab)
+    assert panel._map is not None and panel._map.isVisible()
+    sorties = len(panel.result.sorties.sorties)
+    blocks = len(window.document.project.job.blocks)
+    assert len(panel._map.listDataItems()) == blocks + 1 + sorties  # the blocks, the base, each sortie
+    drawn = panel._map.listDataItems()
+    window.side_tabs.setCurrentIndex(0)
+    panel.refresh()  # a change while hidden: not drawn, the map is drawn again once shown
+    assert panel.wait()
+    assert panel._map.listDataItems() == drawn
+    window.side_tabs.setCurrentWidget(window.job_tab)
+    assert panel._map.listDataItems() != drawn and len(panel._map.listDataItems()) == blocks + 1 + sorties

@@ -55,3 +55,27 @@ def test_another_scenario_recomputes_and_cancel_stops(make_window, qtbot, terrai
 def test_a_project_without_terrain_says_how_to_add_one(window):
     view = window.terrain_map
     assert view.data is None and "terrain" in view.status.text()
+
+
+def test_the_hidden_tab_builds_its_plot_and_draws_when_first_shown(make_window, qtbot, terrain_project):
+    # Issue 24, item 16: the Terrain tab's plot was built with the window, and drawn while hidden.
+    window = make_window(terrain_project)
+    window.show()
+    qtbot.waitExposed(window)
+    view = window.terrain_map
+    window.side_tabs.setCurrentWidget(window.cost_chart)  # before the first result is drawn
+    qtbot.waitUntil(lambda: view.data is not None, timeout=30_000)
+    assert view.plot_widget is None and "within" in view.status.text()  # the figures shown, nothing drawn
+    window.side_tabs.setCurrentWidget(view)
+    assert view.plot_widget is not None and view.plot_widget.isVisible()
+    # One item for all the lines (NaN between them), one number a line.
+    xs, _ys = view.lines_item.getData()
+    assert np.isnan(xs).sum() == len(view.data.lines) - 1
+    assert sum(label.isVisible() for label in view._labels) == len(view.data.lines)
+    assert view.image.image.shape == view.data.rgba.shape
+    view.wait()
+    window.document.terrain.wait(20)
+
+
+def test_a_project_without_terrain_builds_no_terrain_plot(window):
+    assert window.terrain_map.plot_widget is None

@@ -30,6 +30,8 @@ from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
 
 
+LINE_COLOR = "#202020"
+
 NO_TERRAIN = ("No terrain. Locate the block (File ▸ Import Area of Interest or Edit Area of Interest), then "
               "File ▸ Set Terrain (DEM)… for σz, shadow and layover over the real ground.")
 
@@ -79,6 +81,39 @@ class TerrainMapView(QWidget):
         top.addWidget(self.status, 1)
         top.addWidget(self.progress)
         top.addWidget(self.cancel_button)
+        self.plot_widget: pg.PlotWidget | None = None
+        """Built when the tab is first shown (issue 24, item 16: a hidden tab's plot cost the window's opening)."""
+        self._drawn: TerrainViewData | None = None
+        """The data the plot shows; `data` is drawn when the tab is shown (never while hidden)."""
+        self.readout = QLabel("")
+        self.readout.setStyleSheet(f"color: {TEXT_COLOR};")
+        legend = "   ".join(f"<span style='color:rgb{colour}'>■</span> {MASK_WORDS[code].split(' (')[0]}"
+                           for code, colour in MASK_COLORS.items())
+        self.legend = QLabel(legend + f"   <span style='color:{REQUIREMENT_COLOR}'>━</span> requirement")
+        self._layout = layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addLayout(top)
+        layout.addStretch(1)  # where the plot goes once built
+        layout.addWidget(self.legend)
+        layout.addWidget(self.readout)
+
+    def showEvent(self, event) -> None:  # noqa: N802
+        super().showEvent(event)
+        self.catch_up()
+
+    def shown(self) -> bool:
+        """The tab is on screen, or will be when its window is shown (the current tab of a dock not closed)."""
+        return self.isVisibleTo(self.window())
+
+    def catch_up(self) -> None:
+        """Draw what was computed while the tab was hidden (the window calls it when the tab becomes current)."""
+        if self.shown() and self.data is not None and self._drawn is not self.data:
+            self._render(self.data)
+
+    def ensure_plot(self) -> None:
+        """Build the map's plot (once): the picture, the requirement contour, the lines, the σz colour bar."""
+        if self.plot_widget is not None:
+            return
         self.plot_widget = pg.PlotWidget()
         self.plot = paper_plot(self.plot_widget, "")
         self.plot.setMenuEnabled(False)
@@ -86,6 +121,11 @@ class TerrainMapView(QWidget):
         self.plot.addItem(self.image)
         self.contour = pg.PlotDataItem(pen=pg.mkPen(REQUIREMENT_COLOR, width=2), connect="finite")
         self.plot.addItem(self.contour)
+        # Every line in one item (NaN between lines): one item to lay out and paint, not one a line.
+        self.lines_item = pg.PlotDataItem(pen=pg.mkPen(LINE_COLOR, width=1.5), connect="finite")
+        self.plot.addItem(self.lines_item)
+        self._labels: list[pg.TextItem] = []
+        """The lines' numbers, reused between draws (creating items is the slow part)."""
         self.plot.showGrid(x=True, y=True, alpha=0.25)  # the graticule (degrees for a DEM in lon/lat)
         # The σz colour bar. The picture is RGBA (σz, masks and hillshade blended), so the bar is tied to a
         # hidden stand-in image: its levels are the picture's, its colours the picture's five viridis stops.
@@ -95,18 +135,10 @@ class TerrainMapView(QWidget):
         self._bar_image = pg.ImageItem()
         self.colour_bar.setImageItem(self._bar_image, insert_in=self.plot)
         self.colour_bar.hide()
-        self._line_items: list[pg.GraphicsObject] = []
-        self.readout = QLabel("")
-        self.readout.setStyleSheet(f"color: {TEXT_COLOR};")
-        legend = "   ".join(f"<span style='color:rgb{colour}'>■</span> {MASK_WORDS[code].split(' (')[0]}"
-                           for code, colour in MASK_COLORS.items())
-        self.legend = QLabel(legend + f"   <span style='color:{REQUIREMENT_COLOR}'>━</span> requirement")
-        layout = QVBoxLayout(self)
-        layout.setContentsMargins(4, 4, 4, 4)
-        layout.addLayout(top)
-        layout.addWidget(self.plot_widget, 1)
-        layout.addWidget(self.legend)
-        layout.addWidget(self.readout)
+        stretch = self._layout.itemAt(1)
+        self._layout.removeItem(stretch)
+        self._layout.insertWidget(1, self.plot_widget, 1)
+        self.plot_widget.show()  # a child added to a shown widget is hidden until shown
         self.plot_widget.scene().sigMouseMoved.connect(self._on_mouse_moved)
 
     # -- requests ------------------------------------------------------------------------------
@@ -117,9 +149,7 @@ class TerrainMapView(QWidget):
             self.cancel()
             self._request = None
             self.data = None
-            self.image.clear()
-            self.contour.setData([], [])
-            self._clear_lines()
+            self._clear_plot()
             self.status.setText(NO_TERRAIN if path is None else "No scenario selected.")
             return
         request = (path, project.scenarios[row], project.block, project.bid.run_in_m)
@@ -207,41 +237,67 @@ class TerrainMapView(QWidget):
         self._shown_request = self._request
 
     def draw(self, data: TerrainViewData) -> None:
-        """Show prepared terrain view data."""
+        """Show prepared terrain view data: the figures at once, the picture now if the tab is shown, else
+        when it is (`catch_up`)."""
         self.data = data
+        f = data.result.figures
+        self.status.setText(
+            f"mean σz {metres(f.mean_sigma_z_m)} m, LE90 {metres(f.le90_m)} m; "
+            f"{percent(f.share_within_requirement)} within "
+            f"{data.required_m:g} m; shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
+            f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
+        if self.shown():
+            self._render(data)
+
+    def _render(self, data: TerrainViewData) -> None:
+        """The picture (one setImage of the worker's uint8 RGBA), the contour, the lines and their numbers."""
+        self.ensure_plot()
+        self._drawn = data
         self.image.setImage(data.rgba, autoLevels=False, levels=(0, 255))
         self.image.setRect(QRectF(*data.rect))
         self.plot.setAspectLocked(True, ratio=1.0 / data.aspect)
         self.contour.setData(*data.contour)
         self.colour_bar.setLevels(data.levels)
         self.colour_bar.show()
-        self._clear_lines()
-        for number, x, y in data.lines:
-            item = pg.PlotDataItem(x, y, pen=pg.mkPen("#202020", width=1.5))
-            self.plot.addItem(item)
-            label = pg.TextItem(str(number), color="#202020", anchor=(0.5, 1.0))
-            label.setPos(float(x[0]), float(y[0]))
+        self.lines_item.setData(*_joined(data.lines))
+        while len(self._labels) < len(data.lines):
+            label = pg.TextItem("", color=LINE_COLOR, anchor=(0.5, 1.0))
             self.plot.addItem(label, ignoreBounds=True)
-            self._line_items += [item, label]
-        f = data.result.figures
-        set_title(self.plot, f"σz over the terrain ({f.cells:,} DEM cells)")
-        self.status.setText(
-            f"mean σz {metres(f.mean_sigma_z_m)} m, LE90 {metres(f.le90_m)} m; "
-            f"{percent(f.share_within_requirement)} within "
-            f"{data.required_m:g} m; shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
-            f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m")
+            self._labels.append(label)
+        for label, (number, x, y) in zip(self._labels, data.lines):
+            label.setText(str(number))
+            label.setPos(float(x[0]), float(y[0]))
+            label.setVisible(True)
+        for label in self._labels[len(data.lines):]:
+            label.setVisible(False)
+        set_title(self.plot, f"σz over the terrain ({data.result.figures.cells:,} DEM cells)")
         rect = data.rect
         self.plot.setRange(xRange=(rect[0], rect[0] + rect[2]), yRange=(rect[1], rect[1] + rect[3]), padding=0.02)
 
-    def _clear_lines(self) -> None:
-        for item in self._line_items:
-            self.plot.removeItem(item)
-        self._line_items = []
+    def _clear_plot(self) -> None:
+        self._drawn = None
+        if self.plot_widget is None:
+            return
+        self.image.clear()
+        self.contour.setData([], [])
+        self.lines_item.setData([], [])
+        for label in self._labels:
+            label.setVisible(False)
 
     def _on_mouse_moved(self, position) -> None:
-        if self.data is None or not self.plot.sceneBoundingRect().contains(position):
+        if self.data is None or self.plot_widget is None or not self.plot.sceneBoundingRect().contains(position):
             return
         point = self.plot.vb.mapSceneToView(position)
         text = self.data.describe(point.x(), point.y())
         self.readout.setText(text)
         self.hovered.emit(text)
+
+
+def _joined(lines: tuple[tuple[int, np.ndarray, np.ndarray], ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Every line's x and y in one pair of arrays, NaN between lines (drawn with ``connect="finite"``)."""
+    if not lines:
+        return np.empty(0), np.empty(0)
+    gap = np.array([np.nan])
+    xs = np.concatenate([part for _n, x, _y in lines for part in (np.asarray(x, float), gap)][:-1])
+    ys = np.concatenate([part for _n, _x, y in lines for part in (np.asarray(y, float), gap)][:-1])
+    return xs, ys
