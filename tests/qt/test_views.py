@@ -321,3 +321,21 @@ def test_the_views_take_their_statistics_from_a_given_source():
     assert data.evaluation is given  # same resolution: not evaluated again
     finer = prepare_view_data(scenario, 512, statistics_source=lambda s: given)
     assert finer.statistics is given and finer.evaluation.sigma_z_m.shape == (512, 512)
+
+
+@pytest.mark.qt_log_ignore("This plugin does not support propagateSizeHints")
+def test_the_block_plan_draws_one_item_a_pen_not_one_a_line(qtbot):
+    # Issue 24, item 16: three plot items a line (the line, its run-in, its run-out) were most of a redraw.
+    import numpy as np
+
+    from planner_gui.qt.views.plan import PlanView
+
+    plan = PlanView()
+    qtbot.addWidget(plan)
+    data = prepare_view_data(RIGHT_ANGLE, 16)
+    plan.show_data(data)
+    drawn = [item for item in plan.lines.items if item.isVisible()]
+    pens = {(item.opts["pen"].color().name(), item.opts["pen"].widthF(), item.opts["pen"].style()) for item in drawn}
+    assert len(drawn) == len(pens) <= 4  # sets A and B, each solid (flown) and dashed (run-in and run-out)
+    segments = sum(int(np.isnan(item.getData()[0]).sum()) + 1 for item in drawn)
+    assert segments == 3 * len(data.plan.plan.lines) > 3

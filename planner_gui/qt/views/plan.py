@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import Callable, Generic, TypeVar
 
+import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import QFont, QFontMetricsF, QPainterPath
@@ -86,6 +87,9 @@ class PlanView(pg.GraphicsLayoutWidget):
         self.paths = _Pool(self.plan, lambda: QGraphicsPathItem())
         self.pools = (self.rects, self.lines, self.texts, self.paths)
         self.layout_shown: BlockView | None = None
+        self._batches: dict[tuple[str, float, Qt.PenStyle], tuple[list[float], list[float]]] = {}
+        """The lines of one redraw by pen: one item a pen (NaN between lines), not one a line (issue 24, item 16:
+        the items' layout and paint were most of a redraw)."""
         self.plan.scene().sigMouseMoved.connect(self._hover)
         self._numbers: list[tuple] = []
         self.plan.getViewBox().sigResized.connect(self._thin_numbers)
@@ -104,10 +108,12 @@ class PlanView(pg.GraphicsLayoutWidget):
             pool.begin()
         self._numbers = []
         self._show_caption(view.map is not None)
+        self._batches = {}
         if view.map is not None:
             self._draw_map(view.map)
         else:
             self._draw(view)
+        self._flush_lines()
         for pool in self.pools:
             pool.end()
 
@@ -143,9 +149,20 @@ class PlanView(pg.GraphicsLayoutWidget):
 
     def _line(self, xs: list[float], ys: list[float], color: str, width: float = 2.0,
               style: Qt.PenStyle = Qt.PenStyle.SolidLine) -> None:
-        item = self.lines.take()
-        item.setData(xs, ys)
-        item.setPen(pg.mkPen(color, width=width, style=style))
+        xs_all, ys_all = self._batches.setdefault((color, width, style), ([], []))
+        if xs_all:
+            xs_all.append(math.nan)
+            ys_all.append(math.nan)
+        xs_all.extend(xs)
+        ys_all.extend(ys)
+
+    def _flush_lines(self) -> None:
+        """Draw the lines `_line` collected: one pooled item a pen."""
+        for (color, width, style), (xs, ys) in self._batches.items():
+            item = self.lines.take()
+            item.setData(np.asarray(xs, float), np.asarray(ys, float), connect="finite",
+                         pen=pg.mkPen(color, width=width, style=style))
+        self._batches = {}
 
     def _text(self, text: str, x: float, y: float, color: str, anchor: tuple[float, float]) -> pg.TextItem:
         item = self.texts.take()
