@@ -13,7 +13,8 @@ times each:
   scenario's views drawn), and in the DEM project → the terrain figures of the row ready as well;
 - *table figs*: ``model.setData`` → the row's computed columns ready (computed in the table's worker);
 - *select*: ``select_row`` of another row → ``rendered``;
-- *UI blocked*: the longest pause of a 5 ms UI-thread timer from the edit to its views and table figures shown;
+- *UI blocked*: the longest pause of a 5 ms UI-thread timer from the edit to its views and table figures shown
+  (the longest of all edits, and the median of each edit's longest: a loaded machine makes the first noisy);
 - *open*: ``MainWindow(project)`` → the first ``rendered``.
 
 Baseline, same run: the bare `ScenarioViewsPanel` (what ``gui_latency.py`` measures) on the same
@@ -178,7 +179,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     return {"open": opened, "open_gap": open_gap, "shown": median_ms(shown),
             "figures": median_ms(figures) if figures else float("nan"), "select": median_ms(selects),
             "table": median_ms(tables),
-            "gap": 1000.0 * max(gaps)}
+            "gap": 1000.0 * max(gaps), "gap_median": median_ms(gaps)}
 
 
 def bench_panel(app: QApplication, path: Path, edits: int) -> float:
@@ -222,14 +223,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nThe main window at 1350 × 728, median of {args.edits} edits ({os.cpu_count()} cores, "
           f"Qt platform {app.platformName()}, load {os.getloadavg()[0]:.2f})\n")
     header = ("project", "panel (base)", "edit shown", "÷ panel", "table figs", "+ terrain figs", "select row",
-              "UI blocked", "open", "open: UI blocked")
+              "UI blocked", "blocked median", "open", "open: UI blocked")
     print(" | ".join(f"{h:>15}" for h in header))
     print("-+-".join("-" * 15 for _ in header))
     for name, panel_ms, r in rows:
         cells = (name, f"{panel_ms:.0f} ms", f"{r['shown']:.0f} ms", f"{r['shown'] / panel_ms:.2f}×",
                  f"{r['table']:.0f} ms",
                  "—" if r["figures"] != r["figures"] else f"{r['figures']:.0f} ms", f"{r['select']:.0f} ms",
-                 f"{r['gap']:.0f} ms", f"{1000 * r['open']:.0f} ms", f"{1000 * r['open_gap']:.0f} ms")
+                 f"{r['gap']:.0f} ms", f"{r['gap_median']:.0f} ms", f"{1000 * r['open']:.0f} ms", f"{1000 * r['open_gap']:.0f} ms")
         print(" | ".join(f"{c:>15}" for c in cells))
     print("\nGoal: edit shown ≤ 50 ms without a DEM, ≤ 250 ms with one; UI blocked ≤ 16 ms; open ≤ 500 ms.")
     return 0
