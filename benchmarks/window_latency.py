@@ -15,7 +15,9 @@ times each:
 - *select*: ``select_row`` of another row → ``rendered``;
 - *UI blocked*: the longest pause of a 5 ms UI-thread timer from the edit to its views and table figures shown
   (the longest of all edits, and the median of each edit's longest: a loaded machine makes the first noisy);
-- *open*: ``MainWindow(project)`` → the first ``rendered``.
+- *UI CPU*: the UI thread's CPU time (``time.thread_time``) from the edit to its views and table figures shown:
+  the work the edit costs the UI thread, which a loaded machine stretches in wall time but hardly changes;
+- *open*: ``MainWindow(project)`` → the first ``rendered`` (and the UI thread's CPU time meanwhile).
 
 Baseline, same run: the bare `ScenarioViewsPanel` (what ``gui_latency.py`` measures) on the same
 scenarios, ``show_scenario`` → ``rendered``.  The goal: an edit shown in ≤ 50 ms without a DEM and
@@ -121,13 +123,13 @@ def median_ms(values: list[float]) -> float:
 
 def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scratch: Path) -> dict[str, float]:
     settings = QSettings(str(scratch / f"{path.stem}.ini"), QSettings.Format.IniFormat)
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.thread_time()
     window = MainWindow(path, settings=settings, autosave_dir=scratch / "state", recover=False)
     window.resize(1350, 728)
     window.show()
     panel = window.views_panel
     wait_for(app, panel.rendered)
-    opened = time.perf_counter() - start
+    opened, open_cpu = time.perf_counter() - start, time.thread_time() - start_cpu
     open_gap = ticker.max_gap(start, time.perf_counter())
     terrain = window.document.project.block is not None and "terrain" in window.document.project.block.extra
     if terrain:
@@ -136,12 +138,12 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     settle(app, 0.3)
     model = window.model
     column = model.column_of("altitude_m")
-    shown, figures, gaps, selects, tables = [], [], [], [], []
+    shown, figures, gaps, selects, tables, cpu = [], [], [], [], [], []
     has_summaries = hasattr(model, "summaries")  # the run before the table's worker: computed in data()
     row = 0
     for i in range(edits):
         altitude = model.scenario(row).altitude_m + 10.0 * (i + 1)
-        begin = time.perf_counter()
+        begin, begin_cpu = time.perf_counter(), time.thread_time()
         model.setData(model.index(row, column), altitude)
         wait_for(app, panel.rendered)
         done = time.perf_counter()
@@ -149,6 +151,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
         if has_summaries:
             wait_until(app, lambda: model.summary(row) is not None)
         tables.append(time.perf_counter() - begin)
+        cpu.append(time.thread_time() - begin_cpu)
         gaps.append(ticker.max_gap(begin, time.perf_counter()))
         if terrain:
             wait_until(app, lambda: window.document.terrain_figures(row) != PENDING)
@@ -179,7 +182,8 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     return {"open": opened, "open_gap": open_gap, "shown": median_ms(shown),
             "figures": median_ms(figures) if figures else float("nan"), "select": median_ms(selects),
             "table": median_ms(tables),
-            "gap": 1000.0 * max(gaps), "gap_median": median_ms(gaps)}
+            "gap": 1000.0 * max(gaps), "gap_median": median_ms(gaps), "cpu": median_ms(cpu),
+            "open_cpu": open_cpu}
 
 
 def bench_panel(app: QApplication, path: Path, edits: int) -> float:
@@ -223,14 +227,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nThe main window at 1350 × 728, median of {args.edits} edits ({os.cpu_count()} cores, "
           f"Qt platform {app.platformName()}, load {os.getloadavg()[0]:.2f})\n")
     header = ("project", "panel (base)", "edit shown", "÷ panel", "table figs", "+ terrain figs", "select row",
-              "UI blocked", "blocked median", "open", "open: UI blocked")
+              "UI blocked", "blocked median", "UI CPU", "open", "open: UI blocked", "open: UI CPU")
     print(" | ".join(f"{h:>15}" for h in header))
     print("-+-".join("-" * 15 for _ in header))
     for name, panel_ms, r in rows:
         cells = (name, f"{panel_ms:.0f} ms", f"{r['shown']:.0f} ms", f"{r['shown'] / panel_ms:.2f}×",
                  f"{r['table']:.0f} ms",
                  "—" if r["figures"] != r["figures"] else f"{r['figures']:.0f} ms", f"{r['select']:.0f} ms",
-                 f"{r['gap']:.0f} ms", f"{r['gap_median']:.0f} ms", f"{1000 * r['open']:.0f} ms", f"{1000 * r['open_gap']:.0f} ms")
+                 f"{r['gap']:.0f} ms", f"{r['gap_median']:.0f} ms", f"{r['cpu']:.0f} ms", f"{1000 * r['open']:.0f} ms",
+                 f"{1000 * r['open_gap']:.0f} ms", f"{1000 * r['open_cpu']:.0f} ms")
         print(" | ".join(f"{c:>15}" for c in cells))
     print("\nGoal: edit shown ≤ 50 ms without a DEM, ≤ 250 ms with one; UI blocked ≤ 16 ms; open ≤ 500 ms.")
     return 0
