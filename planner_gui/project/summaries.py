@@ -31,6 +31,9 @@ class BackgroundSummaries:
         self._thread: threading.Thread | None = None
         self.ready: list[Callable[[], None]] = []
         """Called (from the worker thread, no arguments) when summaries asked for have been computed."""
+        self.stored = 0
+        """How many summaries the worker has stored: a caller that was told None need not ask again (hash the
+        key, copy the project) until it changes."""
 
     def get(self, key: Hashable, compute: Callable[[], ScenarioSummary]) -> ScenarioSummary | None:
         """The summary of ``key`` if computed (NaN figures where ``compute`` failed), else None: ``compute``
@@ -92,6 +95,7 @@ class BackgroundSummaries:
                 self._results[key] = found
                 if len(self._results) > self._size:
                     self._results.popitem(last=False)
+                self.stored += 1
             if time.monotonic() - last >= READY_EVERY_S:
                 last = time.monotonic()
                 self._tell()

@@ -64,6 +64,20 @@ def test_the_computed_columns_wait_for_the_worker_and_never_compute_in_data(qtbo
     assert threads and threading.main_thread() not in threads
 
 
+def test_a_pending_row_asks_the_worker_once_until_it_stores_a_summary(monkeypatch, model) -> None:
+    # Issue 24, item 16: while a row was computed, each of its cells (each paint, each role) copied the project
+    # and hashed the key again: ~0.1 s of the UI thread while a DEM project opened.
+    asked = []
+    monkeypatch.setattr(model.summaries, "get", lambda key, compute: asked.append(key) and None)
+    for _ in range(5):
+        assert model.summary(0) is None
+    assert len(asked) == 1
+    model.summaries.stored += 1  # the worker stored a summary (perhaps this row's): ask again, once
+    for _ in range(5):
+        assert model.summary(0) is None
+    assert len(asked) == 2
+
+
 def test_the_model_keeps_qts_contract(qtmodeltester, model: ScenarioTableModel) -> None:
     qtmodeltester.check(model, force_py=True)
     assert model.rowCount() == 29

@@ -246,12 +246,14 @@ class ScenarioTableModel(QAbstractTableModel):
         project = self.document.project
         now = (project.scenarios[row], project.bid, project.block, project.job)
         memo = self._row_summaries.get(row)
-        # A paint asks for a row's summary once a cell and role: the same objects need no hashing again.
-        if memo is not None and all(a is b for a, b in zip(memo[0], now)):
+        # A paint asks for a row's summary once a cell and role: the same objects need no hashing again, nor,
+        # while the worker computes it, a copy of the project a cell (issue 24, item 16) until it stores one.
+        if memo is not None and all(a is b for a, b in zip(memo[0], now)) and \
+                (memo[1] is not None or memo[2] == self.summaries.stored):
             return memo[1]
+        stored = self.summaries.stored  # read first: a summary stored meanwhile is asked for next time
         summary = self.summaries.get(*self._summary_job(now[0]))
-        if summary is not None:
-            self._row_summaries[row] = (now, summary)
+        self._row_summaries[row] = (now, summary, stored)
         return summary
 
     def _summary_job(self, scenario: Scenario) -> tuple[tuple, Callable[[], ScenarioSummary]]:
