@@ -7,6 +7,8 @@ import itertools
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 pytest.importorskip("PySide6")
 
@@ -176,3 +178,26 @@ def test_clicking_a_point_emits_its_row(chart, qtbot):
     with qtbot.waitSignal(chart.scenario_clicked, timeout=2_000) as blocker:
         qtbot.mouseClick(view.viewport(), Qt.MouseButton.LeftButton, pos=pixel)
     assert blocker.args == [3]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 400), st.floats(0, 300), st.floats(6, 40), st.floats(8, 16)),
+                min_size=1, max_size=20))
+def test_placed_labels_overlap_nothing_and_stay_inside(labels):
+    # The placement works on plain floats (issue 24, item 16): checked here with Qt's own rectangles.
+    from PySide6.QtCore import QRectF
+
+    from planner_gui.qt.views.cost_chart import place_labels
+
+    anchors = [(x, y) for x, y, _w, _h in labels]
+    sizes = [(w, h) for _x, _y, w, h in labels]
+    obstacles = [QRectF(x - 6, y - 6, 12, 12) for x, y in anchors]
+    bounds = QRectF(0, 0, 400, 300)
+    rects = place_labels(anchors, sizes, obstacles, bounds)
+    assert len(rects) == len(labels)
+    placed = [r for r in rects if r is not None]
+    for rect, (w, h) in ((r, s) for r, s in zip(rects, sizes) if r is not None):
+        assert bounds.contains(rect) and (rect.width(), rect.height()) == pytest.approx((w, h))
+        assert not any(rect.intersects(o) for o in obstacles)
+    for i, a in enumerate(placed):
+        assert not any(a.intersects(b) for b in placed[i + 1:])

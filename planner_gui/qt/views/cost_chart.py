@@ -106,7 +106,16 @@ def place_labels(anchors: list[tuple[float, float]], sizes: list[tuple[float, fl
     Candidates are tried right, left, above, below and on the diagonals of the anchor, at growing
     distances; the first that fits is kept (greedy, in the order given).
     """
-    placed: list[QRectF] = []
+    # Plain (left, top, right, bottom) floats: QRectF's calls through the bindings were most of a layout.
+    def edges(rect: QRectF) -> tuple[float, float, float, float]:
+        return rect.left(), rect.top(), rect.right(), rect.bottom()
+
+    def overlap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:
+        return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]  # QRectF.intersects: an area shared
+
+    blocked = [edges(o) for o in obstacles]
+    b_left, b_top, b_right, b_bottom = edges(bounds)
+    placed: list[tuple[float, float, float, float]] = []
     out: list[QRectF | None] = []
     for (ax, ay), (width, height) in zip(anchors, sizes):
         found = None
@@ -119,18 +128,17 @@ def place_labels(anchors: list[tuple[float, float]], sizes: list[tuple[float, fl
                 (ax - distance - width, ay - distance - height), (ax - distance - width, ay + distance),
             )
             for left, top in candidates:
-                rect = QRectF(left, top, width, height)
-                if not bounds.contains(rect):
+                right, bottom = left + width, top + height
+                if not (b_left <= left and right <= b_right and b_top <= top and bottom <= b_bottom):
                     continue
-                padded = rect.adjusted(-1, -1, 1, 1)
-                if any(padded.intersects(other) for other in placed) or \
-                        any(padded.intersects(other) for other in obstacles):
+                padded = (left - 1, top - 1, right + 1, bottom + 1)
+                if any(overlap(padded, other) for other in placed) or any(overlap(padded, o) for o in blocked):
                     continue
-                found = rect
+                found = (left, top, right, bottom)
                 break
             if found is not None:
                 break
-        out.append(found)
+        out.append(None if found is None else QRectF(found[0], found[1], width, height))
         if found is not None:
             placed.append(found)
     return out
@@ -404,8 +412,10 @@ class CostAccuracyChart(QWidget):
             item = self._label_item(index)
             if item.textItem.toPlainText() != text:
                 item.setText(text)
-            item.setPos(top_left)
-            item.setVisible(True)
+            if item.pos() != top_left:  # a label that did not move is not laid out again
+                item.setPos(top_left)
+            if not item.isVisible():
+                item.setVisible(True)
         for item in self._label_pool[len(placed):]:
             item.setVisible(False)
         while len(self._leader_pool) < len(leaders):
