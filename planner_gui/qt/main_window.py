@@ -177,6 +177,8 @@ class MainWindow(QMainWindow):
 
     def _build_views(self) -> None:
         self.views_panel = ScenarioViewsPanel()
+        self._terrain_map_due = False
+        self.views_panel.rendered.connect(self._show_terrain_map)
         # The views' summary reads the table's cached statistics: one evaluation per edit, not two.
         self.views_panel.evaluator.statistics_source = self.document.summaries.statistics
         views: QWidget = self.views_panel
@@ -675,9 +677,15 @@ class MainWindow(QMainWindow):
         self._shown = (row, scenario, bid, located)
         self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
-        self.terrain_map.show_scenario(self.document.project, self.files.path, row)
+        # The terrain map (half a second over a DEM) starts once the views are drawn: they take the cores first.
+        self._terrain_map_due = True
         self.whatif.show_scenario(row, scenario, bid, located)
         self._show_terrain_figures()  # and the chart, on its timer: the panel's worker starts first
+
+    def _show_terrain_map(self) -> None:
+        if self._terrain_map_due:
+            self._terrain_map_due = False
+            self.terrain_map.show_scenario(self.document.project, self.files.path, self.current_row())
 
     def _follow_project_file(self) -> None:
         self.document.project_file = self.files.path  # the DEM's path is relative to it
