@@ -234,7 +234,9 @@ class MainWindow(QMainWindow):
 
     def _side_tab_shown(self, _index: int) -> None:
         current = self.side_tabs.currentWidget()
-        if current is self.terrain_map:
+        if current is self.cost_chart:
+            self.cost_chart.catch_up()
+        elif current is self.terrain_map:
             self.terrain_map.catch_up()
         elif current is self.images_tab:
             self.images_panel.catch_up()

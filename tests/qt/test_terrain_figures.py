@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 pytest.importorskip("PySide6")
@@ -184,3 +186,23 @@ def test_compares_verdict_follows_the_terrain(make_window, qtbot, terrain_projec
     dialog.close()
     window.terrain_map.wait()
     window.document.terrain.wait(20)
+
+
+def test_the_chart_draws_its_points_only_when_shown(window, qtbot):
+    # Issue 24, item 16: the chart's scatters, front and range were redrawn on every edit behind another tab.
+    chart = window.cost_chart
+    qtbot.waitUntil(lambda: len(chart.points) == window.model.rowCount()
+                    and all(p.mean_sigma_z_m == p.mean_sigma_z_m for p in chart.points), timeout=30_000)
+    window.side_tabs.setCurrentWidget(window.whatif)
+    drawn = len(chart.pass_scatter.data) + len(chart.fail_scatter.data)
+    calls = []
+    original = chart._draw_points
+    chart._draw_points = lambda: (calls.append(1), original())
+    before = chart.points[0].mean_sigma_z_m
+    window.model.setData(window.model.index(0, window.model.column_of("altitude_m")), "11 km")
+    qtbot.waitUntil(lambda: chart.points[0].mean_sigma_z_m not in (before, math.nan)
+                    and chart.points[0].mean_sigma_z_m == chart.points[0].mean_sigma_z_m, timeout=10_000)
+    assert calls == [] and chart._points_stale  # the points kept, not drawn
+    window.side_tabs.setCurrentWidget(chart)
+    assert calls == [1] and not chart._points_stale
+    assert len(chart.pass_scatter.data) + len(chart.fail_scatter.data) == drawn

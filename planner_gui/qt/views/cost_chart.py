@@ -218,6 +218,8 @@ class CostAccuracyChart(QWidget):
         self.front_rows: list[int] = []
         self.selected: int | None = None
         self._labels_stale = False
+        self._points_stale = False
+        """`set_points` behind another tab: the points are drawn when the chart is shown."""
         self._layout_timer = QTimer(self)
         self._layout_timer.setSingleShot(True)
         self._layout_timer.setInterval(0)
@@ -276,8 +278,16 @@ class CostAccuracyChart(QWidget):
             self._label_axis()
         self.points = list(points)
         self.selected = selected
-        axis = self.axis
-        self.front_rows = pareto_front(self.points, axis)
+        self.front_rows = pareto_front(self.points, self.axis)
+        if self.window() is not self and not self.isVisibleTo(self.window()):
+            self._points_stale = True  # behind another tab: drawn when shown (issue 24, item 16)
+            return
+        self._draw_points()
+
+    def _draw_points(self) -> None:
+        """The scatters, the front, the requirement, the selected row and the range of `points`."""
+        self._points_stale = False
+        axis, selected = self.axis, self.selected
         front = set(self.front_rows)
         passing, failing, gaps, rings = [], [], [], []
         for row, point in enumerate(self.points):
@@ -334,8 +344,16 @@ class CostAccuracyChart(QWidget):
         self.plot.setXRange(x0 - dx, x1 + dx, padding=0)
         self.plot.setYRange(max(0.0, y0 - dy) if y0 >= 0 else y0 - dy, y1 + dy, padding=0)
 
+    def catch_up(self) -> None:
+        """Draw the points set while the chart was behind another tab (the window calls it when the chart's
+        tab becomes the current one)."""
+        if self._points_stale and self.isVisibleTo(self.window()):
+            self._draw_points()
+
     def showEvent(self, event) -> None:  # noqa: N802
         super().showEvent(event)
+        if self._points_stale:
+            self._draw_points()
         if self._labels_stale:
             self._layout_timer.start()
 
