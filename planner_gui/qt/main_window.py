@@ -162,9 +162,11 @@ class MainWindow(QMainWindow):
         self._chart_timer.setSingleShot(True)
         self._chart_timer.setInterval(30)
         self._chart_timer.timeout.connect(self._refresh_chart)
-        for signal in (self.model.dataChanged, self.model.rowsInserted, self.model.rowsRemoved,
-                       self.model.rowsMoved, self.model.modelReset):
+        for signal in (self.model.rowsInserted, self.model.rowsRemoved, self.model.rowsMoved,
+                       self.model.modelReset):
             signal.connect(self._model_changed)
+        # A cell's value enables or disables no action: its views and the chart follow, on their timers.
+        self.model.dataChanged.connect(self._data_changed)
         self.table.selectionModel().currentChanged.connect(self._current_changed)
         self.table.selectionModel().selectionChanged.connect(self._update_actions)
         self.document.bid_changed.connect(self._views_timer.start)
@@ -178,7 +180,11 @@ class MainWindow(QMainWindow):
     def _build_views(self) -> None:
         self.views_panel = ScenarioViewsPanel()
         self._terrain_map_due = False
-        self.views_panel.rendered.connect(self._show_terrain_map)
+        self._terrain_map_timer = QTimer(self)  # the next event-loop turn: not in the views' redraw
+        self._terrain_map_timer.setSingleShot(True)
+        self._terrain_map_timer.setInterval(0)
+        self._terrain_map_timer.timeout.connect(self._show_terrain_map)
+        self.views_panel.rendered.connect(self._terrain_map_timer.start)
         # The views' summary reads the table's cached statistics: one evaluation per edit, not two.
         self.views_panel.evaluator.statistics_source = self.document.summaries.statistics
         views: QWidget = self.views_panel
@@ -665,9 +671,12 @@ class MainWindow(QMainWindow):
             self.table.scrollTo(self.table.cell_index(row, 0), QAbstractItemView.ScrollHint.PositionAtCenter)
 
     def _model_changed(self, *args) -> None:
+        self._data_changed()
+        self._update_actions()
+
+    def _data_changed(self, *_args) -> None:
         self._views_timer.start()
         self._chart_timer.start()
-        self._update_actions()
 
     def _refresh_views(self) -> None:
         row = self.current_row()
