@@ -146,9 +146,11 @@ class MainWindow(QMainWindow):
         self._chart_timer.setSingleShot(True)
         self._chart_timer.setInterval(30)
         self._chart_timer.timeout.connect(self._refresh_chart)
-        for signal in (self.model.dataChanged, self.model.rowsInserted, self.model.rowsRemoved,
-                       self.model.rowsMoved, self.model.modelReset):
+        for signal in (self.model.rowsInserted, self.model.rowsRemoved, self.model.rowsMoved,
+                       self.model.modelReset):
             signal.connect(self._model_changed)
+        # A cell's value enables or disables no action: its views and the chart follow, on their timers.
+        self.model.dataChanged.connect(self._data_changed)
         self.table.selectionModel().currentChanged.connect(self._current_changed)
         self.table.selectionModel().selectionChanged.connect(self._update_actions)
         self.document.bid_changed.connect(self._views_timer.start)
@@ -161,6 +163,12 @@ class MainWindow(QMainWindow):
 
     def _build_views(self) -> None:
         self.views_panel = ScenarioViewsPanel()
+        self._terrain_map_due = False
+        self._terrain_map_timer = QTimer(self)  # the next event-loop turn: not in the views' redraw
+        self._terrain_map_timer.setSingleShot(True)
+        self._terrain_map_timer.setInterval(0)
+        self._terrain_map_timer.timeout.connect(self._show_terrain_map)
+        self.views_panel.rendered.connect(self._terrain_map_timer.start)
         # The views' summary reads the table's cached statistics: one evaluation per edit, not two.
         self.views_panel.evaluator.statistics_source = self.document.summaries.statistics
         views: QWidget = self.views_panel
@@ -194,6 +202,7 @@ class MainWindow(QMainWindow):
         job_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
         job_scroll.setWidget(self.job_panel)
         side.addTab(job_scroll, "Job")
+        self.job_tab = job_scroll
         from .images_panel import ImagesPanel  # SPEC §20: images scenarios from the sensor presets
 
         self.images_panel = ImagesPanel(self.editor)
@@ -208,8 +217,21 @@ class MainWindow(QMainWindow):
         self.history.setEmptyLabel("Opened")
         side.addTab(self.history, "History")
         self.side_tabs = side
+        # A hidden tab draws nothing (issue 24, item 16): each catches up when it becomes the current one.
+        side.currentChanged.connect(self._side_tab_shown)
         self.side_dock = self._dock("Cost and bid", "SideDock", side, Qt.DockWidgetArea.BottomDockWidgetArea)
         self._default_dock_layout()
+
+    def _side_tab_shown(self, _index: int) -> None:
+        current = self.side_tabs.currentWidget()
+        if current is self.cost_chart:
+            self.cost_chart.catch_up()
+        elif current is self.terrain_map:
+            self.terrain_map.catch_up()
+        elif current is self.images_tab:
+            self.images_panel.catch_up()
+        elif current is self.job_tab:
+            self.job_panel.catch_up()
 
     def _default_dock_layout(self) -> None:
         # The table keeps the full width on top; the views and the cost chart share the bottom,
@@ -633,9 +655,12 @@ class MainWindow(QMainWindow):
             self.table.scrollTo(self.table.cell_index(row, 0), QAbstractItemView.ScrollHint.PositionAtCenter)
 
     def _model_changed(self, *args) -> None:
+        self._data_changed()
+        self._update_actions()
+
+    def _data_changed(self, *_args) -> None:
         self._views_timer.start()
         self._chart_timer.start()
-        self._update_actions()
 
     def _refresh_views(self) -> None:
         row = self.current_row()
@@ -647,9 +672,15 @@ class MainWindow(QMainWindow):
         self._shown = (row, scenario, bid, located)
         self.views_panel.set_block(bid, located)
         self.views_panel.show_scenario(scenario)
-        self.terrain_map.show_scenario(self.document.project, self.files.path, row)
+        # The terrain map (half a second over a DEM) starts once the views are drawn: they take the cores first.
+        self._terrain_map_due = True
         self.whatif.show_scenario(row, scenario, bid, located)
         self._show_terrain_figures()  # and the chart, on its timer: the panel's worker starts first
+
+    def _show_terrain_map(self) -> None:
+        if self._terrain_map_due:
+            self._terrain_map_due = False
+            self.terrain_map.show_scenario(self.document.project, self.files.path, self.current_row())
 
     def _follow_project_file(self) -> None:
         self.document.project_file = self.files.path  # the DEM's path is relative to it
@@ -658,7 +689,9 @@ class MainWindow(QMainWindow):
     def _show_terrain_figures(self) -> None:
         self._chart_timer.start()  # the chart's points are the terrain figures in a DEM project
         column = self.model.column_of(TERRAIN_KEY)
-        self.table.setColumnHidden(column, terrain_path(self.document.project, self.files.path) is None)
+        hidden = terrain_path(self.document.project, self.files.path) is None
+        if self.table.isColumnHidden(column) != hidden:  # the table lays its columns out again on each call
+            self.table.setColumnHidden(column, hidden)
         row = self.current_row()
         self.views_panel.set_terrain(None if row is None else self.document.terrain_figures(row))
 
