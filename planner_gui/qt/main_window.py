@@ -606,6 +606,10 @@ class MainWindow(QMainWindow):
             self.show_status("Wait for the Excel export to finish")
             event.ignore()
             return
+        if self.proposal_exporter.running:  # its worker reads the project and writes the file
+            self.show_status("Wait for the PDF export to finish")
+            event.ignore()
+            return
         if not self.files.maybe_save():
             event.ignore()
             return

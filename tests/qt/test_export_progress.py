@@ -120,3 +120,36 @@ def test_cancelling_the_pdf_export_writes_no_file(make_window, qtbot, terrain_pr
     assert finished.args == [""] and only_files(out) == ["bid.pdf"]
     steps = exporter.job.steps
     assert [done for done, _ in steps] == list(range(2 * n + 2))
+
+
+@pytest.mark.parametrize("kind", ["excel", "pdf"])
+def test_the_window_does_not_close_while_an_export_writes(window, qtbot, tmp_path: Path, monkeypatch,
+                                                          kind: str) -> None:
+    # Closing the window under a running PDF export left its worker writing into a closed window.
+    import threading
+
+    import planner_gui.export.excel as excel
+    import planner_gui.export.pdf as pdf
+
+    release = threading.Event()
+    module, name = (excel, "export_workbook") if kind == "excel" else (pdf, "export_proposal")
+    real = getattr(module, name)
+
+    def held(*args, **kwargs):
+        assert release.wait(60)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, held)
+    window.show()
+    if kind == "excel":
+        assert window.export_bid(str(tmp_path / "bid.xlsx"))
+        running = lambda: window.export_job.running  # noqa: E731
+    else:
+        assert window.proposal_exporter.export(str(tmp_path / "bid.pdf"))
+        running = lambda: window.proposal_exporter.running  # noqa: E731
+    qtbot.waitUntil(running, timeout=10_000)
+    assert not window.close()
+    assert window.isVisible() and "Wait for the" in window.statusBar().currentMessage()
+    release.set()
+    qtbot.waitUntil(lambda: not running(), timeout=EXPORT_TIMEOUT_MS)
+    assert (tmp_path / f"bid.{'xlsx' if kind == 'excel' else 'pdf'}").exists()
