@@ -26,6 +26,7 @@ from ..project import commands as cmd
 from ..project.flight_lines import write_flight_lines
 from ..project.terrain import check_dem_covers, shared_dem, with_dem
 from ..terrain.dem import Dem
+from ..terrain.source import cell_probe
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -142,8 +143,10 @@ class BlockActions:
         if isinstance(dem, Dem):
             rows, cols = dem.shape
             size = f"{cols:,} × {rows:,} cells"
-        else:
-            size = "too large to hold: evaluated by windows"
+        else:  # more than the planner holds at once: read under the block, by windows when that is too
+            probe = cell_probe(dem, project.block)
+            rows, cols = probe.whole_shape or probe.shape
+            size = f"{cols:,} × {rows:,} cells, read by windows"
         window.show_status(f"Terrain: {Path(path).name}, {size}; σz over it on the Terrain tab")
         return True
 

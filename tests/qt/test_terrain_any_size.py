@@ -56,7 +56,7 @@ def test_a_7201_square_dem_under_the_block_is_taken_and_evaluated(make_window, q
     expected = held_figures(_absolute(load(tif_project), tif_project), 0)
     window = make_window(tif_project)
     assert window.block_actions.set_terrain(str(big_dem))
-    assert "big.vrt" in window.statusBar().currentMessage()
+    assert "big.vrt, 7,201 × 7,201 cells, read by windows" in window.statusBar().currentMessage()
     view = window.terrain_map
     window.select_row(0)
     qtbot.waitUntil(lambda: view.data is not None and "big.vrt" in view.data.result.dem.path, timeout=60_000)
