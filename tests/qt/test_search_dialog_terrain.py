@@ -149,8 +149,11 @@ def test_cancel_in_the_terrain_phase_stops_it_and_the_dialog_runs_again(make_win
 def test_closing_in_the_terrain_phase_cancels_and_joins(make_window, qtbot, terrain_project, closing):
     window = make_window(terrain_project)
     dialog = open_dialog(window)
-    with qtbot.waitSignal(dialog._relay.phase, timeout=RUN_TIMEOUT_MS):
-        dialog.run_button.click()
+    dialog.run_button.click()
+    # The phase's words on screen, not a waitSignal on the relay: it is emitted twice in a row from the
+    # worker (reading the DEM, then checking), and pytest-qt's blocker crashed on the second queued call.
+    qtbot.waitUntil(lambda: "Reading" in dialog.summary.text() or "Checking" in dialog.summary.text(),
+                    timeout=RUN_TIMEOUT_MS)
     (dialog if closing == "dialog" else window).close()
     assert dialog.wait(0)  # the worker has stopped, nothing left running at exit
     assert not dialog.isVisible()
