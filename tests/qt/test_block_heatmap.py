@@ -137,6 +137,10 @@ def test_one_colour_scale_keeps_the_levels_across_rows(qtbot, make_window, setti
     action = window.comparison.shared_scale_action
     assert not action.isChecked()
     action.setChecked(True)
+    # The scale is over every row's max σz: the table's worker computes them (asked for by the scale), and
+    # the scale follows as they come in.  Once all are in, it is the table's largest.
+    assert window.model.wait_summaries()
+    qtbot.waitUntil(lambda: panel.heatmap.levels() == (0.0, 600.0), timeout=10_000)
     levels = []
     for row in (0, 1, 22):  # Fig. 4 realistic (max 396 m), optimistic (123 m), a right angle
         window.select_row(row)
