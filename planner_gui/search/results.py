@@ -127,8 +127,7 @@ def _plans(base: Scenario, engine: _Engine, lanes: list[_Lane], required: float)
         scenario = scenario.with_changes(name=plan_name(scenario))
         plans.append(Plan(scenario, float(config.costs[index]), int(config.lines[index]), share, stereo, mean))
     plans.sort(key=lambda p: (p.bid_total, p.mean_sigma_z_m, -p.scenario.altitude_m))
-    # 2-D modes were ranked on a coarse mean while searching: their reported mean is the full evaluation's.
-    return [_exact_mean(p) for p in plans]
+    return plans
 
 
 def _located_plans(base: Scenario, bid: BidInputs, block: LocatedBlock, engine: _Engine, lanes: list[_Lane],
@@ -207,7 +206,7 @@ def _located_plans(base: Scenario, bid: BidInputs, block: LocatedBlock, engine: 
             raise SearchCancelled()
         plans[k] = _polished(plan, bid, block, within, SPACING_STEP_SHARE * base.swath_m)
     plans.sort(key=_plan_rank)
-    return [_exact_mean(p) for p in plans]
+    return plans
 
 
 def _plan_rank(plan: Plan) -> tuple[float, float, float]:
@@ -241,11 +240,6 @@ def _polished(plan: Plan, bid: BidInputs, block: LocatedBlock, within: float, st
             best = Plan(scenario.with_changes(name=plan_name(scenario)), float(cost.total), int(cost.lines),
                         figures.share_within_requirement, figures.stereo_share, float(plan.mean_sigma_z_m))
     return best
-
-
-def _exact_mean(plan: Plan) -> Plan:
-    """The plan as found: its mean σz is the block's (`core.block`), as the engine computed it."""
-    return plan
 
 
 def _pareto(plans: list[Plan]) -> tuple[Plan, ...]:
