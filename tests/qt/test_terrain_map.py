@@ -79,3 +79,37 @@ def test_the_hidden_tab_builds_its_plot_and_draws_when_first_shown(make_window, 
 
 def test_a_project_without_terrain_builds_no_terrain_plot(window):
     assert window.terrain_map.plot_widget is None
+
+
+def test_an_edit_redraws_the_map_without_resizing_it(make_window, qtbot, terrain_project):
+    # The status line changed height as it changed words ("Computing σz …", then two lines of figures):
+    # the plot was laid out again and redrawn whole each edit, the map jumping up and down.
+    from PySide6.QtCore import QEvent, QObject
+
+    window = make_window(terrain_project)
+    window.resize(1366, 768)
+    window.show()
+    view = window.terrain_map
+    qtbot.waitUntil(lambda: view.data is not None and view.plot_widget is not None, timeout=30_000)
+    qtbot.wait(200)
+
+    class Resizes(QObject):
+        count = 0
+
+        def eventFilter(self, watched, event):  # noqa: N802
+            if event.type() == QEvent.Type.Resize:
+                Resizes.count += 1
+            return False
+
+    counter = Resizes()
+    view.plot_widget.installEventFilter(counter)
+    model = window.model
+    column = model.column_of("altitude_m")
+    for altitude in ("4100", "4200"):
+        before = view.data
+        assert model.setData(model.index(0, column), altitude)
+        qtbot.waitUntil(lambda: view.data is not before and view._drawn is view.data, timeout=30_000)
+        qtbot.wait(50)
+    assert Resizes.count == 0
+    view.plot_widget.removeEventFilter(counter)
+    view.wait()

@@ -31,6 +31,8 @@ from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 
 
 LINE_COLOR = "#202020"
+STATUS_LINES = 3
+"""Lines the status keeps room for (the figures and a windowed map's note wrap to three at 1366 × 768)."""
 
 NO_TERRAIN = ("No terrain. Locate the block (File ▸ Import Area of Interest or Edit Area of Interest), then "
               "File ▸ Set Terrain (DEM)… for σz, shadow and layover over the real ground.")
@@ -70,6 +72,10 @@ class TerrainMapView(QWidget):
         self.status = QLabel(NO_TERRAIN)
         self.status.setWordWrap(True)
         self.status.setTextFormat(Qt.TextFormat.PlainText)  # "< 1 %" is no tag
+        # Room for its longest line's wrap: a status of another height re-laid the plot out, a full redraw
+        # of the map each edit (and the map jumped up and down).
+        self.status.setMinimumHeight(STATUS_LINES * self.status.fontMetrics().lineSpacing())
+        self.status.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
         self.progress = QProgressBar()
         self.progress.setRange(0, 100)
         self.progress.setMaximumWidth(160)
@@ -87,6 +93,7 @@ class TerrainMapView(QWidget):
         """The data the plot shows; `data` is drawn when the tab is shown (never while hidden)."""
         self.readout = QLabel("")
         self.readout.setStyleSheet(f"color: {TEXT_COLOR};")
+        self.readout.setMinimumHeight(self.readout.fontMetrics().lineSpacing())  # empty until a hover
         legend = "   ".join(f"<span style='color:rgb{colour}'>■</span> {MASK_WORDS[code].split(' (')[0]}"
                            for code, colour in MASK_COLORS.items())
         self.legend = QLabel(legend + f"   <span style='color:{REQUIREMENT_COLOR}'>━</span> requirement")
