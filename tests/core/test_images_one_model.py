@@ -20,6 +20,7 @@ from planner_gui.core.image_scenario import images_scenario_from_dict, point_res
 from planner_gui.core.images import SOURCES_3, Images, combine
 from planner_gui.core.images3d import images_at_point, images_variances_batch, with_default_matching
 from planner_gui.core.sphere import gaussian_mean_radius_m
+from earth_centred import earth_centred_sigma_z2
 
 # An ascending and a descending RADARSAT-1 pass crossing over a block at 45° N, with navigation errors.
 SCENARIO = {"mode": "images", "sensor": "RADARSAT-1", "beams": ["F1", "F5"], "passes": ["ascending", "descending"],
@@ -157,24 +158,6 @@ def _range_only(theta, alpha, rows):
     return np.linalg.inv(a_matrix.T @ np.diag(weights) @ a_matrix)[2, 2]
 
 
-def _earth_centred_pair(arcs, heights, radius, sigmas):
-    """σz² of lines at ground arcs ``arcs`` (signed: the side of the point), heights above the point's sphere,
-    by least squares in the vertical plane through the Earth's centre, the sensors placed on their circles."""
-    sr, sa, sv = sigmas
-    point = np.array([0.0, radius])
-    rows, variances = [], []
-    for arc, height in zip(arcs, heights):
-        gamma = -arc / radius  # the sensor on the side opposite the point's offset from it
-        sensor = (radius + height) * np.array([math.sin(gamma), math.cos(gamma)])
-        ray = (sensor - point) / np.linalg.norm(sensor - point)
-        up_s = sensor / np.linalg.norm(sensor)
-        across_s = np.array([up_s[1], -up_s[0]])
-        rows.append(-ray)
-        variances.append(sr**2 + (ray @ across_s) ** 2 * sa**2 + (ray @ up_s) ** 2 * sv**2)
-    design = np.array(rows)
-    return np.linalg.inv(design.T @ np.diag(1 / np.array(variances)) @ design)[1, 1]
-
-
 @settings(max_examples=100, deadline=None)
 @given(g1=st.floats(5_000, 60_000), gap=st.floats(5_000, 40_000), h=st.floats(3_000, 12_000),
        sr=st.floats(1, 20), sa=st.floats(0, 30), sv=st.floats(0, 30), opposite=st.booleans())
@@ -187,7 +170,7 @@ def test_flat_lines_on_the_sphere_equal_an_earth_centred_intersection(g1, gap, h
     assume(abs(math.atan2(h, g1) - math.atan2(h, g2)) > math.radians(1.1))
     images = on_sphere(stack([np.array([g1]), np.array([g2])], [h, h], ErrorBudget(sr, sa, sv)), radius)
     got = sum(float(np.ravel(v)[0]) for k, v in rigorous_variances(images).items() if k != "orthogonality")
-    assert got == pytest.approx(_earth_centred_pair([g1, g2], [h, h], radius, (sr, sa, sv)), rel=1e-7)
+    assert got == pytest.approx(earth_centred_sigma_z2([g1, g2], [h, h], radius, (sr, sa, sv)), rel=1e-7)
 
 
 def test_the_sphere_matters_at_airborne_ranges_and_vanishes_as_the_radius_grows():
@@ -218,7 +201,7 @@ def test_an_airborne_scenario_on_the_sphere_equals_the_earth_centred_intersectio
     total = sum(np.asarray(got[s]) for s in ("range", "across", "vertical"))
     partner = ground + 15_000 if look == "same-side" else ground - 40_000
     for k, g in enumerate(ground):
-        expected = _earth_centred_pair([g, partner[k]], [6_000, 6_000], AIRBORNE_SPHERE_RADIUS_M, (15, 30, 30))
+        expected = earth_centred_sigma_z2([g, partner[k]], [6_000, 6_000], AIRBORNE_SPHERE_RADIUS_M, (15, 30, 30))
         assert total[k] == pytest.approx(expected, rel=1e-7)
     flat_total = sum(np.asarray(parallel_variances(flat, ground)[s]) for s in ("range", "across", "vertical"))
     assert not np.allclose(total, flat_total, rtol=1e-3)

@@ -20,6 +20,7 @@ from planner_gui.core.images import sphere_radius_m
 from planner_gui.project import fileformat
 from planner_gui.project.commands import SetBlock, apply
 from planner_gui.project.scenario import Scenario
+from earth_centred import earth_centred_sigma_z2
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "resources" / "examples" / "gems-1975.json"
 
@@ -31,23 +32,6 @@ def _wgs84_gaussian_radius(latitude_deg: float) -> float:
     meridian = a * (1 - e2) / w2**1.5
     normal = a / math.sqrt(w2)
     return math.sqrt(meridian * normal)
-
-
-def _earth_centred_pair(arcs, height, radius, sigmas):
-    """σz² of two lines at signed ground arcs from the point, sensors on their circle of radius R + H."""
-    sr, sa, sv = sigmas
-    point = np.array([0.0, radius])
-    rows, variances = [], []
-    for arc in arcs:
-        gamma = -arc / radius
-        sensor = (radius + height) * np.array([math.sin(gamma), math.cos(gamma)])
-        ray = (sensor - point) / np.linalg.norm(sensor - point)
-        up = sensor / np.linalg.norm(sensor)
-        across = np.array([up[1], -up[0]])
-        rows.append(-ray)
-        variances.append(sr**2 + (ray @ across) ** 2 * sa**2 + (ray @ up) ** 2 * sv**2)
-    design = np.array(rows)
-    return np.linalg.inv(design.T @ np.diag(1 / np.array(variances)) @ design)[1, 1]
 
 
 @pytest.mark.parametrize("latitude", [0.0, 23.5, 45.0, 70.0, -70.0, 89.0])
@@ -70,7 +54,7 @@ def test_a_sphere_scenario_at_70_north_equals_the_earth_centred_intersection_of_
     got = parallel_variances(scenario, ground)
     total = sum(np.asarray(got[s]) for s in ("range", "across", "vertical"))
     for k, g in enumerate(ground):
-        expected = _earth_centred_pair([g, g + 15_000], 6_000, _wgs84_gaussian_radius(70.0), (15, 30, 30))
+        expected = earth_centred_sigma_z2([g, g + 15_000], [6_000, 6_000], _wgs84_gaussian_radius(70.0), (15, 30, 30))
         assert total[k] == pytest.approx(expected, rel=1e-7)
 
 
