@@ -30,6 +30,7 @@ from ..project.images import block_outline_en, footprints_en, images_figures
 from ..project.schema import IMAGES_SCENARIO_FIELDS
 from .models.undo import ProjectEditor
 from .views.style import paper_plot
+from .views.lazy_tab import LazyTab
 
 _FIELD = {f.name: f for f in IMAGES_SCENARIO_FIELDS}
 FOOTPRINT_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
@@ -41,7 +42,7 @@ def _metres(value) -> str:
     return f"{value:,.1f}" if isinstance(value, (int, float)) and math.isfinite(value) else "—"
 
 
-class ImagesPanel(QWidget):
+class ImagesPanel(LazyTab):
     """The images scenarios' list and the preset pickers (see the module's docstring)."""
 
     def __init__(self, editor: ProjectEditor, parent: QWidget | None = None,
@@ -261,14 +262,6 @@ class ImagesPanel(QWidget):
             self._layout.addWidget(self._map, 2)
             self._map.show()  # a child added to a shown widget is hidden until shown
         return self._map
-
-    def shown(self) -> bool:
-        """The tab is on screen, or will be when its window is shown (the current tab of a dock not closed)."""
-        return self.isVisibleTo(self.window())
-
-    def showEvent(self, event) -> None:  # noqa: N802
-        super().showEvent(event)
-        self.catch_up()
 
     def catch_up(self) -> None:
         """Refresh the list if the project changed while the tab was hidden (the window calls it when the tab

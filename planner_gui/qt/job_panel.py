@@ -32,6 +32,7 @@ from .block_actions import AOI_FILTER
 from .models.undo import ProjectEditor
 from .views.style import paper_plot
 from .worker import emit_if_alive, job_outcome, join_all, start_thread
+from .views.lazy_tab import LazyTab
 
 SORTIE_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000")
 
@@ -43,7 +44,7 @@ class _Relay(QObject):
     finished = Signal(int, object)
 
 
-class JobPanel(QWidget):
+class JobPanel(LazyTab):
     """The job's forms, blocks list, map and schedule (see the module's docstring)."""
 
     def __init__(self, editor: ProjectEditor, parent: QWidget | None = None) -> None:
@@ -400,14 +401,6 @@ class JobPanel(QWidget):
         if self._map_stale:
             self._draw_map(self._map)
         return self._map
-
-    def shown(self) -> bool:
-        """The tab is on screen, or will be when its window is shown (the current tab of a dock not closed)."""
-        return self.isVisibleTo(self.window())
-
-    def showEvent(self, event) -> None:  # noqa: N802
-        super().showEvent(event)
-        self.catch_up()
 
     def catch_up(self) -> None:
         """Draw the map if the job changed while the tab was hidden (the window calls it when the tab becomes

@@ -49,6 +49,7 @@ from .block_actions import BlockActions
 from .export_progress import CANCELLED as EXPORT_CANCELLED, ExportJob, step_words
 from .comparison import ComparisonActions
 from .views.cost_chart import ChartPoint, CostAccuracyChart
+from .views.lazy_tab import LazyTab
 from .views.panel import ScenarioViewsPanel
 from .views.terrain_map import TerrainMapView
 from .views.whatif import WhatIfView
@@ -224,14 +225,10 @@ class MainWindow(QMainWindow):
 
     def _side_tab_shown(self, _index: int) -> None:
         current = self.side_tabs.currentWidget()
-        if current is self.cost_chart:
-            self.cost_chart.catch_up()
-        elif current is self.terrain_map:
-            self.terrain_map.catch_up()
-        elif current is self.images_tab:
-            self.images_panel.catch_up()
-        elif current is self.job_tab:
-            self.job_panel.catch_up()
+        if isinstance(current, QScrollArea):  # the Job and Satellite panels scroll
+            current = current.widget()
+        if isinstance(current, LazyTab):
+            current.catch_up()
 
     def _default_dock_layout(self) -> None:
         # The table keeps the full width on top; the views and the cost chart share the bottom,

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 from ...core.pareto import pareto_front_order
 from ...textformat import percent, relative_cost_text
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
+from .lazy_tab import LazyTab
 
 PASS_COLOR = "#009E73"
 FAIL_COLOR = "#E69F00"
@@ -144,7 +145,7 @@ def place_labels(anchors: list[tuple[float, float]], sizes: list[tuple[float, fl
     return out
 
 
-class CostAccuracyChart(QWidget):
+class CostAccuracyChart(LazyTab):
     """Scatter of the bid total (or relative cost) against mean σz, the Pareto front as a line.
 
     Signals
@@ -345,13 +346,9 @@ class CostAccuracyChart(QWidget):
         self.plot.setYRange(max(0.0, y0 - dy) if y0 >= 0 else y0 - dy, y1 + dy, padding=0)
 
     def catch_up(self) -> None:
-        """Draw the points set while the chart was behind another tab (the window calls it when the chart's
-        tab becomes the current one)."""
-        if self._points_stale and self.isVisibleTo(self.window()):
-            self._draw_points()
-
-    def showEvent(self, event) -> None:  # noqa: N802
-        super().showEvent(event)
+        """Draw the points set while the chart was behind another tab, and lay its labels out again."""
+        if not self.shown():
+            return
         if self._points_stale:
             self._draw_points()
         if self._labels_stale:

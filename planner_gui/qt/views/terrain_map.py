@@ -27,6 +27,7 @@ from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data, vir
 from ...textformat import metres, ordinal, percent
 from ..worker import emit_if_alive, job_outcome, join_all, start_thread
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
+from .lazy_tab import LazyTab
 
 
 
@@ -42,7 +43,7 @@ class _Relay(QObject):
     finished = Signal(int, object)
 
 
-class TerrainMapView(QWidget):
+class TerrainMapView(LazyTab):
     """The terrain tab.
 
     Signals
@@ -103,14 +104,6 @@ class TerrainMapView(QWidget):
         layout.addStretch(1)  # where the plot goes once built
         layout.addWidget(self.legend)
         layout.addWidget(self.readout)
-
-    def showEvent(self, event) -> None:  # noqa: N802
-        super().showEvent(event)
-        self.catch_up()
-
-    def shown(self) -> bool:
-        """The tab is on screen, or will be when its window is shown (the current tab of a dock not closed)."""
-        return self.isVisibleTo(self.window())
 
     def catch_up(self) -> None:
         """Draw what was computed while the tab was hidden (the window calls it when the tab becomes current)."""
