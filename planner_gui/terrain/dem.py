@@ -394,21 +394,17 @@ def _inside(window, rows: int, cols: int) -> bool:
 
 
 def _boundless_average(dataset, window, shape: tuple[int, int]):
-    """The average of k × k blocks where the last blocks reach past the grid: the grid's cells read, padded
-    with NaN, and averaged here (GDAL's boundless read would count the fill as heights)."""
+    """The average of k × k blocks where the last blocks reach past the grid: the grid's cells read and
+    averaged here (GDAL's boundless read would count the fill as heights)."""
     from rasterio.windows import Window
+
+    from .overview import block_means
 
     rows, cols = dataset.height, dataset.width
     inner = Window(window.col_off, window.row_off, min(window.width, cols - window.col_off),
                    min(window.height, rows - window.row_off))
     data = dataset.read(1, window=inner, masked=True).astype(np.float64).filled(np.nan)
-    padded = np.full((int(window.height), int(window.width)), np.nan)
-    padded[:data.shape[0], :data.shape[1]] = data
-    k = int(window.height) // shape[0]
-    blocks = padded.reshape(shape[0], k, shape[1], k)
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmean(blocks, axis=(1, 3)).astype(np.float32)
+    return block_means(data, int(window.height) // shape[0])
 
 
 @contextlib.contextmanager

@@ -36,15 +36,20 @@ def overview(dem: Dem, factor: int) -> Dem:
     if factor <= 1:
         return dem
     k = int(factor)
-    rows, cols = dem.shape
+    return dataclasses.replace(dem, heights_m=block_means(dem.heights_m, k), dx=dem.dx * k, dy=dem.dy * k,
+                               whole_shape=None, notes=dem.notes + (f"overview: {k} × {k} cells averaged",))
+
+
+def block_means(heights: np.ndarray, k: int) -> np.ndarray:
+    """The mean of the finite heights of each k × k block of ``heights`` from its corner (float32, NaN where a
+    block has none); the last blocks may hold fewer cells."""
+    rows, cols = heights.shape
     out_rows, out_cols = -(-rows // k), -(-cols // k)
     padded = np.full((out_rows * k, out_cols * k), np.nan, dtype=np.float64)
-    padded[:rows, :cols] = dem.heights_m
+    padded[:rows, :cols] = heights
     blocks = padded.reshape(out_rows, k, out_cols, k)
     valid = np.isfinite(blocks)
     counts = valid.sum(axis=(1, 3))
     sums = np.where(valid, blocks, 0.0).sum(axis=(1, 3))
     with np.errstate(invalid="ignore", divide="ignore"):
-        heights = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan).astype(np.float32)
-    return dataclasses.replace(dem, heights_m=heights, dx=dem.dx * k, dy=dem.dy * k, whole_shape=None,
-                               notes=dem.notes + (f"overview: {k} × {k} cells averaged",))
+        return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan).astype(np.float32)

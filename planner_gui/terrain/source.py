@@ -24,13 +24,12 @@ from ..textformat import ordinal
 from .dem import Bounds, Dem, DemTooLarge, read_dem
 from .evaluate import Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
 from .overview import overview
+from .windows import MAP_CELLS, ArraySink, evaluate_by_windows
 
 HELD_CELLS = 4_000_000
 """The most cells of a DEM (or of its window under the block) held and evaluated whole; beyond, a `DemFile`
 evaluated by windows.  A whole evaluation takes about 140 bytes a cell at its peak (10.9 M cells: 1.56 GB,
 `benchmarks/terrain_size.py --commands evaluate`), a window of 1,024² about 300 MB: so SPEC §19's 1 GB holds."""
-MAP_CELLS = 4_000_000
-"""The most cells of a map (σz, mask, heights) built from a windowed evaluation: 36 MB."""
 
 
 @dataclass(frozen=True)
@@ -85,22 +84,19 @@ def terrain_result(scenario, block: LocatedBlock, dem: DemSource, run_in_m: floa
     """
     if isinstance(dem, Dem):
         return evaluate_terrain(scenario, block, dem, run_in_m, progress, cancelled)
-    from .windows import ArraySink, evaluate_by_windows
-
     sink = ArraySink(factor=None, max_cells=map_cells)
     windowed = evaluate_by_windows(scenario, block, dem.windows_source, run_in_m, sink, progress, cancelled,
                                    scheduler)
     sampled = sink.dem(windowed.plan)
-    sampled = dataclasses.replace(sampled, notes=windowed.notes + _sampled_note(sink.factor))
+    note = () if (sink.factor or 1) <= 1 else (f"evaluated by windows; {sampled_words(sink.factor)}",)
+    sampled = dataclasses.replace(sampled, notes=windowed.notes + note)
     return TerrainResult(sampled, sink.sigma_z_m, sink.mask, {}, located_plan(scenario, block, run_in_m).lines,
                          windowed.figures, sampled=int(sink.factor or 1))
 
 
-def _sampled_note(factor: int | None) -> tuple[str, ...]:
-    if not factor or factor <= 1:
-        return ()
-    return (f"evaluated by windows; the map shows every {ordinal(factor)} cell a side (the figures are over every "
-             "cell)",)
+def sampled_words(factor: int) -> str:
+    """What a map of every ``factor``-th cell is, in words (its notes, the Terrain tab's status)."""
+    return f"the map shows every {ordinal(factor)} cell a side (the figures are over every cell)"
 
 
 def terrain_figures(scenario, block: LocatedBlock, dem: DemSource, run_in_m: float = 0.0,
@@ -109,8 +105,6 @@ def terrain_figures(scenario, block: LocatedBlock, dem: DemSource, run_in_m: flo
     """The figures of ``scenario`` over ``dem`` (SPEC §12), by windows for a `DemFile` (no map kept)."""
     if isinstance(dem, Dem):
         return evaluate_terrain(scenario, block, dem, run_in_m, progress, cancelled).figures
-    from .windows import evaluate_by_windows
-
     return evaluate_by_windows(scenario, block, dem.windows_source, run_in_m, None, progress, cancelled,
                                scheduler).figures
 

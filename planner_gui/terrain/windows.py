@@ -38,6 +38,8 @@ from .evaluate import (LAYOVER, NO_STEREO, OUTSIDE, SHADOW, SHADOW_AND_LAYOVER, 
                        TerrainCancelled, TerrainFigures, evaluate_terrain)
 from .grid import Window, window_margins_m
 
+MAP_CELLS = 4_000_000
+"""The most cells of a map (σz, mask, heights: 36 MB) gathered from a windowed evaluation (`ArraySink`)."""
 WINDOW_SIDE_NODES = 1024
 """A window's side in DEM spacings (its cells; the margins come on top): about a million cells, a few
 hundred MB at most while it is evaluated."""
@@ -483,7 +485,7 @@ class ArraySink:
     smallest factor that keeps the canvas within ``max_cells``): the app's map and the exports' pictures of a
     block of any size, the figures staying those of every cell (`FigureSums`)."""
 
-    def __init__(self, factor: int | None = 1, max_cells: int = 4_000_000) -> None:
+    def __init__(self, factor: int | None = 1, max_cells: int = MAP_CELLS) -> None:
         self.factor = factor
         self.max_cells = max_cells
         self.sigma_z_m: np.ndarray | None = None

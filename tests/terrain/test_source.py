@@ -129,3 +129,16 @@ def test_an_ascii_grid_beyond_what_is_held_is_read_once_and_evaluated_by_windows
     assert found.cells == expected.cells
     assert found.share_within_requirement == pytest.approx(expected.share_within_requirement, abs=1e-12)
     assert found.le90_m == pytest.approx(expected.le90_m, rel=1e-6)
+
+
+def test_a_whole_overview_whose_last_blocks_reach_past_the_grid_averages_only_its_cells(rough_file):
+    held, path = rough_file
+    factor = 7
+    rows, cols = held.shape
+    assert rows % factor and cols % factor  # the last row and column of blocks are part blocks
+    coarse = read_dem(path, factor=factor)
+    assert coarse.shape == (-(-rows // factor), -(-cols // factor))
+    i, j = coarse.shape[0] - 1, coarse.shape[1] - 1
+    for r, c in ((0, 0), (i, 3), (2, j), (i, j)):
+        cells = held.heights_m[r * factor:(r + 1) * factor, c * factor:(c + 1) * factor].astype(np.float64)
+        assert coarse.heights_m[r, c] == pytest.approx(np.nanmean(cells), rel=1e-6)

@@ -21,10 +21,10 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QV
 
 from ...project.project import Project
 from ...project.terrain import TerrainFigureCache, scenario_terrain, shared_scenario_dem, terrain_path
-from ...terrain.source import DemSource
+from ...terrain.source import DemSource, sampled_words
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled, TerrainResult
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data, viridis_rgb
-from ...textformat import metres, ordinal, percent
+from ...textformat import metres, percent
 from ..worker import emit_if_alive, job_outcome, join_all, start_thread
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
 from .lazy_tab import LazyTab
@@ -246,8 +246,7 @@ class TerrainMapView(LazyTab):
             f"{percent(f.share_within_requirement)} within "
             f"{data.required_m:g} m; shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
             f"no stereo {percent(f.share_no_stereo)}; colours {data.levels[0]:.1f}–{data.levels[1]:.1f} m"
-            + (f"; evaluated by windows, the map shows every {ordinal(data.result.sampled)} cell a side"
-               if data.result.sampled > 1 else ""))
+            + (f"; evaluated by windows, {sampled_words(data.result.sampled)}" if data.result.sampled > 1 else ""))
         if self.shown():
             self._render(data)
 
