@@ -15,6 +15,9 @@ times each:
 - *select*: ``select_row`` of another row → ``rendered``;
 - *UI blocked*: the longest pause of a 5 ms UI-thread timer from the edit to its views and table figures shown
   (the longest of all edits, and the median of each edit's longest: a loaded machine makes the first noisy);
+- *UI busy (CPU)*: the most CPU time the UI thread spent between two ticks of that timer, from the edit to
+  everything it set going drawn (the terrain map too): the longest the window's own work held the event
+  loop, which other programs on a loaded machine cannot stretch;
 - *UI CPU*: the UI thread's CPU time (``time.thread_time``) from the edit to its views and table figures shown:
   the work the edit costs the UI thread, which a loaded machine stretches in wall time but hardly changes;
 - *open*: ``MainWindow(project)`` → the first ``rendered`` (and the UI thread's CPU time meanwhile).
@@ -54,19 +57,32 @@ from planner_gui.resources import example_project_path, resources_dir  # noqa: E
 
 
 class Ticker:
-    """Timestamps of a 5 ms UI-thread timer."""
+    """Timestamps (wall, and the UI thread's CPU time) of a 5 ms UI-thread timer."""
 
     def __init__(self) -> None:
         self.ticks: list[float] = []
+        self.cpu: list[float] = []
         self.timer = QTimer()
         self.timer.setTimerType(Qt.TimerType.PreciseTimer)
         self.timer.setInterval(5)
-        self.timer.timeout.connect(lambda: self.ticks.append(time.perf_counter()))
+        self.timer.timeout.connect(self._tick)
         self.timer.start()
 
+    def _tick(self) -> None:
+        self.ticks.append(time.perf_counter())
+        self.cpu.append(time.thread_time())
+
     def max_gap(self, start: float, stop: float) -> float:
+        """The longest wall time between ticks from ``start`` to ``stop``."""
         inside = [start] + [t for t in self.ticks if start < t < stop] + [stop]
         return max(b - a for a, b in zip(inside, inside[1:]))
+
+    def max_busy(self, start: float, stop: float) -> float:
+        """The most UI-thread CPU time between two ticks from ``start`` to ``stop``: the longest the window's
+        own work held the event loop, whatever else the machine ran meanwhile (a loaded machine stretches
+        the wall time of the same work)."""
+        cpu = [c for t, c in zip(self.ticks, self.cpu) if start < t < stop]
+        return max((b - a for a, b in zip(cpu, cpu[1:])), default=0.0)
 
 
 def wait_for(app: QApplication, signal, timeout_s: float = 20.0) -> None:
@@ -138,7 +154,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     settle(app, 0.3)
     model = window.model
     column = model.column_of("altitude_m")
-    shown, figures, gaps, selects, tables, cpu = [], [], [], [], [], []
+    shown, figures, gaps, busy, selects, tables, cpu = [], [], [], [], [], [], []
     has_summaries = hasattr(model, "summaries")  # the run before the table's worker: computed in data()
     row = 0
     for i in range(edits):
@@ -158,6 +174,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
             figures.append(time.perf_counter() - begin)
             window.terrain_map.wait()
         settle(app, 0.1)
+        busy.append(ticker.max_busy(begin, time.perf_counter()))  # the edit and all it set going (the map too)
         other = 1 + i % max(1, model.rowCount() - 1)
         begin = time.perf_counter()
         window.select_row(other)
@@ -182,7 +199,8 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     return {"open": opened, "open_gap": open_gap, "shown": median_ms(shown),
             "figures": median_ms(figures) if figures else float("nan"), "select": median_ms(selects),
             "table": median_ms(tables),
-            "gap": 1000.0 * max(gaps), "gap_median": median_ms(gaps), "cpu": median_ms(cpu),
+            "gap": 1000.0 * max(gaps), "gap_median": median_ms(gaps), "busy": 1000.0 * max(busy),
+            "cpu": median_ms(cpu),
             "open_cpu": open_cpu}
 
 
@@ -227,14 +245,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nThe main window at 1350 × 728, median of {args.edits} edits ({os.cpu_count()} cores, "
           f"Qt platform {app.platformName()}, load {os.getloadavg()[0]:.2f})\n")
     header = ("project", "panel (base)", "edit shown", "÷ panel", "table figs", "+ terrain figs", "select row",
-              "UI blocked", "blocked median", "UI CPU", "open", "open: UI blocked", "open: UI CPU")
+              "UI blocked", "blocked median", "UI busy (CPU)", "UI CPU", "open", "open: UI blocked", "open: UI CPU")
     print(" | ".join(f"{h:>15}" for h in header))
     print("-+-".join("-" * 15 for _ in header))
     for name, panel_ms, r in rows:
         cells = (name, f"{panel_ms:.0f} ms", f"{r['shown']:.0f} ms", f"{r['shown'] / panel_ms:.2f}×",
                  f"{r['table']:.0f} ms",
                  "—" if r["figures"] != r["figures"] else f"{r['figures']:.0f} ms", f"{r['select']:.0f} ms",
-                 f"{r['gap']:.0f} ms", f"{r['gap_median']:.0f} ms", f"{r['cpu']:.0f} ms", f"{1000 * r['open']:.0f} ms",
+                 f"{r['gap']:.0f} ms", f"{r['gap_median']:.0f} ms", f"{r['busy']:.0f} ms", f"{r['cpu']:.0f} ms",
+                 f"{1000 * r['open']:.0f} ms",
                  f"{1000 * r['open_gap']:.0f} ms", f"{1000 * r['open_cpu']:.0f} ms")
         print(" | ".join(f"{c:>15}" for c in cells))
     print("\nGoal: edit shown ≤ 50 ms without a DEM, ≤ 250 ms with one; UI blocked ≤ 16 ms; open ≤ 500 ms.")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import threading
@@ -32,8 +33,15 @@ def terrain_path(project: Project, project_file: str | os.PathLike[str] | None) 
         return None
     path = Path(terrain["path"])
     if not path.is_absolute() and project_file is not None:
-        path = Path(project_file).resolve().parent / path
+        path = _folder_of(os.fspath(project_file)) / path
     return path
+
+
+@functools.lru_cache(maxsize=32)
+def _folder_of(project_file: str) -> Path:
+    """The resolved folder of a project file: asked on every paint of the table's Terrain column, and
+    resolving a path reads the file system once a part."""
+    return Path(project_file).resolve().parent
 
 
 def stored_dem_path(dem: str | os.PathLike[str], project_file: str | os.PathLike[str] | None) -> str:

@@ -10,6 +10,7 @@ import pytest
 pytest.importorskip("PySide6")
 
 import planner_gui.qt  # noqa: E402,F401  (PySide6 before pyqtgraph)
+from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from planner_gui.core.cost import BidInputs  # noqa: E402
 from planner_gui.core.evaluation import DEFAULT_RESOLUTION, evaluate  # noqa: E402
@@ -339,3 +340,45 @@ def test_the_block_plan_draws_one_item_a_pen_not_one_a_line(qtbot):
     assert len(drawn) == len(pens) <= 4  # sets A and B, each solid (flown) and dashed (run-in and run-out)
     segments = sum(int(np.isnan(item.getData()[0]).sum()) + 1 for item in drawn)
     assert segments == 3 * len(data.plan.plan.lines) > 3
+
+
+def test_a_redraw_draws_one_view_an_event_loop_pass_and_the_newest_data_wins(qtbot, panel):
+    """Issue 24: the four plots and their paints in one pass held the UI thread 15–20 ms.  A redraw now draws
+    one view a pass; a newer result arriving mid-way starts again, so `rendered` never shows two scenarios."""
+    first = prepare_view_data(NORMAL, 64)
+    second = prepare_view_data(NORMAL.with_changes(altitude_m=NORMAL.altitude_m + 500.0), 64)
+    drawn: list[str] = []
+    for name in ("heatmap", "profile", "plan", "budget"):
+        view = getattr(panel, name)
+        original = view.show_data
+        view.show_data = lambda data, o=original, n=name: (drawn.append(n), o(data))
+    shown: list[object] = []
+    panel.rendered.connect(lambda: shown.append(panel.data))
+
+    panel._on_ready(first)
+    assert drawn == ["heatmap"] and panel.data is None  # the rest in later passes
+    QApplication.processEvents()  # one pass of the event loop: one view more
+    assert drawn == ["heatmap", "profile"] and not shown
+    panel._on_ready(second)  # a newer scenario's result, between two views of the first
+    qtbot.waitUntil(lambda: bool(shown), timeout=5_000)
+    assert drawn == ["heatmap", "profile", "heatmap", "profile", "plan", "budget"]
+    assert shown == [second]
+    assert panel.heatmap.data is second and panel.profile.data is second
+    assert panel.budget.heights["total"] == pytest.approx(second.statistics.mean_sigma_z_m)
+
+
+def test_the_heatmap_redraws_for_locked_levels_only_when_they_move(qtbot, panel):
+    """The shared colour scale asks for its levels on every change of the table (three times a summary);
+    each redrew the heatmap, a paint each, though the levels had not moved."""
+    show(qtbot, panel, NORMAL)
+    heatmap = panel.heatmap
+    redraws: list[object] = []
+    original = heatmap.show_data
+    heatmap.show_data = lambda data: (redraws.append(data), original(data))
+    heatmap.lock_levels(None)  # not locked already
+    assert redraws == []
+    heatmap.lock_levels((0.0, 50.0))
+    heatmap.lock_levels((0, 50))
+    assert len(redraws) == 1 and heatmap.levels() == (0.0, 50.0)
+    heatmap.lock_levels(None)
+    assert len(redraws) == 2 and heatmap.levels() == heatmap.data.levels

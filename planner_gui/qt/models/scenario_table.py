@@ -52,6 +52,9 @@ HEADER_LINES: dict[str, tuple[str, str]] = {
 WARNING_FOREGROUND = QColor(190, 30, 30)
 NOT_APPLICABLE_TEXT = "n/a"
 SHARE_COLUMNS = frozenset({"stereo_share", "share_within_requirement", TERRAIN_KEY})
+# Built once: a paint asks for every cell's flags, and combining Python enums is slow.
+READ_ONLY_FLAGS = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemNeverHasChildren
+EDITABLE_FLAGS = READ_ONLY_FLAGS | Qt.ItemFlag.ItemIsEditable
 
 
 class ScenarioTableModel(QAbstractTableModel):
@@ -119,10 +122,7 @@ class ScenarioTableModel(QAbstractTableModel):
     def flags(self, index: ModelIndex) -> Qt.ItemFlag:
         if not index.isValid():
             return Qt.ItemFlag.NoItemFlags
-        flags = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemNeverHasChildren
-        if not self.columns[index.column()].computed:
-            flags |= Qt.ItemFlag.ItemIsEditable
-        return flags
+        return READ_ONLY_FLAGS if self.columns[index.column()].computed else EDITABLE_FLAGS
 
     def headerData(self, section: int, orientation: Qt.Orientation,  # noqa: N802
                    role: int = Qt.ItemDataRole.DisplayRole) -> Any:

@@ -139,7 +139,10 @@ class SigmaHeatmap(pg.PlotWidget):
         """Keep the colour scale at ``levels`` (m) for every scenario, to compare them; None unlocks."""
         if levels is not None and not levels[1] > levels[0]:
             raise ValueError("the upper level must be above the lower")
-        self.locked_levels = None if levels is None else (float(levels[0]), float(levels[1]))
+        locked = None if levels is None else (float(levels[0]), float(levels[1]))
+        if locked == self.locked_levels:  # asked on every change of the table: redraw only when they move
+            return
+        self.locked_levels = locked
         if self.data is not None:
             self.show_data(self.data)
 

@@ -62,10 +62,10 @@ class ScenarioViewsPanel(QWidget):
         self._grid = int(grid)
         self._scenario: Scenario | None = None
         self.data: ViewData | None = None
-        """The data of the redraw last shown (None when cleared)."""
+        """The data of the redraw last shown whole (None when cleared)."""
         self.last_redraw_s = 0.0
+        """UI-thread time the last redraw took over its event-loop passes, seconds (the benchmark reads it)."""
         self._terrain: TerrainState = None
-        """UI-thread time the last redraw took, seconds (the benchmark reads it)."""
         self.evaluator = AsyncEvaluator(self)
         self.evaluator.ready.connect(self._on_ready)
         self.evaluator.failed.connect(self._on_failed)
@@ -73,6 +73,14 @@ class ScenarioViewsPanel(QWidget):
         self._debounce.setSingleShot(True)
         self._debounce.setInterval(debounce_ms)
         self._debounce.timeout.connect(self._submit)
+        # A redraw draws one view an event-loop pass: the four plots and their paints in one pass held the
+        # UI thread 15–20 ms; one a pass keeps each pass to a few (issue 24).
+        self._drawing: ViewData | None = None
+        self._drawn_views = 0
+        self._stage = QTimer(self)
+        self._stage.setSingleShot(True)
+        self._stage.setInterval(0)
+        self._stage.timeout.connect(self._draw_next_view)
 
         self.heatmap = SigmaHeatmap()
         self.profile = SigmaProfile()
@@ -217,16 +225,29 @@ class ScenarioViewsPanel(QWidget):
         self.evaluator.request(self._scenario, self._grid)
 
     def _on_ready(self, data: ViewData) -> None:
+        self._drawing, self._drawn_views = data, 0  # a redraw under way starts again with the newer data
+        self.last_redraw_s = 0.0
+        self._draw_next_view()
+
+    def _draw_next_view(self) -> None:
+        """Draw one view of the redraw under way; after the last, the header, then `rendered`."""
+        data = self._drawing
+        if data is None:
+            return
         started = time.perf_counter()
+        views = (self.heatmap, self.profile, self.plan, self.budget)
+        views[self._drawn_views].show_data(data)
+        self._drawn_views += 1
+        if self._drawn_views < len(views):
+            self.last_redraw_s += time.perf_counter() - started
+            self._stage.start()
+            return
+        self._drawing = None
         self.data = data
-        self.heatmap.show_data(data)
-        self.profile.show_data(data)
-        self.plan.show_data(data)
-        self.budget.show_data(data)
         self.header.setText(summary_html(data, self._terrain))
         self._show_readout("")  # the last scenario's read-out is not about this one
         self.header.setToolTip(f"{data.scenario.name}\n\n{LE90_TIP}")
-        self.last_redraw_s = time.perf_counter() - started
+        self.last_redraw_s += time.perf_counter() - started
         self.rendered.emit()
 
     def _on_failed(self, generation: int, message: str) -> None:
@@ -236,6 +257,8 @@ class ScenarioViewsPanel(QWidget):
         self.rendered.emit()
 
     def _clear(self) -> None:
+        self._drawing = None
+        self._stage.stop()
         self.data = None
         self.heatmap.clear_data()
         self.profile.clear_data()
