@@ -279,9 +279,16 @@ def rmse_z(sigma_z_m: np.ndarray, weights: np.ndarray | None = None) -> float:
     weight = (np.ones_like(sigma) if weights is None
               else np.broadcast_to(np.asarray(weights, dtype=float), np.shape(sigma_z_m)).ravel())
     used = np.isfinite(sigma) & (weight > 0.0)
-    if not used.any():
-        return float("nan")
-    return float(np.sqrt(np.sum(weight[used] * sigma[used] ** 2) / np.sum(weight[used])))
+    return rmse_z_of_sums(float(np.sum(weight[used] * sigma[used] ** 2)), float(np.sum(weight[used])))
+
+
+def rmse_z_of_sums(weighted_squares: float, weight: float) -> float:
+    """`rmse_z` from its two sums over the points with stereo, √(Σ w σz² / Σ w): the one formula, for a
+    block whose cells are summed window by window (`terrain.windows.FigureSums`) as for one held whole.
+
+    Returns NaN when ``weight`` is 0 (no point has stereo).
+    """
+    return math.sqrt(weighted_squares / weight) if weight > 0.0 else float("nan")
 
 
 def asprs_vertical_class_cm(rmse_m: float) -> float:

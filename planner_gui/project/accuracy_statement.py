@@ -1,8 +1,10 @@
 """The accuracy statement of a bid (SPEC §21): RMSEz over the block, its ASPRS (2023) vertical class, the
 legacy figures, the low-confidence ground and how the accuracy will be checked.
 
-The block's σz samples come from `block_sigma_samples`: the one place to change when the block's σz comes
-from elsewhere (SPEC §16's one model).  Everything else reads only the samples (`core.standards.rmse_z`).
+Without a DEM the block's σz samples come from `block_sigma_samples`: the one place to change when the
+block's σz comes from elsewhere (SPEC §16's one model), read by `core.standards.rmse_z`.  Over a DEM the RMSEz is
+the terrain figures' own (`TerrainFigures.rmse_z_m`, the same formula): over every visible cell of the block,
+whether the DEM was held whole or evaluated by windows with a sampled map (SPEC §19).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from ..core.standards import (ASPRS_CHECKPOINT_ACCURACY_FACTOR, ASPRS_CHECKPOINT
                               legacy_vertical_figures, rmse_z)
 from ..geo.layout import located_plan, polygon_weights
 from ..geo.located import LocatedBlock
-from ..terrain.evaluate import OUTSIDE, TerrainResult, _cell_areas
+from ..terrain.evaluate import TerrainResult
 from .bidding import block_result
 from .scenario import Scenario
 
@@ -66,19 +68,16 @@ VERIFICATION = (f"Verification assumed: at least {ASPRS_CHECKPOINTS_MIN} indepen
                 "adds to what their test reports.")
 
 
-def block_sigma_samples(scenario: Scenario, evaluation: Evaluation, bid: BidInputs, block: LocatedBlock | None,
-                        terrain: TerrainResult | None = None) -> tuple[np.ndarray, np.ndarray | None]:
-    """σz (m) at points standing for the block, NaN where there is no stereo, and their weights (None: equal).
+def block_sigma_samples(scenario: Scenario, evaluation: Evaluation, bid: BidInputs, block: LocatedBlock | None
+                        ) -> tuple[np.ndarray, np.ndarray | None]:
+    """σz (m) at points standing for the block without a DEM, NaN where there is no stereo, and their weights
+    (None: equal).
 
-    Over a DEM, its cells in the block (weighted by their ground areas).  Otherwise the block figures' own
-    cells (`core.block.block_grid`: across the block for a parallel mode, whose σz is the same all along its
-    lines; a grid for right angle), from the plan's lines, weighted by the polygon's area in each when
-    located (SPEC §16): the RMSEz is over the same ground as the shares.
+    The block figures' own cells (`core.block.block_grid`: across the block for a parallel mode, whose σz is
+    the same all along its lines; a grid for right angle), from the plan's lines, weighted by the polygon's
+    area in each when located (SPEC §16): the RMSEz is over the same ground as the shares.  (Over a DEM the
+    terrain figures give it: `accuracy_statement`.)
     """
-    if terrain is not None:
-        flat_mask = terrain.mask.ravel()
-        cells = np.flatnonzero(flat_mask != OUTSIDE)
-        return terrain.sigma_z_m.ravel()[cells].astype(float), _cell_areas(terrain.dem, cells)
     mode = evaluation.mode
     # Finer than the shares' cells across a parallel block (σz climbs steeply at the edge of stereo, where
     # the root mean square is most sensitive); a 2-D mode keeps the block figures' grid.
@@ -101,16 +100,17 @@ def block_sigma_samples(scenario: Scenario, evaluation: Evaluation, bid: BidInpu
 def accuracy_statement(scenario: Scenario, evaluation: Evaluation, bid: BidInputs,
                        block: LocatedBlock | None = None, terrain: TerrainResult | None = None
                        ) -> AccuracyStatement:
-    """The statement of SPEC §21 for one scenario over the project's block (over its DEM with ``terrain``)."""
-    sigma, weights = block_sigma_samples(scenario, evaluation, bid, block, terrain)
-    rmse = rmse_z(sigma, weights)
-    legacy = legacy_vertical_figures(rmse)
+    """The statement of SPEC §21 for one scenario over the project's block (over its DEM with ``terrain``: its
+    figures, over every cell of the block even where ``terrain``'s map is sampled)."""
     if terrain is not None:
         f = terrain.figures
+        rmse = f.rmse_z_m
         no_stereo, shadow, layover = f.share_no_stereo, f.share_shadow, f.share_layover
     else:
+        rmse = rmse_z(*block_sigma_samples(scenario, evaluation, bid, block))
         stereo = block_result(scenario, evaluation, bid, block).stereo_share
         no_stereo, shadow, layover = max(0.0, 1.0 - stereo), None, None
+    legacy = legacy_vertical_figures(rmse)
     return AccuracyStatement(rmse, asprs_vertical_class_cm(rmse), legacy["nva_95"], legacy["le90"],
                              legacy["nmas_contour_interval"], no_stereo, shadow, layover, terrain is not None)
 

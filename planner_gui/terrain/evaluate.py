@@ -31,7 +31,7 @@ from ..core.evaluation import error_budget
 from ..core.modes import ParallelMode, viewing_mode
 from ..core.plan import FlightLine
 from ..core.plan_error import PlanError
-from ..core.standards import linear_error_of_region
+from ..core.standards import linear_error_of_region, rmse_z
 from ..geo.layout import located_plan
 from ..geo.located import LocatedBlock
 from .dem import Dem
@@ -71,7 +71,7 @@ class TerrainCancelled(Exception):
 @dataclass(frozen=True)
 class TerrainFigures:
     """Block statistics over the block's DEM cells (SPEC §12); masked cells fail the requirement and are
-    left out of the mean and LE90."""
+    left out of the mean, the LE90 and the RMSEz."""
 
     mean_sigma_z_m: float
     le90_m: float
@@ -80,6 +80,10 @@ class TerrainFigures:
     share_layover: float
     share_no_stereo: float
     cells: int
+    rmse_z_m: float = math.nan
+    """√(mean σz²) over the visible cells, each weighted by its ground (SPEC §21, `core.standards.rmse_z`):
+    the accuracy statement's RMSEz over the DEM, over every cell whichever route evaluated it; NaN where no
+    cell has stereo."""
 
     def to_json(self) -> dict:
         def number(value: float):
@@ -87,7 +91,8 @@ class TerrainFigures:
 
         return {"mean_sigma_z_m": number(self.mean_sigma_z_m), "le90_m": number(self.le90_m),
                 "share_within_requirement": self.share_within_requirement, "share_shadow": self.share_shadow,
-                "share_layover": self.share_layover, "share_no_stereo": self.share_no_stereo, "cells": self.cells}
+                "share_layover": self.share_layover, "share_no_stereo": self.share_no_stereo, "cells": self.cells,
+                "rmse_z_m": number(self.rmse_z_m)}
 
 
 @dataclass(frozen=True)
@@ -263,11 +268,12 @@ def _figures(sigma: np.ndarray, codes: np.ndarray, required_m: float, areas: np.
         seen, weight = sigma[visible], None if areas is None else areas[visible]
         mean = float(np.average(seen, weights=weight))
         le90 = float(linear_error_of_region(seen, 0.90, weight))
+        rmse = rmse_z(seen, weight)
     else:
-        mean = le90 = math.nan
+        mean = le90 = rmse = math.nan
     with np.errstate(invalid="ignore"):
         within = share(visible & (sigma <= required_m))
     return TerrainFigures(mean, le90, within, share((codes == SHADOW) | (codes == SHADOW_AND_LAYOVER)),
                           share((codes == LAYOVER) | (codes == SHADOW_AND_LAYOVER)), share(codes == NO_STEREO),
-                          int(codes.size))
+                          int(codes.size), rmse)
 

@@ -30,7 +30,7 @@ import numpy as np
 import shapely
 
 from ..core.plan_error import PlanError
-from ..core.standards import linear_error_of_region
+from ..core.standards import linear_error_of_region, rmse_z_of_sums
 from ..geo.layout import located_plan
 from ..geo.located import LocatedBlock
 from .dem import Bounds, Dem, read_dem, window_under
@@ -359,6 +359,7 @@ class FigureSums:
         self.by_code = {code: 0.0 for code in (VISIBLE, SHADOW, LAYOVER, SHADOW_AND_LAYOVER, NO_STEREO)}
         self.within = 0.0
         self.weighted_sum = 0.0
+        self.weighted_squares = 0.0
         self.visible_area = 0.0
         self._values: list[tuple[int, np.ndarray, np.ndarray | None]] = []
         self._kept = 0
@@ -381,6 +382,7 @@ class FigureSums:
         with np.errstate(invalid="ignore"):
             self.within += float(np.sum(seen_weight, where=seen <= self.required_m))
         self.weighted_sum += float(np.sum(seen * seen_weight))
+        self.weighted_squares += float(np.sum(seen * seen * seen_weight))
         self.visible_area += float(np.sum(seen_weight))
         if self._histogram is None and self._kept + seen.size <= EXACT_VALUES:
             self._values.append((part.index, seen.astype(np.float32), seen_weight if self.geographic else None))
@@ -404,6 +406,7 @@ class FigureSums:
 
         if self.visible_area > 0:
             mean = self.weighted_sum / self.visible_area
+            rmse = rmse_z_of_sums(self.weighted_squares, self.visible_area)
             if self._histogram is None:
                 ordered = sorted(self._values, key=lambda item: item[0])
                 values = np.concatenate([v for _i, v, _w in ordered])
@@ -414,11 +417,11 @@ class FigureSums:
                 centres = _BIN_LOW_M * (1.0 + _BIN_RATIO) ** (used + 0.5)
                 le90 = float(linear_error_of_region(centres, 0.90, self._histogram[used]))
         else:
-            mean = le90 = math.nan
+            mean = le90 = rmse = math.nan
         return TerrainFigures(mean, le90, share(self.within),
                               share(self.by_code[SHADOW] + self.by_code[SHADOW_AND_LAYOVER]),
                               share(self.by_code[LAYOVER] + self.by_code[SHADOW_AND_LAYOVER]),
-                              share(self.by_code[NO_STEREO]), self.cells)
+                              share(self.by_code[NO_STEREO]), self.cells, rmse)
 
 
 def _bin_count() -> int:

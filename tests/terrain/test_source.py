@@ -11,10 +11,13 @@ import pytest
 import rasterio
 from affine import Affine
 
+from planner_gui.core.cost import BidInputs
+from planner_gui.core.evaluation import evaluate
 from planner_gui.geo.located import make_block
+from planner_gui.project.accuracy_statement import accuracy_statement
 from planner_gui.project.scenario import Scenario
 from planner_gui.terrain.dem import Dem, read_dem
-from planner_gui.terrain.evaluate import OUTSIDE, TerrainCancelled, evaluate_terrain
+from planner_gui.terrain.evaluate import OUTSIDE, VISIBLE, TerrainCancelled, evaluate_terrain
 from planner_gui.terrain.source import DemFile, dem_overview, open_dem, reach, terrain_figures, terrain_result
 from rough_terrain import CRS, RING, SAME_SIDE, rough_dem
 
@@ -142,3 +145,42 @@ def test_a_whole_overview_whose_last_blocks_reach_past_the_grid_averages_only_it
     for r, c in ((0, 0), (i, 3), (2, j), (i, j)):
         cells = held.heights_m[r * factor:(r + 1) * factor, c * factor:(c + 1) * factor].astype(np.float64)
         assert coarse.heights_m[r, c] == pytest.approx(np.nanmean(cells), rel=1e-6)
+
+
+def every_cell_rmse_z(result) -> float:
+    """√(mean σz²) over the visible cells of a result's grids, by hand (equal weights: a projected grid)."""
+    visible = result.mask == VISIBLE
+    sigma = result.sigma_z_m[visible].astype(np.float64)
+    assert np.isfinite(sigma).all() and np.isnan(result.sigma_z_m[(result.mask != VISIBLE)]).all()
+    return float(np.sqrt(np.sum(sigma * sigma) / sigma.size))
+
+
+@pytest.mark.parametrize("mode", [dict(), dict(mode="right-angle", spacing_m=4000.0, sigma_ortho_deg=0.1)])
+def test_the_rmsez_of_a_dem_read_by_windows_is_over_every_cell(rough_file, monkeypatch, mode):
+    held, path = rough_file
+    scenario = Scenario.create(**{**SAME_SIDE, **mode})
+    block = make_block(RING, heading_deg=20.0, crs=CRS)
+    whole = evaluate_terrain(scenario, block, held)
+    cells = int(np.count_nonzero(whole.mask != OUTSIDE))
+    monkeypatch.setattr("planner_gui.terrain.source.HELD_CELLS", cells // 4)  # less than the block's window
+    opened = open_dem(path, reach(block, [scenario]))
+    assert isinstance(opened, DemFile)
+    sampled = terrain_result(scenario, block, opened, map_cells=cells // 6)
+    assert sampled.sampled >= 3
+    expected = every_cell_rmse_z(whole)
+    assert sampled.figures.rmse_z_m == pytest.approx(whole.figures.rmse_z_m, rel=1e-9)
+    assert whole.figures.rmse_z_m == pytest.approx(expected, rel=1e-9)
+    assert sampled.figures.rmse_z_m == pytest.approx(expected, rel=1e-9)
+    assert terrain_figures(scenario, block, opened).rmse_z_m == sampled.figures.rmse_z_m
+    # Never below the mean σz (Jensen), above it where σz varies.
+    assert whole.figures.rmse_z_m > whole.figures.mean_sigma_z_m
+    # The statement over the DEM file takes it, not the sampled map's root mean square.
+    sampled_map = every_cell_rmse_z(sampled)
+    assert abs(sampled_map - expected) > 1e-4 * expected  # the sampled map's cells give another number
+    evaluation = evaluate(scenario, 8)
+    statement = accuracy_statement(scenario, evaluation, BidInputs(), block, sampled)
+    assert statement.over_terrain and statement.rmse_z_m == pytest.approx(expected, rel=1e-9)
+    assert accuracy_statement(scenario, evaluation, BidInputs(), block, whole).rmse_z_m == pytest.approx(
+        expected, rel=1e-9)
+    assert statement.le90_m == pytest.approx(1.6449 * expected, rel=1e-4)  # the legacy figures from it
+

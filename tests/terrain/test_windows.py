@@ -96,6 +96,13 @@ def test_windows_on_a_dem_in_degrees_weigh_cells_by_their_ground():
         assert getattr(f, name) == pytest.approx(getattr(w, name), abs=1e-9), name
     assert f.mean_sigma_z_m == pytest.approx(w.mean_sigma_z_m, rel=1e-7)
     assert f.le90_m == pytest.approx(w.le90_m, rel=1e-7)
+    # RMSEz: √(Σ cos φ σz² / Σ cos φ) over the visible cells, by hand from the whole grid.
+    rows, _cols = np.nonzero(whole.mask == 0)
+    sigma = whole.sigma_z_m[whole.mask == 0].astype(np.float64)
+    weight = np.cos(np.radians(north - (rows + 0.5) * cell))
+    by_hand = math.sqrt(float(np.sum(weight * sigma**2) / np.sum(weight)))
+    assert f.rmse_z_m == pytest.approx(by_hand, rel=1e-7) and w.rmse_z_m == pytest.approx(by_hand, rel=1e-7)
+    assert abs(by_hand - math.sqrt(float(np.mean(sigma**2)))) > 1e-9 * by_hand  # the weights count
 
 
 def test_the_histogram_le90_past_the_exact_values_is_within_its_bins(monkeypatch):
@@ -118,7 +125,17 @@ def test_the_histogram_le90_past_the_exact_values_is_within_its_bins(monkeypatch
     figures = sums.figures()
     assert figures.le90_m == pytest.approx(lo, rel=2e-5)
     assert figures.mean_sigma_z_m == pytest.approx(0.6 * 2 + 0.4 * 5)
+    assert figures.rmse_z_m == pytest.approx(math.sqrt(0.6 * 2**2 + 0.4 * 5**2))  # √12.4: not the mean, 3.2
     assert figures.share_within_requirement == pytest.approx(0.6)
+
+
+def test_windows_without_a_visible_cell_have_no_rmsez():
+    sums = FigureSums(required_m=3.0, geographic=False)
+    mask = np.array([[4, 1, 2, OUTSIDE]], dtype=np.uint8)  # no stereo, shadow, layover, outside
+    sums.add(WindowPart(0, 0.0, 0.0, np.full((1, 4), np.nan, np.float32), mask), 1.0)
+    figures = sums.figures()
+    assert figures.cells == 3 and math.isnan(figures.rmse_z_m) and math.isnan(figures.mean_sigma_z_m)
+    assert figures.to_json()["rmse_z_m"] is None
 
 
 def test_cancel_between_and_inside_windows_stops():
