@@ -2,8 +2,8 @@
 
 The search ranks plans on the flat block's figures; over a DEM a plan can lose ground to shadow and layover
 and to the heights of its lines above the terrain.  `over_terrain` screens every ranked plan on an overview
-of the DEM (`terrain.overview.overview`: cells `overview_factor` × as large, their mean height, about `SCREEN_CELLS` in the
-block), then checks the finalists — the plans the overview puts within `SCREEN_SLACK` of the share asked
+of the DEM (`terrain.overview.overview`: cells `screen_factor` × as large, their mean height, at least `SCREEN_CELLS`
+in the block), then checks the finalists — the plans the overview puts within `SCREEN_SLACK` of the share asked
 for — cheapest first with σz at every DEM cell of the located block (`evaluate_terrain`), keeps those that
 still reach it, re-ranks them on the terrain's figures and says when the terrain dropped a cheaper plan
 (``binding = "terrain"``) or every plan (``reason``), and how many plans it screened and checked.
@@ -21,6 +21,7 @@ from ..core.plan_error import PlanError
 from ..geo.located import LocatedBlock
 from ..terrain.dem import Dem
 from ..terrain.evaluate import TerrainCancelled, TerrainFigures
+from ..terrain.overview import overview_factor
 from ..terrain.source import DemSource, cell_probe, dem_overview, reach, terrain_figures
 from ..textformat import percent
 from .optimiser import Plan, SearchCancelled, SearchResult, _pareto
@@ -30,8 +31,8 @@ KEEP_PLANS = 8
 """Plans kept once re-checked: the cheapest that pass over the DEM (each check is a full DEM evaluation)."""
 _SHARE_SLACK = 1e-12
 SCREEN_CELLS = 10_000
-"""About how many cells of the block the overview holds (a DEM with fewer is not screened: every plan is
-checked)."""
+"""The fewest cells of the block the screen's overview holds (more than this, at most 4 × as many:
+`screen_factor`); a DEM with at most 4 × this many in the block is not screened: every plan is checked."""
 SCREEN_SLACK = 0.05
 """How far below the share asked for a plan's share on the overview may fall and the plan still be checked
 at full resolution (the overview smooths the ridges: its shadow and layover are not the DEM's)."""
@@ -49,12 +50,11 @@ class TerrainSearchResult(SearchResult):
     """The overview's cells are this many DEM cells a side."""
 
 
-def overview_factor(dem: DemSource, block: LocatedBlock, cells: int | None = None) -> int:
-    """The decimation that leaves about ``cells`` (`SCREEN_CELLS`) DEM cells in the block (1: no overview)."""
-    cells = SCREEN_CELLS if cells is None else cells
-    east, north = cell_probe(dem, block).cell_size_m()
-    in_block = block.frame.polygon_en.area / max(east * north, 1e-9)
-    return max(1, int(math.floor(math.sqrt(in_block / max(cells, 1)))))
+def screen_factor(dem: DemSource, block: LocatedBlock) -> int:
+    """The screen's overview cell in DEM cells a side (1: no overview): `terrain.overview.overview_factor`'s
+    one rule asked for at most 4 × `SCREEN_CELLS` cells in the block, so it holds more than `SCREEN_CELLS`
+    (its guarantee when k > 1) — enough for the screen to keep the finalists (SPEC §19)."""
+    return overview_factor(cell_probe(dem, block), block.frame.polygon_en.area, 4 * SCREEN_CELLS)
 
 
 def over_terrain(result: SearchResult, block: LocatedBlock, dem: DemSource, run_in_m: float = 0.0,
@@ -114,7 +114,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: DemSource, run_
     dropped: list[tuple[Plan, TerrainFigures]] = []
     unchecked: list[tuple[Plan, PlanError]] = []  # plans whose swaths the DEM does not cover (modes differ)
     checked = 0
-    factor = overview_factor(dem, block) if screen else 1
+    factor = screen_factor(dem, block) if screen else 1
     finalists = list(result.plans)
     screened_out: set[int] = set()
     if factor > 1:

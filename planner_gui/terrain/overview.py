@@ -16,17 +16,32 @@ import numpy as np
 from .dem import Dem
 
 OVERVIEW_CELLS = 5_000
-"""About how many overview cells the block holds at most (k is the smallest factor that gets there)."""
+"""The most overview cells the block holds in the what-if map (`overview_factor`)."""
 
 
 def overview_factor(dem: Dem, block_area_m2: float, max_cells: int = OVERVIEW_CELLS) -> int:
-    """The smallest whole k such that the block's area holds at most ``max_cells`` cells of k × k DEM
-    cells (1: the DEM is coarse enough already)."""
+    """The overview's cell, in DEM cells a side: the smallest whole k such that the block's area holds at most
+    ``max_cells`` cells of k × k DEM cells (their size `Dem.cell_size_m` at ``dem``'s centre).
+
+    The one rule of every overview (the what-if map's, the search's screen). It guarantees, for c the block's
+    area in DEM cells:
+
+    - at most ``max_cells`` overview cells in the block (c / k² ≤ ``max_cells``);
+    - when k > 1, more than ``max_cells`` / 4 (k − 1 would give more than ``max_cells``, and
+      (k − 1)² ≥ k² / 4): so a caller that needs at least N cells asks for at most 4 N;
+    - k = 1 (the DEM itself) when c ≤ ``max_cells``, or the cell size or area is not a finite number.
+    """
     east, north = dem.cell_size_m()
     cells = block_area_m2 / max(abs(east * north), 1e-9)
-    if not math.isfinite(cells) or cells <= max_cells:
+    limit = max(int(max_cells), 1)
+    if not math.isfinite(cells) or cells <= limit:
         return 1
-    return max(1, math.ceil(math.sqrt(cells / max_cells)))
+    k = max(1, math.ceil(math.sqrt(cells / limit)))
+    while cells > limit * k * k:  # the square root's rounding: the bound holds exactly
+        k += 1
+    while k > 1 and cells <= limit * (k - 1) ** 2:
+        k -= 1
+    return k
 
 
 def overview(dem: Dem, factor: int) -> Dem:

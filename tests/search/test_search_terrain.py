@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import subprocess
 import sys
 
@@ -143,6 +144,30 @@ def test_the_best_after_the_overview_screen_is_a_full_resolution_brute_forces(ja
         assert passing, within
         assert screened.best.scenario == min(passing, key=lambda item: item[:2])[2]
         assert screened.best.terrain.share_within_requirement >= within - 1e-12
+
+
+def test_the_screens_overview_holds_at_least_screen_cells_of_the_block(jacksboro, monkeypatch):
+    # The Jacksboro block's cells by hand: its polygon's area over the DEM's cell.  The screen takes the finest
+    # overview that leaves at most 4 × SCREEN_CELLS of them (the one rule of `terrain.overview.overview_factor`),
+    # so more than SCREEN_CELLS when it takes one.
+    import planner_gui.search.terrain as terrain
+    from planner_gui.terrain.grid import block_cells
+    from planner_gui.terrain.overview import overview
+
+    project, dem = jacksboro
+    east, north = dem.cell_size_m()
+    cells = project.block.frame.polygon_en.area / (east * north)
+    assert 20_000 < cells < 30_000  # the docs' 24,000
+    # k is the smallest with cells ≤ 4 SCREEN_CELLS k²: 1 down to cells / 4, 2 down to cells / 16, 3 to / 36.
+    quarter, sixteenth, thirty_sixth = (math.ceil(cells / d) for d in (4, 16, 36))
+    for screen_cells, expected in ((10_000, 1), (quarter, 1), (quarter - 1, 2), (3_000, 2), (sixteenth, 2),
+                                   (sixteenth - 1, 3), (thirty_sixth, 3), (thirty_sixth - 1, 4)):
+        monkeypatch.setattr(terrain, "SCREEN_CELLS", screen_cells)
+        k = terrain.screen_factor(dem, project.block)
+        assert k == expected, screen_cells
+        if k > 1:  # counted on the overview itself: at least SCREEN_CELLS, about, as the ground is not flat
+            held = block_cells(overview(dem, k), project.block)[0].size
+            assert held == pytest.approx(cells / k**2, rel=0.05) and held > 0.95 * screen_cells
 
 
 def test_an_overview_is_the_mean_of_its_cells_finite_heights():

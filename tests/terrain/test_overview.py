@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from planner_gui.terrain.dem import Dem
@@ -64,3 +65,38 @@ def test_the_factor_is_the_smallest_that_brings_the_block_under_the_cells():
     assert overview_factor(dem, 4.5e6, 5_000) == 1  # 5,000 cells: coarse enough
     assert overview_factor(dem, 4.6e6, 5_000) == 2
     assert overview(dem, 1) is dem
+
+
+def test_a_block_of_known_area_gets_the_factor_and_the_cells_worked_out_by_hand():
+    # A 5,400 m × 4,500 m block (24.3 km²) on a DEM of 30 m cells whose grid its corners lie on: 180 × 150 =
+    # 27,000 DEM cells.  At most 5,000 overview cells: k = 2 would leave 27,000 / 4 = 6,750 > 5,000; k = 3
+    # leaves 27,000 / 9 = 3,000 (60 × 50 cells of 90 m), more than 5,000 / 4.
+    from planner_gui.geo.crs import to_wgs84
+    from planner_gui.geo.located import make_block
+    from planner_gui.terrain.grid import block_cells
+
+    dem = plane_dem(300, 300, 0.0, 0.0, 100.0)  # 9 km a side from (700,000, 4,000,000)
+    e0, n1 = dem.x0 + 90 * 20, dem.y0 - 90 * 20
+    e1, n0 = e0 + 5_400.0, n1 - 4_500.0
+    lon, lat = to_wgs84(UTM16, np.array([e0, e1, e1, e0]), np.array([n0, n0, n1, n1]))
+    block = make_block(list(zip(lon.tolist(), lat.tolist())), heading_deg=0.0, crs=UTM16)
+    area = block.frame.polygon_en.area
+    assert area == pytest.approx(24.3e6, rel=1e-9)
+    assert block_cells(dem, block)[0].size == 27_000
+    k = overview_factor(dem, area, 5_000)
+    assert k == 3
+    assert block_cells(overview(dem, k), block)[0].size == 3_000
+    assert block_cells(overview(dem, 2), block)[0].size == 6_750  # one finer breaks the bound
+    # The search's screen asks for at most 4 × its fewest cells: at least 6,750 → at most 27,000: the DEM itself.
+    assert overview_factor(dem, area, 4 * 6_750) == 1 and overview_factor(dem, area, 4 * 6_749) == 2
+
+
+@settings(max_examples=200, deadline=None)
+@given(cells=st.floats(1.0, 1e10), max_cells=st.integers(1, 100_000))
+def test_the_factor_keeps_the_block_at_most_max_cells_and_more_than_a_quarter(cells, max_cells):
+    dem = plane_dem(2, 2, 0.0, 0.0, 0.0, cell=30.0)
+    k = overview_factor(dem, cells * 900.0, max_cells)
+    c = cells * 900.0 / (30.0 * 30.0)
+    assert c / k**2 <= max_cells * (1 + 1e-12)
+    if k > 1:  # the smallest k: one finer holds too many, so more than a quarter of the bound
+        assert c / (k - 1) ** 2 > max_cells * (1 - 1e-12) and c / k**2 > max_cells / 4
