@@ -2,7 +2,7 @@
 
 The search ranks plans on the flat block's figures; over a DEM a plan can lose ground to shadow and layover
 and to the heights of its lines above the terrain.  `over_terrain` screens every ranked plan on an overview
-of the DEM (`terrain.overview.overview`: cells `screen_factor` × as large, their mean height, at least `SCREEN_CELLS`
+of the DEM (`terrain.overview.overview`: cells `screen_factor` × as large, their mean height, more than `SCREEN_CELLS`
 in the block), then checks the finalists — the plans the overview puts within `SCREEN_SLACK` of the share asked
 for — cheapest first with σz at every DEM cell of the located block (`evaluate_terrain`), keeps those that
 still reach it, re-ranks them on the terrain's figures and says when the terrain dropped a cheaper plan
@@ -31,8 +31,8 @@ KEEP_PLANS = 8
 """Plans kept once re-checked: the cheapest that pass over the DEM (each check is a full DEM evaluation)."""
 _SHARE_SLACK = 1e-12
 SCREEN_CELLS = 10_000
-"""The fewest cells of the block the screen's overview holds (more than this, at most 4 × as many:
-`screen_factor`); a DEM with at most 4 × this many in the block is not screened: every plan is checked."""
+"""The screen's overview holds more than this many of the block's cells and at most 4 × as many
+(`screen_factor`); a DEM with at most 4 × this many in the block is not screened: every plan is checked."""
 SCREEN_SLACK = 0.05
 """How far below the share asked for a plan's share on the overview may fall and the plan still be checked
 at full resolution (the overview smooths the ridges: its shadow and layover are not the DEM's)."""

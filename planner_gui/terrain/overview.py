@@ -21,7 +21,7 @@ OVERVIEW_CELLS = 5_000
 
 def overview_factor(dem: Dem, block_area_m2: float, max_cells: int = OVERVIEW_CELLS) -> int:
     """The overview's cell, in DEM cells a side: the smallest whole k such that the block's area holds at most
-    ``max_cells`` cells of k × k DEM cells (their size `Dem.cell_size_m` at ``dem``'s centre).
+    ``max_cells`` cells of k × k DEM cells (their size `Dem.cell_size_m`, at ``dem``'s middle latitude on a grid in degrees).
 
     The one rule of every overview (the what-if map's, the search's screen). It guarantees, for c the block's
     area in DEM cells:
