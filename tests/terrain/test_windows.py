@@ -74,9 +74,11 @@ def test_windowed_sigma_and_masks_are_the_whole_grids_cell_for_cell(mode, headin
 def test_any_window_size_gives_the_whole_grid(side, seed, heading):
     scenario = Scenario.create(**SAME_SIDE)
     block = make_block(RING, heading_deg=heading, crs=CRS)
-    _whole, _windowed, (sigma, mask), sink = whole_and_windowed(scenario, block, rough_dem(seed), side)
+    whole, windowed, (sigma, mask), sink = whole_and_windowed(scenario, block, rough_dem(seed), side)
     np.testing.assert_array_equal(sink.mask, mask)
     np.testing.assert_allclose(sink.sigma_z_m, sigma, rtol=1e-6, equal_nan=True)
+    # The RMSEz summed over the windows is the whole grid's (float32 σz in the windows, float64 whole).
+    assert windowed.figures.rmse_z_m == pytest.approx(whole.figures.rmse_z_m, rel=2e-7)
 
 
 def test_windows_on_a_dem_in_degrees_weigh_cells_by_their_ground():
