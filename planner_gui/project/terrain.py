@@ -7,6 +7,7 @@ import functools
 import math
 import os
 import threading
+import time
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Callable
@@ -252,6 +253,10 @@ def scenario_terrain(project: Project, index: int, dem: DemSource, progress: Pro
     return terrain_result(project.scenarios[index], project.block, dem, project.bid.run_in_m, progress, cancelled)
 
 
+HOLD_LIMIT_S = 1.0
+"""The longest the figures' worker waits for the views (`TerrainFigureCache.hold`)."""
+HOLD_POLL_S = 0.002
+
 PENDING = "…"
 """What `TerrainFigureCache.figures` returns while a scenario's figures are being computed."""
 
@@ -285,6 +290,10 @@ class TerrainFigureCache:
         """The worker's last whole result: `compute` takes it rather than evaluate the same key again."""
         self.ready: list[Callable[[], None]] = []
         """Called (from the worker thread, no arguments) each time a scenario's figures are ready."""
+        self.hold: Callable[[], bool] = lambda: False
+        """While this says True (the window's views are being drawn), the worker waits before its next
+        scenario, at most `HOLD_LIMIT_S`: it shares the interpreter with the UI thread, and an edit's views
+        come first."""
 
     def figures(self, project: Project, project_file: str | os.PathLike[str] | None, index: int) -> TerrainState:
         """Scenario ``index``'s terrain figures, or None (no terrain), `PENDING` or a message; never blocks."""
@@ -385,6 +394,10 @@ class TerrainFigureCache:
 
     def _work(self) -> None:
         while True:
+            waited = 0.0
+            while waited < HOLD_LIMIT_S and self.hold():
+                time.sleep(HOLD_POLL_S)
+                waited += HOLD_POLL_S
             with self._lock:
                 if not self._queue:
                     self._thread = None

@@ -139,6 +139,7 @@ class MainWindow(QMainWindow):
         self._build_menus()
         self._build_toolbar()
 
+        self._views_due = False
         self._views_timer = QTimer(self)
         self._views_timer.setSingleShot(True)
         self._views_timer.setInterval(0)
@@ -154,7 +155,7 @@ class MainWindow(QMainWindow):
         self.model.dataChanged.connect(self._data_changed)
         self.table.selectionModel().currentChanged.connect(self._current_changed)
         self.table.selectionModel().selectionChanged.connect(self._update_actions)
-        self.document.bid_changed.connect(self._views_timer.start)
+        self.document.bid_changed.connect(self._views_changed)
 
         self.fit_to_screen()
         self._restore_layout()
@@ -194,6 +195,7 @@ class MainWindow(QMainWindow):
         side.addTab(self.whatif, "What-if")
         self.terrain_map = TerrainMapView()
         self.terrain_map.figure_cache = self.document.terrain
+        self.document.terrain.hold = self._holds_terrain
         self.terrain_map.hovered.connect(self.show_status)
         side.addTab(self.terrain_map, "Terrain")
         self.job_panel = JobPanel(self.editor)  # SPEC §17: blocks, base, aircraft, sorties, days
@@ -527,14 +529,14 @@ class MainWindow(QMainWindow):
         if self.model.rowCount():
             self.table.select_rows(0)
         self._update_actions()
-        self._views_timer.start()
+        self._views_changed()
         self._chart_timer.start()
 
     def _show_refused(self, message: str) -> None:
         self.show_status(f"Refused: {message}")
 
     def _current_changed(self, *_args) -> None:
-        self._views_timer.start()
+        self._views_changed()
 
     def _update_title(self, *_args) -> None:
         self.setWindowTitle(f"{self.files.display_name()}[*] — {self.document.project.name} — "
@@ -660,10 +662,25 @@ class MainWindow(QMainWindow):
         self._update_actions()
 
     def _data_changed(self, *_args) -> None:
-        self._views_timer.start()
+        self._views_changed()
         self._chart_timer.start()
 
+    def _views_changed(self, *_args) -> None:
+        self._views_due = True  # the terrain's worker waits from now, before the views even ask (`_holds_terrain`)
+        self._views_timer.start()
+
+    def _holds_terrain(self) -> bool:
+        """While the views are due or drawn, the terrain figures' worker waits: an edit's views come first
+        (read from the worker's thread: two Python booleans)."""
+        return self._views_due or self.views_panel.busy
+
     def _refresh_views(self) -> None:
+        try:
+            self._show_views()
+        finally:
+            self._views_due = False  # the panel says when it is busy from here
+
+    def _show_views(self) -> None:
         row = self.current_row()
         scenario = None if row is None else self.document.scenarios[row]
         self.bid_editor.show_scenario(scenario)

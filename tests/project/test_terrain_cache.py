@@ -37,3 +37,29 @@ def test_a_compute_waiting_for_the_workers_row_reports_the_workers_progress(monk
     assert result.figures.cells > 0
     assert {0.25, 0.5, 0.75} & set(seen) and max(seen) < 1.0  # the worker's steps, seen while waiting
     assert seen == sorted(seen)
+
+
+def test_the_worker_waits_while_held_and_at_most_the_hold_limit(monkeypatch):
+    """The window holds the figures' worker while an edit's views are drawn (they share the interpreter);
+    the worker goes once released, and after `HOLD_LIMIT_S` whatever the hold says."""
+    project = fileformat.load(EXAMPLE)
+    cache = TerrainFigureCache()
+    held = threading.Event()
+    held.set()
+    cache.hold = held.is_set
+    assert cache.figures(project, EXAMPLE, 0) == terrain_module.PENDING
+    time.sleep(0.3)
+    assert cache.figures(project, EXAMPLE, 0) == terrain_module.PENDING  # still waiting: not even started
+    assert cache._working is None
+    held.clear()
+    assert cache.wait(10)
+    assert cache.figures(project, EXAMPLE, 0).cells > 0
+
+    monkeypatch.setattr(terrain_module, "HOLD_LIMIT_S", 0.2)
+    stuck = TerrainFigureCache()
+    stuck.hold = lambda: True  # a hold never released (the views never drawn) delays, never blocks
+    began = time.perf_counter()
+    assert stuck.figures(project, EXAMPLE, 1) == terrain_module.PENDING
+    assert stuck.wait(10)
+    assert stuck.figures(project, EXAMPLE, 1).cells > 0
+    assert time.perf_counter() - began >= 0.2

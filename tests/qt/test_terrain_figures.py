@@ -206,3 +206,36 @@ def test_the_chart_draws_its_points_only_when_shown(window, qtbot):
     window.side_tabs.setCurrentWidget(chart)
     assert calls == [1] and not chart._points_stale
     assert len(chart.pass_scatter.data) + len(chart.fail_scatter.data) == drawn
+
+
+def test_an_edits_terrain_figures_are_evaluated_after_its_views_are_drawn(make_window, qtbot, terrain_project,
+                                                                          monkeypatch):
+    """Issue 24: the figures' worker ran beside the views' redraw and held the UI thread's pauses to 20 ms and
+    more (they share the interpreter); the window now holds it until the edit's views are drawn."""
+    import time
+
+    import planner_gui.project.terrain as terrain_module
+    from planner_gui.terrain.evaluate import TerrainFigures
+
+    started: list[tuple[object, float]] = []
+    original = terrain_module.terrain_result
+
+    def timed(scenario, *args, **kwargs):
+        started.append((scenario, time.perf_counter()))
+        return original(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(terrain_module, "terrain_result", timed)
+    window = make_window(terrain_project)
+    qtbot.waitUntil(lambda: isinstance(window.document.terrain_figures(0), TerrainFigures), timeout=60_000)
+    window.terrain_map.wait()
+    window.document.terrain.wait(60)
+    drawn: list[float] = []
+    window.views_panel.rendered.connect(lambda: drawn.append(time.perf_counter()))
+    model = window.model
+    model.setData(model.index(0, model.column_of("altitude_m")), model.scenario(0).altitude_m + 100.0)
+    edited = window.document.scenarios[0]
+    qtbot.waitUntil(lambda: isinstance(window.document.terrain_figures(0), TerrainFigures), timeout=60_000)
+    window.terrain_map.wait()
+    window.document.terrain.wait(60)
+    begun = [t for scenario, t in started if scenario == edited]
+    assert begun and drawn and min(begun) >= drawn[0]

@@ -342,9 +342,10 @@ def test_the_block_plan_draws_one_item_a_pen_not_one_a_line(qtbot):
     assert segments == 3 * len(data.plan.plan.lines) > 3
 
 
-def test_a_redraw_draws_one_view_an_event_loop_pass_and_the_newest_data_wins(qtbot, panel):
+def test_a_redraw_draws_its_views_over_three_event_loop_passes_and_the_newest_data_wins(qtbot, panel):
     """Issue 24: the four plots and their paints in one pass held the UI thread 15–20 ms.  A redraw now draws
-    one view a pass; a newer result arriving mid-way starts again, so `rendered` never shows two scenarios."""
+    the heatmap, the profile, then the plan and the budget, a pass each; a newer result arriving mid-way
+    starts again, so `rendered` never shows two scenarios."""
     first = prepare_view_data(NORMAL, 64)
     second = prepare_view_data(NORMAL.with_changes(altitude_m=NORMAL.altitude_m + 500.0), 64)
     drawn: list[str] = []
@@ -357,7 +358,7 @@ def test_a_redraw_draws_one_view_an_event_loop_pass_and_the_newest_data_wins(qtb
 
     panel._on_ready(first)
     assert drawn == ["heatmap"] and panel.data is None  # the rest in later passes
-    QApplication.processEvents()  # one pass of the event loop: one view more
+    QApplication.processEvents()  # one pass of the event loop: the next view
     assert drawn == ["heatmap", "profile"] and not shown
     panel._on_ready(second)  # a newer scenario's result, between two views of the first
     qtbot.waitUntil(lambda: bool(shown), timeout=5_000)

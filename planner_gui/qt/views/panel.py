@@ -66,6 +66,10 @@ class ScenarioViewsPanel(QWidget):
         self.last_redraw_s = 0.0
         """UI-thread time the last redraw took over its event-loop passes, seconds (the benchmark reads it)."""
         self._terrain: TerrainState = None
+        self.busy = False
+        """True from `show_scenario` until the views are drawn (`rendered`): read by the terrain's worker,
+        which waits meanwhile (it is plain Python, so it would share the interpreter with the redraw)."""
+        self.rendered.connect(self._idle)
         self.evaluator = AsyncEvaluator(self)
         self.evaluator.ready.connect(self._on_ready)
         self.evaluator.failed.connect(self._on_failed)
@@ -73,8 +77,8 @@ class ScenarioViewsPanel(QWidget):
         self._debounce.setSingleShot(True)
         self._debounce.setInterval(debounce_ms)
         self._debounce.timeout.connect(self._submit)
-        # A redraw draws one view an event-loop pass: the four plots and their paints in one pass held the
-        # UI thread 15–20 ms; one a pass keeps each pass to a few (issue 24).
+        # A redraw draws its views over three event-loop passes: the four plots and their paints in one pass
+        # held the UI thread 15–20 ms; split, each pass takes a few (issue 24).
         self._drawing: ViewData | None = None
         self._drawn_views = 0
         self._stage = QTimer(self)
@@ -169,6 +173,7 @@ class ScenarioViewsPanel(QWidget):
     def show_scenario(self, scenario: Scenario | None) -> None:
         """Show ``scenario`` (or nothing) after the debounce; the latest call wins."""
         self._scenario = scenario
+        self.busy = True
         self._debounce.start()
 
     def scenario(self) -> Scenario | None:
@@ -211,6 +216,7 @@ class ScenarioViewsPanel(QWidget):
     def shutdown(self) -> None:
         """Stop timers and wait for a running evaluation (call before the app quits)."""
         self._debounce.stop()
+        self.busy = False
         self.evaluator.cancel()
         self.evaluator.wait()
 
@@ -230,15 +236,17 @@ class ScenarioViewsPanel(QWidget):
         self._draw_next_view()
 
     def _draw_next_view(self) -> None:
-        """Draw one view of the redraw under way; after the last, the header, then `rendered`."""
+        """Draw the next views of the redraw under way; after the last, the header, then `rendered`."""
         data = self._drawing
         if data is None:
             return
         started = time.perf_counter()
-        views = (self.heatmap, self.profile, self.plan, self.budget)
-        views[self._drawn_views].show_data(data)
+        # The plan and the budget are the cheap ones: one pass for the two.
+        passes = ((self.heatmap,), (self.profile,), (self.plan, self.budget))
+        for view in passes[self._drawn_views]:
+            view.show_data(data)
         self._drawn_views += 1
-        if self._drawn_views < len(views):
+        if self._drawn_views < len(passes):
             self.last_redraw_s += time.perf_counter() - started
             self._stage.start()
             return
@@ -266,6 +274,9 @@ class ScenarioViewsPanel(QWidget):
         self.budget.clear_data()
         self.header.setText("No scenario selected")
         self._show_readout("")
+
+    def _idle(self) -> None:
+        self.busy = self._debounce.isActive()  # a call since is still to be evaluated
 
     def _explain_link(self, link: str) -> None:
         if link == "#le90":

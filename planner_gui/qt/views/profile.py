@@ -103,9 +103,12 @@ class SigmaProfile(pg.PlotWidget):
                                     [] if rigorous is None else rigorous)
         key = (is_2d, rigorous is not None, self.check is not None,
                self.requirement_text(data.scenario.required_sigma_z_m))
-        if self._legend_key != key:
+        if self._legend_key is not None and self._legend_key[:3] == key[:3]:
+            if self._legend_key[3] != key[3]:  # only the requirement's words: its row, not all six again
+                self.legend.items[-1][1].setText(key[3])
+        else:
             self._fill_legend(*key)
-            self._legend_key = key
+        self._legend_key = key
         self.curves["total"].setData(profile.distance_km, profile.total_m)
         self.requirement.setValue(data.scenario.required_sigma_z_m)
         axis_label(self.plot, "bottom", profile.axis_label)
