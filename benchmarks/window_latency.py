@@ -13,11 +13,13 @@ times each:
   scenario's views drawn), and in the DEM project → the terrain figures of the row ready as well;
 - *table figs*: ``model.setData`` → the row's computed columns ready (computed in the table's worker);
 - *select*: ``select_row`` of another row → ``rendered``;
-- *UI blocked*: the longest pause of a 5 ms UI-thread timer from the edit to its views and table figures shown
-  (the longest of all edits, and the median of each edit's longest: a loaded machine makes the first noisy);
-- *UI busy (CPU)*: the most CPU time the UI thread spent between two ticks of that timer, from the edit to
-  everything it set going drawn (the terrain map too): the longest the window's own work held the event
-  loop, which other programs on a loaded machine cannot stretch;
+- *UI blocked*: the longest pause of a 5 ms UI-thread timer from the edit to everything it set going drawn
+  (the views, the table's figures, over a DEM its terrain figures and map), 0.1 s after (the longest of all
+  edits, and the median of each edit's longest: a loaded machine makes the first noisy).  The benchmark
+  waits in event loops of its own, never sleeping or joining a thread on the UI thread, which would count;
+- *UI busy (CPU)*: the most CPU time the UI thread spent between two ticks of that timer over the same
+  span: the longest the window's own work held the event loop, which other programs on a loaded machine
+  cannot stretch;
 - *UI CPU*: the UI thread's CPU time (``time.thread_time``) from the edit to its views and table figures shown:
   the work the edit costs the UI thread, which a loaded machine stretches in wall time but hardly changes;
 - *open*: ``MainWindow(project)`` → the first ``rendered`` (and the UI thread's CPU time meanwhile).
@@ -100,19 +102,31 @@ def wait_for(app: QApplication, signal, timeout_s: float = 20.0) -> None:
 
 
 def wait_until(app: QApplication, condition, timeout_s: float = 60.0) -> None:
-    end = time.perf_counter() + timeout_s
-    while not condition():
-        if time.perf_counter() > end:
-            raise RuntimeError("timed out")
-        app.processEvents()
-        time.sleep(0.001)
+    """Run the event loop until ``condition()`` (checked every millisecond by a timer of the loop's own: a
+    sleep outside the loop would hold the UI thread and count as the window's pause)."""
+    if condition():
+        return
+    loop = QEventLoop()
+    poll = QTimer()
+    poll.setInterval(1)
+    poll.timeout.connect(lambda: condition() and loop.quit())
+    guard = QTimer()
+    guard.setSingleShot(True)
+    guard.timeout.connect(loop.quit)
+    poll.start()
+    guard.start(int(timeout_s * 1000))
+    loop.exec()
+    poll.stop()
+    if not condition():
+        raise RuntimeError("timed out")
+    guard.stop()
 
 
 def settle(app: QApplication, seconds: float) -> None:
-    end = time.perf_counter() + seconds
-    while time.perf_counter() < end:
-        app.processEvents()
-        time.sleep(0.002)
+    """Run the event loop for ``seconds`` (never sleeping outside it)."""
+    loop = QEventLoop()
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    loop.exec()
 
 
 def projects(folder: Path) -> dict[str, Path]:
@@ -168,13 +182,13 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
             wait_until(app, lambda: model.summary(row) is not None)
         tables.append(time.perf_counter() - begin)
         cpu.append(time.thread_time() - begin_cpu)
-        gaps.append(ticker.max_gap(begin, time.perf_counter()))
         if terrain:
             wait_until(app, lambda: window.document.terrain_figures(row) != PENDING)
             figures.append(time.perf_counter() - begin)
-            window.terrain_map.wait()
+            wait_until(app, lambda: window.terrain_map.wait(0))  # never a join on the UI thread: it would count
         settle(app, 0.1)
-        busy.append(ticker.max_busy(begin, time.perf_counter()))  # the edit and all it set going (the map too)
+        gaps.append(ticker.max_gap(begin, time.perf_counter()))  # the edit and all it set going (the map too)
+        busy.append(ticker.max_busy(begin, time.perf_counter()))
         other = 1 + i % max(1, model.rowCount() - 1)
         begin = time.perf_counter()
         window.select_row(other)

@@ -255,7 +255,7 @@ def scenario_terrain(project: Project, index: int, dem: DemSource, progress: Pro
 
 HOLD_LIMIT_S = 1.0
 """The longest the figures' worker waits for the views (`TerrainFigureCache.hold`)."""
-HOLD_POLL_S = 0.002
+HOLD_POLL_S = 0.005
 
 PENDING = "…"
 """What `TerrainFigureCache.figures` returns while a scenario's figures are being computed."""
