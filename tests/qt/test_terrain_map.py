@@ -102,7 +102,11 @@ def test_an_edit_redraws_the_map_without_resizing_it(make_window, qtbot, terrain
             return False
 
     counter = Resizes()
-    view.plot_widget.installEventFilter(counter)
+    # The status line too: the progress bar and Cancel, shown while computing, took its width (its words
+    # wrapped again each edit, the tab laid out again).
+    watched = (view.plot_widget, view.status)
+    for widget in watched:
+        widget.installEventFilter(counter)
     model = window.model
     column = model.column_of("altitude_m")
     for altitude in ("4100", "4200"):
@@ -111,5 +115,6 @@ def test_an_edit_redraws_the_map_without_resizing_it(make_window, qtbot, terrain
         qtbot.waitUntil(lambda: view.data is not before and view._drawn is view.data, timeout=30_000)
         qtbot.wait(50)
     assert Resizes.count == 0
-    view.plot_widget.removeEventFilter(counter)
+    for widget in watched:
+        widget.removeEventFilter(counter)
     view.wait()

@@ -84,6 +84,12 @@ class TerrainMapView(LazyTab):
         self.cancel_button = QPushButton("Cancel")
         self.cancel_button.clicked.connect(self.cancel)
         self.cancel_button.hide()
+        # Their room kept while hidden: shown on each edit, they took the status line's width, which wrapped
+        # its words again and laid the tab out again.
+        for shown_while_computing in (self.progress, self.cancel_button):
+            policy = shown_while_computing.sizePolicy()
+            policy.setRetainSizeWhenHidden(True)
+            shown_while_computing.setSizePolicy(policy)
         top = QHBoxLayout()
         top.addWidget(self.status, 1)
         top.addWidget(self.progress)
