@@ -242,6 +242,16 @@ for project in "$TERRAIN" "$tmp/terrain/tif.json"; do
         fail "terrain ($name)" "$tmp/terrain.err"
     fi
 done
+# The window over the terrain example: its map evaluated in the window's child process (a frozen program
+# starting itself again through multiprocessing's spawn), drawn before the picture is taken.
+if [[ -f "$ROOT/planner_gui/qt/app.py" ]]; then
+    if bare "$GUI" --screenshot "$tmp/terrain/window.png" "$TERRAIN" >"$tmp/tgui.out" 2>"$tmp/tgui.err" \
+        && grep -q "terrain: mean σz" "$tmp/tgui.out"; then
+        pass "planner-gui --screenshot of the terrain example: $(grep -o 'terrain: mean σz[^;]*' "$tmp/tgui.out")"
+    else
+        fail "planner-gui --screenshot of the terrain example (the map from the child process)" "$tmp/tgui.err"
+    fi
+fi
 if bare "$CLI" evaluate "$TERRAIN" --json >"$tmp/terrain.json" 2>"$tmp/terrain.err" \
     && grep -q '"share_layover"' "$tmp/terrain.json"; then
     pass "evaluate --json over the terrain example: terrain figures present"

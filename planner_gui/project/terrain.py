@@ -290,6 +290,10 @@ class TerrainFigureCache:
         """The worker's last whole result: `compute` takes it rather than evaluate the same key again."""
         self.ready: list[Callable[[], None]] = []
         """Called (from the worker thread, no arguments) each time a scenario's figures are ready."""
+        self.processes = False
+        """Evaluate in child processes (`terrain_process.lane`: one for the worker, one for `compute`)
+        rather than in the calling thread: the window's, whose UI thread must not share the interpreter
+        with them."""
         self.hold: Callable[[], bool] = lambda: False
         """While this says True (the window's views are being drawn), the worker waits before its next
         scenario, at most `HOLD_LIMIT_S`: it shares the interpreter with the UI thread, and an edit's views
@@ -347,8 +351,8 @@ class TerrainFigureCache:
                 self._in_flight.add(key)
         stored = False
         try:
-            result = terrain_result(scenario, project.block, self._read(path, project), project.bid.run_in_m,
-                                    progress, cancelled)
+            alone = Project(name="", bid=project.bid, scenarios=[scenario], block=project.block)
+            result = self._evaluate("map", path, alone, progress, cancelled)
         except PlanError as error:
             self._store(key, error.message)
             stored = True
@@ -403,13 +407,12 @@ class TerrainFigureCache:
                     self._thread = None
                     return
                 key, scenario, block, bid, path = self._queue.pop(0)
-                run_in_m = bid.run_in_m
                 done = threading.Event()
                 self._working = (key, done)
                 self._working_fraction = 0.0
             try:
                 alone = Project(name="", bid=bid, scenarios=[scenario], block=block)
-                result = terrain_result(scenario, block, self._read(path, alone), run_in_m, self._note_progress)
+                result = self._evaluate("figures", path, alone, self._note_progress)
                 outcome: TerrainFigures | str = result.figures
                 with self._lock:
                     self._worked = (key, result)
@@ -423,8 +426,15 @@ class TerrainFigureCache:
                 done.set()
             self._store(key, outcome)
 
-    def _read(self, path: Path, project: Project) -> DemSource:
-        return shared_scenario_dem(path, project)
+    def _evaluate(self, lane: str, path: Path, project: Project, progress: Progress | None = None,
+                  cancelled: Cancelled | None = None) -> TerrainResult:
+        """``project``'s one scenario over the DEM at ``path``: in the child process of ``lane`` when
+        `processes`, else here."""
+        if self.processes:
+            from .terrain_process import lane as process_lane
+            return process_lane(lane).evaluate(path, project, progress, cancelled)
+        return terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
+                              project.bid.run_in_m, progress, cancelled)
 
 
 def _modified(path: Path) -> float:

@@ -12,6 +12,8 @@ from types import TracebackType
 from PySide6.QtCore import QCoreApplication, QElapsedTimer, QEventLoop, QSettings, QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
 
+from ..project.terrain import terrain_path
+from ..project.terrain_process import close_lanes
 from .files import Dialogs
 from .main_window import APPLICATION, ORGANISATION, MainWindow
 
@@ -75,6 +77,7 @@ def run_app(project_path: str | Path | None, screenshot: str | Path | None = Non
         return app.exec()
     finally:
         sys.excepthook = hook.previous
+        close_lanes()
 
 
 class NoDialogs(Dialogs):
@@ -118,16 +121,18 @@ def _screenshot(app: QApplication, project_path: str | Path | None, path: Path) 
         window.show()
         _wait_for_views(app, window)
         image = window.grab()
+        terrain = window.terrain_map.status.text() if window.terrain_map.data is not None else ""
         saved = image.save(str(path), "PNG")
         window.files.autosave_timer.stop()
         window.views_panel.shutdown()
         window.hide()
         window.deleteLater()
         app.processEvents()
+        close_lanes()
     if not saved:
         print(f"planner-gui: cannot write the screenshot {path}", file=sys.stderr)
         return 1
-    print(f"wrote {path} ({image.width()}×{image.height()})")
+    print(f"wrote {path} ({image.width()}×{image.height()})" + (f"; terrain: {terrain}" if terrain else ""))
     return 0
 
 
@@ -139,6 +144,11 @@ def _wait_for_views(app: QApplication, window: MainWindow) -> None:
     clock = QElapsedTimer()
     clock.start()
     while not drawn["done"] and clock.elapsed() < SCREENSHOT_WAIT_MS:
+        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
+    # A terrain project opens on its map: the picture shows it drawn (evaluated in the child process).
+    over_terrain = terrain_path(window.document.project, window.files.path) is not None
+    while (over_terrain and window.terrain_map.data is None and clock.elapsed() < 4 * SCREENSHOT_WAIT_MS
+           and (window.terrain_map.computing or clock.elapsed() < SCREENSHOT_WAIT_MS)):
         app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
     # Let the last paint and layout settle.
     settle = QEventLoop()

@@ -196,6 +196,7 @@ class MainWindow(QMainWindow):
         self.terrain_map = TerrainMapView()
         self.terrain_map.figure_cache = self.document.terrain
         self.document.terrain.hold = self._holds_terrain
+        self.document.terrain.processes = True  # not in the UI thread's interpreter (`project.terrain_process`)
         self.terrain_map.hovered.connect(self.show_status)
         side.addTab(self.terrain_map, "Terrain")
         self.job_panel = JobPanel(self.editor)  # SPEC §17: blocks, base, aircraft, sorties, days

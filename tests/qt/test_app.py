@@ -155,6 +155,34 @@ def test_the_command_line_screenshot(tmp_path: Path) -> None:
     assert image.width() >= 1400 and image.height() >= 900
 
 
+@pytest.mark.slow
+def test_the_screenshot_of_a_terrain_project_shows_its_map_evaluated_in_the_child_process(tmp_path: Path) -> None:
+    """The window evaluates over the DEM in a process of its own (issue 24); the picture waits for the map,
+    whose figures are those of the same scenario evaluated here, in this process's thread."""
+    import re
+    import shutil
+
+    from planner_gui.project import fileformat
+    from planner_gui.project.terrain import TerrainFigureCache
+    from planner_gui.resources import resources_dir
+
+    examples = resources_dir() / "examples"
+    shutil.copytree(examples / "terrain", tmp_path / "terrain")
+    project_path = tmp_path / "terrain-jacksboro.json"
+    shutil.copy(examples / "terrain-jacksboro.json", project_path)
+    target = tmp_path / "terrain.png"
+    environment = dict(os.environ, QT_QPA_PLATFORM="offscreen", PLANNER_GUI_STATE_DIR=str(tmp_path / "state"))
+    result = subprocess.run([sys.executable, "-m", "planner_gui", "--screenshot", str(target), str(project_path)],
+                            capture_output=True, text=True, timeout=120, env=environment)
+    assert result.returncode == 0, result.stderr
+    found = re.search(r"terrain: mean σz ([0-9.]+) m, LE90 ([0-9.]+) m", result.stdout)
+    assert found, result.stdout
+    figures = TerrainFigureCache().compute(fileformat.load(project_path), project_path, 0).figures
+    assert float(found.group(1)) == pytest.approx(figures.mean_sigma_z_m, abs=0.051)
+    assert float(found.group(2)) == pytest.approx(figures.le90_m, abs=0.051)
+    assert QImage(str(target)).width() >= 1400
+
+
 @pytest.mark.parametrize("content", [None, "{not json"])
 def test_screenshot_of_a_missing_or_broken_file_exits_1_without_a_dialog(tmp_path: Path, content) -> None:
     project = tmp_path / "project.json"

@@ -121,13 +121,15 @@ def test_the_selected_row_is_evaluated_over_the_dem_once_for_the_map_and_its_fig
     from planner_gui.terrain.evaluate import TerrainFigures
 
     calls = []
-    original = terrain_module.terrain_result
+    original = terrain_module.TerrainFigureCache._evaluate
 
-    def counted(scenario, *args, **kwargs):
-        calls.append(scenario)
-        return original(scenario, *args, **kwargs)
+    def counted(self, lane, path, project, *args, **kwargs):
+        calls.append(project.scenarios[0])
+        return original(self, lane, path, project, *args, **kwargs)
 
-    monkeypatch.setattr(terrain_module, "terrain_result", counted)
+    monkeypatch.setattr(terrain_module.TerrainFigureCache, "_evaluate", counted)
+    here = []  # the window evaluates in child processes, never in its own (it shares the UI's interpreter)
+    monkeypatch.setattr(terrain_module, "terrain_result", lambda *args, **kwargs: here.append(args))
     window = make_window(terrain_project)
     window.side_tabs.setCurrentWidget(window.bid_editor.parentWidget().parentWidget())  # not the chart
     qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=60_000)
@@ -136,6 +138,7 @@ def test_the_selected_row_is_evaluated_over_the_dem_once_for_the_map_and_its_fig
     window.document.terrain.wait(60)
     selected = window.document.scenarios[0]
     assert calls.count(selected) == 1, len(calls)
+    assert here == []
 
 
 def test_the_chart_lays_its_labels_out_only_when_shown(window, qtbot):
@@ -218,13 +221,13 @@ def test_an_edits_terrain_figures_are_evaluated_after_its_views_are_drawn(make_w
     from planner_gui.terrain.evaluate import TerrainFigures
 
     started: list[tuple[object, float]] = []
-    original = terrain_module.terrain_result
+    original = terrain_module.TerrainFigureCache._evaluate
 
-    def timed(scenario, *args, **kwargs):
-        started.append((scenario, time.perf_counter()))
-        return original(scenario, *args, **kwargs)
+    def timed(self, lane, path, project, *args, **kwargs):
+        started.append((project.scenarios[0], time.perf_counter()))
+        return original(self, lane, path, project, *args, **kwargs)
 
-    monkeypatch.setattr(terrain_module, "terrain_result", timed)
+    monkeypatch.setattr(terrain_module.TerrainFigureCache, "_evaluate", timed)
     window = make_window(terrain_project)
     qtbot.waitUntil(lambda: isinstance(window.document.terrain_figures(0), TerrainFigures), timeout=60_000)
     window.terrain_map.wait()

@@ -199,6 +199,11 @@ class TerrainMapView(LazyTab):
         request = (path, project.scenarios[row], project.block, project.bid.run_in_m)
         return self.data.result if request == self._shown_request else None
 
+    @property
+    def computing(self) -> bool:
+        """A scenario is being evaluated for the map."""
+        return self._cancel is not None
+
     def cancel(self) -> None:
         """Raise the running computation's cancel flag."""
         if self._cancel is not None:

@@ -1,0 +1,178 @@
+"""Terrain evaluations in a process of their own (issue 24, item 16).
+
+A DEM evaluation runs Python for a tenth of a second to several seconds.  In a thread of the window's
+process it shares the interpreter's lock with the UI thread, and the window's pauses over a DEM doubled
+(Jacksboro: the longest per edit 40–45 ms with the evaluations in threads, 20 ms with them gone).  A
+`TerrainLane` hands each evaluation to a child process that keeps running between them (started on the
+first, in about half a second; its DEM read cached as the window's is) and waits for the answer in the
+calling thread, which holds the lock only to relay the progress and to unpickle the result.
+
+A lane evaluates one scenario at a time; the window has two (`lane`): one for the table's figures, one for
+the Terrain map, so that the selected row is never queued behind the others.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import threading
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+from ..core.plan_error import PlanError
+from ..terrain.evaluate import Cancelled, Progress, TerrainCancelled, TerrainResult
+from .project import Project
+
+POLL_S = 0.05
+"""How often a waiting caller looks at its cancel flag."""
+PROGRESS_STEP = 0.01
+"""The child reports progress in steps of at least this share."""
+
+
+class TerrainProcessFailed(RuntimeError):
+    """The child process stopped (killed, out of memory) before it answered; the next call starts another."""
+
+
+class TerrainLane:
+    """One child process evaluating scenarios over their DEM, one at a time (callers queue on a lock)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self._lock = threading.Lock()
+        self._process: Any = None
+        self._connection: Connection | None = None
+        self._cancel: Any = None
+
+    def evaluate(self, path: str | Path, project: Project, progress: Progress | None = None,
+                 cancelled: Cancelled | None = None) -> TerrainResult:
+        """`terrain.source.terrain_result` of ``project``'s one scenario over the DEM at ``path`` (read as
+        `project.terrain.shared_scenario_dem` reads it), in the child.  Raises what it raises (`PlanError`,
+        `TerrainCancelled` once ``cancelled()`` says so), or `TerrainProcessFailed`."""
+        while not self._lock.acquire(timeout=POLL_S):
+            if cancelled is not None and cancelled():
+                raise TerrainCancelled()
+        try:
+            connection = self._started()
+            self._cancel.clear()
+            connection.send((str(path), project))
+            while True:
+                if cancelled is not None and cancelled():
+                    self._cancel.set()  # the child stops at its next progress step and answers "cancelled"
+                if not connection.poll(POLL_S):
+                    if not self._process.is_alive():
+                        raise self._failed()
+                    continue
+                try:
+                    kind, value = connection.recv()
+                except (EOFError, OSError):
+                    raise self._failed() from None
+                if kind == "progress":
+                    if progress is not None:
+                        progress(value)
+                    continue
+                if kind == "result":
+                    return value
+                if kind == "refused":
+                    raise PlanError(*value)
+                if kind == "cancelled":
+                    raise TerrainCancelled()
+                raise RuntimeError(value)  # "failed": the child's exception, named
+        finally:
+            self._lock.release()
+
+    def close(self) -> None:
+        """Stop the child (it is started again by the next `evaluate`)."""
+        with self._lock:
+            self._stop()
+
+    @property
+    def running(self) -> bool:
+        return self._process is not None and self._process.is_alive()
+
+    def _started(self) -> Connection:
+        if self._process is not None and self._process.is_alive() and self._connection is not None:
+            return self._connection
+        self._stop()
+        context = multiprocessing.get_context("spawn")  # never fork a process running Qt and threads
+        ours, theirs = context.Pipe()
+        self._cancel = context.Event()
+        self._process = context.Process(target=serve, args=(theirs, self._cancel), name=f"planner-{self.name}",
+                                        daemon=True)
+        self._process.start()
+        theirs.close()
+        self._connection = ours
+        return ours
+
+    def _failed(self) -> TerrainProcessFailed:
+        code = self._process.exitcode if self._process is not None else None
+        self._stop()
+        return TerrainProcessFailed(f"the terrain evaluation's process stopped (exit code {code}); "
+                                    "it is started again for the next scenario")
+
+    def _stop(self) -> None:
+        if self._connection is not None:
+            self._connection.close()  # the child's recv ends: it returns
+            self._connection = None
+        if self._process is not None:
+            self._process.join(1.0)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join(1.0)
+            self._process = None
+
+
+def serve(connection: Connection, cancel: Any) -> None:
+    """The child: evaluate each request ``(path, project)`` received, answer ``(kind, value)``, until the
+    parent closes its end."""
+    from ..terrain.source import terrain_result
+    from .terrain import shared_scenario_dem
+
+    while True:
+        try:
+            path, project = connection.recv()
+        except (EOFError, OSError):
+            return
+        reported = [-1.0]
+
+        def progress(fraction: float) -> None:
+            if fraction >= 1.0 or fraction - reported[0] >= PROGRESS_STEP:
+                reported[0] = fraction
+                connection.send(("progress", fraction))
+
+        try:
+            scenario = project.scenarios[0]
+            dem = shared_scenario_dem(path, project)
+            answer: tuple[str, Any] = ("result", terrain_result(scenario, project.block, dem,
+                                                                project.bid.run_in_m, progress, cancel.is_set))
+        except TerrainCancelled:
+            answer = ("cancelled", None)
+        except PlanError as error:
+            answer = ("refused", (error.field, error.value, error.rule))
+        except Exception as error:  # noqa: BLE001 - the parent shows it; never lost in the child
+            answer = ("failed", f"{type(error).__name__}: {error}")
+        try:
+            connection.send(answer)
+        except (OSError, EOFError):
+            return  # the parent has gone
+        except Exception as error:  # noqa: BLE001 - an answer that does not pickle: say so instead
+            connection.send(("failed", f"{type(error).__name__}: {error}"))
+
+
+_LANES: dict[str, TerrainLane] = {}
+_LANES_LOCK = threading.Lock()
+
+
+def lane(name: str) -> TerrainLane:
+    """The app's lane ``name`` (``"figures"``, ``"map"``): one child process each, shared by its windows."""
+    with _LANES_LOCK:
+        if name not in _LANES:
+            _LANES[name] = TerrainLane(name)
+        return _LANES[name]
+
+
+def close_lanes() -> None:
+    """Stop every lane's child (the app is quitting; tests)."""
+    with _LANES_LOCK:
+        lanes = list(_LANES.values())
+    for each in lanes:
+        each.close()
