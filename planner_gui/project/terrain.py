@@ -291,9 +291,8 @@ class TerrainFigureCache:
         self.ready: list[Callable[[], None]] = []
         """Called (from the worker thread, no arguments) each time a scenario's figures are ready."""
         self.processes = False
-        """Evaluate in child processes (`terrain_process.lane`: one for the worker, one for `compute`)
-        rather than in the calling thread: the window's, whose UI thread must not share the interpreter
-        with them."""
+        """Evaluate in a child process (`terrain_process.lane`, shared by the worker and `compute`) rather
+        than in the calling thread: the window's, whose UI thread must not share the interpreter with them."""
         self.hold: Callable[[], bool] = lambda: False
         """While this says True (the window's views are being drawn), the worker waits before its next
         scenario, at most `HOLD_LIMIT_S`: it shares the interpreter with the UI thread, and an edit's views
@@ -352,7 +351,7 @@ class TerrainFigureCache:
         stored = False
         try:
             alone = Project(name="", bid=project.bid, scenarios=[scenario], block=project.block)
-            result = self._evaluate("map", path, alone, progress, cancelled)
+            result = self._evaluate(path, alone, progress, cancelled)
         except PlanError as error:
             self._store(key, error.message)
             stored = True
@@ -399,7 +398,8 @@ class TerrainFigureCache:
     def _work(self) -> None:
         while True:
             waited = 0.0
-            while waited < HOLD_LIMIT_S and self.hold():
+            # The views first; then a `compute` waiting (the map's row): with `processes` they share a lane.
+            while waited < HOLD_LIMIT_S and (self.hold() or self._in_flight):
                 time.sleep(HOLD_POLL_S)
                 waited += HOLD_POLL_S
             with self._lock:
@@ -412,7 +412,7 @@ class TerrainFigureCache:
                 self._working_fraction = 0.0
             try:
                 alone = Project(name="", bid=bid, scenarios=[scenario], block=block)
-                result = self._evaluate("figures", path, alone, self._note_progress)
+                result = self._evaluate(path, alone, self._note_progress)
                 outcome: TerrainFigures | str = result.figures
                 with self._lock:
                     self._worked = (key, result)
@@ -426,13 +426,13 @@ class TerrainFigureCache:
                 done.set()
             self._store(key, outcome)
 
-    def _evaluate(self, lane: str, path: Path, project: Project, progress: Progress | None = None,
+    def _evaluate(self, path: Path, project: Project, progress: Progress | None = None,
                   cancelled: Cancelled | None = None) -> TerrainResult:
-        """``project``'s one scenario over the DEM at ``path``: in the child process of ``lane`` when
-        `processes`, else here."""
+        """``project``'s one scenario over the DEM at ``path``: in the child process when `processes`, else
+        here."""
         if self.processes:
-            from .terrain_process import lane as process_lane
-            return process_lane(lane).evaluate(path, project, progress, cancelled)
+            from .terrain_process import lane
+            return lane().evaluate(path, project, progress, cancelled)
         return terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
                               project.bid.run_in_m, progress, cancelled)
 

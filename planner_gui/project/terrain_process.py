@@ -7,8 +7,9 @@ process it shares the interpreter's lock with the UI thread, and the window's pa
 first, in about half a second; its DEM read cached as the window's is) and waits for the answer in the
 calling thread, which holds the lock only to relay the progress and to unpickle the result.
 
-A lane evaluates one scenario at a time; the window has two (`lane`): one for the table's figures, one for
-the Terrain map, so that the selected row is never queued behind the others.
+A lane evaluates one scenario at a time.  The window's table figures and its Terrain map share one (`lane`),
+so that the DEM is read once, into one child; the figures' worker lets a waiting map go first
+(`TerrainFigureCache`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import multiprocessing
 import threading
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from ..core.plan_error import PlanError
 from ..terrain.evaluate import Cancelled, Progress, TerrainCancelled, TerrainResult
@@ -36,8 +37,10 @@ class TerrainProcessFailed(RuntimeError):
 class TerrainLane:
     """One child process evaluating scenarios over their DEM, one at a time (callers queue on a lock)."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, target: Callable[[Connection, Any], None] | None = None) -> None:
         self.name = name
+        self._target = serve if target is None else target
+        """What the child runs (`serve`; tests wrap it)."""
         self._lock = threading.Lock()
         self._process: Any = None
         self._connection: Connection | None = None
@@ -96,8 +99,8 @@ class TerrainLane:
         context = multiprocessing.get_context("spawn")  # never fork a process running Qt and threads
         ours, theirs = context.Pipe()
         self._cancel = context.Event()
-        self._process = context.Process(target=serve, args=(theirs, self._cancel), name=f"planner-{self.name}",
-                                        daemon=True)
+        self._process = context.Process(target=self._target, args=(theirs, self._cancel),
+                                        name=f"planner-{self.name}", daemon=True)
         self._process.start()
         theirs.close()
         self._connection = ours
@@ -162,8 +165,8 @@ _LANES: dict[str, TerrainLane] = {}
 _LANES_LOCK = threading.Lock()
 
 
-def lane(name: str) -> TerrainLane:
-    """The app's lane ``name`` (``"figures"``, ``"map"``): one child process each, shared by its windows."""
+def lane(name: str = "terrain") -> TerrainLane:
+    """The app's lane ``name``: one child process, shared by its windows."""
     with _LANES_LOCK:
         if name not in _LANES:
             _LANES[name] = TerrainLane(name)

@@ -171,6 +171,9 @@ class MainWindow(QMainWindow):
         self._terrain_map_timer.setInterval(0)
         self._terrain_map_timer.timeout.connect(self._show_terrain_map)
         self.views_panel.rendered.connect(self._terrain_map_timer.start)
+        self._chart_waits = False
+        """The chart's refresh came while the views were drawn: it runs after them (`_refresh_chart`)."""
+        self.views_panel.rendered.connect(self._chart_after_views)
         # The views' summary reads the table's cached statistics: one evaluation per edit, not two.
         self.views_panel.evaluator.statistics_source = self.document.summaries.statistics
         views: QWidget = self.views_panel
@@ -680,6 +683,8 @@ class MainWindow(QMainWindow):
             self._show_views()
         finally:
             self._views_due = False  # the panel says when it is busy from here
+            if not self.views_panel.busy:  # nothing to draw after all: a waiting chart need not wait
+                self._chart_after_views()
 
     def _show_views(self) -> None:
         row = self.current_row()
@@ -716,7 +721,13 @@ class MainWindow(QMainWindow):
 
     def _refresh_chart(self) -> None:
         """One point a row; in a DEM project its σz, share within the requirement and stereo over the
-        terrain (the figures the Terrain column shows, from the terrain cache), the flat ones until ready."""
+        terrain (the figures the Terrain column shows, from the terrain cache), the flat ones until ready.
+
+        Not while the views are due or drawn: it waits for them (its 8 ms and its paint in the same turn of
+        the event loop as a view's pass held the UI thread 20–40 ms)."""
+        if self._views_due or self.views_panel.busy:
+            self._chart_waits = True
+            return
         points = []
         over_terrain = terrain_path(self.document.project, self.files.path) is not None
         shown = self.cost_chart.points
@@ -734,6 +745,11 @@ class MainWindow(QMainWindow):
                                      scenario.required_sigma_z_m, share, stereo))
         self.cost_chart.set_points(points, self.current_row(), self.document.project.bid.currency,
                                    basis="the terrain" if over_terrain else "the region")
+
+    def _chart_after_views(self) -> None:
+        if self._chart_waits:
+            self._chart_waits = False
+            self._chart_timer.start()
 
     def _update_actions(self, *_args) -> None:
         rows = self.table.selected_rows()

@@ -83,10 +83,24 @@ def test_a_project_opened_reads_its_dem_once(make_window, qtbot, terrain_project
     for module in (project_terrain, terrain_map, source):
         monkeypatch.setattr(module, "read_dem", counting, raising=False)
     monkeypatch.setattr(project_terrain, "_shared", None, raising=False)  # nothing from another test
-    window = make_window(terrain_project)
-    qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=30_000)
-    header = window.views_panel.header
-    qtbot.waitUntil(lambda: "over the terrain (" in header.text(), timeout=30_000)
-    window.terrain_map.wait()
-    window.document.terrain.wait(20)
-    assert len(reads) == 1, reads  # before: once for the Terrain tab, once for the table's figures
+    # The window evaluates in a child process (issue 24): its reads are counted there, in a file.
+    from child_lanes import patched_lane
+
+    import planner_gui.project.terrain_process as terrain_process
+
+    log = terrain_project.parent / "child-reads.txt"
+    lane = patched_lane(log=log)
+    monkeypatch.setitem(terrain_process._LANES, "terrain", lane)
+    try:
+        window = make_window(terrain_project)
+        qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=30_000)
+        header = window.views_panel.header
+        qtbot.waitUntil(lambda: "over the terrain (" in header.text(), timeout=30_000)
+        window.terrain_map.wait()
+        window.document.terrain.wait(20)
+    finally:
+        lane.close()
+    child = [line for line in log.read_text(encoding="utf-8").splitlines()
+             if terrain_project.parent in Path(line).parents]
+    # Before: once for the Terrain tab, once for the table's figures; now once, in the one child, none here.
+    assert len(child) == 1 and reads == [], (child, reads)

@@ -75,10 +75,21 @@ def test_a_dem_whose_window_is_too_large_to_hold_is_evaluated_by_windows(make_wi
     expected = held_figures(reference, 0)
     monkeypatch.setattr("planner_gui.terrain.source.HELD_CELLS", 5_000)  # less than the block's window
     assert isinstance(project_dem(reference, None), DemFile)
+    from child_lanes import patched_lane
+
+    import planner_gui.project.terrain_process as terrain_process
+
+    lane = patched_lane({"planner_gui.terrain.source.HELD_CELLS": 5_000})  # the window's child, too
+    monkeypatch.setitem(terrain_process._LANES, "terrain", lane)
     window = make_window(tif_project)
     view = window.terrain_map
     window.select_row(0)
-    qtbot.waitUntil(lambda: view.data is not None, timeout=60_000)
+    try:
+        qtbot.waitUntil(lambda: view.data is not None, timeout=60_000)
+        view.wait()
+        window.document.terrain.wait(60)
+    finally:
+        lane.close()
     result = view.data.result
     assert result.variances == {}  # the windowed route: figures over every cell, no per-cell breakdown
     assert result.figures.cells == expected.cells

@@ -123,9 +123,9 @@ def test_the_selected_row_is_evaluated_over_the_dem_once_for_the_map_and_its_fig
     calls = []
     original = terrain_module.TerrainFigureCache._evaluate
 
-    def counted(self, lane, path, project, *args, **kwargs):
+    def counted(self, path, project, *args, **kwargs):
         calls.append(project.scenarios[0])
-        return original(self, lane, path, project, *args, **kwargs)
+        return original(self, path, project, *args, **kwargs)
 
     monkeypatch.setattr(terrain_module.TerrainFigureCache, "_evaluate", counted)
     here = []  # the window evaluates in child processes, never in its own (it shares the UI's interpreter)
@@ -159,6 +159,7 @@ def test_the_chart_lays_its_labels_out_only_when_shown(window, qtbot):
 
     chart._layout_timer.timeout.disconnect()
     chart._layout_timer.timeout.connect(counted)
+    chart.layout_labels = counted  # and when the points are drawn (they lay the labels out in the same pass)
     window.model.setData(window.model.index(0, window.model.column_of("altitude_m")), "11 km")
     qtbot.wait(200)
     assert not any(layouts)  # nothing laid out while hidden
@@ -223,17 +224,19 @@ def test_an_edits_terrain_figures_are_evaluated_after_its_views_are_drawn(make_w
     started: list[tuple[object, float]] = []
     original = terrain_module.TerrainFigureCache._evaluate
 
-    def timed(self, lane, path, project, *args, **kwargs):
+    def timed(self, path, project, *args, **kwargs):
         started.append((project.scenarios[0], time.perf_counter()))
-        return original(self, lane, path, project, *args, **kwargs)
+        return original(self, path, project, *args, **kwargs)
 
     monkeypatch.setattr(terrain_module.TerrainFigureCache, "_evaluate", timed)
     window = make_window(terrain_project)
     qtbot.waitUntil(lambda: isinstance(window.document.terrain_figures(0), TerrainFigures), timeout=60_000)
     window.terrain_map.wait()
     window.document.terrain.wait(60)
-    drawn: list[float] = []
-    window.views_panel.rendered.connect(lambda: drawn.append(time.perf_counter()))
+    drawn: list[float] = []  # when the last view (the budget) is drawn: before `rendered` releases the worker
+    budget = window.views_panel.budget
+    original_show = budget.show_data
+    budget.show_data = lambda data: (original_show(data), drawn.append(time.perf_counter()))
     model = window.model
     model.setData(model.index(0, model.column_of("altitude_m")), model.scenario(0).altitude_m + 100.0)
     edited = window.document.scenarios[0]
@@ -242,3 +245,34 @@ def test_an_edits_terrain_figures_are_evaluated_after_its_views_are_drawn(make_w
     window.document.terrain.wait(60)
     begun = [t for scenario, t in started if scenario == edited]
     assert begun and drawn and min(begun) >= drawn[0]
+
+
+def test_the_chart_is_refreshed_after_an_edits_views_are_drawn(window, qtbot, monkeypatch):
+    """Issue 24: the chart's refresh (8 ms, then its paint) fired 30 ms after an edit, in the middle of the
+    views' passes, and the two held the UI thread 20–40 ms in one turn of the event loop; it now waits."""
+    import time
+
+    import planner_gui.qt.compute as compute
+
+    window.show()
+    qtbot.waitExposed(window)
+    window.side_tabs.setCurrentWidget(window.cost_chart)
+    qtbot.waitUntil(lambda: window.model.summary(0) is not None, timeout=30_000)
+    panel, chart = window.views_panel, window.cost_chart
+    drawn: list[float] = []
+    refreshed: list[float] = []
+    original_show, original_points = panel.budget.show_data, chart.set_points
+    original_prepare = compute.prepare_view_data
+
+    def late(*args, **kwargs):  # the views' worker slow: a chart on a 30 ms timer alone would come first
+        time.sleep(0.2)
+        return original_prepare(*args, **kwargs)
+
+    monkeypatch.setattr(compute, "prepare_view_data", late)
+    panel.budget.show_data = lambda data: (original_show(data), drawn.append(time.perf_counter()))
+    chart.set_points = lambda *args, **kwargs: (refreshed.append(time.perf_counter()),
+                                                original_points(*args, **kwargs))
+    window.model.setData(window.model.index(0, window.model.column_of("altitude_m")), "11 km")
+    qtbot.waitUntil(lambda: bool(drawn) and bool(refreshed) and window.model.summary(0) is not None
+                    and chart.points[0].mean_sigma_z_m == window.model.summary(0).mean_sigma_z_m, timeout=10_000)
+    assert min(refreshed) >= drawn[0]

@@ -342,9 +342,9 @@ def test_the_block_plan_draws_one_item_a_pen_not_one_a_line(qtbot):
     assert segments == 3 * len(data.plan.plan.lines) > 3
 
 
-def test_a_redraw_draws_its_views_over_three_event_loop_passes_and_the_newest_data_wins(qtbot, panel):
+def test_a_redraw_draws_its_views_over_four_event_loop_passes_and_the_newest_data_wins(qtbot, panel):
     """Issue 24: the four plots and their paints in one pass held the UI thread 15–20 ms.  A redraw now draws
-    the heatmap, the profile, then the plan and the budget, a pass each; a newer result arriving mid-way
+    the heatmap, the profile, the plan, then the budget, a pass each; a newer result arriving mid-way
     starts again, so `rendered` never shows two scenarios."""
     first = prepare_view_data(NORMAL, 64)
     second = prepare_view_data(NORMAL.with_changes(altitude_m=NORMAL.altitude_m + 500.0), 64)
@@ -366,6 +366,13 @@ def test_a_redraw_draws_its_views_over_three_event_loop_passes_and_the_newest_da
     assert shown == [second]
     assert panel.heatmap.data is second and panel.profile.data is second
     assert panel.budget.heights["total"] == pytest.approx(second.statistics.mean_sigma_z_m)
+    drawn.clear()
+    panel._on_ready(first)
+    for _ in range(2):
+        QApplication.processEvents()
+    assert drawn == ["heatmap", "profile", "plan"] and shown == [second]  # the budget in a pass of its own
+    qtbot.waitUntil(lambda: len(shown) == 2, timeout=5_000)
+    assert drawn == ["heatmap", "profile", "plan", "budget"] and shown == [second, first]
 
 
 def test_the_heatmap_redraws_for_locked_levels_only_when_they_move(qtbot, panel):
@@ -383,3 +390,32 @@ def test_the_heatmap_redraws_for_locked_levels_only_when_they_move(qtbot, panel)
     assert len(redraws) == 1 and heatmap.levels() == (0.0, 50.0)
     heatmap.lock_levels(None)
     assert len(redraws) == 2 and heatmap.levels() == heatmap.data.levels
+
+
+def test_the_profile_swaps_one_legend_a_set_of_rows_and_keeps_its_requirement_current(qtbot, panel):
+    """Issue 24: a row select between a parallel and a right-angle scenario rebuilt the legend (10–20 ms of
+    label layout in one pass); each set of rows now has a legend of its own, shown alone."""
+    import pyqtgraph as pg
+
+    from planner_gui.qt.views.style import SOURCE_LABELS
+
+    profile = panel.profile
+
+    def shown_legends():
+        return [item for item in profile.plot.vb.childItems() if isinstance(item, pg.LegendItem) and item.isVisible()]
+
+    def expected(scenario, with_orthogonality):
+        sources = ["total", "range", "across", "vertical"] + (["orthogonality"] if with_orthogonality else [])
+        return [SOURCE_LABELS[s] for s in sources] + [f"required {scenario.required_sigma_z_m:g} m"]
+
+    show(qtbot, panel, NORMAL)
+    first = profile.legend
+    assert shown_legends() == [first]
+    assert sorted(profile.legend_texts()) == sorted(expected(NORMAL, False))
+    show(qtbot, panel, RIGHT_ANGLE)
+    assert profile.legend is not first and shown_legends() == [profile.legend]
+    assert sorted(profile.legend_texts()) == sorted(expected(RIGHT_ANGLE, True))
+    stricter = NORMAL.with_changes(required_sigma_z_m=12.0)
+    show(qtbot, panel, stricter)
+    assert profile.legend is first and shown_legends() == [first]  # the same legend again, not rebuilt
+    assert sorted(profile.legend_texts()) == sorted(expected(stricter, False))

@@ -21,7 +21,7 @@ from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 
 from ...core.pareto import pareto_front_order
 from ...textformat import percent, relative_cost_text
-from .style import REQUIREMENT_COLOR, TEXT_COLOR, axis_label, paper_plot, set_title
+from .style import REQUIREMENT_COLOR, TEXT_COLOR, apply_ranges, axis_label, paper_plot, set_title
 from .lazy_tab import LazyTab
 
 PASS_COLOR = "#009E73"
@@ -320,7 +320,11 @@ class CostAccuracyChart(LazyTab):
             self.selected_marker.setData([], [])
             set_title(self.plot, "Cost vs accuracy (Fig. 6)")
         self._fit(requirement)
-        self._layout_timer.start()  # laid out when shown: a hidden tab's labels wait (65–85 ms an edit)
+        # The range now, and the labels placed on it in this pass: one paint, not one before the labels
+        # and one after (a hidden tab's labels wait until it is shown: 65–85 ms an edit).
+        apply_ranges(self.plot_widget)
+        self._layout_timer.stop()
+        self.layout_labels()
 
     def requirement_m(self) -> float | None:
         """The required σz drawn: the selected row's, or the one every row shares; None otherwise."""

@@ -32,6 +32,7 @@ from .budget import ErrorBudgetBar
 from .heatmap import SigmaHeatmap
 from .plan import PlanView
 from .profile import SigmaProfile
+from .style import apply_ranges
 
 DEFAULT_DEBOUNCE_MS = 0
 """0 still coalesces the calls of one event-loop pass; bursts during a computation
@@ -77,8 +78,8 @@ class ScenarioViewsPanel(QWidget):
         self._debounce.setSingleShot(True)
         self._debounce.setInterval(debounce_ms)
         self._debounce.timeout.connect(self._submit)
-        # A redraw draws its views over three event-loop passes: the four plots and their paints in one pass
-        # held the UI thread 15–20 ms; split, each pass takes a few (issue 24).
+        # A redraw draws its views over four event-loop passes, a plot each: the four plots and their paints
+        # in one pass held the UI thread 15–20 ms; split, each pass takes a few (issue 24).
         self._drawing: ViewData | None = None
         self._drawn_views = 0
         self._stage = QTimer(self)
@@ -241,10 +242,12 @@ class ScenarioViewsPanel(QWidget):
         if data is None:
             return
         started = time.perf_counter()
-        # The plan and the budget are the cheap ones: one pass for the two.
-        passes = ((self.heatmap,), (self.profile,), (self.plan, self.budget))
-        for view in passes[self._drawn_views]:
-            view.show_data(data)
+        # A pass each, its paint in the same turn of the event loop: the plan and the budget together, with
+        # their paints and the chart's, held it 15–20 ms.
+        passes = (self.heatmap, self.profile, self.plan, self.budget)
+        view = passes[self._drawn_views]
+        view.show_data(data)
+        apply_ranges(view)
         self._drawn_views += 1
         if self._drawn_views < len(passes):
             self.last_redraw_s += time.perf_counter() - started

@@ -22,8 +22,12 @@ RIGOROUS_LABEL = "total, rigorous (all images)"
 CHECK_LABEL = "simulated σz ± 2 s.e."
 
 
+LEGEND_STYLE = dict(offset=(6, 4), labelTextColor="#333333", colCount=2, brush=pg.mkBrush(255, 255, 255, 150),
+                    verSpacing=-6)
+"""Three rows across the top (the requirement's entry too); show_data leaves head room above the curves."""
 # The y range reaches this many times the highest σz: the legend's rows sit above the curves, not on them.
 LEGEND_HEADROOM = 2.1
+
 
 class SigmaProfile(pg.PlotWidget):
     """Profile of σz and of the σz each source alone gives, metres against km.
@@ -43,9 +47,10 @@ class SigmaProfile(pg.PlotWidget):
         super().__init__(parent)
         self.plot = paper_plot(self, "σz profile")
         self.plot.setMenuEnabled(False)
-        # Three rows across the top (the requirement's entry too); show_data leaves head room above the curves.
-        self.legend = self.plot.addLegend(offset=(6, 4), labelTextColor="#333333", colCount=2,
-                                          brush=pg.mkBrush(255, 255, 255, 150), verSpacing=-6)
+        self.legend = self.plot.addLegend(**LEGEND_STYLE)
+        self._legends: dict[tuple[bool, bool, bool], pg.LegendItem] = {}
+        """A legend for each set of rows shown (a scenario with or without orthogonality, the rigorous curve,
+        a check): a row select swaps them rather than rebuilding one (10–20 ms of label layout)."""
         self.curves: dict[str, pg.PlotDataItem] = {}
         for source in (*SOURCES, "total"):
             # One source dashed so that range and vertical, close in value, stay apart in grey print too.
@@ -103,11 +108,8 @@ class SigmaProfile(pg.PlotWidget):
                                     [] if rigorous is None else rigorous)
         key = (is_2d, rigorous is not None, self.check is not None,
                self.requirement_text(data.scenario.required_sigma_z_m))
-        if self._legend_key is not None and self._legend_key[:3] == key[:3]:
-            if self._legend_key[3] != key[3]:  # only the requirement's words: its row, not all six again
-                self.legend.items[-1][1].setText(key[3])
-        else:
-            self._fill_legend(*key)
+        if self._legend_key != key:
+            self._show_legend(*key)
         self._legend_key = key
         self.curves["total"].setData(profile.distance_km, profile.total_m)
         self.requirement.setValue(data.scenario.required_sigma_z_m)
@@ -192,7 +194,7 @@ class SigmaProfile(pg.PlotWidget):
         if self._legend_key is not None:
             with_orthogonality, with_rigorous, _check, requirement = self._legend_key
             self._legend_key = (with_orthogonality, with_rigorous, True, requirement)
-            self._fill_legend(*self._legend_key)
+            self._show_legend(*self._legend_key)
         self.check_changed.emit()
 
     @property
@@ -210,17 +212,32 @@ class SigmaProfile(pg.PlotWidget):
         if shown:
             self.check_changed.emit()
 
-    def _fill_legend(self, with_orthogonality: bool, with_rigorous: bool, with_check: bool, requirement: str) -> None:
-        # Rebuilt rather than hidden: a hidden legend row still takes its space.
-        self.legend.clear()
-        for source in ("total", *SOURCES):
-            if source != "orthogonality" or with_orthogonality:
-                self.legend.addItem(self.curves[source], SOURCE_LABELS[source])
-        if with_rigorous:
-            self.legend.addItem(self.rigorous_curve, RIGOROUS_LABEL)
-        if with_check:
-            self.legend.addItem(self.check_points, CHECK_LABEL)
-        self.legend.addItem(self.requirement_key, requirement)
+    def _show_legend(self, with_orthogonality: bool, with_rigorous: bool, with_check: bool, requirement: str) -> None:
+        """Show the legend of these rows (built the first time), its requirement row reading ``requirement``."""
+        rows = (with_orthogonality, with_rigorous, with_check)
+        legend = self._legends.get(rows)
+        if legend is None:
+            # A legend of its own for each set of rows: a hidden row would still take its space.
+            legend = self.legend if not self._legends else pg.LegendItem(**LEGEND_STYLE)
+            if legend is not self.legend:
+                legend.setParentItem(self.plot.vb)
+            legend.clear()
+            for source in ("total", *SOURCES):
+                if source != "orthogonality" or with_orthogonality:
+                    legend.addItem(self.curves[source], SOURCE_LABELS[source])
+            if with_rigorous:
+                legend.addItem(self.rigorous_curve, RIGOROUS_LABEL)
+            if with_check:
+                legend.addItem(self.check_points, CHECK_LABEL)
+            legend.addItem(self.requirement_key, requirement)
+            self._legends[rows] = legend
+        if legend is not self.legend:
+            self.legend.hide()
+            legend.show()
+            self.legend = legend
+        label = legend.items[-1][1]
+        if label.text != requirement:
+            label.setText(requirement)
 
     def legend_texts(self) -> list[str]:
         """The legend's entries, in order."""

@@ -108,6 +108,15 @@ def let_title_shrink(label: pg.LabelItem) -> None:
     update_min()
 
 
+def apply_ranges(view: pg.GraphicsView) -> None:
+    """Apply the ranges just set on ``view``'s plots now.  pyqtgraph applies a range when it next paints;
+    what follows from it (the curves' downsampling, the axes' ticks) then asks for a second paint of the
+    plot, 2–5 ms more on the UI thread an edit.  Applied here, one paint draws the same picture."""
+    for item in view.scene().items():
+        if isinstance(item, pg.ViewBox):
+            item.prepareForPaint()
+
+
 def set_title(plot: pg.PlotItem, title: str) -> None:
     """Set a plot's small dark title (no-op when unchanged)."""
     if _changed(plot, "title", title):
