@@ -337,6 +337,8 @@ if command -v strace >/dev/null 2>&1 && strace -qq -o /dev/null true 2>/dev/null
     [[ -f "$ROOT/planner_gui/export/excel.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.xlsx")
     [[ -f "$ROOT/planner_gui/export/pdf.py" ]] && traced+=("$CLI export $EXAMPLE -o $tmp/traced.pdf")
     [[ -f "$ROOT/planner_gui/qt/app.py" ]] && traced+=("$GUI --screenshot $tmp/traced.png")
+    # The window over a DEM: strace -f follows the child process it evaluates in.
+    [[ -f "$ROOT/planner_gui/qt/app.py" ]] && traced+=("$GUI --screenshot $tmp/traced-terrain.png $TERRAIN")
     for command in "${traced[@]}"; do
         # shellcheck disable=SC2086  # the command is split into words on purpose (no spaces in the paths)
         if bare strace -f -qq -e signal=none -e trace=connect,sendto,sendmsg -o "$tmp/strace.log" $command \
