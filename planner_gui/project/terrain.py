@@ -431,8 +431,11 @@ class TerrainFigureCache:
         """``project``'s one scenario over the DEM at ``path``: in the child process when `processes`, else
         here."""
         if self.processes:
-            from .terrain_process import lane
-            return lane().evaluate(path, project, progress, cancelled)
+            from .terrain_process import TerrainProcessUnavailable, lane
+            try:
+                return lane().evaluate(path, project, progress, cancelled)
+            except TerrainProcessUnavailable:
+                pass  # here, then: the same figures, the window's pauses longer (a child that died is reported)
         return terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
                               project.bid.run_in_m, progress, cancelled)
 

@@ -34,6 +34,10 @@ class TerrainProcessFailed(RuntimeError):
     """The child process stopped (killed, out of memory) before it answered; the next call starts another."""
 
 
+class TerrainProcessUnavailable(TerrainProcessFailed):
+    """No child process could be started (the system refused one): the caller may evaluate itself."""
+
+
 class TerrainLane:
     """One child process evaluating scenarios over their DEM, one at a time (callers queue on a lock)."""
 
@@ -101,7 +105,13 @@ class TerrainLane:
         self._cancel = context.Event()
         self._process = context.Process(target=self._target, args=(theirs, self._cancel),
                                         name=f"planner-{self.name}", daemon=True)
-        self._process.start()
+        try:
+            self._process.start()
+        except (OSError, RuntimeError) as error:
+            self._process = None
+            ours.close()
+            theirs.close()
+            raise TerrainProcessUnavailable(f"cannot start the terrain evaluation's process: {error}") from None
         theirs.close()
         self._connection = ours
         return ours

@@ -124,3 +124,38 @@ def test_the_cache_in_processes_mode_evaluates_nothing_in_this_process(monkeypat
     assert cache.compute(project, example, 1).figures == expected[1]
     moved = dataclasses.replace(project, scenarios=[project.scenarios[1]])
     assert cache.figures(moved, example, 0) == expected[1]  # kept by value
+
+
+def test_when_no_child_can_be_started_the_cache_evaluates_in_its_own_thread(monkeypatch):
+    """A system that refuses a new process (a limit on processes, a sandbox) still gets its figures."""
+    import multiprocessing
+
+    import planner_gui.project.terrain_process as terrain_process
+
+    class Refusing:
+        def __init__(self, context):
+            self._context = context
+
+        def __getattr__(self, name):
+            return getattr(self._context, name)
+
+        def Process(self, *args, **kwargs):  # noqa: N802 - multiprocessing's name
+            process = self._context.Process(*args, **kwargs)
+
+            def refuse():
+                raise OSError(11, "Resource temporarily unavailable")
+
+            process.start = refuse
+            return process
+
+    real = multiprocessing.get_context
+    monkeypatch.setattr(terrain_process.multiprocessing, "get_context", lambda method: Refusing(real(method)))
+    monkeypatch.setitem(terrain_process._LANES, "terrain", TerrainLane("refused"))
+    project = fileformat.load(EXAMPLE)
+    expected = TerrainFigureCache().compute(project, EXAMPLE, 2).figures
+    cache = TerrainFigureCache()
+    cache.processes = True
+    assert cache.compute(project, EXAMPLE, 2).figures == expected
+    with pytest.raises(terrain_process.TerrainProcessUnavailable, match="cannot start"):
+        terrain_process.lane().evaluate(terrain_path(project, EXAMPLE), _alone(2)[1])
+    assert not terrain_process.lane().running
