@@ -410,12 +410,19 @@ class TerrainFigureCache:
                 done = threading.Event()
                 self._working = (key, done)
                 self._working_fraction = 0.0
+            outcome: TerrainFigures | str | None = None
             try:
                 alone = Project(name="", bid=bid, scenarios=[scenario], block=block)
-                result = self._evaluate(path, alone, self._note_progress)
-                outcome: TerrainFigures | str = result.figures
+                result = self._evaluate(path, alone, self._note_progress, lambda: self._map_waits(key))
+                outcome = result.figures
                 with self._lock:
                     self._worked = (key, result)
+            except TerrainCancelled:
+                if self._map_waits(key):  # the map's row first (they share the lane), then this one again
+                    with self._lock:
+                        if all(item[0] != key for item in self._queue):
+                            self._queue.insert(0, (key, scenario, block, bid, path))
+                # else the lane was closed: the app is quitting
             except PlanError as error:
                 outcome = error.message
             except Exception as error:  # noqa: BLE001 - a cell shows it; never lost in the thread
@@ -424,7 +431,12 @@ class TerrainFigureCache:
                 with self._lock:
                     self._working = None
                 done.set()
-            self._store(key, outcome)
+            if outcome is not None:
+                self._store(key, outcome)
+
+    def _map_waits(self, key: tuple) -> bool:
+        """A `compute` of another row is waiting (read from the worker without the lock: a set's size)."""
+        return bool(self._in_flight) and key not in self._in_flight
 
     def _evaluate(self, path: Path, project: Project, progress: Progress | None = None,
                   cancelled: Cancelled | None = None) -> TerrainResult:

@@ -15,6 +15,7 @@ so that the DEM is read once, into one child; the figures' worker lets a waiting
 from __future__ import annotations
 
 import multiprocessing
+import pickle
 import threading
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -49,6 +50,8 @@ class TerrainLane:
         self._process: Any = None
         self._connection: Connection | None = None
         self._cancel: Any = None
+        self._closed = False
+        """`close` was called: no more evaluations (the app is quitting)."""
 
     def evaluate(self, path: str | Path, project: Project, progress: Progress | None = None,
                  cancelled: Cancelled | None = None) -> TerrainResult:
@@ -56,14 +59,17 @@ class TerrainLane:
         `project.terrain.shared_scenario_dem` reads it), in the child.  Raises what it raises (`PlanError`,
         `TerrainCancelled` once ``cancelled()`` says so), or `TerrainProcessFailed`."""
         while not self._lock.acquire(timeout=POLL_S):
-            if cancelled is not None and cancelled():
+            if self._closed or (cancelled is not None and cancelled()):
                 raise TerrainCancelled()
+        answered = False
         try:
+            if self._closed:
+                raise TerrainCancelled()
             connection = self._started()
             self._cancel.clear()
             connection.send((str(path), project))
             while True:
-                if cancelled is not None and cancelled():
+                if self._closed or (cancelled is not None and cancelled()):
                     self._cancel.set()  # the child stops at its next progress step and answers "cancelled"
                 if not connection.poll(POLL_S):
                     if not self._process.is_alive():
@@ -77,6 +83,7 @@ class TerrainLane:
                     if progress is not None:
                         progress(value)
                     continue
+                answered = True
                 if kind == "result":
                     return value
                 if kind == "refused":
@@ -85,12 +92,22 @@ class TerrainLane:
                     raise TerrainCancelled()
                 raise RuntimeError(value)  # "failed": the child's exception, named
         finally:
+            if not answered:  # left mid-way (a callback raised, the child died): its answer must not reach
+                self._stop()  # the next caller, so the child goes with it
             self._lock.release()
 
     def close(self) -> None:
-        """Stop the child (it is started again by the next `evaluate`)."""
-        with self._lock:
+        """Stop the child for good: an evaluation under way is cancelled (raises `TerrainCancelled`), and so
+        is every later one."""
+        self._closed = True
+        if self._cancel is not None:
+            self._cancel.set()
+        acquired = self._lock.acquire(timeout=2.0)  # the caller's evaluation stops at its next progress step
+        try:
             self._stop()
+        finally:
+            if acquired:
+                self._lock.release()
 
     @property
     def running(self) -> bool:
@@ -101,17 +118,19 @@ class TerrainLane:
             return self._connection
         self._stop()
         context = multiprocessing.get_context("spawn")  # never fork a process running Qt and threads
-        ours, theirs = context.Pipe()
-        self._cancel = context.Event()
-        self._process = context.Process(target=self._target, args=(theirs, self._cancel),
-                                        name=f"planner-{self.name}", daemon=True)
+        ends: list[Connection] = []
         try:
-            self._process.start()
-        except (OSError, RuntimeError) as error:
-            self._process = None
-            ours.close()
-            theirs.close()
+            ours, theirs = context.Pipe()
+            ends = [ours, theirs]
+            self._cancel = context.Event()  # the first also starts multiprocessing's resource tracker
+            process = context.Process(target=self._target, args=(theirs, self._cancel),
+                                      name=f"planner-{self.name}", daemon=True)
+            process.start()
+        except Exception as error:  # noqa: BLE001 - refused by the system: the caller evaluates itself
+            for end in ends:
+                end.close()
             raise TerrainProcessUnavailable(f"cannot start the terrain evaluation's process: {error}") from None
+        self._process = process
         theirs.close()
         self._connection = ours
         return ours
@@ -130,6 +149,9 @@ class TerrainLane:
             self._process.join(1.0)
             if self._process.is_alive():
                 self._process.terminate()
+                self._process.join(1.0)
+            if self._process.is_alive():
+                self._process.kill()
                 self._process.join(1.0)
             self._process = None
 
@@ -160,7 +182,7 @@ def serve(connection: Connection, cancel: Any) -> None:
         except TerrainCancelled:
             answer = ("cancelled", None)
         except PlanError as error:
-            answer = ("refused", (error.field, error.value, error.rule))
+            answer = ("refused", (error.field, _picklable(error.value), error.rule))
         except Exception as error:  # noqa: BLE001 - the parent shows it; never lost in the child
             answer = ("failed", f"{type(error).__name__}: {error}")
         try:
@@ -169,6 +191,15 @@ def serve(connection: Connection, cancel: Any) -> None:
             return  # the parent has gone
         except Exception as error:  # noqa: BLE001 - an answer that does not pickle: say so instead
             connection.send(("failed", f"{type(error).__name__}: {error}"))
+
+
+def _picklable(value: Any) -> Any:
+    """``value`` if it crosses to the parent, else its words (a refusal names the value it was given)."""
+    try:
+        pickle.dumps(value)
+    except Exception:  # noqa: BLE001 - whatever pickle refuses
+        return repr(value)
+    return value
 
 
 _LANES: dict[str, TerrainLane] = {}
@@ -184,8 +215,9 @@ def lane(name: str = "terrain") -> TerrainLane:
 
 
 def close_lanes() -> None:
-    """Stop every lane's child (the app is quitting; tests)."""
+    """Stop every lane's child (the app is quitting; tests); a later `lane` starts a new one."""
     with _LANES_LOCK:
         lanes = list(_LANES.values())
+        _LANES.clear()
     for each in lanes:
         each.close()

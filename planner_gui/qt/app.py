@@ -125,6 +125,8 @@ def _screenshot(app: QApplication, project_path: str | Path | None, path: Path) 
         saved = image.save(str(path), "PNG")
         window.files.autosave_timer.stop()
         window.views_panel.shutdown()
+        window.document.terrain.clear_queue()  # nothing more for the child, which goes next
+        window.terrain_map.shutdown()
         window.hide()
         window.deleteLater()
         app.processEvents()

@@ -130,7 +130,7 @@ class BlockActions:
         if not path:
             return False
         try:
-            dem = shared_dem(path)  # the Terrain tab and the table then use this read
+            dem = shared_dem(path)  # read once here to check it; the window evaluates in its child process
             check_dem_covers(dem, project.block)
             saved = None if window.files.is_example else window.files.path
             block = with_dem(project, path, saved)

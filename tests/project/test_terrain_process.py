@@ -7,6 +7,7 @@ import dataclasses
 import os
 import shutil
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -30,6 +31,16 @@ def lane():
     yield lane
     lane.close()
     assert not lane.running
+
+
+@pytest.fixture(scope="module")
+def slow_lane():
+    """A child that pauses 20 ms at each progress step: cancelled or killed half-way on any machine."""
+    from child_lanes import patched_lane
+
+    lane = patched_lane(step_s=0.02)
+    yield lane
+    lane.close()
 
 
 def _alone(index: int) -> tuple[object, Project]:
@@ -63,7 +74,8 @@ def test_a_refusal_in_the_child_is_the_callers_plan_error_and_the_lane_goes_on(l
     assert lane.evaluate(path, project).figures.cells > 0
 
 
-def test_a_cancel_stops_the_childs_evaluation_and_the_next_one_runs(lane):
+def test_a_cancel_stops_the_childs_evaluation_and_the_next_one_runs(slow_lane):
+    lane = slow_lane
     path, project = _alone(1)
     steps = []
 
@@ -85,7 +97,8 @@ def test_a_caller_waiting_for_a_busy_lane_can_cancel_while_it_waits(lane):
         lane._lock.release()
 
 
-def test_a_child_that_dies_is_reported_and_replaced(lane):
+def test_a_child_that_dies_is_reported_and_replaced(slow_lane):
+    lane = slow_lane
     path, project = _alone(0)
     lane.evaluate(path, project)
     old = lane._process.pid
@@ -126,26 +139,28 @@ def test_the_cache_in_processes_mode_evaluates_nothing_in_this_process(monkeypat
     assert cache.figures(moved, example, 0) == expected[1]  # kept by value
 
 
-def test_when_no_child_can_be_started_the_cache_evaluates_in_its_own_thread(monkeypatch):
-    """A system that refuses a new process (a limit on processes, a sandbox) still gets its figures."""
+@pytest.mark.parametrize("refused", ["Process.start", "Event", "Pipe"])
+def test_when_no_child_can_be_started_the_cache_evaluates_in_its_own_thread(monkeypatch, refused):
+    """A system that refuses a new process (a limit on processes, a sandbox) still gets its figures: whether
+    it refuses the child, the event (spawn's resource tracker is a process too) or the pipe."""
     import multiprocessing
 
     import planner_gui.project.terrain_process as terrain_process
+
+    def refuse(*_args, **_kwargs):
+        raise OSError(11, "Resource temporarily unavailable")
 
     class Refusing:
         def __init__(self, context):
             self._context = context
 
         def __getattr__(self, name):
-            return getattr(self._context, name)
+            return refuse if name == refused else getattr(self._context, name)
 
         def Process(self, *args, **kwargs):  # noqa: N802 - multiprocessing's name
             process = self._context.Process(*args, **kwargs)
-
-            def refuse():
-                raise OSError(11, "Resource temporarily unavailable")
-
-            process.start = refuse
+            if refused == "Process.start":
+                process.start = refuse
             return process
 
     real = multiprocessing.get_context
@@ -159,3 +174,97 @@ def test_when_no_child_can_be_started_the_cache_evaluates_in_its_own_thread(monk
     with pytest.raises(terrain_process.TerrainProcessUnavailable, match="cannot start"):
         terrain_process.lane().evaluate(terrain_path(project, EXAMPLE), _alone(2)[1])
     assert not terrain_process.lane().running
+    terrain_process.lane().close()  # nothing started: nothing to stop, no error
+
+
+def test_closing_a_lane_cancels_its_evaluation_and_every_later_one():
+    """The app quitting: `close` does not wait for a long evaluation, and nothing starts a child again."""
+    import time
+
+    from child_lanes import patched_lane
+
+    lane = patched_lane(step_s=0.02)
+    path, project = _alone(0)
+    lane.evaluate(path, project)  # started
+    outcome: list[object] = []
+    steps = threading.Event()
+
+    def evaluate():
+        try:
+            outcome.append(lane.evaluate(path, project, progress=lambda _f: (steps.set(), time.sleep(0.05))))
+        except Exception as error:  # noqa: BLE001 - what the caller is told
+            outcome.append(error)
+
+    worker = threading.Thread(target=evaluate)
+    worker.start()
+    assert steps.wait(20)
+    started = time.perf_counter()
+    lane.close()
+    worker.join(10)
+    assert time.perf_counter() - started < 3.0 and not lane.running
+    assert len(outcome) == 1 and isinstance(outcome[0], (TerrainCancelled, TerrainProcessFailed))
+    with pytest.raises(TerrainCancelled):
+        lane.evaluate(path, project)
+    assert not lane.running
+
+
+def test_a_refusals_value_that_does_not_pickle_comes_back_in_words():
+    from planner_gui.project.terrain_process import _picklable
+
+    assert _picklable(12.5) == 12.5 and _picklable("x.tif") == "x.tif"
+    assert _picklable(threading.Lock()).startswith("<unlocked _thread.lock")
+
+
+def test_the_maps_row_goes_before_the_row_the_worker_is_evaluating(monkeypatch, tmp_path):
+    """They share one lane: a `compute` of another row cancels the worker's evaluation, which is done again
+    after it (the map's row never waits for a whole evaluation of another)."""
+    from child_lanes import patched_lane
+
+    import planner_gui.project.terrain_process as terrain_process
+
+    shutil.copytree(EXAMPLE.parent / "terrain", tmp_path / "terrain")
+    example = tmp_path / EXAMPLE.name
+    shutil.copy(EXAMPLE, example)
+    project = fileformat.load(example)
+    expected = [TerrainFigureCache().compute(project, example, i).figures for i in (0, 1)]
+    slow = patched_lane(step_s=0.05)
+    monkeypatch.setitem(terrain_process._LANES, "terrain", slow)
+    cache = TerrainFigureCache()
+    cache.processes = True
+    begun: list[object] = []
+    original = TerrainFigureCache._evaluate
+
+    def noted(self, path, alone, *args, **kwargs):
+        begun.append(alone.scenarios[0])
+        return original(self, path, alone, *args, **kwargs)
+
+    monkeypatch.setattr(TerrainFigureCache, "_evaluate", noted)
+    try:
+        assert cache.figures(project, example, 0) == terrain_module.PENDING  # the worker takes row 0
+        deadline = time.perf_counter() + 30
+        while cache._working is None and time.perf_counter() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.2)  # half-way through row 0
+        assert cache.compute(project, example, 1).figures == expected[1]
+        assert cache.figures(project, example, 0) == terrain_module.PENDING  # not done: cancelled, queued again
+        assert cache.wait(60)
+        assert cache.figures(project, example, 0) == expected[0]
+    finally:
+        slow.close()
+    rows = [project.scenarios.index(s) for s in begun]
+    assert rows == [0, 1, 0], rows
+
+
+def test_a_worker_whose_lane_is_closed_stops_rather_than_trying_again(monkeypatch):
+    import planner_gui.project.terrain_process as terrain_process
+
+    closed = TerrainLane("closed")
+    closed.close()
+    monkeypatch.setitem(terrain_process._LANES, "terrain", closed)
+    project = fileformat.load(EXAMPLE)
+    cache = TerrainFigureCache()
+    cache.processes = True
+    for row in range(len(project.scenarios)):
+        assert cache.figures(project, EXAMPLE, row) == terrain_module.PENDING
+    assert cache.wait(5)  # each row refused at once (the app is quitting), none queued again
+    assert cache._queue == [] and not closed.running

@@ -1,17 +1,20 @@
 """Terrain lanes for tests: the window evaluates in a child process, which a test's monkeypatch does not
-reach; these children apply the test's settings themselves, or note each DEM they read in a file."""
+reach; these children apply the test's settings themselves, note each DEM they read in a file, or pause at
+each progress step (slow enough to cancel or kill half-way on any machine)."""
 
 from __future__ import annotations
 
 import functools
 import importlib
+import time
 from pathlib import Path
 from typing import Any
 
 
-def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None) -> None:
-    """`project.terrain_process.serve` with ``patches`` (``"module.name": value``) set in the child first,
-    and with ``log``, each `read_dem` of the child written as a line of that file."""
+def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None, step_s: float) -> None:
+    """`project.terrain_process.serve` with ``patches`` (``"module.name": value``) set in the child first;
+    with ``log``, each `read_dem` of the child written as a line of that file; with ``step_s``, that long
+    a pause at each progress step of an evaluation."""
     from planner_gui.project import terrain as project_terrain
     from planner_gui.project.terrain_process import serve
     from planner_gui.terrain import dem as dem_module
@@ -29,12 +32,25 @@ def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None) 
         for module in (project_terrain, source):
             if hasattr(module, "read_dem"):
                 module.read_dem = counting
+    if step_s > 0:
+        real = source.terrain_result
+
+        def slow(scenario, block, dem, run_in_m=0.0, progress=None, cancelled=None):
+            def step(fraction: float) -> None:
+                time.sleep(step_s)
+                if progress is not None:
+                    progress(fraction)
+
+            return real(scenario, block, dem, run_in_m, step, cancelled)
+
+        source.terrain_result = slow
     serve(connection, cancel)
 
 
-def patched_lane(patches: dict[str, Any] | None = None, log: Path | None = None):
+def patched_lane(patches: dict[str, Any] | None = None, log: Path | None = None, step_s: float = 0.0):
     """A `TerrainLane` whose child runs `serve_patched`."""
     from planner_gui.project.terrain_process import TerrainLane
 
-    target = functools.partial(serve_patched, patches=dict(patches or {}), log=None if log is None else str(log))
+    target = functools.partial(serve_patched, patches=dict(patches or {}), log=None if log is None else str(log),
+                               step_s=step_s)
     return TerrainLane("patched", target=target)
