@@ -2,14 +2,15 @@
 
 A DEM evaluation runs Python for a tenth of a second to several seconds.  In a thread of the window's
 process it shares the interpreter's lock with the UI thread, and the window's pauses over a DEM doubled
-(Jacksboro: the longest per edit 40–45 ms with the evaluations in threads, 20 ms with them gone).  A
+(Jacksboro on a loaded machine: 45 ms a pause, the median of the edits', with the evaluations in threads;
+20 ms with them gone).  A
 `TerrainLane` hands each evaluation to a child process that keeps running between them (started on the
 first, in about half a second; its DEM read cached as the window's is) and waits for the answer in the
 calling thread, which holds the lock only to relay the progress and to unpickle the result.
 
 A lane evaluates one scenario at a time.  The window's table figures and its Terrain map share one (`lane`),
-so that the DEM is read once, into one child; the figures' worker lets a waiting map go first
-(`TerrainFigureCache`).
+so that the DEM is read once, into one child; a map's row cancels the figures' evaluation of another row,
+which is done again after it (`TerrainFigureCache`).
 """
 
 from __future__ import annotations
