@@ -252,7 +252,9 @@ def test_the_maps_row_goes_before_the_row_the_worker_is_evaluating(monkeypatch, 
     finally:
         slow.close()
     rows = [project.scenarios.index(s) for s in begun]
-    assert rows == [0, 1, 0], rows
+    # Row 0, then the map's row 1 at once, then row 0 again: once, or more when the map's row outlasts the
+    # worker's hold and the worker, trying, is cancelled again (a slow or loaded machine).
+    assert rows[:2] == [0, 1] and len(rows) >= 3 and set(rows[2:]) == {0}, rows
 
 
 def test_a_worker_whose_lane_is_closed_stops_rather_than_trying_again(monkeypatch):
