@@ -24,6 +24,10 @@ times each:
   the work the edit costs the UI thread, which a loaded machine stretches in wall time but hardly changes;
 - *open*: ``MainWindow(project)`` → the first ``rendered`` (and the UI thread's CPU time meanwhile).
 
+The app's `qt.collector.IdleCollector` runs the full garbage collections, as in the app: each edit and select
+counts as the user's input (``--collector interpreter`` leaves them to the interpreter, wherever an
+allocation tips its count: one inside an edit held the UI thread 64 ms).
+
 Baseline, same run: the bare `ScenarioViewsPanel` (what ``gui_latency.py`` measures) on the same
 scenarios, ``show_scenario`` → ``rendered``.  The goal: an edit shown in ≤ 50 ms without a DEM and
 ≤ 250 ms with one, the UI thread never blocked > 16 ms, opening ≤ 0.5 s.
@@ -53,6 +57,7 @@ from planner_gui.geo.located import make_block  # noqa: E402
 from planner_gui.project import commands as cmd  # noqa: E402
 from planner_gui.project import fileformat  # noqa: E402
 from planner_gui.project.terrain import PENDING  # noqa: E402
+from planner_gui.qt.collector import IdleCollector  # noqa: E402
 from planner_gui.qt.main_window import MainWindow  # noqa: E402
 from planner_gui.qt.views.panel import ScenarioViewsPanel  # noqa: E402
 from planner_gui.resources import example_project_path, resources_dir  # noqa: E402
@@ -151,8 +156,14 @@ def median_ms(values: list[float]) -> float:
     return 1000.0 * statistics.median(values)
 
 
-def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scratch: Path) -> dict[str, float]:
+def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scratch: Path,
+                 collector: IdleCollector | None = None) -> dict[str, float]:
+    def user_acts() -> None:  # the key press or click an edit or a select comes with (the idle collector's clock)
+        if collector is not None:
+            collector.touch()
+
     settings = QSettings(str(scratch / f"{path.stem}.ini"), QSettings.Format.IniFormat)
+    user_acts()  # File ▸ Open
     start, start_cpu = time.perf_counter(), time.thread_time()
     window = MainWindow(path, settings=settings, autosave_dir=scratch / "state", recover=False)
     window.resize(1350, 728)
@@ -174,6 +185,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     for i in range(edits):
         altitude = model.scenario(row).altitude_m + 10.0 * (i + 1)
         begin, begin_cpu = time.perf_counter(), time.thread_time()
+        user_acts()
         model.setData(model.index(row, column), altitude)
         wait_for(app, panel.rendered)
         done = time.perf_counter()
@@ -191,11 +203,13 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
         busy.append(ticker.max_busy(begin, time.perf_counter()))
         other = 1 + i % max(1, model.rowCount() - 1)
         begin = time.perf_counter()
+        user_acts()
         window.select_row(other)
         wait_for(app, panel.rendered)
         selects.append(time.perf_counter() - begin)
         window.terrain_map.wait()
         settle(app, 0.1)
+        user_acts()
         window.select_row(row)
         wait_until(app, lambda: panel.data is not None and panel.data.scenario == model.scenario(row), 20.0)
         window.terrain_map.wait()
@@ -245,19 +259,27 @@ def bench_panel(app: QApplication, path: Path, edits: int) -> float:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--edits", type=int, default=5)
+    parser.add_argument("--only", metavar="WORD", help="only the projects whose name holds WORD (e.g. Jacksboro)")
+    parser.add_argument("--collector", choices=("idle", "interpreter"), default="idle",
+                        help="who runs the full garbage collections: the app's idle collector (as the app does) "
+                             "or the interpreter (wherever an allocation tips the count)")
     args = parser.parse_args(argv)
     app = QApplication.instance() or QApplication(sys.argv[:1])
     ticker = Ticker()
+    collector = IdleCollector(app) if args.collector == "idle" else None
     with tempfile.TemporaryDirectory() as folder:
         scratch = Path(folder)
         os.environ["PLANNER_GUI_STATE_DIR"] = str(scratch / "state")
         rows = []
         for name, path in projects(scratch).items():
+            if args.only and args.only.lower() not in name.lower():
+                continue
             panel_ms = bench_panel(app, path, args.edits)
-            window = bench_window(app, path, args.edits, ticker, scratch)
+            window = bench_window(app, path, args.edits, ticker, scratch, collector)
             rows.append((name, panel_ms, window))
     print(f"\nThe main window at 1350 × 728, median of {args.edits} edits ({os.cpu_count()} cores, "
-          f"Qt platform {app.platformName()}, load {os.getloadavg()[0]:.2f})\n")
+          f"Qt platform {app.platformName()}, load {os.getloadavg()[0]:.2f}; full garbage collections: "
+          f"{args.collector})\n")
     header = ("project", "panel (base)", "edit shown", "÷ panel", "table figs", "+ terrain figs", "select row",
               "UI blocked", "blocked median", "UI busy (CPU)", "UI CPU", "open", "open: UI blocked", "open: UI CPU")
     print(" | ".join(f"{h:>15}" for h in header))

@@ -610,7 +610,8 @@ def _write_terrain(project: Project, args: argparse.Namespace) -> int:
         print(f"planner-gui: note: {note}", file=sys.stderr)
     f = result.figures
     write_output(f"wrote {', '.join(str(p) for p in targets)}: {f.cells:,} cells of the block, mean σz "
-                 f"{_metres(f.mean_sigma_z_m)} m, LE90 {_metres(f.le90_m)} m, {percent(f.share_within_requirement)} "
+                 f"{_metres(f.mean_sigma_z_m)} m, RMSEz {_metres(f.rmse_z_m)} m, LE90 {_metres(f.le90_m)} m, "
+                 f"{percent(f.share_within_requirement)} "
                  f"within the requirement, shadow {percent(f.share_shadow)}, layover {percent(f.share_layover)}, "
                  f"no stereo {percent(f.share_no_stereo)}")
     return 0
@@ -877,16 +878,18 @@ def terrain_table(project: Project, dem: Any) -> list[str]:
     for index, scenario in enumerate(project.scenarios):
         f = _terrain_figures_or_warning(project, index, dem)
         if f is None:
-            rows.append((scenario.name, "—", "—", "—", "—", "—", "—"))
+            rows.append((scenario.name, "—", "—", "—", "—", "—", "—", "—"))
             continue
         cells = f.cells
-        rows.append((scenario.name, _metres(f.mean_sigma_z_m), _metres(f.le90_m),
+        rows.append((scenario.name, _metres(f.mean_sigma_z_m), _metres(f.rmse_z_m), _metres(f.le90_m),
                      percent(f.share_within_requirement), percent(f.share_shadow), percent(f.share_layover),
                      percent(f.share_no_stereo)))
     name = Path(dem.path).name if dem.path else "the DEM"
     return [f"Over the terrain ({name}, {cells:,} cells in the block, each weighted by the ground it covers): "
-            "σz from the lines' heights above each cell; shadow, layover and no stereo fail the requirement",
-            "", *format_table(("Scenario", "Mean σz", "LE90", "≤ req.", "Shadow", "Layover", "No stereo"), rows)]
+            "σz from the lines' heights above each cell; RMSEz, the accuracy statement's; shadow, layover and "
+            "no stereo fail the requirement",
+            "", *format_table(("Scenario", "Mean σz", "RMSEz", "LE90", "≤ req.", "Shadow", "Layover", "No stereo"),
+                              rows)]
 
 
 def _metres(value: float) -> str:

@@ -10,7 +10,7 @@ import threading
 import time
 from collections import OrderedDict
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Literal
 
 import numpy as np
 import shapely
@@ -22,6 +22,7 @@ from ..geo.located import LocatedBlock
 from ..terrain.dem import Dem, DemTooLarge, read_dem
 from ..terrain.evaluate import Cancelled, Progress, TerrainCancelled, TerrainFigures, TerrainResult
 from ..terrain.source import DemFile, DemSource, open_dem, terrain_result
+from ..terrain.view import TerrainViewData, terrain_view_data
 from .project import Project
 
 
@@ -253,6 +254,32 @@ def scenario_terrain(project: Project, index: int, dem: DemSource, progress: Pro
     return terrain_result(project.scenarios[index], project.block, dem, project.bid.run_in_m, progress, cancelled)
 
 
+Answer = Literal["result", "figures", "view"]
+"""What an evaluation gives its caller: the whole `TerrainResult`, its `TerrainFigures` (the table's), or
+the terrain map's `TerrainViewData` (the result with its picture)."""
+
+
+def terrain_answer(result: TerrainResult, project: Project, answer: Answer) -> Any:
+    """``answer`` of ``result``, the evaluation of ``project``'s one scenario: made where the evaluation ran
+    (the picture in the child process too: its CRS parse and transformer held the window's interpreter
+    10–15 ms a map)."""
+    if answer == "figures":
+        return result.figures
+    if answer == "view":
+        assert project.block is not None
+        return terrain_view_data(result, project.scenarios[0].required_sigma_z_m, project.block.frame)
+    return result
+
+
+def figures_of(answered: TerrainResult | TerrainFigures | TerrainViewData) -> TerrainFigures:
+    """The figures in any `Answer`."""
+    if isinstance(answered, TerrainFigures):
+        return answered
+    if isinstance(answered, TerrainViewData):
+        return answered.result.figures
+    return answered.figures
+
+
 HOLD_LIMIT_S = 1.0
 """The longest the figures' worker waits for the views (`TerrainFigureCache.hold`)."""
 HOLD_POLL_S = 0.005
@@ -287,7 +314,9 @@ class TerrainFigureCache:
         self._working_fraction = 0.0
         """How far the worker's evaluation is (0 … 1): shown by a `compute` waiting for it."""
         self._worked: tuple[tuple, TerrainResult] | None = None
-        """The worker's last whole result: `compute` takes it rather than evaluate the same key again."""
+        """The worker's last whole result, evaluated in this process: `compute` takes it rather than evaluate
+        the same key again (with `processes` the worker asks the child for the figures only: a whole result
+        of a DEM held whole can be 100 MB)."""
         self.ready: list[Callable[[], None]] = []
         """Called (from the worker thread, no arguments) each time a scenario's figures are ready."""
         self.processes = False
@@ -321,14 +350,25 @@ class TerrainFigureCache:
 
     def compute(self, project: Project, project_file: str | os.PathLike[str] | None, index: int,
                 progress: Progress | None = None, cancelled: Cancelled | None = None) -> TerrainResult:
-        """Scenario ``index``'s whole terrain result, computed in the calling thread (the Terrain map's
-        worker), its figures kept for `figures`: one evaluation of the selected row over the DEM, not one
-        for the map and another for the figures.  Raises what `evaluate_terrain` raises."""
+        """Scenario ``index``'s whole terrain result, computed for the caller (the lines export), its
+        figures kept for `figures`.  Raises what `evaluate_terrain` raises."""
+        return self._compute(project, project_file, index, "result", progress, cancelled)
+
+    def compute_view(self, project: Project, project_file: str | os.PathLike[str] | None, index: int,
+                     progress: Progress | None = None, cancelled: Cancelled | None = None) -> TerrainViewData:
+        """Scenario ``index``'s terrain map (`TerrainViewData`), for the Terrain map's worker, its figures kept
+        for `figures`: one evaluation of the selected row over the DEM, not one for the map and another for
+        the figures.  With `processes` the picture is made in the child as well."""
+        return self._compute(project, project_file, index, "view", progress, cancelled)
+
+    def _compute(self, project: Project, project_file: str | os.PathLike[str] | None, index: int, answer: Answer,
+                 progress: Progress | None, cancelled: Cancelled | None) -> Any:
         path = terrain_path(project, project_file)
         if path is None or project.block is None:
             raise PlanError("project.block.terrain", None, "the project has no DEM")
         scenario = project.scenarios[index]
         key = self._key(path, scenario, project)
+        alone = Project(name="", bid=project.bid, scenarios=[scenario], block=project.block)
         with self._lock:
             self._in_flight.add(key)
             self._queue = [item for item in self._queue if item[0] != key]
@@ -345,21 +385,21 @@ class TerrainFigureCache:
                 worked = self._worked
                 self._in_flight.discard(key)
             if worked is not None and worked[0] == key:
-                return worked[1]
+                return terrain_answer(worked[1], alone, answer)
+            # With `processes` the worker got the figures only: the child answers from the result it keeps.
             with self._lock:
                 self._in_flight.add(key)
         stored = False
         try:
-            alone = Project(name="", bid=project.bid, scenarios=[scenario], block=project.block)
-            result = self._evaluate(path, alone, progress, cancelled)
+            answered = self._evaluate(path, alone, progress, cancelled, answer)
         except PlanError as error:
             self._store(key, error.message)
             stored = True
             raise
         else:
-            self._store(key, result.figures)
+            self._store(key, figures_of(answered))
             stored = True
-            return result
+            return answered
         finally:
             with self._lock:
                 self._in_flight.discard(key)
@@ -371,7 +411,7 @@ class TerrainFigureCache:
         self._working_fraction = fraction  # a float's store is atomic: read by `compute`'s wait without the lock
 
     def _key(self, path: Path, scenario: Any, project: Project) -> tuple:
-        return (str(path), _modified(path), scenario, project.block, project.bid.run_in_m)
+        return (str(path), modified(path), scenario, project.block, project.bid.run_in_m)
 
     def _store(self, key: tuple, outcome: TerrainFigures | str) -> None:
         with self._lock:
@@ -413,10 +453,12 @@ class TerrainFigureCache:
             outcome: TerrainFigures | str | None = None
             try:
                 alone = Project(name="", bid=bid, scenarios=[scenario], block=block)
-                result = self._evaluate(path, alone, self._note_progress, lambda: self._map_waits(key))
-                outcome = result.figures
-                with self._lock:
-                    self._worked = (key, result)
+                answered = self._evaluate(path, alone, self._note_progress, lambda: self._map_waits(key),
+                                          "figures" if self.processes else "result")
+                outcome = figures_of(answered)
+                if isinstance(answered, TerrainResult):
+                    with self._lock:
+                        self._worked = (key, answered)
             except TerrainCancelled:
                 if self._map_waits(key):  # the map's row first (they share the lane), then this one again
                     with self._lock:
@@ -439,20 +481,22 @@ class TerrainFigureCache:
         return bool(self._in_flight) and key not in self._in_flight
 
     def _evaluate(self, path: Path, project: Project, progress: Progress | None = None,
-                  cancelled: Cancelled | None = None) -> TerrainResult:
-        """``project``'s one scenario over the DEM at ``path``: in the child process when `processes`, else
-        here."""
+                  cancelled: Cancelled | None = None, answer: Answer = "result") -> Any:
+        """``answer`` of ``project``'s one scenario over the DEM at ``path``: in the child process when
+        `processes`, else here."""
         if self.processes:
             from .terrain_process import TerrainProcessUnavailable, lane
             try:
-                return lane().evaluate(path, project, progress, cancelled)
+                return lane().evaluate(path, project, progress, cancelled, answer)
             except TerrainProcessUnavailable:
                 pass  # here, then: the same figures, the window's pauses longer (a child that died is reported)
-        return terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
-                              project.bid.run_in_m, progress, cancelled)
+        result = terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
+                                project.bid.run_in_m, progress, cancelled)
+        return terrain_answer(result, project, answer)
 
 
-def _modified(path: Path) -> float:
+def modified(path: Path) -> float:
+    """The file's modification time (0 if it cannot be read): part of what a result is cached by."""
     try:
         return path.stat().st_mtime
     except OSError:

@@ -20,11 +20,14 @@ import pickle
 import threading
 from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 from ..core.plan_error import PlanError
 from ..terrain.evaluate import Cancelled, Progress, TerrainCancelled, TerrainResult
 from .project import Project
+
+if TYPE_CHECKING:
+    from .terrain import Answer
 
 POLL_S = 0.05
 """How often a waiting caller looks at its cancel flag."""
@@ -55,10 +58,15 @@ class TerrainLane:
         """`close` was called: no more evaluations (the app is quitting)."""
 
     def evaluate(self, path: str | Path, project: Project, progress: Progress | None = None,
-                 cancelled: Cancelled | None = None) -> TerrainResult:
+                 cancelled: Cancelled | None = None, answer: Answer = "result") -> Any:
         """`terrain.source.terrain_result` of ``project``'s one scenario over the DEM at ``path`` (read as
-        `project.terrain.shared_scenario_dem` reads it), in the child.  Raises what it raises (`PlanError`,
-        `TerrainCancelled` once ``cancelled()`` says so), or `TerrainProcessFailed`."""
+        `project.terrain.shared_scenario_dem` reads it), in the child, as ``answer`` asks
+        (`project.terrain.terrain_answer`: the whole result, its figures or the terrain map's picture).
+        Raises what it raises (`PlanError`, `TerrainCancelled` once ``cancelled()`` says so), or
+        `TerrainProcessFailed`.
+
+        The child keeps its last result: the same request again (the map asking for the row the figures'
+        worker has just done) is answered without evaluating it again."""
         while not self._lock.acquire(timeout=POLL_S):
             if self._closed or (cancelled is not None and cancelled()):
                 raise TerrainCancelled()
@@ -68,7 +76,7 @@ class TerrainLane:
                 raise TerrainCancelled()
             connection = self._started()
             self._cancel.clear()
-            connection.send((str(path), project))
+            connection.send((str(path), project, answer))
             while True:
                 if self._closed or (cancelled is not None and cancelled()):
                     self._cancel.set()  # the child stops at its next progress step and answers "cancelled"
@@ -158,16 +166,18 @@ class TerrainLane:
 
 
 def serve(connection: Connection, cancel: Any) -> None:
-    """The child: evaluate each request ``(path, project)`` received, answer ``(kind, value)``, until the
-    parent closes its end."""
+    """The child: evaluate each request ``(path, project, answer)`` received, answer ``(kind, value)``, until
+    the parent closes its end."""
     from ..terrain.source import terrain_result
-    from .terrain import shared_scenario_dem
+    from .terrain import modified, shared_scenario_dem, terrain_answer
 
+    last: tuple[tuple, TerrainResult] | None = None
     while True:
         try:
-            path, project = connection.recv()
+            path, project, asked = connection.recv()
         except (EOFError, OSError):
             return
+        key = (path, modified(Path(path)), project)
         reported = [-1.0]
 
         def progress(fraction: float) -> None:
@@ -176,10 +186,13 @@ def serve(connection: Connection, cancel: Any) -> None:
                 connection.send(("progress", fraction))
 
         try:
-            scenario = project.scenarios[0]
-            dem = shared_scenario_dem(path, project)
-            answer: tuple[str, Any] = ("result", terrain_result(scenario, project.block, dem,
-                                                                project.bid.run_in_m, progress, cancel.is_set))
+            if last is None or last[0] != key:
+                last = None  # the last result's memory goes before the next is made
+                scenario = project.scenarios[0]
+                dem = shared_scenario_dem(path, project)
+                last = (key, terrain_result(scenario, project.block, dem, project.bid.run_in_m, progress,
+                                            cancel.is_set))
+            answer: tuple[str, Any] = ("result", terrain_answer(last[1], project, asked))
         except TerrainCancelled:
             answer = ("cancelled", None)
         except PlanError as error:

@@ -14,6 +14,7 @@ from PySide6.QtWidgets import QApplication, QMessageBox
 
 from ..project.terrain import terrain_path
 from ..project.terrain_process import close_lanes
+from .collector import IdleCollector
 from .files import Dialogs
 from .main_window import APPLICATION, ORGANISATION, MainWindow
 
@@ -71,12 +72,14 @@ def run_app(project_path: str | Path | None, screenshot: str | Path | None = Non
         return _screenshot(app, project_path, Path(screenshot))
     hook = ExceptionHook()
     sys.excepthook = hook
+    collector = IdleCollector(app)
     try:
         window = MainWindow(project_path)
         window.show()
         return app.exec()
     finally:
         sys.excepthook = hook.previous
+        collector.close()
         close_lanes()
 
 

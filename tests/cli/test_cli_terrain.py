@@ -66,7 +66,8 @@ def test_evaluate_text_has_a_table_over_the_terrain_with_the_json_figures():
     for scenario in json.loads(data.stdout)["scenarios"]:
         t = scenario["terrain"]
         row = next(line for line in section.splitlines() if line.startswith(scenario["name"]))
-        expected = [f"{t['mean_sigma_z_m']:.1f}", f"{t['le90_m']:.1f}", percent(t["share_within_requirement"]),
+        expected = [f"{t['mean_sigma_z_m']:.1f}", f"{t['rmse_z_m']:.1f}", f"{t['le90_m']:.1f}",
+                    percent(t["share_within_requirement"]),
                     percent(t["share_shadow"]), percent(t["share_layover"]), percent(t["share_no_stereo"])]
         assert row[len(scenario["name"]):].split() == " ".join(expected).split(), row
     plain = run("evaluate", str(resources_dir() / "examples" / "gems-1975.json"), "--resolution", "8")
@@ -98,6 +99,14 @@ def test_terrain_writes_sigma_and_mask_on_the_dems_grid_with_prj(tmp_path):
     assert (sigma[mask == 0] > 0).all()
     assert np.count_nonzero(mask == 2) > 0
     assert "GEOGCS" in sigma_path.with_suffix(".prj").read_text()
+    # Its RMSEz: the root mean square of the σz cells written, each weighted by its ground (in degrees, a
+    # row's cells cover cos(latitude) of the equator's), to the 0.1 m printed.
+    rows = sigma.shape[0]
+    latitude = header["yllcorner"] + (rows - np.arange(rows) - 0.5) * header["cellsize"]
+    weight = np.broadcast_to(np.cos(np.radians(latitude))[:, None], sigma.shape)
+    visible = mask == 0
+    rmse = float(np.sqrt(np.sum(weight[visible] * sigma[visible] ** 2) / np.sum(weight[visible])))
+    assert f"RMSEz {rmse:.1f} m" in result.stdout, (rmse, result.stdout)
     assert mask_path.with_suffix(".prj").exists()
     assert "layover" in result.stdout
 

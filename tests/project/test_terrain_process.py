@@ -65,6 +65,83 @@ def test_the_child_gives_the_result_of_the_calling_thread(lane):
     assert lane._process.pid != os.getpid()
 
 
+def test_the_child_answers_the_figures_or_the_maps_picture_and_keeps_its_last_result(lane, monkeypatch):
+    """The table's worker asks for the figures only (a whole result of a DEM held whole can be 100 MB); the
+    map asks for its picture, made in the child: making it here parsed the DEM's CRS and built a transformer
+    in the window's process, 10–15 ms of its interpreter.  The same request again (the map asking for the row
+    the worker has just done) is answered from the child's last result, without evaluating it again."""
+    import planner_gui.project.terrain as project_terrain
+    from planner_gui.terrain.evaluate import TerrainFigures
+    from planner_gui.terrain.view import TerrainViewData, terrain_view_data
+
+    path, project = _alone(3)
+    here = terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
+                          project.bid.run_in_m)
+    expected = terrain_view_data(here, project.scenarios[0].required_sigma_z_m, project.block.frame)
+
+    def not_here(*_args, **_kwargs):
+        raise AssertionError("the picture was made in this process")
+
+    monkeypatch.setattr(project_terrain, "terrain_view_data", not_here)
+    lane.evaluate(path, _alone(2)[1], answer="figures")  # the module's lane: its last result another's
+    first: list[float] = []
+    figures = lane.evaluate(path, project, progress=first.append, answer="figures")
+    assert isinstance(figures, TerrainFigures) and figures == here.figures and first  # evaluated
+    again: list[float] = []
+    view = lane.evaluate(path, project, progress=again.append, answer="view")
+    assert not again  # from the child's last result: no evaluation, no progress
+    assert isinstance(view, TerrainViewData) and view.result.figures == here.figures
+    np.testing.assert_array_equal(view.rgba, expected.rgba)
+    assert view.levels == expected.levels and view.rect == expected.rect
+    for (n, x, y), (n0, x0, y0) in zip(view.lines, expected.lines, strict=True):
+        assert n == n0
+        np.testing.assert_allclose(x, x0)
+        np.testing.assert_allclose(y, y0)
+    other: list[float] = []
+    lane.evaluate(path, _alone(0)[1], progress=other.append, answer="figures")
+    assert other  # another scenario: evaluated
+
+
+def test_the_window_cache_gives_its_worker_the_figures_and_its_map_the_picture_from_the_child(monkeypatch):
+    """With `processes`, what crosses from the child: the worker's rows as figures; the map's row, the worker's
+    first or not, as its picture (never the whole result, and never made in the window's process)."""
+    import planner_gui.project.terrain as project_terrain
+    import planner_gui.project.terrain_process as terrain_process
+    from planner_gui.terrain.evaluate import TerrainFigures
+    from planner_gui.terrain.view import TerrainViewData
+
+    project = fileformat.load(EXAMPLE)
+    expected = [TerrainFigureCache().compute(project, EXAMPLE, i).figures for i in (0, 1)]
+    crossed: list[tuple[str, type]] = []
+    real = TerrainLane.evaluate
+
+    def noted(self, path, alone, progress=None, cancelled=None, answer="result"):
+        value = real(self, path, alone, progress, cancelled, answer)
+        crossed.append((answer, type(value)))
+        return value
+
+    def not_here(*_args, **_kwargs):
+        raise AssertionError("evaluated or drawn in the window's process")
+
+    monkeypatch.setattr(TerrainLane, "evaluate", noted)
+    monkeypatch.setattr(project_terrain, "terrain_result", not_here)
+    monkeypatch.setattr(project_terrain, "terrain_view_data", not_here)
+    monkeypatch.setitem(terrain_process._LANES, "terrain", TerrainLane("answers"))
+    try:
+        cache = TerrainFigureCache()
+        cache.processes = True
+        assert cache.figures(project, EXAMPLE, 0) == terrain_module.PENDING
+        assert cache.wait(60)
+        assert cache.figures(project, EXAMPLE, 0) == expected[0]
+        view = cache.compute_view(project, EXAMPLE, 0)  # the worker's row: the child's last result
+        assert isinstance(view, TerrainViewData) and view.result.figures == expected[0]
+        assert cache.compute_view(project, EXAMPLE, 1).result.figures == expected[1]
+        assert cache.figures(project, EXAMPLE, 1) == expected[1]  # the map's evaluation kept for the table
+    finally:
+        terrain_process.lane().close()
+    assert crossed == [("figures", TerrainFigures), ("view", TerrainViewData), ("view", TerrainViewData)]
+
+
 def test_a_refusal_in_the_child_is_the_callers_plan_error_and_the_lane_goes_on(lane, tmp_path):
     path, project = _alone(0)
     missing = tmp_path / "gone.asc"
@@ -109,8 +186,8 @@ def test_a_child_that_dies_is_reported_and_replaced(slow_lane):
             started.set()
             lane._process.kill()
 
-    with pytest.raises(TerrainProcessFailed):
-        lane.evaluate(path, project, progress=kill_on_first_progress)
+    with pytest.raises(TerrainProcessFailed):  # another row: evaluated, not the child's last result
+        lane.evaluate(path, _alone(1)[1], progress=kill_on_first_progress)
     assert lane.evaluate(path, project).figures.cells > 0
     assert lane._process.pid != old
 
@@ -191,7 +268,8 @@ def test_closing_a_lane_cancels_its_evaluation_and_every_later_one():
 
     def evaluate():
         try:
-            outcome.append(lane.evaluate(path, project, progress=lambda _f: (steps.set(), time.sleep(0.05))))
+            outcome.append(lane.evaluate(path, _alone(1)[1],  # another row: evaluated, not the last result
+                                         progress=lambda _f: (steps.set(), time.sleep(0.05))))
         except Exception as error:  # noqa: BLE001 - what the caller is told
             outcome.append(error)
 

@@ -419,3 +419,22 @@ def test_the_profile_swaps_one_legend_a_set_of_rows_and_keeps_its_requirement_cu
     show(qtbot, panel, stricter)
     assert profile.legend is first and shown_legends() == [first]  # the same legend again, not rebuilt
     assert sorted(profile.legend_texts()) == sorted(expected(stricter, False))
+
+
+def test_a_view_that_fails_to_draw_is_reported_and_the_panel_is_not_left_busy(qtbot, panel, monkeypatch):
+    """Issue 24: the chart and the terrain figures wait while the panel is busy.  A view whose drawing raised
+    had left `busy` True (no `rendered`): the chart waited for good.  Now the panel says why and is idle; the
+    next scenario draws whole."""
+    def broken(_data):
+        raise ValueError("budget cannot be drawn")
+
+    monkeypatch.setattr(panel.budget, "show_data", broken)
+    with qtbot.waitSignal(panel.rendered, timeout=10_000):
+        with qtbot.waitSignal(panel.failed, timeout=10_000) as failure:
+            panel.show_scenario(NORMAL)
+    assert "budget cannot be drawn" in failure.args[0]
+    assert "budget cannot be drawn" in panel.header.text()
+    assert not panel.busy and panel.data is None
+    monkeypatch.undo()
+    show(qtbot, panel, RIGHT_ANGLE)
+    assert panel.data is not None and panel.data.scenario == RIGHT_ANGLE and not panel.busy

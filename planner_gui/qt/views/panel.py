@@ -246,8 +246,12 @@ class ScenarioViewsPanel(QWidget):
         # their paints and the chart's, held it 15–20 ms.
         passes = (self.heatmap, self.profile, self.plan, self.budget)
         view = passes[self._drawn_views]
-        view.show_data(data)
-        apply_ranges(view)
+        try:
+            view.show_data(data)
+            apply_ranges(view)
+        except Exception as error:  # noqa: BLE001 - said in the header; a panel left busy holds the chart for good
+            self._on_failed(0, f"the {type(view).__name__} view cannot be drawn: {type(error).__name__}: {error}")
+            return
         self._drawn_views += 1
         if self._drawn_views < len(passes):
             self.last_redraw_s += time.perf_counter() - started

@@ -179,9 +179,8 @@ class TerrainMapView(LazyTab):
         def work() -> object:
             report = lambda f: emit_if_alive(relay.progress, generation, f)  # noqa: E731
             if cache is not None:  # the window's figures cache keeps this row's figures: one evaluation
-                result = cache.compute(snapshot, project_file, 0, report, cancel.is_set)
-            else:
-                result = scenario_terrain(snapshot, 0, self._read_dem(path, snapshot), report, cancel.is_set)
+                return cache.compute_view(snapshot, project_file, 0, report, cancel.is_set)
+            result = scenario_terrain(snapshot, 0, self._read_dem(path, snapshot), report, cancel.is_set)
             return terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
 
         def job() -> None:
