@@ -14,6 +14,7 @@ import gc
 import time
 
 from PySide6.QtCore import QEvent, QObject, QTimer
+from PySide6.QtGui import QWindow
 from PySide6.QtWidgets import QApplication
 
 IDLE_S = 1.0
@@ -44,7 +45,12 @@ class IdleCollector(QObject):
         """Full collections this collector has run."""
         self._last_activity = time.monotonic()
         gc.set_threshold(self._threshold[0], self._threshold[1], NEVER)
-        app.installEventFilter(self)
+        # The user's input reaches a top-level window (QWindow) before its widgets: a filter on each window
+        # sees it, where one on the app would be a Python call for every event of every widget.
+        self._windows: set[QWindow] = set()
+        for window in app.topLevelWindows():
+            self._watch(window)
+        app.focusWindowChanged.connect(self._watch)
         self._timer = QTimer(self)
         self._timer.setInterval(CHECK_MS)
         self._timer.timeout.connect(self._check)
@@ -64,8 +70,17 @@ class IdleCollector(QObject):
         self._timer.stop()
         app = QApplication.instance()
         if app is not None:
-            app.removeEventFilter(self)
+            app.focusWindowChanged.disconnect(self._watch)
+        for window in self._windows:
+            window.removeEventFilter(self)
+        self._windows.clear()
         gc.set_threshold(*self._threshold)
+
+    def _watch(self, window: QWindow | None) -> None:
+        if window is not None and window not in self._windows:
+            self._windows.add(window)
+            window.installEventFilter(self)
+            window.destroyed.connect(lambda *_args, w=window: self._windows.discard(w))
 
     def _check(self) -> None:
         due = gc.get_count()[2]  # young collections since the last full one

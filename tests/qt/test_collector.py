@@ -74,16 +74,29 @@ def test_no_full_collection_while_the_user_works_and_one_once_idle(qtbot, full_c
         collector.close()
 
 
-def test_input_events_count_as_work(qtbot):
+def test_input_to_a_window_counts_as_work_and_a_widgets_own_events_cost_nothing(qtbot):
+    """The user's input reaches a top-level window before its widgets: the collector watches each window as
+    it takes the focus (one shown after the collector too), not every event of every widget."""
+    from PySide6.QtTest import QTest
+
     collector = IdleCollector(QApplication.instance(), idle_s=0.3)
     editor = QLineEdit()
     qtbot.addWidget(editor)
     try:
+        editor.show()
+        editor.activateWindow()
+        qtbot.waitUntil(lambda: editor.windowHandle() in collector._windows, timeout=5_000)
+        window = editor.windowHandle()
         collector._last_activity = time.monotonic() - 10.0
-        QApplication.sendEvent(editor, QKeyEvent(QEvent.Type.KeyPress, Qt.Key.Key_A, Qt.KeyboardModifier.NoModifier, "a"))
+        QApplication.sendEvent(editor, QKeyEvent(QEvent.Type.KeyPress, Qt.Key.Key_B,
+                                                 Qt.KeyboardModifier.NoModifier, "b"))
+        assert time.monotonic() - collector._last_activity > 5.0  # straight to the widget: not watched
+        QTest.keyClick(window, Qt.Key.Key_A)  # as the window system delivers a key press
+        assert editor.text() == "ba"
         assert time.monotonic() - collector._last_activity < 1.0
     finally:
         collector.close()
+    assert window not in collector._windows
 
 
 def test_a_user_who_never_pauses_still_gets_the_garbage_collected(qtbot, full_collections, monkeypatch):
