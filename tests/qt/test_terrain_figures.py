@@ -115,29 +115,32 @@ def test_compare_in_a_dem_project_gives_the_terrain_figures(make_window, qtbot, 
 
 def test_the_selected_row_is_evaluated_over_the_dem_once_for_the_map_and_its_figures(make_window, qtbot,
                                                                                    terrain_project,
-                                                                                   monkeypatch):
-    # Issue 24, item 16: the map and the figures each evaluated the same scenario over the DEM at once.
+                                                                                   monkeypatch, tmp_path):
+    # Issue 24, item 16: the map and the figures each evaluated the same scenario over the DEM at once.  The
+    # map may ask the child for the row the worker has just done: answered from the child's last result.
     import planner_gui.project.terrain as terrain_module
+    import planner_gui.project.terrain_process as terrain_process
+    from child_lanes import patched_lane
     from planner_gui.terrain.evaluate import TerrainFigures
 
-    calls = []
-    original = terrain_module.TerrainFigureCache._evaluate
-
-    def counted(self, path, project, *args, **kwargs):
-        calls.append(project.scenarios[0])
-        return original(self, path, project, *args, **kwargs)
-
-    monkeypatch.setattr(terrain_module.TerrainFigureCache, "_evaluate", counted)
+    log = tmp_path / "evaluated.txt"
+    lane = patched_lane(evaluations=log)
+    monkeypatch.setitem(terrain_process._LANES, "terrain", lane)
     here = []  # the window evaluates in child processes, never in its own (it shares the UI's interpreter)
     monkeypatch.setattr(terrain_module, "terrain_result", lambda *args, **kwargs: here.append(args))
-    window = make_window(terrain_project)
-    window.side_tabs.setCurrentWidget(window.bid_editor.parentWidget().parentWidget())  # not the chart
-    qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=60_000)
-    qtbot.waitUntil(lambda: isinstance(window.document.terrain_figures(0), TerrainFigures), timeout=60_000)
-    window.terrain_map.wait()
-    window.document.terrain.wait(60)
+    try:
+        window = make_window(terrain_project)
+        window.side_tabs.setCurrentWidget(window.bid_editor.parentWidget().parentWidget())  # not the chart
+        qtbot.waitUntil(lambda: window.terrain_map.data is not None, timeout=60_000)
+        qtbot.waitUntil(lambda: isinstance(window.document.terrain_figures(0), TerrainFigures), timeout=60_000)
+        window.terrain_map.wait()
+        window.document.terrain.wait(60)
+    finally:
+        lane.close()
     selected = window.document.scenarios[0]
-    assert calls.count(selected) == 1, len(calls)
+    evaluated = log.read_text(encoding="utf-8").splitlines()
+    assert evaluated.count(selected.name) == 1, evaluated
+    assert window.terrain_map.data.result.figures == window.document.terrain_figures(0)
     assert here == []
 
 

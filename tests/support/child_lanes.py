@@ -11,10 +11,12 @@ from pathlib import Path
 from typing import Any
 
 
-def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None, step_s: float) -> None:
+def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None, step_s: float,
+                  evaluations: str | None = None) -> None:
     """`project.terrain_process.serve` with ``patches`` (``"module.name": value``) set in the child first;
     with ``log``, each `read_dem` of the child written as a line of that file; with ``step_s``, that long
-    a pause at each progress step of an evaluation."""
+    a pause at each progress step of an evaluation; with ``evaluations``, the name of each scenario the
+    child evaluates written as a line of that file."""
     from planner_gui.project import terrain as project_terrain
     from planner_gui.project.terrain_process import serve
     from planner_gui.terrain import dem as dem_module
@@ -44,13 +46,23 @@ def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None, 
             return real(scenario, block, dem, run_in_m, step, cancelled)
 
         source.terrain_result = slow
+    if evaluations is not None:
+        evaluating = source.terrain_result
+
+        def noted(scenario, *args, **kwargs):
+            with open(evaluations, "a", encoding="utf-8") as stream:
+                stream.write(f"{scenario.name}\n")
+            return evaluating(scenario, *args, **kwargs)
+
+        source.terrain_result = noted
     serve(connection, cancel)
 
 
-def patched_lane(patches: dict[str, Any] | None = None, log: Path | None = None, step_s: float = 0.0):
+def patched_lane(patches: dict[str, Any] | None = None, log: Path | None = None, step_s: float = 0.0,
+                 evaluations: Path | None = None):
     """A `TerrainLane` whose child runs `serve_patched`."""
     from planner_gui.project.terrain_process import TerrainLane
 
     target = functools.partial(serve_patched, patches=dict(patches or {}), log=None if log is None else str(log),
-                               step_s=step_s)
+                               step_s=step_s, evaluations=None if evaluations is None else str(evaluations))
     return TerrainLane("patched", target=target)
