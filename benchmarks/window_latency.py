@@ -22,6 +22,8 @@ times each:
   cannot stretch;
 - *UI CPU*: the UI thread's CPU time (``time.thread_time``) from the edit to its views and table figures shown:
   the work the edit costs the UI thread, which a loaded machine stretches in wall time but hardly changes;
+- *select: blocked*: the longest pause of that timer from selecting another row to its views and map drawn,
+  0.1 s after (the longest of all selects);
 - *open*: ``MainWindow(project)`` → the first ``rendered`` (and the UI thread's CPU time meanwhile).
 
 The app's `qt.collector.IdleCollector` runs the full garbage collections, as in the app: each edit and select
@@ -179,7 +181,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
     settle(app, 0.3)
     model = window.model
     column = model.column_of("altitude_m")
-    shown, figures, gaps, busy, selects, tables, cpu = [], [], [], [], [], [], []
+    shown, figures, gaps, busy, selects, tables, cpu, select_gaps = [], [], [], [], [], [], [], []
     has_summaries = hasattr(model, "summaries")  # the run before the table's worker: computed in data()
     row = 0
     for i in range(edits):
@@ -207,12 +209,13 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
         window.select_row(other)
         wait_for(app, panel.rendered)
         selects.append(time.perf_counter() - begin)
-        window.terrain_map.wait()
+        wait_until(app, lambda: window.terrain_map.wait(0))
         settle(app, 0.1)
+        select_gaps.append(ticker.max_gap(begin, time.perf_counter()))
         user_acts()
         window.select_row(row)
         wait_until(app, lambda: panel.data is not None and panel.data.scenario == model.scenario(row), 20.0)
-        window.terrain_map.wait()
+        wait_until(app, lambda: window.terrain_map.wait(0))
         settle(app, 0.1)
     window.undo_stack.setClean()  # no "save the changes?" on close
     window.files.autosave_timer.stop()
@@ -228,7 +231,7 @@ def bench_window(app: QApplication, path: Path, edits: int, ticker: Ticker, scra
             "figures": median_ms(figures) if figures else float("nan"), "select": median_ms(selects),
             "table": median_ms(tables),
             "gap": 1000.0 * max(gaps), "gap_median": median_ms(gaps), "busy": 1000.0 * max(busy),
-            "cpu": median_ms(cpu),
+            "cpu": median_ms(cpu), "select_gap": 1000.0 * max(select_gaps),
             "open_cpu": open_cpu}
 
 
@@ -281,7 +284,8 @@ def main(argv: list[str] | None = None) -> int:
           f"Qt platform {app.platformName()}, load {os.getloadavg()[0]:.2f}; full garbage collections: "
           f"{args.collector})\n")
     header = ("project", "panel (base)", "edit shown", "÷ panel", "table figs", "+ terrain figs", "select row",
-              "UI blocked", "blocked median", "UI busy (CPU)", "UI CPU", "open", "open: UI blocked", "open: UI CPU")
+              "UI blocked", "blocked median", "UI busy (CPU)", "UI CPU", "select: blocked", "open",
+              "open: UI blocked", "open: UI CPU")
     print(" | ".join(f"{h:>15}" for h in header))
     print("-+-".join("-" * 15 for _ in header))
     for name, panel_ms, r in rows:
@@ -289,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
                  f"{r['table']:.0f} ms",
                  "—" if r["figures"] != r["figures"] else f"{r['figures']:.0f} ms", f"{r['select']:.0f} ms",
                  f"{r['gap']:.0f} ms", f"{r['gap_median']:.0f} ms", f"{r['busy']:.0f} ms", f"{r['cpu']:.0f} ms",
-                 f"{1000 * r['open']:.0f} ms",
+                 f"{r['select_gap']:.0f} ms", f"{1000 * r['open']:.0f} ms",
                  f"{1000 * r['open_gap']:.0f} ms", f"{1000 * r['open_cpu']:.0f} ms")
         print(" | ".join(f"{c:>15}" for c in cells))
     print("\nGoal: edit shown ≤ 50 ms without a DEM, ≤ 250 ms with one; UI blocked ≤ 16 ms; open ≤ 500 ms.")
