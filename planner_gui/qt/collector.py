@@ -66,13 +66,18 @@ class IdleCollector(QObject):
         return False
 
     def close(self) -> None:
-        """Give the full collections back to the interpreter."""
+        """Give the full collections back to the interpreter (again: nothing)."""
+        if not self._timer.isActive():
+            return
         self._timer.stop()
         app = QApplication.instance()
         if app is not None:
             app.focusWindowChanged.disconnect(self._watch)
         for window in self._windows:
-            window.removeEventFilter(self)
+            try:
+                window.removeEventFilter(self)
+            except RuntimeError:  # its Qt object already deleted
+                pass
         self._windows.clear()
         gc.set_threshold(*self._threshold)
 

@@ -67,6 +67,9 @@ EXAMPLE_TITLES = {"gems-1975.json": "The Paper's &GEMS Cases (1975)",
 """File ▸ Open Example's words for the bundled projects (others show their file name)."""
 MIN_TABLE_ROWS = 6
 """Table rows the window keeps visible however the docks are dragged (and on a 1366×768 screen)."""
+CHART_AFTER_VIEWS_S = 0.02
+"""The chart's refresh waits this long after the views' last pass: that pass's paint comes in the next turn of
+the event loop, and the chart's refresh and paint in the same turn held the UI thread 17 ms (issue 24)."""
 
 
 def safe_file_stem(name: str, fallback: str = "bid") -> str:
@@ -727,6 +730,9 @@ class MainWindow(QMainWindow):
         the event loop as a view's pass held the UI thread 20–40 ms)."""
         if self._views_due or self.views_panel.busy:
             self._chart_waits = True
+            return
+        if self.views_panel.drawn_within(CHART_AFTER_VIEWS_S):  # their last paint first: with the chart's, 17 ms
+            self._chart_timer.start()
             return
         points = []
         over_terrain = terrain_path(self.document.project, self.files.path) is not None

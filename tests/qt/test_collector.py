@@ -117,3 +117,5 @@ def test_closing_gives_the_full_collections_back_to_the_interpreter():
     assert gc.get_threshold()[2] == collector_module.NEVER
     collector.close()
     assert gc.get_threshold() == before
+    collector.close()  # again: nothing
+    assert gc.get_threshold() == before

@@ -279,3 +279,27 @@ def test_the_chart_is_refreshed_after_an_edits_views_are_drawn(window, qtbot, mo
     qtbot.waitUntil(lambda: bool(drawn) and bool(refreshed) and window.model.summary(0) is not None
                     and chart.points[0].mean_sigma_z_m == window.model.summary(0).mean_sigma_z_m, timeout=10_000)
     assert min(refreshed) >= drawn[0]
+
+
+def test_the_chart_waits_for_the_views_last_paint(window, qtbot, monkeypatch):
+    """Issue 24: the chart's timer could fire in the turn after the views' last pass, with that pass's paint:
+    the budget's paint, the chart's refresh and its paint held the UI thread 17 ms in one turn.  Just after
+    the last pass the chart waits, then refreshes on its own."""
+    import time
+
+    from planner_gui.qt.main_window import CHART_AFTER_VIEWS_S
+
+    window.show()
+    qtbot.waitExposed(window)
+    window.side_tabs.setCurrentWidget(window.cost_chart)
+    panel, chart = window.views_panel, window.cost_chart
+    qtbot.waitUntil(lambda: not panel.busy and window.model.summary(0) is not None, timeout=30_000)
+    refreshed: list[float] = []
+    original = chart.set_points
+    monkeypatch.setattr(chart, "set_points", lambda *args, **kwargs: (refreshed.append(time.perf_counter()),
+                                                                     original(*args, **kwargs)))
+    panel.drawn_at = time.perf_counter()  # the last view drawn just now: its paint to come
+    window._refresh_chart()
+    assert refreshed == []
+    qtbot.waitUntil(lambda: bool(refreshed), timeout=5_000)
+    assert refreshed[0] - panel.drawn_at >= CHART_AFTER_VIEWS_S

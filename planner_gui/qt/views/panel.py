@@ -66,6 +66,8 @@ class ScenarioViewsPanel(QWidget):
         """The data of the redraw last shown whole (None when cleared)."""
         self.last_redraw_s = 0.0
         """UI-thread time the last redraw took over its event-loop passes, seconds (the benchmark reads it)."""
+        self.drawn_at = -math.inf
+        """`time.perf_counter()` when the last view was drawn (its paint comes in the next turn of the loop)."""
         self._terrain: TerrainState = None
         self.busy = False
         """True from `show_scenario` until the views are drawn (`rendered`): read by the terrain's worker,
@@ -211,6 +213,10 @@ class ScenarioViewsPanel(QWidget):
             if self.data is not None:
                 self.header.setText(summary_html(self.data, terrain))
 
+    def drawn_within(self, seconds: float) -> bool:
+        """The last view was drawn less than ``seconds`` ago: its paint may still be to come."""
+        return time.perf_counter() - self.drawn_at < seconds
+
     def set_debounce_ms(self, msecs: int) -> None:
         self._debounce.setInterval(msecs)
 
@@ -263,6 +269,7 @@ class ScenarioViewsPanel(QWidget):
         self._show_readout("")  # the last scenario's read-out is not about this one
         self.header.setToolTip(f"{data.scenario.name}\n\n{LE90_TIP}")
         self.last_redraw_s += time.perf_counter() - started
+        self.drawn_at = time.perf_counter()
         self.rendered.emit()
 
     def _on_failed(self, generation: int, message: str) -> None:
