@@ -254,9 +254,25 @@ def scenario_terrain(project: Project, index: int, dem: DemSource, progress: Pro
     return terrain_result(project.scenarios[index], project.block, dem, project.bid.run_in_m, progress, cancelled)
 
 
+def result_key(path: Path, scenario: Any, block: Any, run_in_m: float) -> tuple:
+    """What a scenario's result over the DEM at ``path`` depends on: the file (its path and modification
+    time), the scenario, the located block and the run-in.  The window's cache and its child process key
+    their results by it."""
+    return (str(path), modified(path), scenario, block, run_in_m)
+
+
+def evaluate_alone(path: Path, project: Project, progress: Progress | None = None,
+                   cancelled: Cancelled | None = None) -> TerrainResult:
+    """`terrain.source.terrain_result` of ``project``'s one scenario over the DEM at ``path`` (read once and
+    shared: `shared_scenario_dem`), in the calling thread."""
+    return terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
+                          project.bid.run_in_m, progress, cancelled)
+
+
 Answer = Literal["result", "figures", "view"]
-"""What an evaluation gives its caller: the whole `TerrainResult`, its `TerrainFigures` (the table's), or
-the terrain map's `TerrainViewData` (the result with its picture)."""
+"""What an evaluation gives its caller: the whole `TerrainResult`; its `TerrainFigures` (the table's: in a
+child process, the figures only; evaluated in the calling thread, the whole result, which costs nothing to
+keep); or the terrain map's `TerrainViewData` (the result with its picture)."""
 
 
 def terrain_answer(result: TerrainResult, project: Project, answer: Answer) -> Any:
@@ -350,8 +366,8 @@ class TerrainFigureCache:
 
     def compute(self, project: Project, project_file: str | os.PathLike[str] | None, index: int,
                 progress: Progress | None = None, cancelled: Cancelled | None = None) -> TerrainResult:
-        """Scenario ``index``'s whole terrain result, computed for the caller (the lines export), its
-        figures kept for `figures`.  Raises what `evaluate_terrain` raises."""
+        """Scenario ``index``'s whole terrain result, for a caller that needs all of it (the window's map
+        asks for `compute_view`), its figures kept for `figures`.  Raises what `evaluate_terrain` raises."""
         return self._compute(project, project_file, index, "result", progress, cancelled)
 
     def compute_view(self, project: Project, project_file: str | os.PathLike[str] | None, index: int,
@@ -383,12 +399,12 @@ class TerrainFigureCache:
                 raise TerrainCancelled()
             with self._lock:
                 worked = self._worked
-                self._in_flight.discard(key)
+                if worked is not None and worked[0] == key:
+                    self._in_flight.discard(key)
             if worked is not None and worked[0] == key:
                 return terrain_answer(worked[1], alone, answer)
             # With `processes` the worker got the figures only: the child answers from the result it keeps.
-            with self._lock:
-                self._in_flight.add(key)
+            # The key stays in flight meanwhile, or the worker would send the child its next row first.
         stored = False
         try:
             answered = self._evaluate(path, alone, progress, cancelled, answer)
@@ -411,7 +427,7 @@ class TerrainFigureCache:
         self._working_fraction = fraction  # a float's store is atomic: read by `compute`'s wait without the lock
 
     def _key(self, path: Path, scenario: Any, project: Project) -> tuple:
-        return (str(path), modified(path), scenario, project.block, project.bid.run_in_m)
+        return result_key(path, scenario, project.block, project.bid.run_in_m)
 
     def _store(self, key: tuple, outcome: TerrainFigures | str) -> None:
         with self._lock:
@@ -490,9 +506,9 @@ class TerrainFigureCache:
                 return lane().evaluate(path, project, progress, cancelled, answer)
             except TerrainProcessUnavailable:
                 pass  # here, then: the same figures, the window's pauses longer (a child that died is reported)
-        result = terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
-                                project.bid.run_in_m, progress, cancelled)
-        return terrain_answer(result, project, answer)
+        result = evaluate_alone(path, project, progress, cancelled)
+        # Evaluated here, the whole result costs nothing to keep: the worker keeps it for a map waiting on it.
+        return result if answer == "figures" else terrain_answer(result, project, answer)
 
 
 def modified(path: Path) -> float:

@@ -65,8 +65,8 @@ class TerrainLane:
         Raises what it raises (`PlanError`, `TerrainCancelled` once ``cancelled()`` says so), or
         `TerrainProcessFailed`.
 
-        The child keeps its last result: the same request again (the map asking for the row the figures'
-        worker has just done) is answered without evaluating it again."""
+        After a figures-only answer the child keeps the result: the map asking for the row the figures'
+        worker has just done is answered without evaluating it again."""
         while not self._lock.acquire(timeout=POLL_S):
             if self._closed or (cancelled is not None and cancelled()):
                 raise TerrainCancelled()
@@ -168,16 +168,16 @@ class TerrainLane:
 def serve(connection: Connection, cancel: Any) -> None:
     """The child: evaluate each request ``(path, project, answer)`` received, answer ``(kind, value)``, until
     the parent closes its end."""
-    from ..terrain.source import terrain_result
-    from .terrain import modified, shared_scenario_dem, terrain_answer
+    from .terrain import evaluate_alone, result_key, terrain_answer
 
     last: tuple[tuple, TerrainResult] | None = None
+    """The last result whose figures alone were asked for: the map may ask for its picture next."""
     while True:
         try:
             path, project, asked = connection.recv()
         except (EOFError, OSError):
             return
-        key = (path, modified(Path(path)), project)
+        key = result_key(Path(path), project.scenarios[0], project.block, project.bid.run_in_m)
         reported = [-1.0]
 
         def progress(fraction: float) -> None:
@@ -186,13 +186,16 @@ def serve(connection: Connection, cancel: Any) -> None:
                 connection.send(("progress", fraction))
 
         try:
-            if last is None or last[0] != key:
+            if last is not None and last[0] == key:
+                result = last[1]
+            else:
                 last = None  # the last result's memory goes before the next is made
-                scenario = project.scenarios[0]
-                dem = shared_scenario_dem(path, project)
-                last = (key, terrain_result(scenario, project.block, dem, project.bid.run_in_m, progress,
-                                            cancel.is_set))
-            answer: tuple[str, Any] = ("result", terrain_answer(last[1], project, asked))
+                result = evaluate_alone(Path(path), project, progress, cancel.is_set)
+            # Kept only after a figures-only answer: after the picture or the whole result, nobody asks again
+            # (a DEM held whole gives results of 100 MB).
+            last = (key, result) if asked == "figures" else None
+            answer: tuple[str, Any] = ("result", terrain_answer(result, project, asked))
+            del result
         except TerrainCancelled:
             answer = ("cancelled", None)
         except PlanError as error:

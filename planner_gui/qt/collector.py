@@ -10,7 +10,9 @@ takes the full collections and runs them from a timer of the UI thread once no i
 
 from __future__ import annotations
 
+import functools
 import gc
+import sys
 import time
 
 from PySide6.QtCore import QEvent, QObject, QTimer
@@ -25,6 +27,9 @@ OVERDUE = 10
 interpreter's own (`gc.get_threshold()[2]`): garbage cycles never wait for good."""
 NEVER = 1 << 30
 """A full-collection threshold the young collections never reach (the interpreter's full collections off)."""
+ACTIVE = sys.version_info < (3, 14)
+"""Python 3.14's collector is incremental (no whole-heap pause to move, and other thresholds): there the
+collector leaves the interpreter alone."""
 
 _ACTIVITY = frozenset({
     QEvent.Type.KeyPress, QEvent.Type.MouseButtonPress, QEvent.Type.MouseButtonRelease, QEvent.Type.MouseMove,
@@ -44,16 +49,18 @@ class IdleCollector(QObject):
         self.collections = 0
         """Full collections this collector has run."""
         self._last_activity = time.monotonic()
-        gc.set_threshold(self._threshold[0], self._threshold[1], NEVER)
-        # The user's input reaches a top-level window (QWindow) before its widgets: a filter on each window
-        # sees it, where one on the app would be a Python call for every event of every widget.
         self._windows: set[QWindow] = set()
-        for window in app.topLevelWindows():
-            self._watch(window)
-        app.focusWindowChanged.connect(self._watch)
         self._timer = QTimer(self)
         self._timer.setInterval(CHECK_MS)
         self._timer.timeout.connect(self._check)
+        if not ACTIVE:
+            return
+        gc.set_threshold(self._threshold[0], self._threshold[1], NEVER)
+        self.destroyed.connect(functools.partial(gc.set_threshold, *self._threshold))  # never left off
+        # The user's input reaches a top-level window (QWindow) before its widgets: a filter on each window
+        # sees it, where one on the app would be a Python call for every event of every widget.
+        self._watch_windows()
+        app.focusWindowChanged.connect(self._watch)
         self._timer.start()
 
     def touch(self) -> None:
@@ -87,7 +94,14 @@ class IdleCollector(QObject):
             window.installEventFilter(self)
             window.destroyed.connect(lambda *_args, w=window: self._windows.discard(w))
 
+    def _watch_windows(self) -> None:
+        app = QApplication.instance()
+        if isinstance(app, QApplication):
+            for window in app.topLevelWindows():  # a floating dock or a popup need not take the focus
+                self._watch(window)
+
     def _check(self) -> None:
+        self._watch_windows()
         due = gc.get_count()[2]  # young collections since the last full one
         idle = time.monotonic() - self._last_activity >= self.idle_s
         if (idle and due >= self.interval) or due >= OVERDUE * self.interval:

@@ -103,8 +103,8 @@ def test_the_child_answers_the_figures_or_the_maps_picture_and_keeps_its_last_re
 
 
 def test_the_window_cache_gives_its_worker_the_figures_and_its_map_the_picture_from_the_child(monkeypatch):
-    """With `processes`, what crosses from the child: the worker's rows as figures; the map's row, the worker's
-    first or not, as its picture (never the whole result, and never made in the window's process)."""
+    """With `processes`, what crosses from the child: the worker's rows as figures only; the map's row, the
+    worker's first or not, as its picture with its result (never made in the window's process)."""
     import planner_gui.project.terrain as project_terrain
     import planner_gui.project.terrain_process as terrain_process
     from planner_gui.terrain.evaluate import TerrainFigures

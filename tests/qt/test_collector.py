@@ -17,7 +17,8 @@ from PySide6.QtWidgets import QApplication, QLineEdit
 from planner_gui.qt import collector as collector_module
 from planner_gui.qt.collector import IdleCollector
 
-pytestmark = pytest.mark.qt
+pytestmark = [pytest.mark.qt,
+              pytest.mark.skipif(not collector_module.ACTIVE, reason="Python 3.14's incremental collector")]
 
 
 class Cycle:
@@ -96,7 +97,9 @@ def test_input_to_a_window_counts_as_work_and_a_widgets_own_events_cost_nothing(
         assert time.monotonic() - collector._last_activity < 1.0
     finally:
         collector.close()
-    assert window not in collector._windows
+    collector._last_activity = time.monotonic() - 10.0
+    QTest.keyClick(window, Qt.Key.Key_C)  # closed: no longer watched
+    assert time.monotonic() - collector._last_activity > 5.0
 
 
 def test_a_user_who_never_pauses_still_gets_the_garbage_collected(qtbot, full_collections, monkeypatch):
@@ -109,6 +112,15 @@ def test_a_user_who_never_pauses_still_gets_the_garbage_collected(qtbot, full_co
         assert ref() is None
     finally:
         collector.close()
+
+
+def test_a_collector_deleted_unclosed_gives_them_back_too(qtbot):
+    before = gc.get_threshold()
+    collector = IdleCollector(QApplication.instance())
+    assert gc.get_threshold()[2] == collector_module.NEVER
+    with qtbot.waitSignal(collector.destroyed, timeout=5_000):
+        collector.deleteLater()
+    assert gc.get_threshold() == before
 
 
 def test_closing_gives_the_full_collections_back_to_the_interpreter():

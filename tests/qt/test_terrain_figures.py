@@ -287,6 +287,7 @@ def test_the_chart_waits_for_the_views_last_paint(window, qtbot, monkeypatch):
     the last pass the chart waits, then refreshes on its own."""
     import time
 
+    import planner_gui.qt.main_window as main_window_module
     from planner_gui.qt.main_window import CHART_AFTER_VIEWS_S
 
     window.show()
@@ -298,8 +299,11 @@ def test_the_chart_waits_for_the_views_last_paint(window, qtbot, monkeypatch):
     original = chart.set_points
     monkeypatch.setattr(chart, "set_points", lambda *args, **kwargs: (refreshed.append(time.perf_counter()),
                                                                      original(*args, **kwargs)))
+    wait_s = 0.5  # the real wait is 20 ms: long enough here that a loaded machine cannot run past it
+    monkeypatch.setattr(main_window_module, "CHART_AFTER_VIEWS_S", wait_s)
     panel.drawn_at = time.perf_counter()  # the last view drawn just now: its paint to come
     window._refresh_chart()
     assert refreshed == []
     qtbot.waitUntil(lambda: bool(refreshed), timeout=5_000)
-    assert refreshed[0] - panel.drawn_at >= CHART_AFTER_VIEWS_S
+    assert refreshed[0] - panel.drawn_at >= wait_s
+    assert 0 < CHART_AFTER_VIEWS_S < 0.05

@@ -34,8 +34,9 @@ def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None, 
         for module in (project_terrain, source):
             if hasattr(module, "read_dem"):
                 module.read_dem = counting
+    # The child evaluates through `project.terrain.evaluate_alone`, which calls this module's name.
     if step_s > 0:
-        real = source.terrain_result
+        real = project_terrain.terrain_result
 
         def slow(scenario, block, dem, run_in_m=0.0, progress=None, cancelled=None):
             def step(fraction: float) -> None:
@@ -45,16 +46,16 @@ def serve_patched(connection, cancel, patches: dict[str, Any], log: str | None, 
 
             return real(scenario, block, dem, run_in_m, step, cancelled)
 
-        source.terrain_result = slow
+        project_terrain.terrain_result = slow
     if evaluations is not None:
-        evaluating = source.terrain_result
+        evaluating = project_terrain.terrain_result
 
         def noted(scenario, *args, **kwargs):
             with open(evaluations, "a", encoding="utf-8") as stream:
                 stream.write(f"{scenario.name}\n")
             return evaluating(scenario, *args, **kwargs)
 
-        source.terrain_result = noted
+        project_terrain.terrain_result = noted
     serve(connection, cancel)
 
 

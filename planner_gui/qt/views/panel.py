@@ -256,7 +256,7 @@ class ScenarioViewsPanel(QWidget):
             view.show_data(data)
             apply_ranges(view)
         except Exception as error:  # noqa: BLE001 - said in the header; a panel left busy holds the chart for good
-            self._on_failed(0, f"the {type(view).__name__} view cannot be drawn: {type(error).__name__}: {error}")
+            self._fail("Cannot draw the views", f"{type(view).__name__}: {type(error).__name__}: {error}")
             return
         self._drawn_views += 1
         if self._drawn_views < len(passes):
@@ -273,8 +273,12 @@ class ScenarioViewsPanel(QWidget):
         self.rendered.emit()
 
     def _on_failed(self, generation: int, message: str) -> None:
+        self._fail("Cannot evaluate", message)
+
+    def _fail(self, what: str, message: str) -> None:
+        """Say ``what`` failed and why in the header; `failed`, then `rendered`: nothing waits for good."""
         self._clear()
-        self.header.setText(f"<span style='color:#D62728'>Cannot evaluate: {_escape(message)}</span>")
+        self.header.setText(f"<span style='color:#D62728'>{what}: {_escape(message)}</span>")
         self.failed.emit(message)
         self.rendered.emit()
 

@@ -20,7 +20,7 @@ from PySide6.QtCore import QObject, QRectF, Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QVBoxLayout, QWidget
 
 from ...project.project import Project
-from ...project.terrain import TerrainFigureCache, scenario_terrain, shared_scenario_dem, terrain_path
+from ...project.terrain import TerrainFigureCache, result_key, scenario_terrain, shared_scenario_dem, terrain_path
 from ...terrain.source import DemSource, sampled_words
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled, TerrainResult
 from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data, viridis_rgb
@@ -158,7 +158,7 @@ class TerrainMapView(LazyTab):
             self._clear_plot()
             self.status.setText(NO_TERRAIN if path is None else "No scenario selected.")
             return
-        request = (path, project.scenarios[row], project.block, project.bid.run_in_m)
+        request = result_key(path, project.scenarios[row], project.block, project.bid.run_in_m)
         if request == self._request:
             return
         self.cancel()
@@ -195,7 +195,7 @@ class TerrainMapView(LazyTab):
         path = terrain_path(project, project_file)
         if path is None or row is None or self.data is None or not 0 <= row < len(project.scenarios):
             return None
-        request = (path, project.scenarios[row], project.block, project.bid.run_in_m)
+        request = result_key(path, project.scenarios[row], project.block, project.bid.run_in_m)
         return self.data.result if request == self._shown_request else None
 
     @property
