@@ -265,8 +265,7 @@ def evaluate_alone(path: Path, project: Project, progress: Progress | None = Non
                    cancelled: Cancelled | None = None) -> TerrainResult:
     """`terrain.source.terrain_result` of ``project``'s one scenario over the DEM at ``path`` (read once and
     shared: `shared_scenario_dem`), in the calling thread."""
-    return terrain_result(project.scenarios[0], project.block, shared_scenario_dem(path, project),
-                          project.bid.run_in_m, progress, cancelled)
+    return scenario_terrain(project, 0, shared_scenario_dem(path, project), progress, cancelled)
 
 
 Answer = Literal["result", "figures", "view"]

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import threading
-from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
@@ -20,10 +19,10 @@ from PySide6.QtCore import QObject, QRectF, Qt, Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QProgressBar, QPushButton, QVBoxLayout, QWidget
 
 from ...project.project import Project
-from ...project.terrain import TerrainFigureCache, result_key, scenario_terrain, shared_scenario_dem, terrain_path
-from ...terrain.source import DemSource, sampled_words
+from ...project.terrain import TerrainFigureCache, evaluate_alone, result_key, terrain_answer, terrain_path
+from ...terrain.source import sampled_words
 from ...terrain.evaluate import MASK_WORDS, TerrainCancelled, TerrainResult
-from ...terrain.view import MASK_COLORS, TerrainViewData, terrain_view_data, viridis_rgb
+from ...terrain.view import MASK_COLORS, TerrainViewData, viridis_rgb
 from ...textformat import metres, percent
 from ..worker import emit_if_alive, job_outcome, join_all, start_thread
 from .style import REQUIREMENT_COLOR, TEXT_COLOR, paper_plot, set_title
@@ -180,8 +179,7 @@ class TerrainMapView(LazyTab):
             report = lambda f: emit_if_alive(relay.progress, generation, f)  # noqa: E731
             if cache is not None:  # the window's figures cache keeps this row's figures: one evaluation
                 return cache.compute_view(snapshot, project_file, 0, report, cancel.is_set)
-            result = scenario_terrain(snapshot, 0, self._read_dem(path, snapshot), report, cancel.is_set)
-            return terrain_view_data(result, scenario.required_sigma_z_m, block.frame)
+            return terrain_answer(evaluate_alone(path, snapshot, report, cancel.is_set), snapshot, "view")
 
         def job() -> None:
             emit_if_alive(relay.finished, generation, job_outcome(work, TerrainCancelled))
@@ -221,9 +219,6 @@ class TerrainMapView(LazyTab):
     def wait(self, msecs: int = -1) -> bool:
         """Block until the workers are idle (shutdown, tests); False if one is still running after ``msecs``."""
         return join_all(list(self._threads), msecs)
-
-    def _read_dem(self, path: Path, project: Project) -> DemSource:
-        return shared_scenario_dem(path, project)  # one read shared with the table's terrain figures
 
     # -- results -------------------------------------------------------------------------------
     def _on_progress(self, generation: int, fraction: float) -> None:
