@@ -103,7 +103,7 @@ def _words(alpha: float, beta: float, d: float) -> dict[str, tuple[float, float,
 
     tmp = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0
     if abs(tmp) <= 1.0:
-        p = _mod2pi(TWO_PI - math.acos(tmp))
+        p = TWO_PI - math.acos(tmp)  # in [π, 2π]: a wrap of 2π to 0 would drop the middle circle
         t = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
         words["RLR"] = (t, p, _mod2pi(alpha - beta - t + p))
     else:
@@ -111,7 +111,7 @@ def _words(alpha: float, beta: float, d: float) -> dict[str, tuple[float, float,
 
     tmp = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0
     if abs(tmp) <= 1.0:
-        p = _mod2pi(TWO_PI - math.acos(tmp))
+        p = TWO_PI - math.acos(tmp)  # in [π, 2π]: a wrap of 2π to 0 would drop the middle circle
         t = _mod2pi(-alpha + math.atan2(-ca + cb, d + sa - sb) + p / 2.0)
         words["LRL"] = (t, p, _mod2pi(beta - alpha + p - t))
     else:
