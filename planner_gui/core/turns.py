@@ -141,6 +141,10 @@ def dubins_path(start: tuple[float, float, float], end: tuple[float, float, floa
     for word, lengths in _words(alpha, beta, d).items():
         if lengths is None:
             continue
+        # No path is shorter than the chord: a word that claims so has lost a whole circle to rounding (a pose
+        # micrometres behind on the same heading, where an arc of 2π − ε comes out as ε).
+        if sum(lengths) < d * (1.0 - 1e-9):
+            continue
         path = DubinsPath(word, tuple(v * radius_m for v in lengths), radius_m)  # type: ignore[arg-type]
         if best is None or path.length_m < best.length_m - 1e-9:
             best = path

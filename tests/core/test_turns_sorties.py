@@ -37,6 +37,7 @@ def test_opposite_parallels_match_the_closed_forms(spacing_over_r, radius, side,
 @given(st.floats(-30_000, 30_000), st.floats(-30_000, 30_000), st.floats(0, 2 * math.pi), st.floats(0, 2 * math.pi),
        st.floats(500, 10_000))
 @example(0.0, 1e-5, 0.0, 0.0, 500.0)  # RLR's middle circle, 2π, had wrapped to 0: a path of length 0 for 10 µm
+@example(0.0, -1e-5, 0.0, 0.0, 5003.0)  # 10 µm behind: LSR's first arc, 2π − ε, had come out as ε
 def test_every_path_reaches_the_end_pose_and_is_no_shorter_than_the_chord(x, y, b0, b1, radius):
     path = dubins_path((0.0, 0.0, b0), (x, y, b1), radius)
     points = sample_path((0.0, 0.0, b0), path, step_m=radius / 50)
