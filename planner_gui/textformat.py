@@ -49,6 +49,12 @@ def percent(share: float) -> str:
     return f"{value:.0f} %"
 
 
+def counted(number: float, singular: str, plural: str | None = None) -> str:
+    """``1 sortie``, ``2 sorties``, ``1 flying day``, ``0 standby days``: the noun agreeing with the number."""
+    noun = singular if number == 1 else (plural or singular + "s")
+    return f"{number:,g} {noun}" if isinstance(number, float) else f"{number:,} {noun}"
+
+
 def ordinal(number: int) -> str:
     """``1st``, ``2nd``, ``3rd``, ``4th`` … ``11th``, ``12th``, ``13th``, ``21st``."""
     if 10 <= number % 100 <= 20:

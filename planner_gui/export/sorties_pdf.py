@@ -10,6 +10,7 @@ from reportlab.platypus import Paragraph, Table, TableStyle
 from ..project.bidding import JobBid
 from ..project.sortie_files import order_words
 from ..project.project import Project
+from ..textformat import counted
 
 
 def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_style: Callable[[], TableStyle],
@@ -42,8 +43,9 @@ def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_sty
     sorties.setStyle(grid_style())
     story.append(sorties)
     story.append(Paragraph(text(
-        f"{len(plan.sorties)} sorties over {days.flying_days} flying day(s), at most {job.days.sorties_per_day} sorties "
-        f"and {job.days.max_flight_h_per_day:g} flight hours a day. With {job.days.flyable_share:.0%} of days flyable, "
-        f"{days.days_on_site} days on site ({days.standby_days} standby), plus {job.days.mobilisation_days:g} "
-        f"mobilisation days: {days.crew_days:g} crew days. {order_words(plan)}."), styles["body"]))
+        f"{counted(len(plan.sorties), 'sortie')} over {counted(days.flying_days, 'flying day')}, at most "
+        f"{counted(job.days.sorties_per_day, 'sortie')} and {counted(float(job.days.max_flight_h_per_day), 'flight hour')} "
+        f"a day. With {job.days.flyable_share:.0%} of days flyable, {counted(days.days_on_site, 'day')} on site "
+        f"({days.standby_days} standby), plus {counted(float(job.days.mobilisation_days), 'mobilisation day')}: "
+        f"{counted(float(days.crew_days), 'crew day')}. {order_words(plan)}."), styles["body"]))
     return story

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..core.plan_error import PlanError
+from ..core.sorties import JobDays
 from ..geo.sortie_formats import FORMATS, sortie_file, sorties_summary
 from ..geo.sortie_plan import SortiePlan
 from .atomic import write_bytes_atomically
@@ -15,6 +16,7 @@ from .bidding import JobBid, job_bid, job_sorties
 from .client_price import client_price
 from .job_figures import job_block_figures
 from .project import Project
+from ..textformat import counted
 
 
 def job_json(project: Project, project_file: str | os.PathLike[str] | None = None,
@@ -51,6 +53,12 @@ def bid_json(result: JobBid) -> dict[str, Any]:
     }
 
 
+def days_words(days: JobDays) -> str:
+    """The job's days as every report words them: flying days, days on site, standby days, crew days."""
+    return (f"{counted(days.flying_days, 'flying day')}, {counted(days.days_on_site, 'day')} on site, "
+            f"{counted(days.standby_days, 'standby day')}, {counted(float(days.crew_days), 'crew day')}")
+
+
 def order_words(plan: SortiePlan) -> str:
     """Which flying order the sorties fly, and what a shorter one saved (SPEC §17: "say which")."""
     if plan.order == "shorter":
@@ -73,12 +81,11 @@ def sorties_table(plan: SortiePlan) -> str:
                     f"{s.on_line_h:>7.2f}h {s.turns_h:>5.2f}h {s.ferry_back_h:>9.2f}h {s.flight_h:>6.2f}h "
                     f"{s.reserve_left_h:>5.2f}h  {which}")
     days = plan.days
-    rows.append(f"{len(plan.sorties)} sorties, {plan.flight_hours:.2f} flight hours ({plan.ferry_hours:.2f} h ferry, "
+    rows.append(f"{counted(len(plan.sorties), 'sortie')}, {plan.flight_hours:.2f} flight hours ({plan.ferry_hours:.2f} h ferry, "
                 f"{plan.on_line_hours:.2f} h on line, {plan.turn_hours:.2f} h turns); turn radius "
                 f"{plan.turn_radius_m / 1000:.2f} km")
     rows.append(order_words(plan))
-    rows.append(f"{days.flying_days} flying days, {days.days_on_site} days on site, {days.standby_days} standby days, "
-                f"{days.crew_days:g} crew days")
+    rows.append(days_words(days))
     return "\n".join(rows)
 
 

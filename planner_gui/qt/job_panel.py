@@ -27,7 +27,8 @@ from ..geo.sortie_plan import SortiesCancelled
 from ..project import commands as cmd
 from ..project.bidding import JobBid, job_bid
 from ..project.job import SECTIONS, Job, JobBlock, job_with_blocks, job_with_field, new_block_name
-from ..project.sortie_files import order_words
+from ..project.sortie_files import days_words, order_words
+from ..textformat import counted
 from .block_actions import AOI_FILTER
 from .models.undo import ProjectEditor
 from .views.style import paper_plot
@@ -350,9 +351,8 @@ class JobPanel(LazyTab):
         days = plan.days
         self.days.setText(
             f"Job bid: {result.bid.total:,.0f} {project.bid.currency} before margin and tax. "
-            f"{len(plan.sorties)} sorties, {plan.flight_hours:,.2f} flight hours ({plan.ferry_hours:,.2f} h ferry); "
-            f"{days.flying_days} flying days, {days.days_on_site} days on site, {days.standby_days} standby, "
-            f"{days.crew_days:g} crew days. {order_words(plan)}. Day by day: "
+            f"{counted(len(plan.sorties), 'sortie')}, {plan.flight_hours:,.2f} flight hours ({plan.ferry_hours:,.2f} h "
+            f"ferry); {days_words(days)}. {order_words(plan)}. Day by day: "
             + "  ".join(f"day {d}: {', '.join(str(s.number) for s in plan.sorties if s.day == d)}"
                         for d in range(1, days.flying_days + 1)))
 

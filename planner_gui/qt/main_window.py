@@ -912,7 +912,8 @@ class MainWindow(QMainWindow):
             self.search_dialog.deleteLater()
         project = self.document.project
         self.search_dialog = SearchDialog(self.document.scenarios[row], project.bid, self.editor, row + 1, self,
-                                          block=project.block, dem_path=terrain_path(project, self.files.path))
+                                          block=project.block, dem_path=terrain_path(project, self.files.path),
+                                          project_file=None if self.files.path is None else Path(self.files.path))
         self.search_dialog.show()
 
     def show_whatif(self) -> None:

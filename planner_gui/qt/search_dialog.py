@@ -5,10 +5,16 @@ progress callback and cancel flag are the only link) and, when the project has a
 plans over it (`planner_gui.search.terrain.over_terrain`, as `planner-gui optimise` does), shows the plans
 in a sortable table and adds the chosen ones to the project as one undo step (`commands.InsertScenarios`
 through the `ProjectEditor`).
+
+In a job (SPEC §17: "the search works per block and for the job") it searches, as `optimise` and
+`optimise --block` do, the whole job (`search.job.search_job`: every block, the plans that make the job's bid
+lowest, which "Fly these plans" adds and sets on their blocks as one undo step) or one block of it
+(`search.job.search_block`); the selected scenario alone stays a choice.
 """
 
 from __future__ import annotations
 
+import copy
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +25,7 @@ from PySide6.QtGui import QGuiApplication
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QCheckBox,
+    QComboBox,
     QDialog,
     QDoubleSpinBox,
     QFormLayout,
@@ -39,6 +46,7 @@ from ..core.modes import REGISTRY
 from ..core.plan_error import PlanError
 from ..geo.located import LocatedBlock
 from ..project import commands as cmd
+from ..project.project import Project
 from ..project.scenario import Scenario, unique_name
 from ..project.schema import SEARCH_FIELD
 from ..search.optimiser import (
@@ -51,6 +59,7 @@ from ..search.optimiser import (
     SearchResult,
     search,
 )
+from ..search.job import JobSearch, job_flying, job_outcome_lines, search_block, search_job
 from ..search.terrain import over_terrain
 from ..project.terrain import shared_dem
 from ..textformat import metres, percent
@@ -61,6 +70,8 @@ from .worker import emit_if_alive, join_all, start_thread
 COLUMNS = ("Plan", "Bid total", "Lines", "Mean σz (m)", "Within requirement", "Pareto")
 TERRAIN_COLUMNS = ("Plan", "Bid total", "Lines", "Mean σz (m)\nover the DEM", "Within req.\nover the DEM",
                    "LE90 (m)\nover the DEM", "Shadow", "Layover", "No stereo", "Pareto")
+JOB_COLUMNS = ("Block", "Plan flown", "Its rank", "Block bid", "Lines", "Mean σz (m)", "Within requirement",
+               "Checked over")
 FLAT_WIDTH, TERRAIN_WIDTH = 900, 1340
 """The dialog's width without and with the terrain's columns (a plan's name then still fits on one line)."""
 FRAME_ALLOWANCE_PX = 16
@@ -81,6 +92,20 @@ class _NumberItem(QTableWidgetItem):
         if isinstance(other, _NumberItem):
             return self.value < other.value
         return super().__lt__(other)
+
+
+@dataclass(frozen=True)
+class Scope:
+    """What one run searches: the selected scenario on the project's block (``"scenario"``), the whole job
+    (``"job"``) or one block of the job (``"block"``, named)."""
+
+    kind: str
+    block: str = ""
+
+
+EACH_BLOCK = "as each block's scenario"
+"""What the requirement and altitude boxes show in a job's scopes: None in the bounds, so each block's own
+scenario sets them (`SearchBounds`)."""
 
 
 class _Relay(QObject):
@@ -149,13 +174,17 @@ class SearchDialog(QDialog):
 
     def __init__(self, base: Scenario, bid: BidInputs, editor: ProjectEditor, insert_row: int,
                  parent: QWidget | None = None, block: LocatedBlock | None = None,
-                 dem_path: Path | None = None) -> None:
+                 dem_path: Path | None = None, project_file: Path | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Find the cheapest plan")
         self.base, self.bid, self.editor, self.insert_row = base, bid, editor, insert_row
-        self.block, self.dem_path = block, dem_path
+        self.block, self.dem_path, self.project_file = block, dem_path, project_file
         self.result: SearchResult | None = None
-        self.outcome: SearchOutcome | None = None
+        self.found: JobSearch | None = None
+        """The job's search shown (None while a scenario's or a block's plans are)."""
+        self._found_job = self._run_job = None
+        """The job as the search shown, and as the running one, found it (its plans are for that job only)."""
+        self.outcome: SearchOutcome | JobSearch | None = None
         # A Python thread per run (`worker`): pyproj, reprojecting the DEM, crashed in QThreadPool threads.
         self._thread: threading.Thread | None = None
         self._cancel = threading.Event()
@@ -188,7 +217,22 @@ class SearchDialog(QDialog):
         self.min_depression.setRange(0.0, 89.0)
         self.min_depression.setSuffix("°")
 
+        self.scope = QComboBox()
+        self.scope.setToolTip("What to search: the selected scenario on the project's block, or in a job the whole "
+                              "job (the plans that make the job's bid lowest) or one of its blocks")
+        job = editor.document.project.job
+        if job is not None and job.blocks:
+            self.scope.addItem(f"The whole job: its {len(job.blocks)} blocks, the job's bid decides", Scope("job"))
+            for job_block in job.blocks:
+                self.scope.addItem(f"Block “{job_block.name}”, from “{job_block.scenario}”",
+                                   Scope("block", job_block.name))
+        self.scope.addItem(f"“{base.name}” alone, on the project's block", Scope("scenario"))
+        self._scenario_values = {box: box.value() for box in (self.required, self.altitude_min, self.altitude_max)}
+        self._scenario_minimum = {box: box.minimum() for box in self._scenario_values}
+
         form = QFormLayout()
+        if self.scope.count() > 1:
+            form.addRow("Search", self.scope)
         for name, widget in (("modes", modes_row), ("required_sigma_z_m", self.required),
                              ("within", self.within), ("altitude_min_m", self.altitude_min),
                              ("altitude_max_m", self.altitude_max), ("altitude_step_m", self.altitude_step),
@@ -199,8 +243,7 @@ class SearchDialog(QDialog):
         self.run_button.clicked.connect(self.run_or_cancel)
         self.progress = QProgressBar()
         self.progress.setRange(0, 1000)
-        self.summary = QLabel(f"Base: {base.name}" + ("" if dem_path is None else
-                                                      f". The plans found are re-checked over {dem_path.name}."))
+        self.summary = QLabel()
         self.summary.setWordWrap(True)
         self.table = QTableWidget()
         self._set_columns(COLUMNS if dem_path is None else TERRAIN_COLUMNS)
@@ -230,6 +273,8 @@ class SearchDialog(QDialog):
         layout.addWidget(self.table, 1)
         layout.addLayout(bottom)
         self.resize(self._width(FLAT_WIDTH if dem_path is None else TERRAIN_WIDTH), 600)
+        self.scope.currentIndexChanged.connect(self._scope_changed)
+        self._scope_changed()
 
     def _width(self, wanted: int) -> int:
         """``wanted``, or the screen's available width less a window frame when that is narrower."""
@@ -245,16 +290,55 @@ class SearchDialog(QDialog):
         box.setValue(value)
         return box
 
+    # -- what is searched --------------------------------------------------------------------------------
+
+    def current_scope(self) -> Scope:
+        return self.scope.currentData()
+
+    def set_scope(self, kind: str, block: str = "") -> None:
+        """Choose what the next run searches (`Scope`)."""
+        wanted = Scope(kind, block)
+        index = next((i for i in range(self.scope.count()) if self.scope.itemData(i) == wanted), None)
+        if index is None:
+            raise ValueError(f"not a scope of this project: {wanted}")
+        self.scope.setCurrentIndex(index)
+
+    def _scope_changed(self) -> None:
+        """The job's scopes leave the requirement and the altitudes to each block's scenario (until typed)."""
+        scope = self.current_scope()
+        for box, value in self._scenario_values.items():
+            if scope.kind == "scenario":
+                box.setSpecialValueText("")
+                box.setMinimum(self._scenario_minimum[box])
+                box.setValue(value)
+            else:
+                box.setMinimum(0.0)
+                box.setSpecialValueText(EACH_BLOCK)
+                box.setValue(0.0)
+        if scope.kind == "job":
+            self.summary.setText("Every block is searched from the scenario flown on it, over its DEM where it has "
+                                 "one; then each block flies the plan that makes the job's bid lowest.")
+        elif scope.kind == "block":
+            self.summary.setText(f"Block “{scope.block}” is searched from the scenario flown on it, over its "
+                                 "polygon, and over its DEM where it has one.")
+        else:
+            self.summary.setText(f"Base: {self.base.name}" + (
+                "" if self.dem_path is None else f". The plans found are re-checked over {self.dem_path.name}."))
+
     # -- running -----------------------------------------------------------------------------------------
 
     def bounds(self) -> SearchBounds:
-        """The bounds as the dialog shows them."""
+        """The bounds as the dialog shows them (a box showing `EACH_BLOCK` gives None)."""
+
+        def value(box: QDoubleSpinBox) -> float | None:
+            return None if box.specialValueText() and box.value() == box.minimum() else box.value()
+
         return SearchBounds(
             modes=tuple(key for key, box in self.mode_boxes.items() if box.isChecked()),
-            altitude_min_m=self.altitude_min.value(), altitude_max_m=self.altitude_max.value(),
+            altitude_min_m=value(self.altitude_min), altitude_max_m=value(self.altitude_max),
             altitude_step_m=self.altitude_step.value(), max_coverage=self.max_coverage.value(),
             min_depression_deg=self.min_depression.value(), within=self.within.value() / 100.0,
-            required_sigma_z_m=self.required.value())
+            required_sigma_z_m=value(self.required))
 
     @property
     def running(self) -> bool:
@@ -273,13 +357,25 @@ class SearchDialog(QDialog):
         self.summary.setText("Searching…" + (" (the previous plans stay until this run is done)"
                                              if self.outcome is not None else ""))
         base, bid, bounds, relay, flag = self.base, self.bid, self.bounds(), self._relay, self._cancel
-        block, dem_path = self.block, self.dem_path
+        block, dem_path, project_file, scope = self.block, self.dem_path, self.project_file, self.current_scope()
+        # The worker reads a snapshot, never the live project (the dialog stays open while the table is edited).
+        project = None if scope.kind == "scenario" else copy.deepcopy(self.editor.document.project)
+        self._run_job = None if project is None else project.job
 
         def job() -> None:
+            def progress(fraction: float) -> None:
+                emit_if_alive(relay.progress, fraction)
+
             try:
-                outcome: object = run_search(base, bid, bounds, block, dem_path,
-                                             lambda f: emit_if_alive(relay.progress, f),
-                                             lambda text: emit_if_alive(relay.phase, text), flag.is_set)
+                outcome: object
+                if scope.kind == "job":
+                    outcome = search_job(project, bounds, project_file, progress, flag.is_set)
+                elif scope.kind == "block":
+                    _base, result = search_block(project, scope.block, bounds, project_file, progress, flag.is_set)
+                    outcome = SearchOutcome(result, over_dem=any(plan.terrain is not None for plan in result.plans))
+                else:
+                    outcome = run_search(base, bid, bounds, block, dem_path, progress,
+                                         lambda text: emit_if_alive(relay.phase, text), flag.is_set)
             except Exception as error:  # noqa: BLE001 - shown in the dialog, never lost in the thread
                 outcome = error
             emit_if_alive(relay.finished, outcome)
@@ -309,7 +405,7 @@ class SearchDialog(QDialog):
             if self.outcome is None:
                 self.summary.setText("Cancelled: no plans.")
                 return
-            self.show_result(self.outcome.result, self._terrain_note(self.outcome))  # the last run's, kept
+            self._show(self.outcome)  # the last run's, kept
             self.summary.setText("Cancelled: the plans of the previous run are kept. " + self.summary.text())
             return
         if isinstance(outcome, PlanError):
@@ -318,12 +414,22 @@ class SearchDialog(QDialog):
         if isinstance(outcome, BaseException):
             self.summary.setText(f"The search failed: {type(outcome).__name__}: {outcome}")
             return
-        assert isinstance(outcome, SearchOutcome)
+        assert isinstance(outcome, (SearchOutcome, JobSearch))
         self.outcome = outcome
-        self.show_result(outcome.result, self._terrain_note(outcome))
+        if isinstance(outcome, JobSearch):
+            self._found_job = self._run_job
+        self._show(outcome)
+
+    def _show(self, outcome: SearchOutcome | JobSearch) -> None:
+        if isinstance(outcome, JobSearch):
+            self.show_job(outcome)
+        else:
+            self.show_result(outcome.result, self._terrain_note(outcome))
 
     def _terrain_note(self, outcome: SearchOutcome) -> str:
         """The sentence saying over what the plans are ranked, when the project has a DEM."""
+        if outcome.over_dem and self.dem_path is None:  # a block of the job over its own DEM
+            return "Checked over the block's DEM: the figures are over its cells, shadow, layover and no stereo failing. "
         if self.dem_path is None:
             return ""
         if outcome.dem_refused:
@@ -337,7 +443,10 @@ class SearchDialog(QDialog):
     def show_result(self, result: SearchResult, note: str = "") -> None:
         """Fill the table with the plans found (cheapest first) and say what binds; ``note`` goes after the
         count of candidates."""
-        self.result = result
+        self.result, self.found = result, None
+        self.add_button.setText("&Add to table")
+        self.add_button.setToolTip("Add the selected plans (or the cheapest and the Pareto front) as scenarios; "
+                                   "one undo step")
         self.progress.setValue(1000)
         head = f"{result.candidates:,} candidates in {result.seconds:.1f} s. " + note
         if result.best is None:
@@ -363,6 +472,35 @@ class SearchDialog(QDialog):
         self.table.resizeColumnsToContents()
         self.add_button.setEnabled(bool(result.plans))
 
+    def show_job(self, found: JobSearch) -> None:
+        """One row a block: the plan the job flies on it and its place in the block's own ranking; the job's
+        total, sorties and days, and what leaving the cheapest plans saved, above."""
+        self.result, self.found = None, found
+        self.progress.setValue(1000)
+        self.add_button.setText("&Fly these plans")
+        self.add_button.setToolTip("Add each block's plan as a scenario and fly it on its block; one undo step")
+        candidates = sum(b.result.candidates for b in found.blocks)
+        seconds = sum(b.result.seconds for b in found.blocks)
+        words = " ".join(line.strip() for line in job_outcome_lines(found, self.bid.currency))
+        self.summary.setText(f"{candidates:,} candidates over {len(found.blocks)} blocks in {seconds:.1f} s. {words}.")
+        self.table.setSortingEnabled(False)
+        self._set_columns(JOB_COLUMNS)
+        self.table.setRowCount(len(found.blocks))
+        for row, block in enumerate(found.blocks):
+            plan = block.chosen
+            cells = [QTableWidgetItem(block.block)]
+            if plan is None:
+                cells.append(QTableWidgetItem(f"no plan: {block.result.reason}"))
+            else:
+                rank = "its cheapest" if block.rank == 0 else f"{block.rank + 1} of {len(block.result.plans)}"
+                cells += [QTableWidgetItem(plan.scenario.name), _NumberItem(rank, block.rank or 0),
+                          *_figure_cells(plan)[:4],
+                          QTableWidgetItem("the block" if plan.terrain is None else "its DEM")]
+            for column, cell in enumerate(cells):
+                self.table.setItem(row, column, cell)
+        self.table.resizeColumnsToContents()
+        self.add_button.setEnabled(found.project is not None)
+
     def _set_columns(self, columns: tuple[str, ...]) -> None:
         self.table.setColumnCount(len(columns))
         self.table.setHorizontalHeaderLabels(columns)
@@ -380,8 +518,10 @@ class SearchDialog(QDialog):
         chosen = [self.result.best] if self.result.best is not None else []
         return chosen + [p for p in self.result.pareto if p is not self.result.best]
 
-    def add_to_table(self) -> cmd.RefusedEdit | None:
-        """Insert the chosen plans below the base scenario as one undo step."""
+    def add_to_table(self) -> PlanError | None:
+        """Insert the chosen plans below the base scenario as one undo step (in a job's search: fly them)."""
+        if self.found is not None:
+            return self.fly_job_plans()
         plans = self.chosen_plans()
         if not plans:
             return None
@@ -396,6 +536,33 @@ class SearchDialog(QDialog):
         refused = self.editor.submit(cmd.InsertScenarios(rows, tuple(scenarios), f"Add searched plan{plural}"))
         if refused is None:
             self.summary.setText(f"Added {len(scenarios)} plan{plural} to the table (Undo takes them out).")
+        return refused
+
+    def fly_job_plans(self) -> PlanError | None:
+        """The job's search's plans added as scenarios (after the table's rows) and each flown on its block:
+        one undo step.  The project as it is now: edits made while the dialog was open are kept."""
+        assert self.found is not None
+        project = self.editor.document.project
+        if project.job != self._found_job:
+            error = PlanError("project.job", None, "has changed since the search (its blocks, base, aircraft, days "
+                                                   "or wind): the plans were chosen for the job as it was; run the "
+                                                   "search again")
+            self.summary.setText(f"Cannot fly these plans: {describe(error)}")
+            return error
+        choices = {b.block: b.chosen for b in self.found.blocks if b.chosen is not None}
+        try:
+            flying = job_flying(project, choices)
+        except PlanError as error:  # a block renamed or deleted since the search, a ceiling lowered
+            self.summary.setText(f"Cannot fly these plans: {describe(error)}")
+            return error
+        count = len(project.scenarios)
+        added = tuple(flying.scenarios[count:])
+        label = "Fly the job's searched plans"
+        refused = self.editor.submit(cmd.InsertScenarios(tuple(range(count, count + len(added))), added, label),
+                                     cmd.SetJob(project.job, flying.job, label), label=label)
+        if refused is None:
+            self.summary.setText(f"Added {len(added)} plans to the table and set them on their blocks "
+                                 "(Undo takes them out).")
         return refused
 
     def done(self, result: int) -> None:  # noqa: D102 - closing stops a running search first

@@ -24,9 +24,9 @@ from ..core.plan_error import PlanError
 from ..project.bidding import JobBid, job_bid
 from ..project.job import block_as_project, validate_job
 from ..project.project import Project
-from ..project.sortie_files import job_json
+from ..project.sortie_files import days_words, job_json
 from ..project.terrain import project_dem, terrain_path
-from ..textformat import percent
+from ..textformat import counted, percent
 from .optimiser import Plan, SearchBounds, SearchResult, plan_json, result_json, search
 from .terrain import over_terrain
 
@@ -232,20 +232,25 @@ def job_search_text(project: Project, found: JobSearch) -> str:
                      f"{plan.mean_sigma_z_m:.1f} m over {where}, {percent(plan.block_share_within_requirement)} "
                      "of the block within the requirement")
     lines.append("")
+    lines += job_outcome_lines(found, currency)
+    return "\n".join(lines)
+
+
+def job_outcome_lines(found: JobSearch, currency: str) -> list[str]:
+    """What the job's search came to: its total, its sorties and days, and what leaving the cheapest plans
+    saved (or why there is no job plan).  `job_search_text` ends with them; the app's dialog shows them."""
     if found.bid is None:
-        lines.append(f"No job plan: {found.reason}")
-        return "\n".join(lines)
+        return [f"No job plan: {found.reason}"]
     bid = found.bid.bid
-    lines.append(f"Job total {bid.total:,.0f} {currency} (before margin and tax; grand total "
-                 f"{bid.grand_total:,.0f} {currency})")
+    lines = [f"Job total {bid.total:,.0f} {currency} (before margin and tax; grand total "
+             f"{bid.grand_total:,.0f} {currency})"]
     plan = found.bid.sorties
     if plan is None:
         lines.append("  no base: the typed transit and turn time are priced")
     else:
-        days = plan.days
-        lines.append(f"  {len(plan.sorties)} sorties from {plan.base.name}, {plan.flight_hours:.2f} flight hours "
-                     f"({plan.ferry_hours:.2f} h ferry, {plan.on_line_hours:.2f} h on line, {plan.turn_hours:.2f} h "
-                     f"turns); {days.flying_days} flying days, {days.days_on_site} days on site")
+        lines.append(f"  {counted(len(plan.sorties), 'sortie')} from {plan.base.name}, {plan.flight_hours:.2f} flight "
+                     f"hours ({plan.ferry_hours:.2f} h ferry, {plan.on_line_hours:.2f} h on line, "
+                     f"{plan.turn_hours:.2f} h turns); {days_words(plan.days)}")
     if found.cheapest_total is not None and found.cheapest_total > bid.total + 0.5:
         lines.append(f"  {found.cheapest_total - bid.total:,.0f} {currency} less than every block on its own "
                      f"cheapest plan ({found.cheapest_total:,.0f} {currency})")
@@ -253,4 +258,4 @@ def job_search_text(project: Project, found: JobSearch) -> str:
         lines.append("  every block on its own cheapest plan leaves a line no sortie can fly")
     else:
         lines.append("  every block flies its own cheapest plan: no other choice lowers the job's total")
-    return "\n".join(lines)
+    return lines

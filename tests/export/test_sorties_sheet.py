@@ -119,6 +119,9 @@ def test_the_proposal_states_the_sorties_and_days_and_prices_the_job(tmp_path):
     text = " ".join(text.split())  # lines wrap anywhere
     result = job_bid(project)
     days = result.sorties.days
-    assert f"{len(result.sorties.sorties)} sorties over {days.flying_days} flying day(s)" in text
-    assert f"{days.days_on_site} days on site ({days.standby_days} standby)" in text
+    def words(number, noun):  # the noun agreeing with its number: "1 flying day", "2 sorties"
+        return f"{number} {noun if number == 1 else noun + 's'}"
+
+    assert f"{words(len(result.sorties.sorties), 'sortie')} over {words(days.flying_days, 'flying day')}" in text
+    assert f"{words(days.days_on_site, 'day')} on site ({days.standby_days} standby)" in text
     assert f"{client_price(result.bid, project.bid).grand_total:,.2f}" in text
