@@ -251,9 +251,8 @@ class SearchDialog(QDialog):
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
         self.table.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
         self.table.setSortingEnabled(True)
-        self.add_button = QPushButton("&Add to table")
-        self.add_button.setToolTip("Add the selected plans (or the cheapest and the Pareto front) as scenarios; "
-                                   "one undo step")
+        self.add_button = QPushButton()
+        self._name_add_button(job=False)
         self.add_button.setEnabled(False)
         self.add_button.clicked.connect(self.add_to_table)
         close = QPushButton("Close")
@@ -315,6 +314,10 @@ class SearchDialog(QDialog):
                 box.setMinimum(0.0)
                 box.setSpecialValueText(EACH_BLOCK)
                 box.setValue(0.0)
+        if self.table.rowCount() == 0:  # no plans shown yet: the columns and the button this scope's will have
+            self._name_add_button(job=scope.kind == "job")
+            self._set_columns(JOB_COLUMNS if scope.kind == "job" else
+                              TERRAIN_COLUMNS if self.dem_path is not None and scope.kind == "scenario" else COLUMNS)
         if scope.kind == "job":
             self.summary.setText("Every block is searched from the scenario flown on it, over its DEM where it has "
                                  "one; then each block flies the plan that makes the job's bid lowest.")
@@ -444,9 +447,7 @@ class SearchDialog(QDialog):
         """Fill the table with the plans found (cheapest first) and say what binds; ``note`` goes after the
         count of candidates."""
         self.result, self.found = result, None
-        self.add_button.setText("&Add to table")
-        self.add_button.setToolTip("Add the selected plans (or the cheapest and the Pareto front) as scenarios; "
-                                   "one undo step")
+        self._name_add_button(job=False)
         self.progress.setValue(1000)
         head = f"{result.candidates:,} candidates in {result.seconds:.1f} s. " + note
         if result.best is None:
@@ -477,11 +478,11 @@ class SearchDialog(QDialog):
         total, sorties and days, and what leaving the cheapest plans saved, above."""
         self.result, self.found = None, found
         self.progress.setValue(1000)
-        self.add_button.setText("&Fly these plans")
-        self.add_button.setToolTip("Add each block's plan as a scenario and fly it on its block; one undo step")
+        self._name_add_button(job=True)
         candidates = sum(b.result.candidates for b in found.blocks)
         seconds = sum(b.result.seconds for b in found.blocks)
-        words = " ".join(line.strip() for line in job_outcome_lines(found, self.bid.currency))
+        sentences = [line.strip() for line in job_outcome_lines(found, self.bid.currency)]
+        words = ". ".join(text[:1].upper() + text[1:] for text in sentences)
         self.summary.setText(f"{candidates:,} candidates over {len(found.blocks)} blocks in {seconds:.1f} s. {words}.")
         self.table.setSortingEnabled(False)
         self._set_columns(JOB_COLUMNS)
@@ -500,6 +501,15 @@ class SearchDialog(QDialog):
                 self.table.setItem(row, column, cell)
         self.table.resizeColumnsToContents()
         self.add_button.setEnabled(found.project is not None)
+
+    def _name_add_button(self, job: bool) -> None:
+        if job:
+            self.add_button.setText("&Fly these plans")
+            self.add_button.setToolTip("Add each block's plan as a scenario and fly it on its block; one undo step")
+        else:
+            self.add_button.setText("&Add to table")
+            self.add_button.setToolTip("Add the selected plans (or the cheapest and the Pareto front) as scenarios; "
+                                       "one undo step")
 
     def _set_columns(self, columns: tuple[str, ...]) -> None:
         self.table.setColumnCount(len(columns))

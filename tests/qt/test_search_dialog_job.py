@@ -61,6 +61,8 @@ def test_a_job_opens_on_the_whole_job_each_block_setting_its_requirement_and_alt
                       Scope("scenario")]
     for box in (dialog.required, dialog.altitude_min, dialog.altitude_max):
         assert box.text() == EACH_BLOCK
+    headers = [dialog.table.horizontalHeaderItem(c).text() for c in range(dialog.table.columnCount())]
+    assert headers == list(JOB_COLUMNS) and dialog.add_button.text() == "&Fly these plans"
     bounds = dialog.bounds()
     assert bounds.required_sigma_z_m is None and bounds.altitude_min_m is None and bounds.altitude_max_m is None
     dialog.required.setValue(50.0)  # typed: every block's requirement
