@@ -22,7 +22,7 @@ from ..geo.layout import located_plan
 from ..geo.located import LocatedBlock
 from ..textformat import ordinal
 from .dem import Bounds, Dem, DemTooLarge, read_dem
-from .evaluate import Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
+from .evaluate import OUTSIDE, Cancelled, Progress, TerrainFigures, TerrainResult, evaluate_terrain
 from .overview import overview
 from .windows import MAP_CELLS, ArraySink, evaluate_by_windows
 
@@ -75,7 +75,7 @@ def terrain_result(scenario, block: LocatedBlock, dem: DemSource, run_in_m: floa
                    map_cells: int = MAP_CELLS, scheduler: str | None = None) -> TerrainResult:
     """σz and the masks of ``scenario`` over ``dem``: `evaluate_terrain` of a held DEM; of a `DemFile`, the
     windowed evaluation, its figures over every cell and its grids sampled to ``map_cells`` (``dem`` the
-    sampled heights, ``variances`` and the pairs' lines empty: a cell's breakdown is not kept).
+    sampled heights, ``variances`` those of the sampled cells; the pairs' lines are not kept).
 
     Raises
     ------
@@ -90,7 +90,9 @@ def terrain_result(scenario, block: LocatedBlock, dem: DemSource, run_in_m: floa
     sampled = sink.dem(windowed.plan)
     note = () if (sink.factor or 1) <= 1 else (f"evaluated by windows; {sampled_words(sink.factor)}",)
     sampled = dataclasses.replace(sampled, notes=windowed.notes + note)
-    return TerrainResult(sampled, sink.sigma_z_m, sink.mask, {}, located_plan(scenario, block, run_in_m).lines,
+    cells = np.flatnonzero(sink.mask.ravel() != OUTSIDE)  # the order of `TerrainResult.variances`
+    variances = {source: values.ravel()[cells] for source, values in sink.variances.items()}
+    return TerrainResult(sampled, sink.sigma_z_m, sink.mask, variances, located_plan(scenario, block, run_in_m).lines,
                          windowed.figures, sampled=int(sink.factor or 1))
 
 

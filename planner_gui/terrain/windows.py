@@ -18,6 +18,8 @@ and is read once, then cut in memory.
 
 from __future__ import annotations
 
+import dataclasses
+
 import importlib.util
 import math
 import os
@@ -67,6 +69,8 @@ class WindowJob:
     """The DEM file, read by the worker (GDAL, windowed)."""
     dem: Dem | None = None
     """Or the DEM window itself, already cut (a DEM held in memory)."""
+    sources: bool = False
+    """Send back each source's σz² too (`WindowPart.variances`: the map's read-out under the mouse)."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,9 @@ class WindowPart:
     """(rows, columns) float32: the DEM's heights there (the map's hillshade)."""
     error: str = ""
     """The `PlanError`'s message when the window could not be evaluated (said by the caller, in one line)."""
+    variances: dict[str, np.ndarray] | None = None
+    """(rows, columns) float32 σz² (m²) of each source (`evaluate.SOURCES`), NaN where σz is; only when the
+    job asked (`WindowJob.sources`)."""
 
 
 def evaluate_window(job: WindowJob, cancelled: Cancelled | None = None,
@@ -104,9 +111,17 @@ def evaluate_window(job: WindowJob, cancelled: Cancelled | None = None,
         return WindowPart(job.index, dem.x0, dem.y0, np.zeros((0, 0), np.float32), np.zeros((0, 0), np.uint8),
                           dem.notes)
     part = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
+    variances = None
+    if job.sources:
+        cells = np.flatnonzero(inside.ravel())  # the order of `TerrainResult.variances`
+        variances = {}
+        for source, values in result.variances.items():
+            grid = np.full(inside.size, np.nan, dtype=np.float32)
+            grid[cells] = values
+            variances[source] = grid.reshape(inside.shape)[part].copy()
     return WindowPart(job.index, dem.x0 + part[1].start * dem.dx, dem.y0 - part[0].start * dem.dy,
                       result.sigma_z_m[part].copy(), result.mask[part].copy(), dem.notes,
-                      dem.heights_m[part].copy())
+                      dem.heights_m[part].copy(), variances=variances)
 
 
 @dataclass(frozen=True)
@@ -462,6 +477,8 @@ def evaluate_by_windows(scenario, block: LocatedBlock, dem: Dem | str | os.PathL
     report = progress or (lambda fraction: None)
     report(0.0)
     plan = plan_windows(scenario, block, dem, run_in_m, side_nodes or WINDOW_SIDE_NODES)
+    if getattr(sink, "wants_sources", False):
+        plan = dataclasses.replace(plan, jobs=tuple(dataclasses.replace(job, sources=True) for job in plan.jobs))
     sums = FigureSums(scenario.required_sigma_z_m, plan.reference.is_geographic)
     notes: list[str] = list(plan.reference.notes)
     low, high = [math.inf, math.inf], [-math.inf, -math.inf]
@@ -488,12 +505,17 @@ class ArraySink:
     smallest factor that keeps the canvas within ``max_cells``): the app's map and the exports' pictures of a
     block of any size, the figures staying those of every cell (`FigureSums`)."""
 
+    wants_sources = True
+    """The windows send each source's σz² (`WindowJob.sources`), gathered as ``variances``."""
+
     def __init__(self, factor: int | None = 1, max_cells: int = MAP_CELLS) -> None:
         self.factor = factor
         self.max_cells = max_cells
         self.sigma_z_m: np.ndarray | None = None
         self.mask: np.ndarray | None = None
         self.heights_m: np.ndarray | None = None
+        self.variances: dict[str, np.ndarray] = {}
+        """Each source's σz² (m²) on the canvas, NaN where σz is."""
 
     def __call__(self, plan: WindowPlan, part: WindowPart) -> None:
         if self.mask is None:
@@ -519,6 +541,9 @@ class ArraySink:
         own = mask != OUTSIDE  # the windows' cells are disjoint: only the part's own cells are written
         self.sigma_z_m[target] = np.where(own, part.sigma_z_m[taken], self.sigma_z_m[target])
         self.mask[target] = np.where(own, mask, self.mask[target])
+        for source, values in (part.variances or {}).items():
+            held = self.variances.setdefault(source, np.full(self.mask.shape, np.nan, dtype=np.float32))
+            held[target] = np.where(own, values[taken], held[target])
         if part.heights_m is not None:
             held = self.heights_m[target]
             self.heights_m[target] = np.where(np.isnan(held), part.heights_m[taken], held)

@@ -91,11 +91,12 @@ def test_a_dem_whose_window_is_too_large_to_hold_is_evaluated_by_windows(make_wi
     finally:
         lane.close()
     result = view.data.result
-    assert result.variances == {}  # the windowed route: figures over every cell, no per-cell breakdown
+    assert set(result.variances) == {"range", "across", "vertical", "orthogonality"}  # the read-out's shares
     assert result.figures.cells == expected.cells
     assert result.figures.share_within_requirement == pytest.approx(expected.share_within_requirement, abs=1e-12)
     assert result.figures.mean_sigma_z_m == pytest.approx(expected.mean_sigma_z_m, rel=1e-9)
-    assert "σz" in view.data.describe(*_a_visible_cell(view.data))
+    text = view.data.describe(*_a_visible_cell(view.data))
+    assert "σz" in text and "range" in text and "%" in text, text  # each source's share, as over a held DEM
     view.wait()
 
 

@@ -68,6 +68,16 @@ def test_a_dem_file_gives_the_held_dems_figures_and_a_sampled_map(rough_file, mo
     np.testing.assert_array_equal(sampled.sigma_z_m[inside], whole.sigma_z_m[rows[inside], cols[inside]])
     block_cells = inside & (sampled.mask != OUTSIDE)  # heights are kept under the block's cells
     np.testing.assert_array_equal(dem.heights_m[block_cells], held.heights_m[rows[block_cells], cols[block_cells]])
+    # Each source's σz² at the sampled cells (the map's read-out under the mouse), as the held route has it.
+    held_cells, sampled_cells = np.flatnonzero(whole.mask.ravel() != OUTSIDE), np.flatnonzero(sampled.mask.ravel() != OUTSIDE)
+    assert set(sampled.variances) == set(whole.variances)
+    for source, values in whole.variances.items():
+        grid = np.full(whole.mask.size, np.nan, dtype=np.float32)
+        grid[held_cells] = values
+        expected = grid.reshape(whole.mask.shape)[rows[block_cells], cols[block_cells]]
+        got = np.full(sampled.mask.size, np.nan, dtype=np.float32)
+        got[sampled_cells] = sampled.variances[source]
+        np.testing.assert_array_equal(got.reshape(sampled.mask.shape)[block_cells], expected, err_msg=source)
     assert np.count_nonzero(sampled.mask != OUTSIDE) == pytest.approx(cells / k**2, rel=0.1)
     assert any(f"every {k}{'rd' if k == 3 else 'th'} cell" in note for note in dem.notes)
     assert terrain_figures(scenario, block, DemFile(path)) == f
