@@ -50,9 +50,10 @@ def percent(share: float) -> str:
 
 
 def counted(number: float, singular: str, plural: str | None = None) -> str:
-    """``1 sortie``, ``2 sorties``, ``1 flying day``, ``0 standby days``: the noun agreeing with the number."""
-    noun = singular if number == 1 else (plural or singular + "s")
-    return f"{number:,g} {noun}" if isinstance(number, float) else f"{number:,} {noun}"
+    """``1 sortie``, ``2 sorties``, ``1 flying day``, ``6.5 crew days``: the number (to two places, thousands
+    separated) and the noun agreeing with the number as written."""
+    text = f"{number:,}" if isinstance(number, int) else f"{number:,.2f}".rstrip("0").rstrip(".")
+    return f"{text} {singular if text == '1' else (plural or singular + 's')}"
 
 
 def ordinal(number: int) -> str:

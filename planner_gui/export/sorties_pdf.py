@@ -22,7 +22,7 @@ def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_sty
     if job is None or job.base is None or plan is None:
         return []
     aircraft, days = job.aircraft, plan.days
-    story: list = [Paragraph(text(f"The job: {len(job.blocks)} block(s) flown from {job.base.name}"), styles["title"]),
+    story: list = [Paragraph(text(f"The job: {counted(len(job.blocks), 'block')} flown from {job.base.name}"), styles["title"]),
                    Paragraph(text(
                        f"{aircraft.name}: {aircraft.true_airspeed_kmh:,.0f} km/h on line, {aircraft.ferry_speed_kmh:,.0f}"
                        f" km/h ferry, endurance {aircraft.endurance_h:g} h with {aircraft.reserve_h:g} h reserve, turns "

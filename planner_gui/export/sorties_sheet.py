@@ -22,6 +22,7 @@ from ..core.plan import CEIL_DECIMALS
 from ..project.bidding import job_bid
 from ..project.project import Project
 from ..project.job import first_by_name
+from ..textformat import counted
 
 SORTIES_SHEET = "Sorties"
 BOLD = Font(bold=True)
@@ -183,7 +184,7 @@ def write_job_sheet(workbook: Workbook, project: Project) -> dict[str, tuple[str
     assert job is not None and job.base is None
     result = job_bid(project)
     ws = workbook.create_sheet(JOB_SHEET)
-    ws["A1"] = f"The job: {len(job.blocks)} block(s), no base"
+    ws["A1"] = f"The job: {counted(len(job.blocks), 'block')}, no base"
     ws["A1"].font = Font(bold=True, size=14)
     ws["A2"] = ("Without a base the bid prices the typed transit, turn time, standby and crew days over every "
                 "block's lines (SPEC §17); set the base in the app to plan sorties. Yellow cells are editable.")

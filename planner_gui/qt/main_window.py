@@ -527,6 +527,9 @@ class MainWindow(QMainWindow):
         self._update_title()
         self._shown = None
         self.whatif.forget()
+        if self.search_dialog is not None:  # its plans and its base were the previous project's
+            self.search_dialog.shutdown()
+            self.search_dialog.close()
         if terrain_path(self.document.project, self.files.path) is not None:  # a terrain project opens on its map
             self.side_tabs.setCurrentWidget(self.terrain_map)
         elif self.document.project.images and not self.document.project.scenarios:  # satellite only
@@ -910,9 +913,7 @@ class MainWindow(QMainWindow):
         if self.search_dialog is not None:  # one dialog at a time: the old one's search stops with it
             self.search_dialog.close()
             self.search_dialog.deleteLater()
-        project = self.document.project
-        self.search_dialog = SearchDialog(self.document.scenarios[row], project.bid, self.editor, row + 1, self,
-                                          block=project.block, dem_path=terrain_path(project, self.files.path),
+        self.search_dialog = SearchDialog(self.document.scenarios[row], self.editor, row + 1, self,
                                           project_file=None if self.files.path is None else Path(self.files.path))
         self.search_dialog.show()
 

@@ -34,6 +34,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QProgressBar,
     QPushButton,
+    QSizePolicy,
     QSpinBox,
     QTableWidget,
     QTableWidgetItem,
@@ -59,10 +60,10 @@ from ..search.optimiser import (
     SearchResult,
     search,
 )
-from ..search.job import JobSearch, job_flying, job_outcome_lines, search_block, search_job
+from ..search.job import JobSearch, check_ceiling, job_flying, job_outcome_lines, search_block, search_job
 from ..search.terrain import over_terrain
-from ..project.terrain import shared_dem
-from ..textformat import metres, percent
+from ..project.terrain import shared_dem, terrain_path
+from ..textformat import counted, metres, percent
 from .messages import describe
 from .models.undo import ProjectEditor
 from .worker import emit_if_alive, join_all, start_thread
@@ -70,7 +71,8 @@ from .worker import emit_if_alive, join_all, start_thread
 COLUMNS = ("Plan", "Bid total", "Lines", "Mean σz (m)", "Within requirement", "Pareto")
 TERRAIN_COLUMNS = ("Plan", "Bid total", "Lines", "Mean σz (m)\nover the DEM", "Within req.\nover the DEM",
                    "LE90 (m)\nover the DEM", "Shadow", "Layover", "No stereo", "Pareto")
-JOB_COLUMNS = ("Block", "Plan flown", "Its rank", "Block bid", "Lines", "Mean σz (m)", "Within requirement",
+JOB_BID_COLUMN = "Block's own bid"
+JOB_COLUMNS = ("Block", "Plan flown", "Its rank", JOB_BID_COLUMN, "Lines", "Mean σz (m)", "Within requirement",
                "Checked over")
 FLAT_WIDTH, TERRAIN_WIDTH = 900, 1340
 """The dialog's width without and with the terrain's columns (a plan's name then still fits on one line)."""
@@ -159,31 +161,29 @@ class SearchDialog(QDialog):
     ----------
     base : Scenario
         The scenario whose sensor, error budget, terrain and requirement the search keeps.
-    bid : BidInputs
-        The project's bid inputs.
     editor : ProjectEditor
-        Where "Add to table" submits its one command.
+        The project (its bid inputs and job as they are when Run is pressed) and where "Add to table" submits
+        its one command.
     insert_row : int
         Where the added plans go in the table.
-    block : LocatedBlock, optional
-        The project's located block: the plans are costed and checked over its polygon.
-    dem_path : Path, optional
-        The project's DEM (`planner_gui.project.terrain.terrain_path`): the plans found are re-checked and
-        re-ranked over it.
+    project_file : Path, optional
+        The project's file: the DEMs' paths are taken relative to it.
     """
 
-    def __init__(self, base: Scenario, bid: BidInputs, editor: ProjectEditor, insert_row: int,
-                 parent: QWidget | None = None, block: LocatedBlock | None = None,
-                 dem_path: Path | None = None, project_file: Path | None = None) -> None:
+    def __init__(self, base: Scenario, editor: ProjectEditor, insert_row: int, parent: QWidget | None = None,
+                 project_file: Path | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Find the cheapest plan")
-        self.base, self.bid, self.editor, self.insert_row = base, bid, editor, insert_row
-        self.block, self.dem_path, self.project_file = block, dem_path, project_file
+        self.base, self.editor, self.insert_row, self.project_file = base, editor, insert_row, project_file
+        self.block: LocatedBlock | None = None
+        self.dem_path: Path | None = None
+        self._follow_project()
         self.result: SearchResult | None = None
         self.found: JobSearch | None = None
         """The job's search shown (None while a scenario's or a block's plans are)."""
-        self._found_job = self._run_job = None
-        """The job as the search shown, and as the running one, found it (its plans are for that job only)."""
+        self._found_inputs: tuple | None = None
+        self._run_inputs: tuple | None = None
+        """What the job's plans were chosen for (`_job_inputs`), of the search shown and of the running one."""
         self.outcome: SearchOutcome | JobSearch | None = None
         # A Python thread per run (`worker`): pyproj, reprojecting the DEM, crashed in QThreadPool threads.
         self._thread: threading.Thread | None = None
@@ -220,19 +220,18 @@ class SearchDialog(QDialog):
         self.scope = QComboBox()
         self.scope.setToolTip("What to search: the selected scenario on the project's block, or in a job the whole "
                               "job (the plans that make the job's bid lowest) or one of its blocks")
-        job = editor.document.project.job
-        if job is not None and job.blocks:
-            self.scope.addItem(f"The whole job: its {len(job.blocks)} blocks, the job's bid decides", Scope("job"))
-            for job_block in job.blocks:
-                self.scope.addItem(f"Block “{job_block.name}”, from “{job_block.scenario}”",
-                                   Scope("block", job_block.name))
-        self.scope.addItem(f"“{base.name}” alone, on the project's block", Scope("scenario"))
-        self._scenario_values = {box: box.value() for box in (self.required, self.altitude_min, self.altitude_max)}
-        self._scenario_minimum = {box: box.minimum() for box in self._scenario_values}
+        self._per_block = (self.required, self.altitude_min, self.altitude_max)
+        self._least = {box: box.minimum() for box in self._per_block}
+        # What each kind of scope's boxes hold (a job's and its blocks' share theirs; None: as each block's).
+        self._typed: dict[str, dict[QDoubleSpinBox, float | None]] = {
+            "scenario": {box: box.value() for box in self._per_block}, "job": dict.fromkeys(self._per_block)}
+        self._kind = "scenario"
+        self._shown_scope: Scope | None = None
+        self._fill_scopes()
+        self.scope_label = QLabel("Search")
 
         form = QFormLayout()
-        if self.scope.count() > 1:
-            form.addRow("Search", self.scope)
+        form.addRow(self.scope_label, self.scope)
         for name, widget in (("modes", modes_row), ("required_sigma_z_m", self.required),
                              ("within", self.within), ("altitude_min_m", self.altitude_min),
                              ("altitude_max_m", self.altitude_max), ("altitude_step_m", self.altitude_step),
@@ -245,11 +244,11 @@ class SearchDialog(QDialog):
         self.progress.setRange(0, 1000)
         self.summary = QLabel()
         self.summary.setWordWrap(True)
-        self.table = QTableWidget()
-        self._set_columns(COLUMNS if dem_path is None else TERRAIN_COLUMNS)
+        # Never squeezed below its lines (the job's sentences take three at 1366 × 768): the table gives way.
+        self.summary.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Minimum)
+        self.table = QTableWidget()  # its columns: the scope's (`_clear_plans`)
         self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setEditTriggers(QAbstractItemView.EditTrigger.NoEditTriggers)
-        self.table.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)
         self.table.setSortingEnabled(True)
         self.add_button = QPushButton()
         self._name_add_button(job=False)
@@ -271,9 +270,11 @@ class SearchDialog(QDialog):
         layout.addWidget(self.summary)
         layout.addWidget(self.table, 1)
         layout.addLayout(bottom)
-        self.resize(self._width(FLAT_WIDTH if dem_path is None else TERRAIN_WIDTH), 600)
+        self.resize(self._width(FLAT_WIDTH if self.dem_path is None else TERRAIN_WIDTH), 600)
         self.scope.currentIndexChanged.connect(self._scope_changed)
         self._scope_changed()
+        # Blocks added, renamed or deleted (an edit, an undo, a redo): the Search list follows.
+        editor.undo_stack.indexChanged.connect(self._project_changed)
 
     def _width(self, wanted: int) -> int:
         """``wanted``, or the screen's available width less a window frame when that is narrower."""
@@ -294,6 +295,38 @@ class SearchDialog(QDialog):
     def current_scope(self) -> Scope:
         return self.scope.currentData()
 
+    def _follow_project(self) -> None:
+        """The project's located block and DEM as they are now (the scenario's own search runs over them)."""
+        project = self.editor.document.project
+        self.block, self.dem_path = project.block, terrain_path(project, self.project_file)
+
+    def _fill_scopes(self) -> None:
+        """The Search list from the project as it is: in a job, the whole job and each block; always the
+        selected scenario alone.  The scope chosen stays chosen while it exists."""
+        current = self.scope.currentData()
+        job = self.editor.document.project.job
+        self.scope.blockSignals(True)
+        self.scope.clear()
+        if job is not None and job.blocks:
+            self.scope.addItem(f"The whole job: its {counted(len(job.blocks), 'block')}, the job's bid decides",
+                               Scope("job"))
+            for job_block in job.blocks:
+                self.scope.addItem(f"Block “{job_block.name}”, from “{job_block.scenario}”",
+                                   Scope("block", job_block.name))
+        self.scope.addItem(f"“{self.base.name}” alone, on the project's block", Scope("scenario"))
+        kept = next((i for i in range(self.scope.count()) if self.scope.itemData(i) == current), 0)
+        self.scope.setCurrentIndex(kept)
+        self.scope.blockSignals(False)
+        if hasattr(self, "scope_label"):
+            self.scope_label.setVisible(self.scope.count() > 1)
+            self.scope.setVisible(self.scope.count() > 1)
+        if current is not None and self.current_scope() != current:
+            self._scope_changed()
+
+    def _project_changed(self, *_args: object) -> None:
+        if not self._running:  # while a run goes the list stays as it started (refilled when it ends)
+            self._fill_scopes()
+
     def set_scope(self, kind: str, block: str = "") -> None:
         """Choose what the next run searches (`Scope`)."""
         wanted = Scope(kind, block)
@@ -303,21 +336,20 @@ class SearchDialog(QDialog):
         self.scope.setCurrentIndex(index)
 
     def _scope_changed(self) -> None:
-        """The job's scopes leave the requirement and the altitudes to each block's scenario (until typed)."""
+        """Another scope: its own typed values back in the boxes (a job's leave the requirement and the
+        altitudes to each block's scenario until typed), and the last scope's plans taken away, so that Add
+        and Fly act only on plans of the scope shown."""
         scope = self.current_scope()
-        for box, value in self._scenario_values.items():
-            if scope.kind == "scenario":
-                box.setSpecialValueText("")
-                box.setMinimum(self._scenario_minimum[box])
-                box.setValue(value)
-            else:
-                box.setMinimum(0.0)
-                box.setSpecialValueText(EACH_BLOCK)
-                box.setValue(0.0)
-        if self.table.rowCount() == 0:  # no plans shown yet: the columns and the button this scope's will have
-            self._name_add_button(job=scope.kind == "job")
-            self._set_columns(JOB_COLUMNS if scope.kind == "job" else
-                              TERRAIN_COLUMNS if self.dem_path is not None and scope.kind == "scenario" else COLUMNS)
+        kind = "scenario" if scope.kind == "scenario" else "job"
+        if kind != self._kind:
+            self._typed[self._kind] = {box: self._box_value(box) for box in self._per_block}
+            self._kind = kind
+            for box, value in self._typed[kind].items():
+                box.setSpecialValueText("" if kind == "scenario" else EACH_BLOCK)
+                box.setMinimum(self._least[box] if kind == "scenario" else 0.0)
+                box.setValue(box.minimum() if value is None else value)
+        if scope != self._shown_scope:
+            self._clear_plans(scope)
         if scope.kind == "job":
             self.summary.setText("Every block is searched from the scenario flown on it, over its DEM where it has "
                                  "one; then each block flies the plan that makes the job's bid lowest.")
@@ -330,12 +362,24 @@ class SearchDialog(QDialog):
 
     # -- running -----------------------------------------------------------------------------------------
 
+    @staticmethod
+    def _box_value(box: QDoubleSpinBox) -> float | None:
+        """The box's value, None while it shows its special text (`EACH_BLOCK`)."""
+        return None if box.specialValueText() and box.value() == box.minimum() else box.value()
+
+    def _clear_plans(self, scope: Scope) -> None:
+        """No plans shown: the columns and the button ``scope``'s plans will have."""
+        self.table.setRowCount(0)
+        self.result = self.found = self.outcome = None
+        self._shown_scope = scope
+        self._name_add_button(job=scope.kind == "job")
+        self.add_button.setEnabled(False)
+        self._set_columns(JOB_COLUMNS if scope.kind == "job" else
+                          TERRAIN_COLUMNS if self.dem_path is not None and scope.kind == "scenario" else COLUMNS)
+
     def bounds(self) -> SearchBounds:
         """The bounds as the dialog shows them (a box showing `EACH_BLOCK` gives None)."""
-
-        def value(box: QDoubleSpinBox) -> float | None:
-            return None if box.specialValueText() and box.value() == box.minimum() else box.value()
-
+        value = self._box_value
         return SearchBounds(
             modes=tuple(key for key, box in self.mode_boxes.items() if box.isChecked()),
             altitude_min_m=value(self.altitude_min), altitude_max_m=value(self.altitude_max),
@@ -354,16 +398,19 @@ class SearchDialog(QDialog):
             return
         self._cancel = threading.Event()  # a run's own flag: a late worker never sees the next run's
         self._running = True
+        self.scope.setEnabled(False)  # the plans shown at the end are of the scope the run started with
         self.run_button.setText("&Cancel")
         self.add_button.setEnabled(False)
         self.progress.setValue(0)
         self.summary.setText("Searching…" + (" (the previous plans stay until this run is done)"
                                              if self.outcome is not None else ""))
-        base, bid, bounds, relay, flag = self.base, self.bid, self.bounds(), self._relay, self._cancel
+        self._follow_project()
+        base, bid, bounds, relay, flag = self.base, self.editor.document.project.bid, self.bounds(), self._relay, \
+            self._cancel
         block, dem_path, project_file, scope = self.block, self.dem_path, self.project_file, self.current_scope()
         # The worker reads a snapshot, never the live project (the dialog stays open while the table is edited).
         project = None if scope.kind == "scenario" else copy.deepcopy(self.editor.document.project)
-        self._run_job = None if project is None else project.job
+        self._run_inputs = None if project is None else _job_inputs(project)
 
         def job() -> None:
             def progress(fraction: float) -> None:
@@ -371,6 +418,8 @@ class SearchDialog(QDialog):
 
             try:
                 outcome: object
+                if project is not None:  # the ceiling named as the dialog labels the bound
+                    check_ceiling(project, bounds, option="altitude_max_m")
                 if scope.kind == "job":
                     outcome = search_job(project, bounds, project_file, progress, flag.is_set)
                 elif scope.kind == "block":
@@ -403,7 +452,9 @@ class SearchDialog(QDialog):
 
     def _on_finished(self, outcome: object) -> None:
         self._running = False
+        self.scope.setEnabled(True)
         self.run_button.setText("&Run")
+        self._fill_scopes()  # the project may have changed during the run
         if isinstance(outcome, SearchCancelled):
             if self.outcome is None:
                 self.summary.setText("Cancelled: no plans.")
@@ -420,7 +471,7 @@ class SearchDialog(QDialog):
         assert isinstance(outcome, (SearchOutcome, JobSearch))
         self.outcome = outcome
         if isinstance(outcome, JobSearch):
-            self._found_job = self._run_job
+            self._found_inputs = self._run_inputs
         self._show(outcome)
 
     def _show(self, outcome: SearchOutcome | JobSearch) -> None:
@@ -448,13 +499,14 @@ class SearchDialog(QDialog):
         count of candidates."""
         self.result, self.found = result, None
         self._name_add_button(job=False)
+        self.table.clearContents()
         self.progress.setValue(1000)
         head = f"{result.candidates:,} candidates in {result.seconds:.1f} s. " + note
         if result.best is None:
             self.summary.setText(head + f"No plan: {result.reason}.")
         else:
             self.summary.setText(head + f"Cheapest: {result.best.scenario.name}, "
-                                        f"{result.best.bid_total:,.0f} {self.bid.currency}. "
+                                        f"{result.best.bid_total:,.0f} {self._currency()}. "
                                         f"What stops it from being cheaper: {result.binding_words}.")
         over_dem = any(plan.terrain is not None for plan in result.plans)
         columns = TERRAIN_COLUMNS if over_dem else COLUMNS
@@ -479,11 +531,13 @@ class SearchDialog(QDialog):
         self.result, self.found = None, found
         self.progress.setValue(1000)
         self._name_add_button(job=True)
+        self.table.clearContents()
         candidates = sum(b.result.candidates for b in found.blocks)
         seconds = sum(b.result.seconds for b in found.blocks)
-        sentences = [line.strip() for line in job_outcome_lines(found, self.bid.currency)]
+        sentences = [line.strip() for line in job_outcome_lines(found, self._currency())]
         words = ". ".join(text[:1].upper() + text[1:] for text in sentences)
-        self.summary.setText(f"{candidates:,} candidates over {len(found.blocks)} blocks in {seconds:.1f} s. {words}.")
+        self.summary.setText(f"{candidates:,} candidates over {counted(len(found.blocks), 'block')} in "
+                             f"{seconds:.1f} s. {words}.")
         self.table.setSortingEnabled(False)
         self._set_columns(JOB_COLUMNS)
         self.table.setRowCount(len(found.blocks))
@@ -502,6 +556,9 @@ class SearchDialog(QDialog):
         self.table.resizeColumnsToContents()
         self.add_button.setEnabled(found.project is not None)
 
+    def _currency(self) -> str:
+        return self.editor.document.project.bid.currency
+
     def _name_add_button(self, job: bool) -> None:
         if job:
             self.add_button.setText("&Fly these plans")
@@ -512,8 +569,17 @@ class SearchDialog(QDialog):
                                        "one undo step")
 
     def _set_columns(self, columns: tuple[str, ...]) -> None:
+        """``columns``, the plan's name taking the width left."""
+        header = self.table.horizontalHeader()
         self.table.setColumnCount(len(columns))
         self.table.setHorizontalHeaderLabels(columns)
+        for column in range(len(columns)):
+            header.setSectionResizeMode(column, QHeaderView.ResizeMode.Interactive)
+        header.setSectionResizeMode(columns.index("Plan flown") if columns is JOB_COLUMNS else 0,
+                                    QHeaderView.ResizeMode.Stretch)
+        if columns is JOB_COLUMNS:
+            self.table.horizontalHeaderItem(columns.index(JOB_BID_COLUMN)).setToolTip(
+                "The block's bid on its own; the job's total above prices the blocks together, from its sorties")
         self.table.resizeColumnsToContents()
 
     # -- adding ------------------------------------------------------------------------------------------
@@ -553,25 +619,23 @@ class SearchDialog(QDialog):
         one undo step.  The project as it is now: edits made while the dialog was open are kept."""
         assert self.found is not None
         project = self.editor.document.project
-        if project.job != self._found_job:
-            error = PlanError("project.job", None, "has changed since the search (its blocks, base, aircraft, days "
-                                                   "or wind): the plans were chosen for the job as it was; run the "
-                                                   "search again")
+        if _job_inputs(project) != self._found_inputs:
+            error = PlanError("", None, "the job has changed since the search (its blocks, base, aircraft, days or "
+                                        "wind, the bid's inputs or a block's scenario): the plans were chosen for "
+                                        "the job as it was; run the search again")
             self.summary.setText(f"Cannot fly these plans: {describe(error)}")
             return error
         choices = {b.block: b.chosen for b in self.found.blocks if b.chosen is not None}
-        try:
-            flying = job_flying(project, choices)
-        except PlanError as error:  # a block renamed or deleted since the search, a ceiling lowered
-            self.summary.setText(f"Cannot fly these plans: {describe(error)}")
-            return error
+        flying = job_flying(project, choices)  # the job the plans were chosen for: its rules hold
         count = len(project.scenarios)
         added = tuple(flying.scenarios[count:])
         label = "Fly the job's searched plans"
         refused = self.editor.submit(cmd.InsertScenarios(tuple(range(count, count + len(added))), added, label),
                                      cmd.SetJob(project.job, flying.job, label), label=label)
         if refused is None:
-            self.summary.setText(f"Added {len(added)} plans to the table and set them on their blocks "
+            self.add_button.setEnabled(False)  # flown: the job is no longer the one searched
+            self.summary.setText(f"Added {counted(len(added), 'plan')} to the table and set "
+                                 f"{'it on its block' if len(added) == 1 else 'them on their blocks'} "
                                  "(Undo takes them out).")
         return refused
 
@@ -579,6 +643,13 @@ class SearchDialog(QDialog):
         if self._running:
             self.shutdown()
         super().done(result)
+
+
+def _job_inputs(project: Project) -> tuple:
+    """What a job's plans are chosen for: the job, the bid's inputs and the scenario each block flies."""
+    flown = {s.name: s for s in project.scenarios}
+    blocks = () if project.job is None else tuple(flown.get(b.scenario) for b in project.job.blocks)
+    return project.job, project.bid, blocks
 
 
 def _figure_cells(plan: Plan) -> list[QTableWidgetItem]:

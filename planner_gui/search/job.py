@@ -83,8 +83,8 @@ def check_ceiling(project: Project, bounds: SearchBounds, option: str = "--altit
     if job is None or bounds.altitude_max_m is None or bounds.altitude_max_m <= job.aircraft.ceiling_m:
         return
     raise PlanError(option, bounds.altitude_max_m,
-                    f"is above the ceiling of the job's aircraft ({job.aircraft.ceiling_m:,.0f} m, "
-                    "project.job.aircraft.ceiling_m): no plan above it can be flown")
+                    f"is above the ceiling of the job's aircraft ({job.aircraft.ceiling_m:,.0f} m): no plan above "
+                    "it can be flown")
 
 
 def search_block(project: Project, name: str, bounds: SearchBounds,

@@ -23,7 +23,7 @@ from ..terrain.dem import Dem
 from ..terrain.evaluate import TerrainCancelled, TerrainFigures
 from ..terrain.overview import overview_factor
 from ..terrain.source import DemSource, cell_probe, dem_overview, reach, terrain_figures
-from ..textformat import percent
+from ..textformat import counted, percent
 from .optimiser import Plan, SearchCancelled, SearchResult, _pareto
 
 TERRAIN_BINDING = "terrain"
@@ -174,7 +174,8 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: DemSource, run_
                 f"{percent(figures.share_no_stereo)})")
         if kept:
             binding = TERRAIN_BINDING
-            words = (f"the terrain: {len(cheaper_dropped)} cheaper plan(s) fail over the DEM; the cheapest, "
+            words = (f"the terrain: {counted(len(cheaper_dropped), 'cheaper plan')} "
+                     f"{'fails' if len(cheaper_dropped) == 1 else 'fail'} over the DEM; the cheapest, "
                      + said)
         else:
             binding, words = None, ""
@@ -188,7 +189,7 @@ def over_terrain(result: SearchResult, block: LocatedBlock, dem: DemSource, run_
     cheaper_unchecked = [(p, e) for p, e in unchecked if not kept or p.bid_total < kept[0].bid_total]
     if cheaper_unchecked:
         plan, error = cheaper_unchecked[0]
-        note = (f"{len(cheaper_unchecked)} cheaper plan(s) could not be checked over the DEM; the cheapest, "
+        note = (f"{counted(len(cheaper_unchecked), 'cheaper plan')} could not be checked over the DEM; the cheapest, "
                 f"{plan.scenario.name} ({plan.bid_total:,.0f}): {error.message}")
         if kept:
             words = f"{words}; {note}" if words else note

@@ -13,6 +13,8 @@ def test_one_is_singular_and_every_other_number_plural():
     assert counted(6.5, "crew day") == "6.5 crew days"
     assert counted(1_200, "line") == "1,200 lines"
     assert counted(3, "box", "boxes") == "3 boxes"
+    assert counted(1_234_567.0, "crew day") == "1,234,567 crew days"  # not 1.23457e+06
+    assert counted(1.0000001, "crew day") == "1 crew day"  # agreeing with the number as written
 
 
 def test_the_days_of_a_one_day_job():

@@ -151,3 +151,103 @@ def test_cancelling_a_job_search_keeps_the_previous_runs_plans(make_window, qtbo
     qtbot.waitUntil(lambda: not dialog.running, timeout=60_000)
     assert dialog.summary.text().startswith("Cancelled: the plans of the previous run are kept")
     assert dialog.found is first and dialog.table.rowCount() == 2 and dialog.add_button.isEnabled()
+
+
+def test_fly_refuses_plans_chosen_before_a_blocks_scenario_or_the_bid_changed(make_window, qtbot):
+    window, dialog = open_job_dialog(make_window)
+    narrow(dialog)
+    run_to_the_end(qtbot, dialog)
+    flown = window.document.project.job.blocks[0].scenario
+    row = [s.name for s in window.document.scenarios].index(flown)
+    assert window.editor.submit(cmd.set_cells(window.document.project, {(row, "required_sigma_z_m"): 20.0})) is None
+    count, steps = len(window.document), window.undo_stack.count()
+    assert dialog.add_to_table() is not None
+    assert "changed since the search" in dialog.summary.text() and "job = empty" not in dialog.summary.text()
+    assert len(window.document) == count and window.undo_stack.count() == steps
+    window.undo_stack.undo()  # the scenario as searched again: the plans can be flown
+    bid = window.document.project.bid
+    assert window.editor.submit(cmd.SetBid("reduction_rate_per_km2", bid.reduction_rate_per_km2,
+                                           10 * bid.reduction_rate_per_km2)) is None
+    assert dialog.add_to_table() is not None and len(window.document) == count
+    window.undo_stack.undo()
+    assert dialog.add_to_table() is None and not dialog.add_button.isEnabled()  # flown once
+    flown_project = (list(window.document.scenarios), window.document.project.job)
+    window.undo_stack.undo()
+    window.undo_stack.redo()
+    assert (list(window.document.scenarios), window.document.project.job) == flown_project
+
+
+def test_a_block_without_a_plan_shows_no_figures_of_an_earlier_run(make_window, qtbot):
+    window, dialog = open_job_dialog(make_window)
+    narrow(dialog)
+    run_to_the_end(qtbot, dialog)
+    dialog.required.setValue(1.0)  # every block: no plan meets 1 m
+    run_to_the_end(qtbot, dialog)
+    assert dialog.found.project is None and not dialog.add_button.isEnabled()
+    for row in range(dialog.table.rowCount()):
+        assert dialog.table.item(row, 1).text().startswith("no plan")
+        assert all(dialog.table.item(row, c) is None for c in range(2, dialog.table.columnCount()))
+
+
+def test_another_scope_takes_the_plans_away_and_each_keeps_its_typed_bounds(make_window, qtbot):
+    window, dialog = open_job_dialog(make_window)
+    narrow(dialog)
+    dialog.required.setValue(40.0)
+    run_to_the_end(qtbot, dialog)
+    assert dialog.found is not None and dialog.add_button.isEnabled()
+    dialog.set_scope("block", "South-east block")
+    # The whole job's plans are gone: the button cannot fly them under the block's name.
+    assert dialog.found is None and dialog.table.rowCount() == 0 and not dialog.add_button.isEnabled()
+    assert dialog.add_button.text() == "&Add to table"
+    assert dialog.required.value() == 40.0 and dialog.altitude_max.value() == 12_000.0  # a job's, shared
+    dialog.set_scope("scenario")
+    base = window.document.scenarios[0]
+    assert dialog.required.value() == base.required_sigma_z_m  # the scenario's own
+    dialog.altitude_max.setValue(11_000.0)
+    dialog.set_scope("job")
+    assert dialog.required.value() == 40.0 and dialog.bounds().altitude_max_m == 12_000.0
+    dialog.set_scope("scenario")
+    assert dialog.altitude_max.value() == 11_000.0  # typed there, kept there
+
+
+def test_the_search_list_follows_the_jobs_blocks_and_is_held_while_a_run_goes(make_window, qtbot):
+    import dataclasses
+
+    window, dialog = open_job_dialog(make_window)
+    job = window.document.project.job
+    renamed = dataclasses.replace(job, blocks=(job.blocks[0], dataclasses.replace(job.blocks[1], name="SE")))
+    assert window.editor.submit(cmd.SetJob(job, renamed)) is None
+    scopes = [dialog.scope.itemData(i) for i in range(dialog.scope.count())]
+    assert Scope("block", "SE") in scopes and Scope("block", "South-east block") not in scopes
+    window.undo_stack.undo()
+    assert Scope("block", "South-east block") in [dialog.scope.itemData(i) for i in range(dialog.scope.count())]
+    narrow(dialog)
+    dialog.run_button.click()
+    assert not dialog.scope.isEnabled()
+    qtbot.waitUntil(lambda: not dialog.running, timeout=120_000)
+    assert dialog.scope.isEnabled()
+
+
+def test_a_one_block_job_and_its_currency_are_worded_as_the_project_has_them(make_window, qtbot, tmp_path):
+    import dataclasses
+
+    from planner_gui.project import fileformat
+
+    project = fileformat.load(JOB)
+    project.job = dataclasses.replace(project.job, blocks=project.job.blocks[:1])
+    path = tmp_path / "one-block.json"
+    fileformat.save(project, path)
+    window = make_window(str(path))
+    window.select_row(0)
+    assert window.editor.submit(cmd.SetBid("currency", "USD", "EUR")) is None
+    window.search_action.trigger()
+    dialog = window.search_dialog
+    for key, box in dialog.mode_boxes.items():
+        box.setChecked(key in ("opposite-side", "same-side"))
+    assert dialog.scope.itemText(0) == "The whole job: its 1 block, the job's bid decides"
+    narrow(dialog)
+    run_to_the_end(qtbot, dialog)
+    assert " over 1 block in " in dialog.summary.text() and "EUR" in dialog.summary.text()
+    assert "USD" not in dialog.summary.text()
+    assert dialog.add_to_table() is None
+    assert "Added 1 plan to the table and set it on its block" in dialog.summary.text()

@@ -138,7 +138,7 @@ def test_cancel_in_the_terrain_phase_stops_it_and_the_dialog_runs_again(make_win
     assert cancelled_at and cancelled_at[0] <= 500  # the flat search was done, the DEM's check was not
     assert dialog.summary.text().startswith("Cancelled")
     assert dialog.result is None and dialog.table.rowCount() == 0 and not dialog.add_button.isEnabled()
-    assert dialog.wait(0) and dialog.run_button.text() == "&Run"
+    assert dialog.wait(5_000) and dialog.run_button.text() == "&Run"  # the thread ends just after its last signal
     dialog._relay.phase.disconnect(cancel_once)
     run_to_the_end(qtbot, dialog)  # usable: the next run goes to the end
     _flat, expected = flat_and_over_the_dem(terrain_project, dialog.bounds())
