@@ -101,6 +101,23 @@ def preset_scenario_data(name: str, sensor: str, beams: list[str], passes: list[
     return data
 
 
+PRESET_FIELDS = ("name", "mode", "earth", "sensor", "beams", "passes", "look_sides", "required_sigma_z_m",
+                 "latitude_deg")
+"""What `preset_scenario_data` sets: the app's pickers own these fields of an images scenario, and no other."""
+
+
+def applied_to(data: dict[str, Any], picked: dict[str, Any]) -> dict[str, Any]:
+    """The images scenario ``data`` with the pickers' fields (`PRESET_FIELDS`) as ``picked`` has them (one it
+    leaves out, such as a blank latitude, taken away; images stated one by one replaced by the presets') and
+    every other field kept: its imagery prices, its σ range, what the file says beyond the pickers."""
+    replaced = set(PRESET_FIELDS) | {"images"}  # the presets' images replace images stated one by one
+    if "images" in data:
+        replaced.add("altitude_m")  # the orbit of those images, not the preset sensor's
+    merged = {key: value for key, value in data.items() if key not in replaced or key in picked}
+    merged.update(picked)
+    return merged
+
+
 def with_entry(images: list[ImagesEntry] | tuple[ImagesEntry, ...], index: int | None, data: dict[str, Any],
                place: int, latitude_deg: float | None) -> tuple[ImagesEntry, ...]:
     """The entries with entry ``index`` replaced by ``data`` (None: ``data`` added at ``place``), validated.

@@ -25,7 +25,7 @@ from ..core.passes import DIRECTIONS
 from ..core.plan_error import PlanError
 from ..core.sensors import SensorCatalogue, load_sensors
 from ..project import commands as cmd
-from ..project.image_entries import block_latitude_deg, preset_scenario_data, with_entry
+from ..project.image_entries import applied_to, block_latitude_deg, preset_scenario_data, with_entry
 from ..project.images import block_outline_en, footprints_en, images_figures
 from ..project.schema import IMAGES_SCENARIO_FIELDS
 from .models.undo import ProjectEditor
@@ -239,6 +239,11 @@ class ImagesPanel(LazyTab):
         project = self.document.project
         try:
             data = self.picked_data()
+            if index is not None:  # the pickers change their own fields; the file's others stay
+                data = applied_to(project.images[index].data, data)
+                if data == project.images[index].data:
+                    self.status("Nothing to apply: the pickers show the selected scenario as it is")
+                    return False
             new = with_entry(project.images, index, data, place, block_latitude_deg(project.block))
         except PlanError as error:
             refused = cmd.RefusedEdit.of(error)

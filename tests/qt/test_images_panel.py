@@ -192,3 +192,29 @@ def offer(window, row):
     old, name = window.document.project.bid.selected_scenario, window.document.scenarios[row].name
     assert window.editor.submit(cmd.SetBid("selected_scenario", old, name)) is None
     assert window.document.project.bid.selected_scenario == name
+
+
+def test_apply_changes_what_the_pickers_show_and_keeps_the_rest_of_the_scenario(make_window, tmp_path):
+    from planner_gui.resources import resources_dir
+
+    data = json.loads((resources_dir() / "examples" / "satellite-stereo.json").read_text(encoding="utf-8"))
+    entry = next(s for s in data["scenarios"] if s.get("sensor") and len(s.get("beams", [])) == 2)
+    entry.update(sigma_range_m=5, imagery={"archive_price_per_km2": 2.0, "tasking_price_per_km2": 8.0,
+                                           "minimum_order_km2": 100.0, "processing_per_image": 300.0,
+                                           "tasking": ["archive", "new"]})
+    path = tmp_path / "priced.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    window = make_window(str(path))
+    window.side_tabs.setCurrentWidget(window.images_tab)
+    panel = window.images_panel
+    index = next(i for i, e in enumerate(window.document.project.images) if e.data.get("imagery"))
+    panel.list.selectRow(index)
+    steps = window.undo_stack.count()
+    assert not panel.apply_to_selected()  # the pickers show it as it is: nothing to apply, no undo step
+    assert window.undo_stack.count() == steps
+    panel.required.setText("8")
+    assert panel.apply_to_selected()
+    changed = window.document.project.images[index].data
+    assert changed["required_sigma_z_m"] == 8.0
+    assert changed["sigma_range_m"] == 5 and changed["imagery"] == entry["imagery"]  # kept, not dropped
+    assert window.undo_stack.count() == steps + 1
