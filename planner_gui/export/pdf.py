@@ -68,7 +68,7 @@ from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
 from ..terrain.evaluate import TerrainCancelled, TerrainFigures, TerrainResult
 from .cancel import Cancelled, ExportCancelled, stop_if_cancelled
-from ..textformat import relative_cost_text
+from ..textformat import counted, relative_cost_text
 from .excel import APP_NAME, CITATION, GridScale, offered_scenario, share_down
 from .heatmap import image_size, render_sigma_png
 from .map_furniture import scale_bar_length_m, scale_bar_words, true_north_deg
@@ -320,14 +320,15 @@ def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered:
                                  subject="Radar stereo mapping flight plan and bid", creator=APP_NAME)
     scenario = project.scenarios[offered]
     evaluation = evaluations[offered]
-    job = job_bid(project) if project.job is not None and project.job.base is not None else None
+    # A job is priced as a job, from a base or not (each block its own scenario: `evaluate`'s job.bid).
+    job = job_bid(project) if project.job is not None and project.job.blocks else None
     cost = job.bid if job is not None else scenario_bid(scenario, project.bid, project.block)
     story: list = []
     story += _summary_page(project, scenario, evaluation, cost, styles,
                            terrain.offered if terrain is not None else None, document.width)
-    if job is not None:  # the job's blocks, sorties and days, priced on the summary page
+    if job is not None:  # the job's blocks, their accuracy, its sorties and days, priced on the summary page
         story.append(PageBreak())
-        story += job_story(project, job, styles, _grid_style, _text)
+        story += job_story(project, job, styles, _grid_style, _text, len(evaluation.sigma_z_m))
     # A summary that runs a little over page 1 shares page 2 with the option, never a page of its own.
     story.append(CondPageBreak(OPTION_PAGE_HEIGHT))
     story += _option_page(project, offered, scenario, evaluation, styles, document.width)
@@ -454,6 +455,8 @@ def _plan_figures(project: Project, scenario: Scenario, evaluation: Evaluation, 
     spaced = mode.applies("spacing_m") and scenario.spacing_m is not None
     values = [altitude, f"{scenario.spacing_m / 1000:,.1f} km" if spaced else "—",
               f"{cost.lines:,}", f"{cost.line_km:,.0f}", f"{cost.flight_hours:,.1f} h"]
+    if _is_job(project):  # each block its own altitude and spacing (the job's page): the job's totals here
+        heads, values = ["Blocks"] + heads[2:], [f"{len(project.job.blocks):,}"] + values[2:]
     schedule = job_schedule(project)
     if schedule is not None:
         heads += ["Days on site", "Sorties"]
@@ -475,7 +478,12 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
     area, location = _location(project)
     client_rows = [("Client", bid.client), ("Reference", bid.project_reference), ("Revision", bid.revision),
                    ("Date", bid.date), ("Valid for", bid.validity), ("Prepared by", bid.prepared_by)]
-    work_rows = [("Offered option", f"{client_numbers(project, index)[index]}. {scenario.name}"), ("Area", area), ("Location", location)]
+    work_rows = [("Offered option", f"{client_numbers(project, index)[index]}. {scenario.name}"), ("Area", area),
+                 ("Location", location)]
+    if _is_job(project):  # each block flies its own scenario: no one option is flown
+        job = project.job
+        work_rows = [("Flown", f"the job's {counted(len(job.blocks), 'block')}, each its own scenario (page 2)"),
+                     ("Area", f"{sum(b.located.frame.area_km2 for b in job.blocks):,.0f} km² in all")]
 
     def pairs(rows: list[tuple[str, str]], label_w: float, value_w: float) -> Table:
         table = Table([[Paragraph(k, styles["bold"]), Paragraph(_text(v) or "—", styles["body"])] for k, v in rows],
@@ -497,7 +505,10 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
     plan.setStyle(_grid_style(right_from=len(figures[0])))
     story += [Spacer(1, 1 * mm), plan]
 
-    story += _accuracy_section(project, scenario, evaluation, styles, terrain, width)
+    if _is_job(project):
+        story += _job_accuracy_section(project, styles, len(evaluation.sigma_z_m))
+    else:
+        story += _accuracy_section(project, scenario, evaluation, styles, terrain, width)
     story += _price_table(client_price(cost, bid), currency, styles)
 
     def text_cell(heading: str, text: str) -> list:
@@ -525,6 +536,40 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
         ("LINEBELOW", (1, 1), (1, -1), 0.4, INK), ("LINEBELOW", (3, 1), (3, -1), 0.4, INK),
     ]))
     story += [Spacer(1, 2 * mm), KeepTogether([signature])]
+    return story
+
+
+def _is_job(project: Project) -> bool:
+    return project.job is not None and bool(project.job.blocks)
+
+
+def _job_accuracy_section(project: Project, styles: dict[str, ParagraphStyle], resolution: int) -> list:
+    """A job's accuracy statement (SPEC §17, §21): each block's, from the scenario it flies over its polygon."""
+    from ..project.job_figures import block_alone
+
+    rows = [["Block", "Scenario", "RMSEz (m)", "ASPRS (2023) class", "Stereo", "Within req."]]
+    short = False
+    for job_block in project.job.blocks:
+        alone = block_alone(project, job_block.name)
+        flown = alone.scenarios[0]
+        evaluation = evaluate(flown, resolution, alone.bid.block)
+        statement = accuracy_statement(flown, evaluation, alone.bid, alone.block)
+        figures = block_result(flown, evaluation, alone.bid, alone.block)
+        short = short or figures.share_within_requirement < 1.0
+        rows.append([Paragraph(_text(job_block.name), styles["body"]), Paragraph(_text(flown.name), styles["body"]),
+                     _metres(statement.rmse_z_m), Paragraph(_text(class_words(statement)), styles["body"]),
+                     _share(figures.stereo_share), _share(figures.share_within_requirement)])
+    table = Table(rows, hAlign="LEFT", repeatRows=1, colWidths=[30 * mm, 46 * mm, 17 * mm, 49 * mm, 16 * mm, 20 * mm])
+    table.setStyle(_grid_style(right_from=2))
+    story: list = [Paragraph("Accuracy of each block", styles["heading"]),
+                   Paragraph(_text("Each block flies its own scenario; RMSEz = √(mean σz²) over the block's ground "
+                                   "with stereo, σz from Graham's (1975) model; ASPRS Positional Accuracy Standards "
+                                   "for Digital Geospatial Data, Edition 2 (2023)."), styles["body"]),
+                   Spacer(1, 1 * mm), table]
+    if short:
+        story.append(Paragraph(_text("A block with less than all of it within the requirement does not meet it "
+                                     "everywhere: see its share above."), styles["bold"]))
+    story.append(Paragraph(_text(VERIFICATION), styles["small"]))
     return story
 
 
@@ -935,7 +980,10 @@ def _comparison_page(project: Project, evaluations: Sequence[Evaluation], offere
     currency = _text(project.bid.currency)
     story: list = [Paragraph("The options compared", styles["title"]),
                    Paragraph("The options offered to the client, with the same bid inputs; the offered option is marked. "
-                             "Grand total: the price with tax, as on page 1.", styles["small"]), Spacer(1, 2 * mm)]
+                             + ("Grand total: each option's own price with tax on the project's block alone; the "
+                                "job's price on page 1 flies each block's own scenario."
+                                if _is_job(project) else "Grand total: the price with tax, as on page 1."),
+                             styles["small"]), Spacer(1, 2 * mm)]
     rows = [["#", "Scenario", "Mean σz (m)", "LE90 (m)", "Within req. (block)", "Stereo (block)",
              "Rel. cost", f"Grand total ({currency})"]]
     numbers = client_numbers(project, offered)

@@ -1,4 +1,5 @@
-"""The proposal's page for a job flown from a base (SPEC §17): its blocks, sorties and days on site."""
+"""The proposal's page for a job (SPEC §17): its blocks with their accuracy, and from a base its sorties and
+days on site."""
 
 from __future__ import annotations
 
@@ -7,32 +8,51 @@ from typing import Any, Callable
 from reportlab.lib.units import mm
 from reportlab.platypus import Paragraph, Table, TableStyle
 
+from ..core.evaluation import DEFAULT_RESOLUTION
 from ..project.bidding import JobBid
+from ..project.job_figures import job_block_figures
 from ..project.sortie_files import order_words
 from ..project.project import Project
-from ..textformat import counted
+from ..textformat import counted, percent
 
 
-def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_style: Callable[[], TableStyle],
-              text: Callable[[str], str]) -> list:
-    """Flowables of the job page: what is flown from where, the sorties' table and the days (the pdf module's
-    ``styles``, ``grid_style`` and ``text`` keep the proposal's look)."""
+def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_style: Callable[..., TableStyle],
+              text: Callable[[str], str], resolution: int = DEFAULT_RESOLUTION) -> list:
+    """Flowables of the job page: what is flown from where, each block with its accuracy over its polygon, and
+    with a base the sorties' table and the days (the pdf module's ``styles``, ``grid_style`` and ``text`` keep
+    the proposal's look)."""
     job = project.job
-    plan = result.sorties
-    if job is None or job.base is None or plan is None:
+    if job is None or not job.blocks:
         return []
-    aircraft, days = job.aircraft, plan.days
-    story: list = [Paragraph(text(f"The job: {counted(len(job.blocks), 'block')} flown from {job.base.name}"), styles["title"]),
-                   Paragraph(text(
-                       f"{aircraft.name}: {aircraft.true_airspeed_kmh:,.0f} km/h on line, {aircraft.ferry_speed_kmh:,.0f}"
-                       f" km/h ferry, endurance {aircraft.endurance_h:g} h with {aircraft.reserve_h:g} h reserve, turns "
-                       f"banked {aircraft.bank_deg:g}° (radius {plan.turn_radius_m / 1000:.1f} km)."), styles["body"])]
-    rows = [["Block", "Scenario", "Lines", "Line-km", "Area (km²)"]]
+    plan = result.sorties
+    where = f" flown from {job.base.name}" if job.base is not None else ""
+    story: list = [Paragraph(text(f"The job: {counted(len(job.blocks), 'block')}{where}"), styles["title"])]
+    if plan is not None:
+        aircraft = job.aircraft
+        story.append(Paragraph(text(
+            f"{aircraft.name}: {aircraft.true_airspeed_kmh:,.0f} km/h on line, {aircraft.ferry_speed_kmh:,.0f}"
+            f" km/h ferry, endurance {aircraft.endurance_h:g} h with {aircraft.reserve_h:g} h reserve, turns "
+            f"banked {aircraft.bank_deg:g}° (radius {plan.turn_radius_m / 1000:.1f} km)."), styles["body"]))
+    else:
+        bid = project.bid
+        story.append(Paragraph(text(
+            f"No base airport: each block's lines are priced with the typed transit ({bid.transit_time_h:g} h) and "
+            f"turn time ({bid.turn_time_min:g} min a line), as the price on page 1."), styles["body"]))
+    accuracy = {f.name: f for f in job_block_figures(project, None, resolution)}
+    rows = [["Block", "Scenario", "Lines", "Line-km", "Area (km²)", "Stereo", "Within req."]]
     rows += [[Paragraph(text(n), styles["body"]), Paragraph(text(s), styles["body"]), f"{lines}", f"{km:,.0f}",
-              f"{area:,.0f}"] for n, s, lines, km, area in result.blocks]
-    blocks = Table(rows, hAlign="LEFT", repeatRows=1, colWidths=[45 * mm, 70 * mm, 15 * mm, 22 * mm, 24 * mm])
-    blocks.setStyle(grid_style())
-    story += [Paragraph("Blocks", styles["heading"]), blocks, Paragraph("Sorties", styles["heading"])]
+              f"{area:,.0f}", percent(accuracy[n].stereo_share), percent(accuracy[n].share_within_requirement)]
+             for n, s, lines, km, area in result.blocks]
+    blocks = Table(rows, hAlign="LEFT", repeatRows=1,
+                   colWidths=[36 * mm, 56 * mm, 12 * mm, 17 * mm, 20 * mm, 16 * mm, 21 * mm])
+    blocks.setStyle(grid_style(right_from=2))
+    story += [Paragraph("Blocks", styles["heading"]), blocks,
+              Paragraph(text("Stereo and within the requirement: shares of each block's polygon, its own scenario's "
+                             "σz (Graham 1975) over its flat ground."), styles["small"])]
+    if plan is None:
+        return story
+    days = plan.days
+    story.append(Paragraph("Sorties", styles["heading"]))
     rows = [["Sortie", "Day", "Lines", "Ferry (h)", "On line (h)", "Turns (h)", "Flight (h)", "Left (h)"]]
     for s in plan.sorties:
         rows.append([f"{s.number}", f"{s.day}", f"{len(s.lines)}", f"{s.ferry_h:.2f}", f"{s.on_line_h:.2f}",

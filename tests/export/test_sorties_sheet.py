@@ -46,6 +46,15 @@ def test_the_sheet_s_formulas_and_the_summary_equal_the_core(tmp_path):
     assert named(wb, "job_crew_person_days") == pytest.approx(plan.days.crew_days)
     # The client's grand total: the job's items at the client's rates, rounded as printed (SPEC §21).
     assert named(wb, "grand_total") == pytest.approx(client_price(result.bid, project.bid).grand_total, abs=0.005)
+    # The estimator's rows under the printed page build the job's price, not the offered scenario's, and no
+    # line the client would read is hidden (the per diem and standby days of a job had been).
+    assert named(wb, "subtotal") == pytest.approx(result.bid.subtotal, rel=1e-9)
+    summary = wb["Summary"]
+    hidden = [r for r, d in raw["Summary"].row_dimensions.items() if d.hidden]
+    printed_items = {item.key for item in client_price(result.bid, project.bid).items}
+    assert {"crew", "standby"} <= printed_items
+    for r in hidden:
+        assert summary.cell(r, 5).value in (0, None), (r, summary.cell(r, 1).value)
     # By hand: 2 flying days / 0.25 = 8 on site, 6 standby at the day rate, 4 × (8 + 2) crew days.
     assert named(wb_edited, "job_days_on_site") == 8
     bid = project.bid

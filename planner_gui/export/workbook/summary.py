@@ -16,7 +16,7 @@ from openpyxl.worksheet.worksheet import Worksheet
 from ...core.evaluation import Evaluation
 from ...core.standards import LE90_FACTOR, NMAS_CONTOUR_FACTOR, NVA_95_FACTOR, PLAIN_REQUIREMENT
 from ...project.accuracy_statement import VERIFICATION, rmse_label
-from ...project.bidding import block_result, scenario_bid
+from ...project.bidding import block_result, job_bid, scenario_bid
 from ...project.client_price import MONEY_DECIMALS, SHARE_UNIT, client_price, quantity_decimals, round_formula
 from ...project.project import Project
 from ...project.schema import BID_FIELD
@@ -226,20 +226,25 @@ def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluati
     first_item = row
     # The lines a client would read as zero are hidden (the sums still count them; a warning says when one
     # no longer is zero), judged on the offered option's price as exported.
+    # In a job, the job's price (its sorties, days and blocks: `job_items`) is what the client reads.
     shown_keys = set()
-    if offered is not None:
+    if job_items:
+        shown_keys = {item.key for item in client_price(job_bid(project).bid, bid).items}
+    elif offered is not None:
         shown_keys = {item.key for item in client_price(scenario_bid(scenarios[offered], bid, project.block),
                                                         bid).items}
     hidden_rows: list[int] = []
+    terms: list[tuple[str, str]] = []
     lookups = {key: _lookup(key, last_row) for key in ("line_km", "lines", "images_reduced")}
     for label, quantity, unit, rate, key in SUMMARY_ITEMS:
-        if offered is not None and key not in shown_keys:
+        if (job_items or offered is not None) and key not in shown_keys:
             hidden_rows.append(row)
         quantity, job_rate = (job_items or {}).get(key, (quantity.format(**lookups), None))
+        terms.append((quantity, job_rate or rate))
         row = _summary_item(ws, row, label, quantity, unit, job_rate or rate)
     qa_row = row
     _summary_share_item(ws, row, "QA / project management (% of the above)", first_item, row - 1, "qa_pm_pct")
-    if offered is not None and "qa_pm" not in shown_keys:
+    if (job_items or offered is not None) and "qa_pm" not in shown_keys:
         hidden_rows.append(qa_row)
     row += 1
 
@@ -324,11 +329,17 @@ def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluati
     workbook.defined_names[BID_OK_NAME] = DefinedName(
         BID_OK_NAME, attr_text=f"{quote_sheetname(SUMMARY_SHEET)}!$B${row}")
     row += 1
-    cost = "+".join(_lookup(key, last_row) for key in ("collection", "reduction_cost", "qa_pm"))
-    subtotal = total_row("Cost subtotal (the Scenarios sheet)", cost, "subtotal")
-    contingency = total_row("Contingency", _lookup("contingency", last_row), pct="contingency_pct")
-    before = total_row("Cost + contingency (the Scenarios sheet's price before margin and tax)",
-                       f"E{subtotal}+E{contingency}")
+    if job_items:  # the job's items at the Inputs' and the Sorties sheet's rates, QA/PM a share of them
+        cost = "(" + "+".join(f"({quantity})*({rate})" for quantity, rate in terms) + ")*(1+qa_pm_pct)"
+        subtotal = total_row("Cost subtotal (the job: its sorties, days and blocks)", cost, "subtotal")
+        contingency = total_row("Contingency", f"E{subtotal}*contingency_pct", pct="contingency_pct")
+        before = total_row("Cost + contingency (the job's price before margin and tax)", f"E{subtotal}+E{contingency}")
+    else:
+        cost = "+".join(_lookup(key, last_row) for key in ("collection", "reduction_cost", "qa_pm"))
+        subtotal = total_row("Cost subtotal (the Scenarios sheet)", cost, "subtotal")
+        contingency = total_row("Contingency", _lookup("contingency", last_row), pct="contingency_pct")
+        before = total_row("Cost + contingency (the Scenarios sheet's price before margin and tax)",
+                           f"E{subtotal}+E{contingency}")
     margin = total_row("Margin", f"E{before}*margin_pct", pct="margin_pct")
     unrounded = total_row("Price before rounding", f"E{before}+E{margin}")
     total_row("Rounding in the client's price (its quantities and rates as printed)", f"E{price}-E{unrounded}")
