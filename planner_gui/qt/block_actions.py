@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
@@ -21,10 +22,10 @@ from PySide6.QtWidgets import (
 
 from ..core.plan_error import PlanError
 from ..geo.aoi import aoi_features, parse_coordinates, read_aoi
-from ..geo.located import make_block
+from ..geo.located import LocatedBlock, make_block
 from ..project import commands as cmd
 from ..project.flight_lines import write_flight_lines
-from ..project.terrain import check_dem_covers, shared_dem, with_dem
+from ..project.terrain import check_dem_covers, shared_dem, terrain_path, with_dem
 from ..terrain.dem import Dem
 from ..terrain.source import cell_probe
 
@@ -61,9 +62,12 @@ class BlockActions:
         self.remove_action.setStatusTip("Back to the unlocated block of the bid inputs' length and width")
         self.remove_action.triggered.connect(lambda: self.remove_block())
         self.terrain_action = QAction("Set &Terrain (DEM)…", window)
-        self.terrain_action.setStatusTip("The located block's DEM (ESRI ASCII grid or GeoTIFF): σz over the "
-                                         "real terrain, with shadow and layover")
+        self.terrain_action.setStatusTip("The located block's DEM (any raster GDAL reads: GeoTIFF, SRTM .hgt, DTED, "
+                                         "ESRI ASCII grid, VRT…): σz over the real terrain, with shadow and layover")
         self.terrain_action.triggered.connect(lambda: self.set_terrain())
+        self.remove_terrain_action = QAction("Re&move Terrain", window)
+        self.remove_terrain_action.setStatusTip("The block no longer names a DEM: σz over the flat block")
+        self.remove_terrain_action.triggered.connect(lambda: self.remove_terrain())
         self.ask_dem: Callable[[], str] = self._ask_dem
         self.ask_open: Callable[[], str] = self._ask_open
         self.ask_save: Callable[[str], str] = self._ask_save
@@ -90,13 +94,37 @@ class BlockActions:
         except PlanError as error:
             window.dialogs.error("Cannot import the area of interest", error.message)
             return False
-        refused = window.editor.submit(cmd.locate_block(window.document.project, block))
+        command, dropped = self.moved_to(block)
+        refused = window.editor.submit(command)
         if refused is not None:
             return False
         frame = block.frame
         window.show_status(f"Block located: {frame.area_km2:,.1f} km² in {block.crs}, lines at "
-                           f"{block.heading_deg:.1f}° ({Path(path).name})")
+                           f"{block.heading_deg:.1f}° ({Path(path).name})" + dropped)
         return True
+
+    def moved_to(self, block: LocatedBlock) -> tuple[cmd.SetBlock, str]:
+        """The command that puts the block at ``block`` (keeping its DEM, `commands.locate_block`), and the
+        words to add when the DEM does not cover the new area: the block then no longer names it, or every
+        cell of its Terrain column and map would be refused."""
+        window = self.window
+        project = window.document.project
+        command = cmd.locate_block(project, block)
+        path = terrain_path(dataclasses.replace(project, block=command.new), window.files.path)
+        if path is None:
+            return command, ""
+        try:
+            dem = shared_dem(path)
+        except PlanError:  # a DEM that cannot be read now (moved, renamed) is said where it is used
+            return command, ""
+        try:
+            check_dem_covers(dem, command.new)
+        except PlanError:
+            kept = {key: value for key, value in command.new.extra.items() if key != "terrain"}
+            command = dataclasses.replace(command, new=dataclasses.replace(command.new, extra=kept))
+            return command, (f"; {path.name} does not cover the new area, so the block no longer names a DEM "
+                             "(Set Terrain names one under it; Undo brings back both)")
+        return command, ""
 
     def edit_block(self, dialog: "BlockDialog | None" = None) -> bool:
         """Type, paste or change the polygon, the heading and the CRS (one undo step)."""
@@ -110,11 +138,13 @@ class BlockActions:
                 continue
             if block == window.document.project.block:
                 return False  # OK on an unchanged area: no edit, no undo step
-            if window.editor.submit(cmd.locate_block(window.document.project, block)) is not None:
+            command, dropped = self.moved_to(block)
+            if window.editor.submit(command) is not None:
                 return False
             frame = window.document.project.block.frame
             window.show_status(f"Block located: {frame.length_m / 1000:,.1f} × {frame.width_m / 1000:,.1f} km "
-                               f"({frame.area_km2:,.1f} km²) in {block.crs}, lines at {block.heading_deg:.1f}°")
+                               f"({frame.area_km2:,.1f} km²) in {block.crs}, lines at {block.heading_deg:.1f}°"
+                               + dropped)
             return True
         return False
 
@@ -148,6 +178,21 @@ class BlockActions:
             rows, cols = probe.whole_shape or probe.shape
             size = f"{cols:,} × {rows:,} cells, read by windows"
         window.show_status(f"Terrain: {Path(path).name}, {size}; σz over it on the Terrain tab")
+        return True
+
+    def remove_terrain(self) -> bool:
+        """The block without its DEM (one undo step); False when it names none."""
+        window = self.window
+        project = window.document.project
+        if project.block is None or "terrain" not in project.block.extra:
+            window.show_status("The block names no DEM")
+            return False
+        kept = {key: value for key, value in project.block.extra.items() if key != "terrain"}
+        block = dataclasses.replace(project.block, extra=kept)
+        if window.editor.submit(cmd.SetBlock(project.block, block, project.bid, project.bid,
+                                             label="Remove the terrain (DEM)")) is not None:
+            return False
+        window.show_status("Terrain removed: σz over the flat block (Undo brings it back)")
         return True
 
     def remove_block(self) -> bool:

@@ -373,7 +373,8 @@ class MainWindow(QMainWindow):
         file_menu.addAction(self.export_pdf_action)
         file_menu.addSeparator()
         file_menu.addActions([self.block_actions.import_action, self.block_actions.edit_action,
-                              self.block_actions.terrain_action, self.block_actions.remove_action,
+                              self.block_actions.terrain_action, self.block_actions.remove_terrain_action,
+                              self.block_actions.remove_action,
                               self.block_actions.export_action, self.sigma_grid_exporter.action])
         file_menu.addSeparator()
         file_menu.addAction(self.quit_action)

@@ -264,10 +264,49 @@ def test_edit_area_of_interest_takes_the_new_polygons_heading_and_zone_and_ok_un
     assert frame.length_m == pytest.approx(30_000.0, rel=1e-4) and frame.width_m == pytest.approx(20_000.0, rel=1e-4)
     assert frame.area_km2 == pytest.approx(600.0, rel=2e-4)
     assert block.heading_deg == pytest.approx(0.0, abs=0.01) or block.heading_deg == pytest.approx(180.0, abs=0.01)
-    assert block.extra.get("terrain") == before.extra.get("terrain")  # the DEM stays with the block
+    # Nevada lies beyond the Tennessee DEM: the block no longer names it (a new area inside it keeps it:
+    # test_an_area_of_interest_beyond_the_dem_moves_the_block_without_it_and_says_so).
+    assert "terrain" not in block.extra and "terrain" in before.extra
     # A heading the person typed is kept.
     dialog = BlockDialog(window, block)
     dialog.heading.setText("30")
     dialog.answers = [True]
     assert window.block_actions.edit_block(dialog)
     assert window.document.project.block.heading_deg == 30.0
+
+
+def test_an_area_of_interest_beyond_the_dem_moves_the_block_without_it_and_says_so(make_window, terrain_project):
+    # Found trying the app: block 7 (Washington) imported on the Jacksboro project kept the Tennessee DEM, and
+    # every Terrain cell then read "refused".
+    import shapely
+
+    window = make_window(terrain_project)
+    terrain = window.document.project.block.extra["terrain"]
+    statuses = []
+    window.show_status = statuses.append
+    assert window.block_actions.import_aoi(str(resources_dir() / "examples" / "aoi" / "block7.geojson"))
+    block = window.document.project.block
+    assert "terrain" not in block.extra and "does not cover the new area" in statuses[-1]
+    assert "jacksboro" in statuses[-1]
+    window.undo_stack.undo()  # one step: the block and its DEM back
+    assert window.document.project.block.extra["terrain"] == terrain
+    # A new area inside the DEM keeps it.
+    x0, y0, x1, y1 = shapely.MultiPoint(list(window.document.project.block.polygon)).bounds
+    inner = [(x0 + (x1 - x0) * a, y0 + (y1 - y0) * b) for a, b in ((0.2, 0.2), (0.8, 0.2), (0.8, 0.8), (0.2, 0.8))]
+    assert window.block_actions.moved_to(make_block(inner))[1] == ""
+    window.terrain_map.wait()
+    window.document.terrain.wait(20)
+
+
+def test_remove_terrain_is_one_undo_step_and_leaves_the_block_where_it_is(make_window, terrain_project):
+    window = make_window(terrain_project)
+    before = window.document.project.block
+    assert window.block_actions.remove_terrain_action in window.menuBar().actions()[0].menu().actions()
+    window.block_actions.remove_terrain_action.trigger()
+    after = window.document.project.block
+    assert "terrain" not in after.extra and after.polygon == before.polygon
+    assert not window.block_actions.remove_terrain()  # none left to remove: no undo step
+    window.undo_stack.undo()
+    assert window.document.project.block == before
+    window.terrain_map.wait()
+    window.document.terrain.wait(20)
