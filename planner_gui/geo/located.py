@@ -105,10 +105,8 @@ def make_block(polygon: Any, heading_deg: Any = None, crs: Any = None, holes: An
         raise error.within(where) from None
     shape = _planning_polygon(ring, hole_rings, crs)
     if not shape.is_valid:
-        from shapely.validation import explain_validity
-
         raise PlanError(f"{where}.polygon", f"{len(ring)} points",
-                        f"is not a simple polygon: {explain_validity(shape)}")
+                        f"is not a simple polygon: {_invalid_words(shape, crs)}")
     if shape.area <= 0:
         raise PlanError(f"{where}.polygon", f"{len(ring)} points", "encloses no area")
     try:  # SPEC §18: a CRS that would distort the block is refused, naming the error
@@ -120,6 +118,21 @@ def make_block(polygon: Any, heading_deg: Any = None, crs: Any = None, holes: An
     if isinstance(heading_deg, bool) or not isinstance(heading_deg, (int, float)) or not math.isfinite(heading_deg):
         raise PlanError(f"{where}.heading_deg", heading_deg, "must be a bearing in degrees, clockwise from grid north")
     return LocatedBlock(ring, float(heading_deg) % 360.0, crs, hole_rings, dict(extra or {}))
+
+
+def _invalid_words(shape, crs: str) -> str:
+    """GEOS's reason (``Self-intersection[746018.76 4052919.65]``) with its place as latitude and longitude, as
+    a GIS user finds it on a map, not in the planning CRS's metres."""
+    import re
+
+    from shapely.validation import explain_validity
+
+    reason = explain_validity(shape)
+    found = re.fullmatch(r"(.*)\[([-+\d.eE]+) ([-+\d.eE]+)\]", reason)
+    if found is None:
+        return reason
+    lon, lat = to_wgs84(crs, float(found.group(2)), float(found.group(3)))
+    return f"{found.group(1).lower()} near {float(lat):.5f}°, {float(lon):.5f}° (latitude, longitude)"
 
 
 def default_crs(ring: Ring, longitude: float, latitude: float) -> str:

@@ -92,7 +92,9 @@ class BlockActions:
             outer, holes = read_aoi(path, part, polygon=polygon)
             block = make_block(outer, holes=holes)
         except PlanError as error:
-            window.dialogs.error("Cannot import the area of interest", error.message)
+            name = Path(path).name
+            message = error.message if name in error.message else f"{name}: {error.message}"
+            window.dialogs.error("Cannot import the area of interest", message)
             return False
         command, dropped = self.moved_to(block)
         refused = window.editor.submit(command)

@@ -386,3 +386,14 @@ def test_a_block_across_the_antimeridian_is_exported_in_parts_each_side_of_it(tm
     shp = shapefile.Reader(str(tmp_path / "lines.shp"))
     assert any(len(shape.parts) == 2 for shape in shp.shapes())
     assert all(-180.0 <= x <= 180.0 for shape in shp.shapes() for x, _y in shape.points)
+
+
+def test_a_polygon_crossing_itself_is_refused_with_the_place_as_latitude_and_longitude():
+    # The bow tie's diagonals cross at (0.5°, 0.5°) by hand; GEOS finds it in the planning CRS's metres.
+    import re
+
+    with pytest.raises(PlanError) as refused:
+        make_block([(0, 0), (1, 1), (1, 0), (0, 1)])
+    found = re.search(r"self-intersection near ([-\d.]+)°, ([-\d.]+)° \(latitude, longitude\)", refused.value.message)
+    assert found, refused.value.message
+    assert float(found.group(1)) == pytest.approx(0.5, abs=2e-3) and float(found.group(2)) == pytest.approx(0.5, abs=2e-3)

@@ -105,6 +105,7 @@ def test_a_bad_area_of_interest_is_one_message_and_changes_nothing(window, tmp_p
     assert not window.block_actions.import_aoi(str(bad))
     title, text = window.dialogs.errors[-1]
     assert title == "Cannot import the area of interest" and "not a simple polygon" in text
+    assert text.startswith("bowtie.geojson: ")  # the file named, as every other refusal of a file
     assert window.document.project.block is None
     with pytest.raises(PlanError):
         read_aoi(bad, part=3)
