@@ -91,7 +91,10 @@ def job_sorties(project: Project, progress: Callable[[float], None] | None = Non
         ``cancelled()`` returned True.
     """
     job = project.job
-    if job is None or job.base is None:
+    if job is None:
+        raise PlanError("project.job", None, "is missing: the project has no job, and sorties are a job's blocks "
+                                             "flown from its base (file version 3; the app's Job tab makes one)")
+    if job.base is None:
         raise PlanError("project.job.base", None, "is missing: sorties are flown from a base (file version 3)")
     if not job.blocks:
         raise PlanError("project.job.blocks", [], "is empty: the job needs at least one block")

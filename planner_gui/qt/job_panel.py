@@ -21,7 +21,7 @@ from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QGridLayout,
 
 from ..core.plan_error import PlanError
 from ..geo.antimeridian import near
-from ..geo.aoi import read_aoi
+from ..geo.aoi import aoi_features, read_aoi
 from ..geo.located import make_block
 from ..geo.sortie_plan import SortiesCancelled
 from ..project import commands as cmd
@@ -71,7 +71,9 @@ class JobPanel(LazyTab):
         header.setSectionResizeMode(1, QHeaderView.ResizeMode.Stretch)
         header.setSectionResizeMode(2, QHeaderView.ResizeMode.ResizeToContents)
         self.blocks.setSelectionBehavior(QTableWidget.SelectionBehavior.SelectRows)
-        self.blocks.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
+        # A block's name is edited in place (double-click or F2); the other cells are read-only.
+        self.blocks.setEditTriggers(QTableWidget.EditTrigger.DoubleClicked | QTableWidget.EditTrigger.EditKeyPressed)
+        self.blocks.itemChanged.connect(self._block_item_changed)
         self.blocks.setMaximumHeight(150)
         blocks_layout.addWidget(self.blocks)
         buttons = QHBoxLayout()
@@ -207,10 +209,13 @@ class JobPanel(LazyTab):
         try:
             outer, holes = read_aoi(path)
             located = make_block(outer, holes=holes)
+            named = aoi_features(path)[0].name  # the feature's own name when it has one
         except PlanError as error:
             self.status(error.message)
             return False
-        block = JobBlock(new_block_name(job), self.document.project.scenarios[0].name, located)
+        taken = {b.name for b in job.blocks}
+        name = named if named and not named.startswith("feature ") and named not in taken else new_block_name(job)
+        block = JobBlock(name, self.document.project.scenarios[0].name, located)
         if self._submit(job_with_blocks(job, job.blocks + (block,)), f"Add block from {Path(path).name}"):
             self.status(f"Added {block.name}: {located.frame.area_km2:,.1f} km²")
             return True
@@ -234,6 +239,25 @@ class JobPanel(LazyTab):
             self.blocks.selectRow(row + step)
             return True
         return False
+
+    def rename_block(self, row: int, name: str) -> bool:
+        """Block ``row`` named ``name`` (one undo step; refused when empty or another block's name)."""
+        job = self.document.project.job
+        name = name.strip()
+        if job is None or not 0 <= row < len(job.blocks) or job.blocks[row].name == name:
+            return False
+        if not name:
+            self.status("A block's name cannot be empty: the old name is kept")
+            self.refresh()
+            return False
+        blocks = list(job.blocks)
+        old = blocks[row].name
+        blocks[row] = JobBlock(name, blocks[row].scenario, blocks[row].located)
+        return self._submit(job_with_blocks(job, blocks), f"Rename {old} to {name}")
+
+    def _block_item_changed(self, item: QTableWidgetItem) -> None:
+        if item.column() == 0:
+            self.rename_block(item.row(), item.text())
 
     def choose_scenario(self, row: int, name: str) -> bool:
         job = self.document.project.job
@@ -370,9 +394,12 @@ class JobPanel(LazyTab):
 
     def _show_blocks(self, job: Job | None, scenario_names: list[str]) -> None:
         blocks = job.blocks if job is not None else ()
+        self.blocks.blockSignals(True)  # filling the cells renames nothing
         self.blocks.setRowCount(len(blocks))
         for row, block in enumerate(blocks):
-            self.blocks.setItem(row, 0, QTableWidgetItem(block.name))
+            name = QTableWidgetItem(block.name)
+            name.setToolTip("Double-click (or F2) to rename the block")
+            self.blocks.setItem(row, 0, name)
             choice = QComboBox()
             choice.addItems(scenario_names)
             choice.setCurrentText(block.scenario)
@@ -380,7 +407,9 @@ class JobPanel(LazyTab):
             self.blocks.setCellWidget(row, 1, choice)
             area = QTableWidgetItem(f"{block.located.frame.area_km2:,.0f}")
             area.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+            area.setFlags(area.flags() & ~Qt.ItemFlag.ItemIsEditable)
             self.blocks.setItem(row, 2, area)
+        self.blocks.blockSignals(False)
 
     # The map: drawn only when shown -------------------------------------------------------------------
 

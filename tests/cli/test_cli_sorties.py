@@ -110,7 +110,7 @@ def test_the_other_formats_carry_every_feature(tmp_path, capsys, suffix):
 
 
 @pytest.mark.parametrize("args, words", [
-    (("sorties", str(example_project_path())), "project.job.base"),
+    (("sorties", str(example_project_path())), "the project has no job"),
     (("sorties", str(JOB), "-o", "x.shp"), "--output"),
 ])
 def test_sorties_refuses_in_one_line(capsys, args, words):

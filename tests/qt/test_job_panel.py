@@ -181,3 +181,31 @@ def test_the_map_is_built_and_drawn_only_when_the_tab_shows(make_window, qtbot):
     assert panel._map.listDataItems() == drawn
     window.side_tabs.setCurrentWidget(window.job_tab)
     assert panel._map.listDataItems() != drawn and len(panel._map.listDataItems()) == blocks + 1 + sorties
+
+
+def test_a_block_is_renamed_in_its_cell_and_a_new_one_takes_its_features_name(make_window, tmp_path):
+    # Found trying the app: the Block column could not be edited, and a block added from an AOI was always
+    # "Block N" whatever the feature was called.
+    import json
+
+    window = make_window(str(JOB))
+    panel = window.job_panel
+    steps = window.undo_stack.count()
+    panel.blocks.item(0, 0).setText("Alice North")  # as the cell's editor commits it
+    job = window.document.project.job
+    assert [b.name for b in job.blocks] == ["Alice North", "South-east block"]
+    assert window.undo_stack.count() == steps + 1
+    panel.blocks.item(1, 0).setText("Alice North")  # another block's name: refused, the old one shown
+    assert window.document.project.job.blocks[1].name == "South-east block"
+    assert panel.blocks.item(1, 0).text() == "South-east block"
+    panel.blocks.item(1, 0).setText("   ")  # empty: refused
+    assert window.document.project.job.blocks[1].name == "South-east block"
+    window.undo_stack.undo()
+    assert window.document.project.job.blocks[0].name == "North-west block"
+    # A feature named in its file gives the block its name (a square near the north-west block).
+    near = {"type": "Feature", "properties": {"name": "Near Alice"}, "geometry": {"type": "Polygon", "coordinates": [
+        [[132.5, -23.0], [132.8, -23.0], [132.8, -22.7], [132.5, -22.7], [132.5, -23.0]]]}}
+    aoi = tmp_path / "near.geojson"
+    aoi.write_text(json.dumps({"type": "FeatureCollection", "features": [near]}))
+    assert panel.add_block(str(aoi))
+    assert window.document.project.job.blocks[-1].name == "Near Alice"
