@@ -97,14 +97,30 @@ def write_sorties(project: Project, output: Path) -> SortiePlan:
     PlanError
         No job with a base, a line no sortie can fly, an extension that is not a format, a file not written.
     """
-    suffix = output.suffix.lower()
-    if suffix not in FORMATS:
-        raise PlanError("--output", str(output), "the format follows the extension: " + ", ".join(FORMATS))
+    check_sorties_file(output)
     plan = job_sorties(project)
+    write_sortie_plan(project, plan, output)
+    return plan
+
+
+def check_sorties_file(output: Path, field: str = "--output") -> None:
+    """Refuse an extension that is not a sorties format (`PlanError` on ``field``)."""
+    if output.suffix.lower() not in FORMATS:
+        raise PlanError(field, str(output), "the format follows the extension: " + ", ".join(FORMATS))
+
+
+def write_sortie_plan(project: Project, plan: SortiePlan, output: Path, field: str = "--output") -> None:
+    """``plan`` (the job's sorties, already planned) written to ``output`` in the format of its extension.
+
+    Raises
+    ------
+    PlanError
+        An extension that is not a format, a file not written (on ``field``).
+    """
+    check_sorties_file(output, field)
     assert project.job is not None
-    data = sortie_file(plan, project.job.aircraft.ferry_speed_kmh, suffix, f"{project.name}: sorties")
+    data = sortie_file(plan, project.job.aircraft.ferry_speed_kmh, output.suffix.lower(), f"{project.name}: sorties")
     try:
         write_bytes_atomically(output, data)
     except OSError as error:
-        raise PlanError("--output", str(output), f"cannot write: {error.strerror or error}") from None
-    return plan
+        raise PlanError(field, str(output), f"cannot write: {error.strerror or error}") from None

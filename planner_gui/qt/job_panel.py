@@ -27,7 +27,7 @@ from ..geo.sortie_plan import SortiesCancelled
 from ..project import commands as cmd
 from ..project.bidding import JobBid, job_bid
 from ..project.job import SECTIONS, Job, JobBlock, job_with_blocks, job_with_field, new_block_name
-from ..project.sortie_files import days_words, order_words
+from ..project.sortie_files import days_words, order_words, write_sortie_plan
 from ..textformat import counted
 from .block_actions import AOI_FILTER
 from .models.undo import ProjectEditor
@@ -35,6 +35,7 @@ from .views.style import paper_plot
 from .worker import emit_if_alive, job_outcome, join_all, start_thread
 from .views.lazy_tab import LazyTab
 
+SORTIES_FILTER = "GeoJSON (*.geojson);;KML (*.kml);;GPX (*.gpx);;CSV (*.csv)"
 SORTIE_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000")
 
 
@@ -133,6 +134,14 @@ class JobPanel(LazyTab):
         for widget in (self.progress, self.cancel_button, self.plan_button):
             planning.addWidget(widget)
             widget.setVisible(False)
+        planning.addStretch(1)
+        self.export_button = QPushButton("Export sorties…")
+        self.export_button.setToolTip("Write the sorties as planned, ferries and lines in flying order, for a GIS or "
+                                      "the crew: GeoJSON, KML, GPX or CSV (as planner-gui sorties -o)")
+        self.export_button.setEnabled(False)
+        self.export_button.clicked.connect(lambda: self.export_sorties())
+        planning.addWidget(self.export_button)
+        self.ask_sorties_file: Callable[[], str] = self._ask_sorties_file
         layout.addLayout(planning)
         self.days = QLabel()
         self.days.setWordWrap(True)
@@ -267,6 +276,29 @@ class JobPanel(LazyTab):
         blocks[row] = JobBlock(blocks[row].name, name, blocks[row].located)
         return self._submit(job_with_blocks(job, blocks), f"Fly {name} on {blocks[row].name}")
 
+    def export_sorties(self, path: str | None = None) -> bool:
+        """The sorties as planned for the job as it is, written to a file of the format its extension names."""
+        plan = None if self.result is None else self.result.sorties
+        if plan is None:
+            self.status("No sorties to export: the job needs a base, and its sorties planned")
+            return False
+        path = path or self.ask_sorties_file()
+        if not path:
+            return False
+        try:
+            write_sortie_plan(self.document.project, plan, Path(path), field="")
+        except PlanError as error:
+            self.status(f"Cannot write {Path(path).name}: {error.rule}")
+            return False
+        self.status(f"Wrote {counted(len(plan.sorties), 'sortie')} ({counted(len(plan.lines), 'line')}) to "
+                    f"{Path(path).name}")
+        return True
+
+    def _ask_sorties_file(self) -> str:
+        path, _ = QFileDialog.getSaveFileName(self, "Export the sorties", str(Path.home() / "sorties.geojson"),
+                                              SORTIES_FILTER)
+        return path
+
     def _ask_aoi(self) -> str:
         path, _ = QFileDialog.getOpenFileName(self, "Add a block", str(Path.home()), AOI_FILTER)
         return path
@@ -338,6 +370,7 @@ class JobPanel(LazyTab):
         self._generation += 1
         self._busy = False
         self.result = None
+        self.export_button.setEnabled(False)  # until the job as it is now is planned
         for widget in (self.progress, self.cancel_button, self.plan_button):
             widget.setVisible(False)
 
@@ -360,6 +393,7 @@ class JobPanel(LazyTab):
             return
         assert isinstance(outcome, JobBid)
         self.result = outcome
+        self.export_button.setEnabled(outcome.sorties is not None)
         self._show_result(outcome)
 
     def _show_result(self, result: JobBid) -> None:

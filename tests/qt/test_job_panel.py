@@ -209,3 +209,29 @@ def test_a_block_is_renamed_in_its_cell_and_a_new_one_takes_its_features_name(ma
     aoi.write_text(json.dumps({"type": "FeatureCollection", "features": [near]}))
     assert panel.add_block(str(aoi))
     assert window.document.project.job.blocks[-1].name == "Near Alice"
+
+
+def test_the_sorties_are_exported_from_the_job_tab_as_the_command_line_writes_them(make_window, tmp_path, capsys):
+    # Found trying the app: the sorties could be written only with `planner-gui sorties -o`.
+    import json
+
+    from planner_gui.cli import main
+
+    window = make_window(str(JOB))
+    panel = window.job_panel
+    assert panel.wait()
+    assert panel.export_button.isEnabled()
+    target = tmp_path / "from-app.geojson"
+    assert panel.export_sorties(str(target))
+    assert main(["sorties", str(JOB), "-o", str(tmp_path / "from-cli.geojson")]) == 0
+    ours, theirs = (json.loads(p.read_text())["features"] for p in (target, tmp_path / "from-cli.geojson"))
+    assert [f["properties"] for f in ours] == [f["properties"] for f in theirs]
+    statuses = []
+    panel.status = statuses.append
+    assert not panel.export_sorties(str(tmp_path / "sorties.shp"))  # not a sorties format: said, nothing written
+    assert "sorties.shp" in statuses[-1] and ".geojson" in statuses[-1] and not (tmp_path / "sorties.shp").exists()
+    job = window.document.project.job
+    from planner_gui.project import commands as cmd
+
+    assert window.editor.submit(cmd.SetJob(job, type(job)(**{**job.__dict__, "base": None}))) is None
+    assert not panel.export_button.isEnabled() and not panel.export_sorties(str(tmp_path / "none.csv"))
