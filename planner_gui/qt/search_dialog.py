@@ -254,6 +254,11 @@ class SearchDialog(QDialog):
         self._name_add_button(job=False)
         self.add_button.setEnabled(False)
         self.add_button.clicked.connect(self.add_to_table)
+        self.fly_block_button = QPushButton("Fly on the &block")
+        self.fly_block_button.setToolTip("Add the selected plan (or the cheapest) as a scenario and fly it on the "
+                                         "block searched; one undo step")
+        self.fly_block_button.setVisible(False)
+        self.fly_block_button.clicked.connect(self.fly_on_block)
         close = QPushButton("Close")
         close.clicked.connect(self.reject)
 
@@ -262,6 +267,7 @@ class SearchDialog(QDialog):
         buttons.addWidget(self.progress, 1)
         bottom = QHBoxLayout()
         bottom.addStretch(1)
+        bottom.addWidget(self.fly_block_button)
         bottom.addWidget(self.add_button)
         bottom.addWidget(close)
         layout = QVBoxLayout(self)
@@ -374,6 +380,8 @@ class SearchDialog(QDialog):
         self._shown_scope = scope
         self._name_add_button(job=scope.kind == "job")
         self.add_button.setEnabled(False)
+        self.fly_block_button.setVisible(scope.kind == "block")
+        self.fly_block_button.setEnabled(False)
         self._set_columns(JOB_COLUMNS if scope.kind == "job" else
                           TERRAIN_COLUMNS if self.dem_path is not None and scope.kind == "scenario" else COLUMNS)
 
@@ -470,8 +478,7 @@ class SearchDialog(QDialog):
             return
         assert isinstance(outcome, (SearchOutcome, JobSearch))
         self.outcome = outcome
-        if isinstance(outcome, JobSearch):
-            self._found_inputs = self._run_inputs
+        self._found_inputs = self._run_inputs  # a job's or a block's plans: what they were chosen for
         self._show(outcome)
 
     def _show(self, outcome: SearchOutcome | JobSearch) -> None:
@@ -524,6 +531,8 @@ class SearchDialog(QDialog):
         self.table.sortItems(1, Qt.SortOrder.AscendingOrder)
         self.table.resizeColumnsToContents()
         self.add_button.setEnabled(bool(result.plans))
+        self.fly_block_button.setEnabled(bool(result.plans) and self._shown_scope is not None
+                                         and self._shown_scope.kind == "block")
 
     def show_job(self, found: JobSearch) -> None:
         """One row a block: the plan the job flies on it and its place in the block's own ranking; the job's
@@ -618,6 +627,18 @@ class SearchDialog(QDialog):
         """The job's search's plans added as scenarios (after the table's rows) and each flown on its block:
         one undo step.  The project as it is now: edits made while the dialog was open are kept."""
         assert self.found is not None
+        return self._fly({b.block: b.chosen for b in self.found.blocks if b.chosen is not None}, self.add_button,
+                         "Fly the job's searched plans")
+
+    def fly_on_block(self) -> PlanError | None:
+        """A block's search: the selected plan (or the cheapest) added as a scenario and flown on that block."""
+        scope = self._shown_scope
+        plans = self.chosen_plans()
+        if scope is None or scope.kind != "block" or not plans:
+            return None
+        return self._fly({scope.block: plans[0]}, self.fly_block_button, f"Fly a searched plan on {scope.block}")
+
+    def _fly(self, choices: dict[str, Plan], button: QPushButton, label: str) -> PlanError | None:
         project = self.editor.document.project
         if _job_inputs(project) != self._found_inputs:
             error = PlanError("", None, "the job has changed since the search (its blocks, base, aircraft, days or "
@@ -625,15 +646,13 @@ class SearchDialog(QDialog):
                                         "the job as it was; run the search again")
             self.summary.setText(f"Cannot fly these plans: {describe(error)}")
             return error
-        choices = {b.block: b.chosen for b in self.found.blocks if b.chosen is not None}
         flying = job_flying(project, choices)  # the job the plans were chosen for: its rules hold
         count = len(project.scenarios)
         added = tuple(flying.scenarios[count:])
-        label = "Fly the job's searched plans"
         refused = self.editor.submit(cmd.InsertScenarios(tuple(range(count, count + len(added))), added, label),
                                      cmd.SetJob(project.job, flying.job, label), label=label)
         if refused is None:
-            self.add_button.setEnabled(False)  # flown: the job is no longer the one searched
+            button.setEnabled(False)  # flown: the job is no longer the one searched
             self.summary.setText(f"Added {counted(len(added), 'plan')} to the table and set "
                                  f"{'it on its block' if len(added) == 1 else 'them on their blocks'} "
                                  "(Undo takes them out).")

@@ -119,6 +119,18 @@ def test_one_block_is_searched_as_optimise_block_searches_it(make_window, qtbot,
     assert dialog.add_button.text() == "&Add to table"
     count = len(window.document)
     assert dialog.add_to_table() is None and len(window.document) > count
+    # Fly on the block: the cheapest plan added and flown on the block searched, the other block unchanged.
+    assert dialog.fly_block_button.isEnabled()
+    other = window.document.project.job.blocks[0]
+    steps = window.undo_stack.count()
+    assert dialog.fly_on_block() is None and window.undo_stack.count() == steps + 1
+    job = window.document.project.job
+    flown = next(s for s in window.document.scenarios if s.name == job.blocks[1].scenario)
+    assert job.blocks[1].name == "South-east block" and job.blocks[0] == other
+    assert (flown.mode, flown.altitude_m, flown.spacing_m) == (dialog.result.best.scenario.mode,
+                                                               dialog.result.best.scenario.altitude_m,
+                                                               dialog.result.best.scenario.spacing_m)
+    assert not dialog.fly_block_button.isEnabled()
 
 
 def test_edits_made_while_the_dialog_was_open_are_kept_and_a_changed_job_is_refused(make_window, qtbot):
