@@ -19,7 +19,7 @@ from ..core.plan_error import PlanError
 from . import fields as check
 from .project import bid_text
 from .scenario import CHOICE_FIELDS
-from .schema import BID_FIELDS_SPEC, SCENARIO_FIELDS, TEXT_KINDS
+from .schema import BID_FIELDS_SPEC, SCENARIO_FIELDS, TEXT_KINDS, FieldSpec
 
 LENGTH_UNITS: dict[str, float] = {
     "m": 1.0, "metre": 1.0, "metres": 1.0, "meter": 1.0, "meters": 1.0,
@@ -203,6 +203,25 @@ def parse_bid_field(field: str, text: Any) -> Any:
         raise PlanError(field, text, "is not a bid input")
     unit, units = BID_UNITS[field]
     return parse_number(field, text, unit, units)
+
+
+def parse_job_field(spec: FieldSpec, text: str) -> Any:
+    """The value to store in a field of the job (`job.SECTIONS`) for what a person typed: a number with any
+    unit of its kind ("405 kt", "270 min"), a share as 0.5 or 50 %; text and choices as typed.
+
+    Raises
+    ------
+    PlanError
+        Not a number, or a unit the field does not take (on the field's name).
+    """
+    if spec.kind in TEXT_KINDS or spec.kind == "choice":
+        return text
+    if spec.kind == "share":
+        stripped = text.strip()
+        if stripped.endswith("%") or stripped.lower().endswith(("percent", "per cent", "pct")):
+            return parse_number(spec.name, stripped, "%", PERCENT_UNITS) / 100.0
+        return parse_number(spec.name, stripped, "", {})
+    return parse_number(spec.name, text, spec.unit, UNITS_OF_KIND.get(spec.kind, {}))
 
 
 def format_number(value: float) -> str:

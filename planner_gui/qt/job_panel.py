@@ -28,6 +28,7 @@ from ..project import commands as cmd
 from ..project.bidding import JobBid, job_bid
 from ..project.job import SECTIONS, Job, JobBlock, job_with_blocks, job_with_field, new_block_name
 from ..project.sortie_files import days_words, order_words, write_sortie_plan
+from ..project.units import parse_job_field
 from ..textformat import counted
 from .block_actions import AOI_FILTER
 from .models.undo import ProjectEditor
@@ -187,22 +188,21 @@ class JobPanel(LazyTab):
             return
         text = widget.currentText() if isinstance(widget, QComboBox) else widget.text().strip()
         spec = next(s for s in SECTIONS[section] if s.name == name)
-        value: object = text
-        if spec.kind not in ("text", "choice"):
-            try:
-                value = float(text.replace(",", ""))
-            except ValueError:
-                self.status(f"project.job.{section}.{name} = {text!r}: must be a number")
-                self.refresh()
-                return
+        try:  # a number with any unit of its kind ("405 kt"), a share as 0.5 or 50 %
+            value = parse_job_field(spec, text)
+        except PlanError as error:
+            self.status(f"{spec.label} = {text}: {error.rule}")
+            self.refresh()
+            return
         current = getattr(job.base if section == "base" else getattr(job, section), name, None) \
             if (section != "base" or job.base is not None) else None
         if current == value:
+            self._show_fields(job)  # "50 %" typed for 0.5: shown as stored, no plan made again
             return
         try:
             new = job_with_field(job, section, name, value)
         except PlanError as error:
-            self.status(error.message)
+            self.status(f"{spec.label} = {text}: {error.rule}" if error.field.endswith(f".{name}") else error.message)
             self.refresh()
             return
         self._submit(new, f"Edit {spec.label.lower()}")

@@ -235,3 +235,29 @@ def test_the_sorties_are_exported_from_the_job_tab_as_the_command_line_writes_th
 
     assert window.editor.submit(cmd.SetJob(job, type(job)(**{**job.__dict__, "base": None}))) is None
     assert not panel.export_button.isEnabled() and not panel.export_sorties(str(tmp_path / "none.csv"))
+
+
+def test_job_fields_take_units_and_per_cents_and_refuse_in_the_fields_words(make_window):
+    # Found trying the app: "50%" gave "must be a number", "650 km/h" was refused.
+    window = make_window(str(JOB))
+    panel = window.job_panel
+    statuses = []
+    panel.status = statuses.append
+
+    def commit(section, name, text):
+        widget = panel.fields[(section, name)]
+        widget.setText(text)
+        widget.editingFinished.emit()
+        return getattr(getattr(window.document.project.job, section), name)
+
+    assert commit("days", "flyable_share", "40%") == pytest.approx(0.4)
+    assert commit("days", "flyable_share", "0.6") == pytest.approx(0.6)
+    assert commit("aircraft", "true_airspeed_kmh", "350 kt") == pytest.approx(350 * 1.852)  # 1 kt = 1.852 km/h
+    assert commit("aircraft", "endurance_h", "270 min") == pytest.approx(4.5)
+    steps = window.undo_stack.count()
+    assert commit("days", "flyable_share", "60 %") == pytest.approx(0.6)  # the same share: no undo step
+    assert window.undo_stack.count() == steps and panel.fields[("days", "flyable_share")].text() == "0.6"
+    assert commit("days", "flyable_share", "150 %") == pytest.approx(0.6)  # refused, named as the tab labels it
+    assert statuses[-1].startswith("Flyable share of days = 150 %: ") and "project.job" not in statuses[-1]
+    assert commit("aircraft", "bank_deg", "abc") == 25
+    assert statuses[-1].startswith("Bank angle = abc: ") and "bank_deg" not in statuses[-1]
