@@ -38,6 +38,18 @@ LIST_HEADERS = ("#", "Name", "Images", "σz centre (m)", "Mean σz (m)", "Requir
 MAX_IMAGES = 6
 
 
+def no_sigma_words(point: dict) -> str:
+    """Why an images scenario has no σz (``evaluate``'s point figures), or "" when it has one."""
+    sigma = point.get("point_sigma_z_m")
+    if isinstance(sigma, (int, float)) and math.isfinite(sigma):
+        return ""
+    angles = [p["intersection_angle_deg"] for p in point.get("pairs", ())
+              if isinstance(p.get("intersection_angle_deg"), (int, float))]
+    widest = max(angles, default=0.0)
+    return (f"No σz: no pair of images sees the ground from different enough directions (the widest intersection "
+            f"angle is {widest:.2f}°); images from the same beam, pass and side give no parallax")
+
+
 def _metres(value) -> str:
     return f"{value:,.1f}" if isinstance(value, (int, float)) and math.isfinite(value) else "—"
 
@@ -297,8 +309,12 @@ class ImagesPanel(LazyTab):
                      _metres(block["mean_sigma_z_m"]), _metres(point["required_sigma_z_m"]),
                      "yes" if point["meets_requirement"] else "no",
                      "—" if total is None else f"{total:,.2f} {project.bid.currency}")
+            why = no_sigma_words(point)
             for column, text in enumerate(cells):
-                self.list.setItem(row, column, QTableWidgetItem(text))
+                item = QTableWidgetItem(text)
+                if why:  # "—" and "no" say what, this says why
+                    item.setToolTip(why)
+                self.list.setItem(row, column, item)
         if selected is not None and selected < len(figures):
             self.list.selectRow(selected)
         else:

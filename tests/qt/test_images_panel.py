@@ -218,3 +218,23 @@ def test_apply_changes_what_the_pickers_show_and_keeps_the_rest_of_the_scenario(
     assert changed["required_sigma_z_m"] == 8.0
     assert changed["sigma_range_m"] == 5 and changed["imagery"] == entry["imagery"]  # kept, not dropped
     assert window.undo_stack.count() == steps + 1
+
+
+def test_two_identical_images_say_why_they_have_no_sigma(make_window, tmp_path):
+    # Found trying the app: F1/descending/right twice was added with σz "—" and "no", and no reason.
+    window = make_window(str(_file(tmp_path)))
+    window.side_tabs.setCurrentWidget(window.images_tab)
+    panel = window.images_panel
+    panel.name.setText("Same beam twice")
+    panel.sensor.setCurrentText("RADARSAT-1")
+    for beam, direction, _side in panel.image_rows:
+        beam.setCurrentText("F1")
+        direction.setCurrentText("descending")
+    panel.latitude.setText("45")
+    panel.required.setText("15")
+    assert panel.add_scenario()
+    row = panel.list.rowCount() - 1
+    assert panel.list.item(row, 3).text() == "—"
+    assert panel.list.item(row, 3).toolTip().startswith("No σz: no pair of images sees the ground")
+    assert "0.00°" in panel.list.item(row, 3).toolTip()
+    assert panel.list.item(0, 3).toolTip() == ""  # a pair with parallax has its σz and no such words
