@@ -62,13 +62,14 @@ from ..project.bidding import block_result, job_bid, job_sorties, scenario_bid
 from ..project.client_price import MONEY_DECIMALS, ClientPrice, client_price, quantity_decimals
 from .sorties_pdf import job_story
 from ..project.fields import replace_unsafe
+from ..project.job_figures import job_block_accuracy
 from ..project.project import Project
 from ..project.scenario import Scenario
 from ..project.terrain import scenario_terrain
 from ..terrain.dem import Dem
 from ..terrain.evaluate import TerrainCancelled, TerrainFigures, TerrainResult
 from .cancel import Cancelled, ExportCancelled, stop_if_cancelled
-from ..textformat import counted, relative_cost_text
+from ..textformat import relative_cost_text
 from .excel import APP_NAME, CITATION, GridScale, offered_scenario, share_down
 from .heatmap import image_size, render_sigma_png
 from .map_furniture import scale_bar_length_m, scale_bar_words, true_north_deg
@@ -239,6 +240,7 @@ def export_proposal(
     offered: int | None = None,
     dem: Dem | None = None,
     cancelled: Cancelled | None = None,
+    project_file: str | os.PathLike[str] | None = None,
 ) -> int | None:
     """Write the project's bid as a PDF proposal, atomically; return the scenario (0-based) it offers (None: a
     project of images scenarios only, whose proposal is their page).
@@ -266,12 +268,14 @@ def export_proposal(
         has no terrain section.
     cancelled : callable, optional
         Looked at between the steps: True stops with `ExportCancelled`, the file untouched.
+    project_file : path-like, optional
+        The project's file: a job's blocks' DEMs (relative to it) judge their accuracy statements.
 
     Raises
     ------
     PlanError
         The project has no scenario to offer; the DEM does not cover the block
-        and a scenario's swaths.
+        and a scenario's swaths; a job's block's DEM cannot be read.
     OSError
         The file cannot be written.
     ExportCancelled
@@ -301,7 +305,7 @@ def export_proposal(
         chosen = offered_scenario(project, evaluations)
     assert chosen is not None
     stop_if_cancelled(cancelled)
-    data = proposal_bytes(project, evaluations, chosen, terrain)
+    data = proposal_bytes(project, evaluations, chosen, terrain, project_file)
     stop_if_cancelled(cancelled)
     write_bytes_atomically(Path(path), data)
     report(total_steps, total_steps)
@@ -309,9 +313,10 @@ def export_proposal(
 
 
 def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered: int,
-                   terrain: ProposalTerrain | None = None) -> bytes:
+                   terrain: ProposalTerrain | None = None,
+                   project_file: str | os.PathLike[str] | None = None) -> bytes:
     """The proposal's PDF file for already evaluated scenarios (see `export_proposal`); ``terrain`` adds the
-    figures over the project's DEM (`proposal_terrain`)."""
+    figures over the project's DEM (`proposal_terrain`); ``project_file`` locates a job's blocks' DEMs."""
     styles = _styles()
     buffer = io.BytesIO()
     title = replace_unsafe(f"Proposal: {project.name}")
@@ -321,20 +326,23 @@ def proposal_bytes(project: Project, evaluations: Sequence[Evaluation], offered:
     scenario = project.scenarios[offered]
     evaluation = evaluations[offered]
     # A job is priced as a job, from a base or not (each block its own scenario: `evaluate`'s job.bid).
-    job = job_bid(project) if project.job is not None and project.job.blocks else None
+    job = job_bid(project) if _is_job(project) else None
     cost = job.bid if job is not None else scenario_bid(scenario, project.bid, project.block)
+    # A job: each block's statement, over its DEM when it names one (page 1 and the job page).
+    accuracy = job_block_accuracy(project, project_file, len(evaluation.sigma_z_m)) if job is not None else None
     story: list = []
     story += _summary_page(project, scenario, evaluation, cost, styles,
-                           terrain.offered if terrain is not None else None, document.width)
-    if job is not None:  # the job's blocks, their accuracy, its sorties and days, priced on the summary page
+                           terrain.offered if terrain is not None else None, document.width, accuracy)
+    if job is not None:  # the job's blocks, their accuracy, its sorties and days, priced on page 1
         story.append(PageBreak())
-        story += job_story(project, job, styles, _grid_style, _text, len(evaluation.sigma_z_m))
-    # A summary that runs a little over page 1 shares page 2 with the option, never a page of its own.
-    story.append(CondPageBreak(OPTION_PAGE_HEIGHT))
-    story += _option_page(project, offered, scenario, evaluation, styles, document.width)
-    if terrain is not None:
-        story.append(PageBreak())
-        story += _terrain_page(project, offered, terrain.offered, styles, document.width)
+        story += job_story(project, job, accuracy, styles, _grid_style, _text, _share)
+    else:  # one option flown on the project's block: its page (and over the DEM, its terrain page)
+        # A summary that runs a little over page 1 shares page 2 with the option, never a page of its own.
+        story.append(CondPageBreak(OPTION_PAGE_HEIGHT))
+        story += _option_page(project, offered, scenario, evaluation, styles, document.width)
+        if terrain is not None:
+            story.append(PageBreak())
+            story += _terrain_page(project, offered, terrain.offered, styles, document.width)
     imagery = _images_figures(project)
     story.append(PageBreak())
     story += _comparison_page(project, evaluations, offered, styles, terrain, imagery)
@@ -466,7 +474,7 @@ def _plan_figures(project: Project, scenario: Scenario, evaluation: Evaluation, 
 
 def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, cost: BidCost,
                   styles: dict[str, ParagraphStyle], terrain: TerrainResult | None = None,
-                  width: float = 178 * mm) -> list:
+                  width: float = 178 * mm, accuracy: Sequence | None = None) -> list:
     """Page 1 (SPEC §14, §21): who and what, the scope and the plan, the accuracy statement, the client's price,
     deliverables, validity, payment terms, assumptions, exclusions and the signatures."""
     bid = project.bid
@@ -482,7 +490,9 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
                  ("Location", location)]
     if _is_job(project):  # each block flies its own scenario: no one option is flown
         job = project.job
-        work_rows = [("Flown", f"the job's {counted(len(job.blocks), 'block')}, each its own scenario (page 2)"),
+        flown = ("the job's block, flying its own scenario (page 2)" if len(job.blocks) == 1 else
+                 f"the job's {len(job.blocks)} blocks, each its own scenario (page 2)")
+        work_rows = [("Flown", flown),
                      ("Area", f"{sum(b.located.frame.area_km2 for b in job.blocks):,.0f} km² in all")]
 
     def pairs(rows: list[tuple[str, str]], label_w: float, value_w: float) -> Table:
@@ -505,8 +515,8 @@ def _summary_page(project: Project, scenario: Scenario, evaluation: Evaluation, 
     plan.setStyle(_grid_style(right_from=len(figures[0])))
     story += [Spacer(1, 1 * mm), plan]
 
-    if _is_job(project):
-        story += _job_accuracy_section(project, styles, len(evaluation.sigma_z_m))
+    if accuracy is not None:
+        story += _job_accuracy_section(accuracy, styles)
     else:
         story += _accuracy_section(project, scenario, evaluation, styles, terrain, width)
     story += _price_table(client_price(cost, bid), currency, styles)
@@ -543,30 +553,24 @@ def _is_job(project: Project) -> bool:
     return project.job is not None and bool(project.job.blocks)
 
 
-def _job_accuracy_section(project: Project, styles: dict[str, ParagraphStyle], resolution: int) -> list:
-    """A job's accuracy statement (SPEC §17, §21): each block's, from the scenario it flies over its polygon."""
-    from ..project.job_figures import block_alone
-
-    rows = [["Block", "Scenario", "RMSEz (m)", "ASPRS (2023) class", "Stereo", "Within req."]]
-    short = False
-    for job_block in project.job.blocks:
-        alone = block_alone(project, job_block.name)
-        flown = alone.scenarios[0]
-        evaluation = evaluate(flown, resolution, alone.bid.block)
-        statement = accuracy_statement(flown, evaluation, alone.bid, alone.block)
-        figures = block_result(flown, evaluation, alone.bid, alone.block)
-        short = short or figures.share_within_requirement < 1.0
-        rows.append([Paragraph(_text(job_block.name), styles["body"]), Paragraph(_text(flown.name), styles["body"]),
-                     _metres(statement.rmse_z_m), Paragraph(_text(class_words(statement)), styles["body"]),
-                     _share(figures.stereo_share), _share(figures.share_within_requirement)])
-    table = Table(rows, hAlign="LEFT", repeatRows=1, colWidths=[30 * mm, 46 * mm, 17 * mm, 49 * mm, 16 * mm, 20 * mm])
-    table.setStyle(_grid_style(right_from=2))
+def _job_accuracy_section(accuracy: Sequence, styles: dict[str, ParagraphStyle]) -> list:
+    """A job's accuracy statement (SPEC §17, §21): each block's, from the scenario it flies, over its DEM when
+    it names one (`project.job_figures.job_block_accuracy`), else over its polygon."""
+    rows = [["Block", "Scenario", "Over", "RMSEz (m)", "ASPRS (2023) class", "Within req."]]
+    for block in accuracy:
+        rows.append([Paragraph(_text(block.name), styles["body"]), Paragraph(_text(block.scenario), styles["body"]),
+                     "its DEM" if block.over_dem else "its polygon", _metres(block.statement.rmse_z_m),
+                     Paragraph(_text(class_words(block.statement)), styles["body"]),
+                     _share(block.share_within_requirement)])
+    table = Table(rows, hAlign="LEFT", repeatRows=1, colWidths=[30 * mm, 46 * mm, 19 * mm, 17 * mm, 46 * mm, 20 * mm])
+    table.setStyle(_grid_style(right_from=3))
     story: list = [Paragraph("Accuracy of each block", styles["heading"]),
                    Paragraph(_text("Each block flies its own scenario; RMSEz = √(mean σz²) over the block's ground "
-                                   "with stereo, σz from Graham's (1975) model; ASPRS Positional Accuracy Standards "
-                                   "for Digital Geospatial Data, Edition 2 (2023)."), styles["body"]),
+                                   "with stereo (over its DEM's cells, shadow and layover failing, when it names "
+                                   "one), σz from Graham's (1975) model; ASPRS Positional Accuracy Standards for "
+                                   "Digital Geospatial Data, Edition 2 (2023)."), styles["body"]),
                    Spacer(1, 1 * mm), table]
-    if short:
+    if any(block.share_within_requirement < 1.0 for block in accuracy):
         story.append(Paragraph(_text("A block with less than all of it within the requirement does not meet it "
                                      "everywhere: see its share above."), styles["bold"]))
     story.append(Paragraph(_text(VERIFICATION), styles["small"]))

@@ -3,24 +3,23 @@ days on site."""
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from reportlab.lib.units import mm
 from reportlab.platypus import Paragraph, Table, TableStyle
 
-from ..core.evaluation import DEFAULT_RESOLUTION
 from ..project.bidding import JobBid
-from ..project.job_figures import job_block_figures
+from ..project.job_figures import BlockAccuracy
 from ..project.sortie_files import order_words
 from ..project.project import Project
-from ..textformat import counted, percent
+from ..textformat import counted
 
 
-def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_style: Callable[..., TableStyle],
-              text: Callable[[str], str], resolution: int = DEFAULT_RESOLUTION) -> list:
-    """Flowables of the job page: what is flown from where, each block with its accuracy over its polygon, and
-    with a base the sorties' table and the days (the pdf module's ``styles``, ``grid_style`` and ``text`` keep
-    the proposal's look)."""
+def job_story(project: Project, result: JobBid, accuracy: Sequence[BlockAccuracy], styles: dict[str, Any],
+              grid_style: Callable[..., TableStyle], text: Callable[[str], str], share: Callable[[float], str]) -> list:
+    """Flowables of the job page: what is flown from where, each block with its accuracy (``accuracy``, page 1's),
+    and with a base the sorties' table and the days (the pdf module's ``styles``, ``grid_style``, ``text`` and
+    ``share`` keep the proposal's look and its shares rounded down)."""
     job = project.job
     if job is None or not job.blocks:
         return []
@@ -36,19 +35,20 @@ def job_story(project: Project, result: JobBid, styles: dict[str, Any], grid_sty
     else:
         bid = project.bid
         story.append(Paragraph(text(
-            f"No base airport: each block's lines are priced with the typed transit ({bid.transit_time_h:g} h) and "
+            f"No base airport: the job is priced with the typed transit ({bid.transit_time_h:g} h for the job) and "
             f"turn time ({bid.turn_time_min:g} min a line), as the price on page 1."), styles["body"]))
-    accuracy = {f.name: f for f in job_block_figures(project, None, resolution)}
+    by_name = {block.name: block for block in accuracy}
     rows = [["Block", "Scenario", "Lines", "Line-km", "Area (km²)", "Stereo", "Within req."]]
     rows += [[Paragraph(text(n), styles["body"]), Paragraph(text(s), styles["body"]), f"{lines}", f"{km:,.0f}",
-              f"{area:,.0f}", percent(accuracy[n].stereo_share), percent(accuracy[n].share_within_requirement)]
+              f"{area:,.0f}", share(by_name[n].stereo_share), share(by_name[n].share_within_requirement)]
              for n, s, lines, km, area in result.blocks]
     blocks = Table(rows, hAlign="LEFT", repeatRows=1,
                    colWidths=[36 * mm, 56 * mm, 12 * mm, 17 * mm, 20 * mm, 16 * mm, 21 * mm])
     blocks.setStyle(grid_style(right_from=2))
     story += [Paragraph("Blocks", styles["heading"]), blocks,
-              Paragraph(text("Stereo and within the requirement: shares of each block's polygon, its own scenario's "
-                             "σz (Graham 1975) over its flat ground."), styles["small"])]
+              Paragraph(text("Stereo and within the requirement: shares of each block, its own scenario's σz "
+                             "(Graham 1975) over its DEM when it names one (shadow and layover failing), else over "
+                             "its polygon's flat ground."), styles["small"])]
     if plan is None:
         return story
     days = plan.days

@@ -22,7 +22,7 @@ from ..core.standards import (ASPRS_CHECKPOINT_ACCURACY_FACTOR, ASPRS_CHECKPOINT
                               legacy_vertical_figures, rmse_z)
 from ..geo.layout import located_plan, polygon_weights
 from ..geo.located import LocatedBlock
-from ..terrain.evaluate import TerrainResult
+from ..terrain.evaluate import TerrainFigures, TerrainResult
 from .bidding import block_result
 from .scenario import Scenario
 
@@ -103,16 +103,22 @@ def accuracy_statement(scenario: Scenario, evaluation: Evaluation, bid: BidInput
     """The statement of SPEC §21 for one scenario over the project's block (over its DEM with ``terrain``: its
     figures, over every cell of the block even where ``terrain``'s map is sampled)."""
     if terrain is not None:
-        f = terrain.figures
-        rmse = f.rmse_z_m
-        no_stereo, shadow, layover = f.share_no_stereo, f.share_shadow, f.share_layover
-    else:
-        rmse = rmse_z(*block_sigma_samples(scenario, evaluation, bid, block))
-        stereo = block_result(scenario, evaluation, bid, block).stereo_share
-        no_stereo, shadow, layover = max(0.0, 1.0 - stereo), None, None
+        return terrain_statement(terrain.figures)
+    rmse = rmse_z(*block_sigma_samples(scenario, evaluation, bid, block))
+    stereo = block_result(scenario, evaluation, bid, block).stereo_share
+    return _statement(rmse, max(0.0, 1.0 - stereo), None, None, False)
+
+
+def terrain_statement(figures: TerrainFigures) -> AccuracyStatement:
+    """The statement over a DEM from its figures (over every cell of the block)."""
+    return _statement(figures.rmse_z_m, figures.share_no_stereo, figures.share_shadow, figures.share_layover, True)
+
+
+def _statement(rmse: float, no_stereo: float, shadow: float | None, layover: float | None,
+               over_terrain: bool) -> AccuracyStatement:
     legacy = legacy_vertical_figures(rmse)
     return AccuracyStatement(rmse, asprs_vertical_class_cm(rmse), legacy["nva_95"], legacy["le90"],
-                             legacy["nmas_contour_interval"], no_stereo, shadow, layover, terrain is not None)
+                             legacy["nmas_contour_interval"], no_stereo, shadow, layover, over_terrain)
 
 
 def class_words(statement: AccuracyStatement) -> str:

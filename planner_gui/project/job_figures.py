@@ -18,6 +18,7 @@ from ..core.evaluation import DEFAULT_RESOLUTION, evaluate
 from ..core.plan_error import PlanError
 from ..terrain.evaluate import TerrainFigures
 from ..terrain.source import terrain_figures
+from .accuracy_statement import AccuracyStatement, accuracy_statement, terrain_statement
 from .bidding import block_result
 from .job import block_as_project
 from .project import Project
@@ -77,3 +78,48 @@ def job_block_figures(project: Project, project_file: str | os.PathLike[str] | N
         figures.append(JobBlockFigures(block.name, scenario.name, flat.stereo_share, flat.share_within_requirement,
                                        terrain, note))
     return figures
+
+
+@dataclass(frozen=True)
+class BlockAccuracy:
+    """One block's accuracy statement as the client reads it (SPEC §21): over its DEM when it names one that
+    judges it, else over its polygon."""
+
+    name: str
+    scenario: str
+    statement: AccuracyStatement
+    stereo_share: float
+    share_within_requirement: float
+    shadow_share: float | None
+    layover_share: float | None
+    terrain_note: str = ""
+
+    @property
+    def over_dem(self) -> bool:
+        return self.statement.over_terrain
+
+
+def job_block_accuracy(project: Project, project_file: str | os.PathLike[str] | None,
+                       resolution: int = DEFAULT_RESOLUTION) -> list[BlockAccuracy]:
+    """Every block's statement (the proposal's page 1 and job page), from `job_block_figures`; [] without a job.
+
+    Raises
+    ------
+    PlanError
+        A block's DEM that cannot be read (naming the file).
+    """
+    found = []
+    for figures in job_block_figures(project, project_file, resolution):
+        terrain = figures.terrain
+        if terrain is not None:
+            found.append(BlockAccuracy(figures.name, figures.scenario, terrain_statement(terrain),
+                                       max(0.0, 1.0 - terrain.share_no_stereo), terrain.share_within_requirement,
+                                       terrain.share_shadow, terrain.share_layover))
+            continue
+        alone = block_alone(project, figures.name)
+        scenario = alone.scenarios[0]
+        statement = accuracy_statement(scenario, evaluate(scenario, resolution, alone.bid.block), alone.bid,
+                                       alone.block)
+        found.append(BlockAccuracy(figures.name, figures.scenario, statement, figures.stereo_share,
+                                   figures.share_within_requirement, None, None, figures.terrain_note))
+    return found

@@ -216,11 +216,24 @@ def parse_job_field(spec: FieldSpec, text: str) -> Any:
     """
     if spec.kind in TEXT_KINDS or spec.kind == "choice":
         return text
+    stripped = text.strip()
     if spec.kind == "share":
-        stripped = text.strip()
-        if stripped.endswith("%") or stripped.lower().endswith(("percent", "per cent", "pct")):
-            return parse_number(spec.name, stripped, "%", PERCENT_UNITS) / 100.0
-        return parse_number(spec.name, stripped, "", {})
+        rule = "must be a share: 0.5, or 50 % with the per-cent sign"
+        try:
+            if stripped.endswith("%") or stripped.lower().endswith(("percent", "per cent", "pct")):
+                return parse_number(spec.name, stripped, "%", PERCENT_UNITS) / 100.0
+            share = parse_number(spec.name, stripped, "", {})
+        except PlanError:
+            raise PlanError(spec.name, text, rule) from None
+        if share > 1.0:  # "50" meant as a per cent
+            raise PlanError(spec.name, text, f"{rule} (type {share:g} % for {share:g} per cent)")
+        return share
+    if spec.kind == "money":  # "6000", "6,000 USD", "6000 USD/h": the amount in the project's currency
+        amount = re.sub(r"\s*(?:[A-Za-z]{3})?\s*(?:/\s*h)?\s*$", "", stripped)
+        try:
+            return parse_number(spec.name, amount, "", {})
+        except PlanError:
+            raise PlanError(spec.name, text, "must be an amount of money, such as 6000 or 6,000 USD") from None
     return parse_number(spec.name, text, spec.unit, UNITS_OF_KIND.get(spec.kind, {}))
 
 

@@ -25,7 +25,8 @@ from ..core.passes import DIRECTIONS
 from ..core.plan_error import PlanError
 from ..core.sensors import SensorCatalogue, load_sensors
 from ..project import commands as cmd
-from ..project.image_entries import applied_to, block_latitude_deg, preset_scenario_data, with_entry
+from ..project.image_entries import (applied_to, block_latitude_deg, images_entry, preset_scenario_data,
+                                     with_entry)
 from ..project.images import block_outline_en, footprints_en, images_figures
 from ..project.schema import IMAGES_SCENARIO_FIELDS
 from .models.undo import ProjectEditor
@@ -47,7 +48,7 @@ def no_sigma_words(point: dict) -> str:
               if isinstance(p.get("intersection_angle_deg"), (int, float))]
     widest = max(angles, default=0.0)
     return (f"No σz: no pair of images sees the ground from different enough directions (the widest intersection "
-            f"angle is {widest:.2f}°); images from the same beam, pass and side give no parallax")
+            f"angle is {widest:.2f}°): images from the same beam, pass and side, or nearly so, give no parallax")
 
 
 def _metres(value) -> str:
@@ -252,8 +253,15 @@ class ImagesPanel(LazyTab):
         try:
             data = self.picked_data()
             if index is not None:  # the pickers change their own fields; the file's others stay
-                data = applied_to(project.images[index].data, data)
-                if data == project.images[index].data:
+                entry = project.images[index]
+                if self.sensor.findText(str(entry.data.get("sensor", ""))) < 0:
+                    self.status(f"“{entry.name}” states its images one by one, which the pickers cannot show: Apply "
+                                "would replace them with presets. Add a scenario from the pickers instead, or "
+                                "edit its images in the project file")
+                    return False
+                data = applied_to(entry.data, data)
+                latitude = block_latitude_deg(project.block)
+                if images_entry(entry.place, data, latitude).scenario == entry.scenario:  # as the file says it
                     self.status("Nothing to apply: the pickers show the selected scenario as it is")
                     return False
             new = with_entry(project.images, index, data, place, block_latitude_deg(project.block))

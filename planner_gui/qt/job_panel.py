@@ -9,6 +9,7 @@ made, whose result is then dropped.
 
 from __future__ import annotations
 
+import re
 import threading
 from pathlib import Path
 from typing import Callable
@@ -223,7 +224,7 @@ class JobPanel(LazyTab):
             self.status(error.message)
             return False
         taken = {b.name for b in job.blocks}
-        name = named if named and not named.startswith("feature ") and named not in taken else new_block_name(job)
+        name = named if named and named not in taken else new_block_name(job)
         block = JobBlock(name, self.document.project.scenarios[0].name, located)
         if self._submit(job_with_blocks(job, job.blocks + (block,)), f"Add block from {Path(path).name}"):
             self.status(f"Added {block.name}: {located.frame.area_km2:,.1f} km²")
@@ -253,7 +254,10 @@ class JobPanel(LazyTab):
         """Block ``row`` named ``name`` (one undo step; refused when empty or another block's name)."""
         job = self.document.project.job
         name = name.strip()
-        if job is None or not 0 <= row < len(job.blocks) or job.blocks[row].name == name:
+        if job is None or not 0 <= row < len(job.blocks):
+            return False
+        if job.blocks[row].name == name:  # " North " for "North": the name shown as it is
+            self._show_blocks(job, [s.name for s in self.document.project.scenarios])
             return False
         if not name:
             self.status("A block's name cannot be empty: the old name is kept")
@@ -295,8 +299,11 @@ class JobPanel(LazyTab):
         return True
 
     def _ask_sorties_file(self) -> str:
-        path, _ = QFileDialog.getSaveFileName(self, "Export the sorties", str(Path.home() / "sorties.geojson"),
-                                              SORTIES_FILTER)
+        path, chosen = QFileDialog.getSaveFileName(self, "Export the sorties", str(Path.home() / "sorties.geojson"),
+                                                   SORTIES_FILTER)
+        if path and not Path(path).suffix:  # "sorties" typed: the format of the filter chosen
+            found = re.search(r"\*(\.\w+)", chosen)
+            path += found.group(1) if found else ".geojson"
         return path
 
     def _ask_aoi(self) -> str:

@@ -14,6 +14,7 @@ from typing import Any
 
 from ..core.modes import REGISTRY
 from ..core.plan_error import PlanError
+from ..project.job import SECTIONS
 from ..project.project import BID_FIELD_INFO
 from ..project.schema import BID_FIELD, SCENARIO_FIELD, SEARCH_FIELD, applicable_modes
 from ..project.table import COLUMNS, Column
@@ -37,10 +38,16 @@ RULE_WORDS: dict[str, str] = {
 _RULE_WORD = re.compile(r"\b(" + "|".join(sorted(RULE_WORDS, key=len, reverse=True)) + r")\b")
 _MONEY = re.compile(r"\bmoney\b")
 _SCENARIO_PREFIX = re.compile(r"^scenarios\[(\d+)\]\.")
+_JOB_FIELD = re.compile(r"^project\.job\.(base|aircraft|days|wind)\.(\w+)$")
 
 
 def field_title(field: str, currency: str = "money") -> str:
-    """The label a person sees for ``field`` (a column title or a bid input's label)."""
+    """The label a person sees for ``field`` (a column title, a bid input's or a Job tab field's label)."""
+    job_field = _JOB_FIELD.match(field)
+    if job_field:  # project.job.aircraft.reserve_h: the Job tab's label
+        spec = next((s for s in SECTIONS.get(job_field.group(1), ()) if s.name == job_field.group(2)), None)
+        if spec is not None:
+            return f"{spec.label} ({spec.unit})" if spec.unit else spec.label
     key = _SCENARIO_PREFIX.sub("", field).rsplit(".", 1)[-1]
     if key in COLUMN_TITLES:
         return COLUMN_TITLES[key]

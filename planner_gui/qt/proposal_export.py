@@ -74,7 +74,8 @@ class ProposalExporter(QObject):
 
         def work(report: Callable[[int, int], None], cancelled: Callable[[], bool]) -> None:
             offered = export_proposal(project, path, resolution=DEFAULT_RESOLUTION, progress=report,
-                                      dem=project_dem(project, project_file), cancelled=cancelled)
+                                      dem=project_dem(project, project_file), cancelled=cancelled,
+                                      project_file=project_file)
             self._offer = window.offer_note(project, offered)
 
         self.job = ExportJob(window, "Export bid as PDF",

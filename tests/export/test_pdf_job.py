@@ -57,3 +57,34 @@ def test_a_job_is_priced_and_judged_block_by_block_as_evaluate_says(tmp_path, ca
         assert share_words(figures["share_within_requirement"]) in text, block.name
     assert ("flown from YBAS Alice Springs" in text) == base and ("No base airport" in text) == (not base)
     assert "Grand total: each option's own price with tax on the project's block alone" in text
+
+
+def test_a_blocks_dem_judges_its_statement_and_no_page_describes_an_option_not_flown(tmp_path, capsys):
+    # The Jacksboro block as a job's only block, with its DEM: page 1 and the job page state the figures over
+    # the DEM as `evaluate --json` gives them (not the flat ones), and no page describes the offered option.
+    import shutil
+
+    from planner_gui.resources import resources_dir
+
+    examples = resources_dir() / "examples"
+    shutil.copytree(examples / "terrain", tmp_path / "terrain")
+    data = json.loads((examples / "terrain-jacksboro.json").read_text())
+    block = data["project"]["block"]
+    flown = data["scenarios"][0]["name"]
+    data["version"] = 3
+    data["project"]["job"] = {"blocks": [{"name": "Jacksboro", "scenario": flown, "polygon": block["polygon"],
+                                          "heading_deg": block.get("heading_deg", 0),
+                                          "terrain": {"path": "terrain/jacksboro.asc"}}]}
+    path = tmp_path / "job-dem.json"
+    path.write_text(json.dumps(data))
+    job = evaluated(path, capsys)
+    terrain = job["blocks"][0]["terrain"]
+    assert terrain is not None
+    capsys.readouterr()
+    assert main(["export", str(path), "-o", str(tmp_path / "job.pdf"), "--resolution", str(RESOLUTION)]) == 0
+    text = pdf_text(tmp_path / "job.pdf")
+    page1 = text.split("The job:")[0]
+    assert "the job's block, flying its own scenario" in page1
+    assert f"its DEM {terrain['rmse_z_m']:.1f}" in page1
+    assert share_words(terrain["share_within_requirement"]) in page1
+    assert "The offered option:" not in text and "Accuracy over the terrain:" not in text

@@ -238,3 +238,30 @@ def test_two_identical_images_say_why_they_have_no_sigma(make_window, tmp_path):
     assert panel.list.item(row, 3).toolTip().startswith("No σz: no pair of images sees the ground")
     assert "0.00°" in panel.list.item(row, 3).toolTip()
     assert panel.list.item(0, 3).toolTip() == ""  # a pair with parallax has its σz and no such words
+
+
+def test_apply_leaves_images_stated_one_by_one_alone_and_a_file_without_look_sides_unchanged(make_window, tmp_path):
+    # Found in review: the pickers cannot show images stated one by one, and Apply replaced them with the
+    # previous scenario's presets; a preset scenario without look_sides was changed by an unchanged Apply.
+    from planner_gui.resources import resources_dir
+
+    data = json.loads((resources_dir() / "examples" / "satellite-stereo.json").read_text(encoding="utf-8"))
+    preset = next(s for s in data["scenarios"] if s.get("sensor") and len(s.get("beams", [])) == 2)
+    preset.pop("look_sides", None)
+    data["scenarios"].append(IMAGES)
+    path = tmp_path / "mixed.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    window = make_window(str(path))
+    window.side_tabs.setCurrentWidget(window.images_tab)
+    panel = window.images_panel
+    names = [e.name for e in window.document.project.images]
+    steps = window.undo_stack.count()
+    panel.list.selectRow(names.index(preset["name"]))
+    assert not panel.apply_to_selected() and window.undo_stack.count() == steps
+    panel.list.selectRow(names.index(IMAGES["name"]))
+    statuses = []
+    panel.status = statuses.append
+    panel.required.setText("12")
+    assert not panel.apply_to_selected()
+    assert "states its images one by one" in statuses[-1] and window.undo_stack.count() == steps
+    assert window.document.project.images[names.index(IMAGES["name"])].data == IMAGES

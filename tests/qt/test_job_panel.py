@@ -261,3 +261,18 @@ def test_job_fields_take_units_and_per_cents_and_refuse_in_the_fields_words(make
     assert statuses[-1].startswith("Flyable share of days = 150 %: ") and "project.job" not in statuses[-1]
     assert commit("aircraft", "bank_deg", "abc") == 25
     assert statuses[-1].startswith("Bank angle = abc: ") and "bank_deg" not in statuses[-1]
+
+
+def test_a_rule_between_the_jobs_fields_is_refused_in_the_tabs_words(make_window):
+    # Found in review: "Refused: reserve_h = 9: must be less than the endurance".
+    window = make_window(str(JOB))
+    panel = window.job_panel
+    refusals = []
+    window.editor.refused.connect(refusals.append)
+    for section, name, text in (("aircraft", "reserve_h", "9"), ("wind", "speed_kmh", "1e3 km/h")):
+        widget = panel.fields[(section, name)]
+        widget.setText(text)
+        widget.editingFinished.emit()
+    assert refusals[0].startswith("Reserve (h) = 9: must be less than the endurance"), refusals
+    assert refusals[1].startswith("Wind speed (km/h) = 1,000: must be less than the true airspeed"), refusals
+    assert not any("_h" in r or "_kmh" in r for r in refusals)
