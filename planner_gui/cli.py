@@ -380,9 +380,8 @@ def _run_command(args: argparse.Namespace) -> int:
 
     dem = project_dem(project, args.project)  # before writing: a DEM it cannot read is its own one-line error
     try:
-        # A job's blocks' DEMs are relative to the project file: the proposal states each block over its own.
-        located = {"project_file": args.project} if suffix == ".pdf" else {}
-        export(project, args.output, resolution=args.resolution, dem=dem, **located)
+        # A job's blocks' DEMs are relative to the project file: the bid states each block over its own.
+        export(project, args.output, resolution=args.resolution, dem=dem, project_file=args.project)
     except OSError as error:
         raise PlanError("--output", str(args.output), f"cannot write: {error.strerror or error}") from None
     write_output(f"wrote {args.output}")

@@ -90,6 +90,7 @@ def export_workbook(
     offered: int | None = None,
     dem: Dem | None = None,
     cancelled: Cancelled | None = None,
+    project_file: str | os.PathLike[str] | None = None,
 ) -> int | None:
     """Write the project's bid workbook (.xlsx), atomically; return the scenario (0-based) its Summary offers.
 
@@ -117,6 +118,8 @@ def export_workbook(
     cancelled : callable, optional
         Looked at between the steps (and within a scenario's figures over the DEM): True stops the export
         with `ExportCancelled` and the file is not touched (a save under way is thrown away).
+    project_file : path-like, optional
+        The project's file: a job's blocks' DEMs (relative to it) judge the Summary's statement of each block.
 
     Raises
     ------
@@ -179,8 +182,13 @@ def export_workbook(
 
         figures = images_figures(project)
         imagery = (figures, write_images_sheet(workbook.create_sheet(IMAGES_SHEET, 2), project, figures))
+    accuracy = None
+    if project.job is not None and project.job.blocks:  # the job's blocks each fly their own scenario
+        from ..project.job_figures import job_block_accuracy
+
+        accuracy = job_block_accuracy(project, project_file, resolution)
     _write_summary(workbook, summary_ws, project, evaluations, chosen, terrain=terrains is not None,
-                   job_items=job_items, imagery=imagery)
+                   job_items=job_items, imagery=imagery, job_accuracy=accuracy)
     _write_chart_sheet(chart_ws, project, evaluations)
     _write_lines_sheet(lines_ws, project)
     _write_model_sheet(model_ws, resolution)

@@ -951,7 +951,8 @@ class MainWindow(QMainWindow):
         def work(report: Callable[[int, int], None], cancelled: Callable[[], bool]) -> None:
             # The same offer as the command line's: the bid's offered option, else the cheapest compliant.
             offered = export_workbook(project, path, resolution=DEFAULT_RESOLUTION, progress=report,
-                                      dem=project_dem(project, project_file), cancelled=cancelled)
+                                      dem=project_dem(project, project_file), cancelled=cancelled,
+                                      project_file=project_file)
             outcome["offer"] = self.offer_note(project, offered)
 
         def finished(reason: str) -> None:

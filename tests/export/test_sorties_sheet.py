@@ -134,3 +134,26 @@ def test_the_proposal_states_the_sorties_and_days_and_prices_the_job(tmp_path):
     assert f"{words(len(result.sorties.sorties), 'sortie')} over {words(days.flying_days, 'flying day')}" in text
     assert f"{words(days.days_on_site, 'day')} on site ({days.standby_days} standby)" in text
     assert f"{client_price(result.bid, project.bid).grand_total:,.2f}" in text
+
+
+def test_the_printed_summary_of_a_job_states_each_blocks_accuracy(tmp_path, capsys):
+    # Found in review: the job workbook's page stated one option's accuracy ("Accuracy of the offered option",
+    # 100 % within), which the job does not fly; each block's, as evaluate --json's job blocks, is stated now.
+    import json
+    import math
+
+    from planner_gui.cli import main
+
+    capsys.readouterr()
+    assert main(["evaluate", str(JOB), "--json", "--resolution", "16"]) == 0
+    blocks = json.loads(capsys.readouterr().out)["job"]["blocks"]
+    export_workbook(fileformat.load(JOB), tmp_path / "job.xlsx", resolution=16, project_file=JOB)
+    ws = openpyxl.load_workbook(tmp_path / "job.xlsx")["Summary"]
+    cells = {(r, c): ws.cell(r, c).value for r in range(1, 60) for c in range(1, 6)}
+    texts = [str(v) for v in cells.values() if v is not None]
+    assert "Accuracy of each block (from the planner)" in texts
+    assert not any(t.startswith("Accuracy of the offered option") for t in texts)
+    for block, figures in zip(fileformat.load(JOB).job.blocks, blocks):
+        row = next(r for (r, c), v in cells.items() if c == 1 and isinstance(v, str) and v.startswith(block.name))
+        assert ws.cell(row, 4).value == pytest.approx(math.floor(figures["share_within_requirement"] * 1000) / 1000)
+        assert ws.cell(row, 5).value == "its polygon"

@@ -151,13 +151,16 @@ def _paragraph_height(text: str, chars_per_line: int = 95, least_lines: int = 3)
 def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluations: Sequence[Evaluation],
                    offered: int | None, terrain: bool = False,
                    job_items: dict[str, tuple[str, str | None]] | None = None,
-                   imagery: tuple[list, dict[int, str]] | None = None) -> None:
+                   imagery: tuple[list, dict[int, str]] | None = None,
+                   job_accuracy: Sequence | None = None) -> None:
     """The bid a client receives (SPEC §14, §21): client block, offered option, accuracy, the client's price
     (contingency and margin folded into the rates, `project.client_price`'s rounding), signature; below the
     printed page, for the estimator only, how the price is built.  ``imagery`` (the images scenarios' figures
     and their Images-sheet totals, `images_sheet.write_images_sheet`) lists the satellite imagery options
     offered beside the flight.  ``job_items``
-    (`sorties_sheet.write_sorties_sheet`) replace the quantities and rates a job's sorties price."""
+    (`sorties_sheet.write_sorties_sheet`) replace the quantities and rates a job's sorties price, and
+    ``job_accuracy`` (`project.job_figures.job_block_accuracy`) states each block's accuracy in place of one
+    option's: the job flies each block's own scenario."""
     bid = project.bid
     scenarios = list(project.scenarios)
     last_row = FIRST_SCENARIO_ROW + max(len(scenarios), 1) - 1
@@ -175,7 +178,8 @@ def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluati
         row += 1
 
     row += 1
-    ws.cell(row, 1, "Offered option").font = BOLD
+    # In a job the option only sets what the Scenarios sheet compares: each block flies its own scenario.
+    ws.cell(row, 1, "Offered option" if job_accuracy is None else "Option compared").font = BOLD
     choice = put_text(ws.cell(row, 2), scenarios[offered].name if offered is not None else "")
     _style_input(choice)
     if scenarios:
@@ -195,23 +199,10 @@ def _write_summary(workbook: Workbook, ws: Worksheet, project: Project, evaluati
     ws.row_dimensions[flag_row].height = 30  # room for a warning of two lines
 
     row += 2
-    ws.cell(row, 1, "Accuracy of the offered option (from the planner)").font = BOLD
-    row += 1
-    for label, key, number_format in ACCURACY_ROWS + (TERRAIN_ACCURACY_ROWS if terrain else ()):
-        if key == "rmse_z":  # over the DEM's cells when there is terrain (SPEC §21)
-            label = rmse_label(terrain, "m")
-        ws.cell(row, 1, label).border = UNDERLINE
-        value = _lookup(LEGACY.get(key, (key, 1.0))[0], last_row)
-        if key in LEGACY:
-            value = f"{LEGACY[key][1]!r}*{value}"
-        if key == "requirement_source":
-            value = f'IF({value}="","{PLAIN_REQUIREMENT}",{value})'
-        cell = ws.cell(row, 2, f'=IF({OFFER_ROW_NAME}=0,"",{value})')
-        cell.number_format, cell.fill, cell.border = number_format, FORMULA_FILL, BOX
-        cell.alignment = Alignment(horizontal="left" if key in ("viewing_mode", "requirement_source") else "right")
-        row += 1
-    _note(ws, row, "Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model; RMSEz = "
-                   "√(mean σz²) over the block's ground with stereo." + (TERRAIN_NOTE if terrain else ""))
+    if job_accuracy is not None:
+        row = _job_accuracy_rows(ws, row, job_accuracy)
+    else:
+        row = _offered_accuracy_rows(ws, row, terrain, last_row)
     row += 1
     _note(ws, row, VERIFICATION)
 
@@ -381,6 +372,58 @@ def _note(ws: Worksheet, row: int, text: str) -> None:
     cell.font, cell.alignment = NOTE_FONT, WRAP_TOP
     ws.merge_cells(start_row=row, start_column=1, end_row=row, end_column=5)
     ws.row_dimensions[row].height = _paragraph_height(text, chars_per_line=110, least_lines=1)
+
+
+def _offered_accuracy_rows(ws: Worksheet, row: int, terrain: bool, last_row: int) -> int:
+    """The offered option's accuracy statement, live from the Scenarios sheet; the row after its note."""
+    ws.cell(row, 1, "Accuracy of the offered option (from the planner)").font = BOLD
+    row += 1
+    for label, key, number_format in ACCURACY_ROWS + (TERRAIN_ACCURACY_ROWS if terrain else ()):
+        if key == "rmse_z":  # over the DEM's cells when there is terrain (SPEC §21)
+            label = rmse_label(terrain, "m")
+        ws.cell(row, 1, label).border = UNDERLINE
+        value = _lookup(LEGACY.get(key, (key, 1.0))[0], last_row)
+        if key in LEGACY:
+            value = f"{LEGACY[key][1]!r}*{value}"
+        if key == "requirement_source":
+            value = f'IF({value}="","{PLAIN_REQUIREMENT}",{value})'
+        cell = ws.cell(row, 2, f'=IF({OFFER_ROW_NAME}=0,"",{value})')
+        cell.number_format, cell.fill, cell.border = number_format, FORMULA_FILL, BOX
+        cell.alignment = Alignment(horizontal="left" if key in ("viewing_mode", "requirement_source") else "right")
+        row += 1
+    _note(ws, row, "Shares of the whole block, rounded down to 0.1 %; σz from Graham's (1975) model; RMSEz = "
+                   "√(mean σz²) over the block's ground with stereo." + (TERRAIN_NOTE if terrain else ""))
+    return row
+
+
+def _job_accuracy_rows(ws: Worksheet, row: int, accuracy: Sequence) -> int:
+    """Each block's accuracy statement (`project.job_figures.BlockAccuracy`, as the proposal's page 1): the
+    planner's figures for the job as exported; the row after its note."""
+    ws.cell(row, 1, "Accuracy of each block (from the planner)").font = BOLD
+    row += 1
+    for column, header in enumerate(("Block (its own scenario)", "RMSEz (m)", "ASPRS (2023) class: NVA RMSEz ≤ (cm)",
+                                     "Within the requirement", "Over"), 1):
+        cell = ws.cell(row, column, header)
+        cell.font, cell.fill, cell.border, cell.alignment = BOLD, HEADER_FILL, BOX, WRAP_CENTER
+    ws.row_dimensions[row].height = 44  # three lines of the class's heading
+    row += 1
+    for block in accuracy:
+        within = share_down(block.share_within_requirement)
+        asprs = block.statement.asprs_class_cm
+        values = ((f"{block.name}: {block.scenario}", None), (block.statement.rmse_z_m, "0.0"),
+                  (asprs if math.isfinite(asprs) else "no class", "#,##0.#"), (within, "0.0%"),
+                  ("its DEM" if block.over_dem else "its polygon", None))
+        for column, (value, number_format) in enumerate(values, 1):
+            cell = put_text(ws.cell(row, column), value) if isinstance(value, str) else ws.cell(row, column, value)
+            cell.border, cell.alignment = BOX, WRAP_TOP
+            if number_format:
+                cell.number_format = number_format
+        ws.row_dimensions[row].height = 28
+        row += 1
+    _note(ws, row, "Each block flies its own scenario; shares of each block rounded down to 0.1 %, over its DEM "
+                   "(shadow and layover failing) when it names one; σz from Graham's (1975) model; RMSEz = "
+                   "√(mean σz²) over the block's ground with stereo.")
+    return row
 
 
 def _summary_item(ws: Worksheet, row: int, label: str, quantity: str, unit: str, rate: str) -> int:
