@@ -216,18 +216,29 @@ class JobPanel(LazyTab):
         path = path or self.ask_aoi()
         if not path:
             return False
-        try:
-            outer, holes = read_aoi(path)
-            located = make_block(outer, holes=holes)
-            named = aoi_features(path)[0].name  # the feature's own name when it has one
+        try:  # every polygon of every feature a block (a contractor's file of several blocks), named by it
+            features = aoi_features(path)
+            found: list[tuple[str, object]] = []
+            for feature in features:
+                polygons = len(feature.polygons)
+                for k in range(1, polygons + 1):
+                    outer, holes = read_aoi(path, feature.number, polygon=k if polygons > 1 else None)
+                    named = feature.name if polygons == 1 or not feature.name else f"{feature.name} ({k})"
+                    found.append((named, make_block(outer, holes=holes)))
         except PlanError as error:
-            self.status(error.message)
+            self.status(f"{Path(path).name}: {error.message}" if Path(path).name not in error.message
+                        else error.message)
             return False
-        taken = {b.name for b in job.blocks}
-        name = named if named and named not in taken else new_block_name(job)
-        block = JobBlock(name, self.document.project.scenarios[0].name, located)
-        if self._submit(job_with_blocks(job, job.blocks + (block,)), f"Add block from {Path(path).name}"):
-            self.status(f"Added {block.name}: {located.frame.area_km2:,.1f} km²")
+        blocks = list(job.blocks)
+        scenario = self.document.project.scenarios[0].name
+        for named, located in found:
+            grown = job_with_blocks(job, blocks)
+            name = named if named and named not in {b.name for b in blocks} else new_block_name(grown)
+            blocks.append(JobBlock(name, scenario, located))
+        added = blocks[len(job.blocks):]
+        if self._submit(job_with_blocks(job, blocks), f"Add {counted(len(added), 'block')} from {Path(path).name}"):
+            area = sum(b.located.frame.area_km2 for b in added)
+            self.status(f"Added {', '.join(b.name for b in added)}: {area:,.1f} km²")
             return True
         return False
 

@@ -276,3 +276,26 @@ def test_a_rule_between_the_jobs_fields_is_refused_in_the_tabs_words(make_window
     assert refusals[0].startswith("Reserve (h) = 9: must be less than the endurance"), refusals
     assert refusals[1].startswith("Wind speed (km/h) = 1,000: must be less than the true airspeed"), refusals
     assert not any("_h" in r or "_kmh" in r for r in refusals)
+
+
+def test_a_file_of_several_features_adds_each_as_a_block_in_one_undo_step(make_window, tmp_path):
+    # Found trying the app: a file of two blocks was refused with the command line's advice (--part).
+    import json
+
+    def square(lon, lat, name):
+        ring = [[lon, lat], [lon + 0.3, lat], [lon + 0.3, lat + 0.3], [lon, lat + 0.3], [lon, lat]]
+        return {"type": "Feature", "properties": {"name": name}, "geometry": {"type": "Polygon", "coordinates": [ring]}}
+
+    aoi = tmp_path / "two.geojson"
+    aoi.write_text(json.dumps({"type": "FeatureCollection",
+                               "features": [square(132.5, -23.0, "Near A"), square(133.0, -23.0, "North-west block")]}))
+    window = make_window(str(JOB))
+    panel = window.job_panel
+    steps = window.undo_stack.count()
+    assert panel.add_block(str(aoi))
+    names = [b.name for b in window.document.project.job.blocks]
+    # The second feature's name is taken: it gets the next free "Block N".
+    assert names == ["North-west block", "South-east block", "Near A", "Block 1"]
+    assert window.undo_stack.count() == steps + 1
+    window.undo_stack.undo()
+    assert len(window.document.project.job.blocks) == 2
