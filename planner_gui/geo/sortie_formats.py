@@ -23,7 +23,7 @@ from .sortie_plan import GEOD, SortiePlan, ferry_hours
 
 FORMATS = (".csv", ".geojson", ".kml", ".gpx")
 CSV_COLUMNS = ("kind", "sortie", "day", "order", "block", "line", "start_lat", "start_lon", "end_lat", "end_lon",
-               "length_m", "hours", "heading_deg", "look", "altitude_m")
+               "length_m", "hours", "heading_deg", "look", "altitude_m", "turn_before_h")
 FERRY_POINT_SPACING_M = 20_000.0
 
 
@@ -45,6 +45,9 @@ class SortieFeature:
     look: str
     altitude_m: float
     name: str
+    turn_before_h: float = 0.0
+    """A line's: the turn into it from the block's line before (0 after a ferry).  A sortie's ferries, lines and
+    these add up to its flight hours (SPEC §17's ``flight_h``)."""
 
     def properties(self) -> dict[str, Any]:
         data: dict[str, Any] = {"kind": self.kind, "sortie": self.sortie, "day": self.day, "order": self.order,
@@ -52,7 +55,7 @@ class SortieFeature:
                                 "name": self.name}
         if self.kind == "line":
             data.update(block=self.block, line=self.line, heading_deg=round(self.heading_deg, 3), look=self.look,
-                        altitude_m=self.altitude_m)
+                        altitude_m=self.altitude_m, turn_before_h=round(self.turn_before_h, 6))
         return data
 
 
@@ -76,6 +79,10 @@ def sortie_features(plan: SortiePlan, ferry_speed_kmh: float) -> list[SortieFeat
         previous = None
         for index in sortie.lines:
             flown = plan.lines[index]
+            # plan.links[k] joins lines k and k + 1; a sortie's lines follow one another.
+            assert previous is None or plan.lines[index - 1] is previous
+            link = plan.links[index - 1] if previous is not None else None
+            turn = link.hours if link is not None and link.kind == "turn" else 0.0
             if previous is None:
                 order += 1
                 add(_ferry(sortie.number, sortie.day, order, home, flown.entry_lonlat, ferry_speed_kmh,
@@ -89,7 +96,7 @@ def sortie_features(plan: SortiePlan, ferry_speed_kmh: float) -> list[SortieFeat
             add(SortieFeature("line", sortie.number, sortie.day, order, flown.block, flown.line,
                               (flown.start_lonlat, flown.end_lonlat), line.length_m,
                               line.flown_m / 1000.0 / flown.ground_speed_kmh, flown.track_deg, line.look,
-                              line.altitude_m, f"Sortie {sortie.number}: {flown.block} line {flown.line}"))
+                              line.altitude_m, f"Sortie {sortie.number}: {flown.block} line {flown.line}", turn))
             previous = flown
         assert previous is not None
         order += 1
@@ -149,7 +156,8 @@ def csv_table(features: list[SortieFeature]) -> bytes:
         (lon0, lat0), (lon1, lat1) = f.points[0], f.points[-1]
         writer.writerow([f.kind, f.sortie, f.day, f.order, f.block, "" if f.line is None else f.line,
                          f"{lat0:.8f}", f"{lon0:.8f}", f"{lat1:.8f}", f"{lon1:.8f}", f"{f.length_m:.3f}",
-                         f"{f.hours:.6f}", f"{f.heading_deg:.3f}", f.look, f"{f.altitude_m:.1f}"])
+                         f"{f.hours:.6f}", f"{f.heading_deg:.3f}", f.look, f"{f.altitude_m:.1f}",
+                         f"{f.turn_before_h:.6f}" if f.kind == "line" else ""])
     return buffer.getvalue().encode("utf-8")
 
 
@@ -179,8 +187,9 @@ def gpx(features: list[SortieFeature], name: str) -> bytes:
              '<gpx version="1.1" creator="Stereo Radar Flight Planner" xmlns="http://www.topografix.com/GPX/1/1">',
              f"<metadata><name>{escape(name)}</name></metadata>"]
     for number, f in enumerate(features, start=1):
+        turn = f", after a turn of {f.turn_before_h:.2f} h" if f.turn_before_h > 0 else ""
         parts.append(f"<rte><name>{escape(f.name)}</name><desc>{escape(f.kind)}, sortie {f.sortie}, day {f.day}, "
-                     f"{f.length_m / 1000:.2f} km, {f.hours:.2f} h</desc><number>{number}</number>"
+                     f"{f.length_m / 1000:.2f} km, {f.hours:.2f} h{turn}</desc><number>{number}</number>"
                      f"<type>{escape(f.kind)}</type>")
         for k, (lon, lat) in enumerate(f.points):
             elevation = f"<ele>{f.altitude_m:.1f}</ele>" if f.kind == "line" else ""

@@ -84,6 +84,14 @@ def test_geojson_ferries_and_lines_in_flying_order(tmp_path, capsys):
         hours = hand_ferry_h((lon0, lat0), (lon1, lat1), 750, Wind(270, 40))
         assert hours == pytest.approx(sortie["ferry_out_h"], abs=1e-6)
         assert hours != pytest.approx(GEOD.inv(lon0, lat0, lon1, lat1)[2] / 1000 / 750, abs=1e-4)  # not still air
+    # Ferries, lines and the turns into the lines add up to each sortie's flight hours (the turns had been left
+    # out: the features fell short of the flight by the turns' hours).
+    for sortie in data["sorties"]:
+        mine = [f["properties"] for f in features if f["properties"]["sortie"] == sortie["number"]]
+        total = sum(p["hours"] + p.get("turn_before_h", 0.0) for p in mine)
+        assert total == pytest.approx(sortie["flight_h"], abs=2e-3)
+        assert sum(p.get("turn_before_h", 0.0) for p in mine) == pytest.approx(sortie["turns_h"], abs=1e-3)
+        assert sortie["turns_h"] > 0
     # Direction as flown: consecutive lines of one block alternate (look "both": serpentine).
     north = [f for f in lines if f["properties"]["block"] == "North-west block"]
     going = [f["geometry"]["coordinates"][-1][1] > f["geometry"]["coordinates"][0][1] for f in north]
@@ -101,6 +109,7 @@ def test_the_other_formats_carry_every_feature(tmp_path, capsys, suffix):
         rows = list(csv.DictReader(target.read_text(encoding="utf-8").splitlines()))
         assert len(rows) == count and {r["kind"] for r in rows} == {"ferry", "line"}
         assert all(r["block"] and r["line"] for r in rows if r["kind"] == "line")
+        assert any(float(r["turn_before_h"]) > 0 for r in rows if r["kind"] == "line")
     elif suffix == ".kml":
         root = ElementTree.parse(target).getroot()
         assert len(root.findall(".//{http://www.opengis.net/kml/2.2}Placemark")) == count
