@@ -61,13 +61,32 @@ def job_block_figures(project: Project, project_file: str | os.PathLike[str] | N
     PlanError
         A block's DEM that cannot be read (naming the file).
     """
+    return [JobBlockFigures(j.name, j.scenario.name, j.flat.stereo_share, j.flat.share_within_requirement,
+                            j.terrain, j.note) for j in _judged(project, project_file, resolution)]
+
+
+@dataclass(frozen=True)
+class _Judged:
+    """One block evaluated once: its scenario over its polygon, and over its DEM when it names one."""
+
+    name: str
+    alone: Project
+    scenario: Any
+    evaluation: Any
+    flat: Any
+    terrain: TerrainFigures | None
+    note: str
+
+
+def _judged(project: Project, project_file: str | os.PathLike[str] | None, resolution: int) -> list[_Judged]:
     if project.job is None:
         return []
-    figures = []
+    found = []
     for block in project.job.blocks:
         alone = block_alone(project, block.name)
         scenario = alone.scenarios[0]
-        flat = block_result(scenario, evaluate(scenario, resolution, alone.bid.block), alone.bid, alone.block)
+        evaluation = evaluate(scenario, resolution, alone.bid.block)
+        flat = block_result(scenario, evaluation, alone.bid, alone.block)
         dem = project_dem(alone, project_file) if project_file is not None else None
         terrain, note = None, ""
         if dem is not None:
@@ -75,9 +94,8 @@ def job_block_figures(project: Project, project_file: str | os.PathLike[str] | N
                 terrain = terrain_figures(scenario, alone.block, dem, alone.bid.run_in_m)
             except PlanError as error:  # its swaths leave the DEM: the block keeps its flat figures
                 note = error.message
-        figures.append(JobBlockFigures(block.name, scenario.name, flat.stereo_share, flat.share_within_requirement,
-                                       terrain, note))
-    return figures
+        found.append(_Judged(block.name, alone, scenario, evaluation, flat, terrain, note))
+    return found
 
 
 @dataclass(frozen=True)
@@ -101,7 +119,7 @@ class BlockAccuracy:
 
 def job_block_accuracy(project: Project, project_file: str | os.PathLike[str] | None,
                        resolution: int = DEFAULT_RESOLUTION) -> list[BlockAccuracy]:
-    """Every block's statement (the proposal's page 1 and job page), from `job_block_figures`; [] without a job.
+    """Every block's statement (the proposal's page 1 and job page, the workbook's Summary); [] without a job.
 
     Raises
     ------
@@ -109,17 +127,13 @@ def job_block_accuracy(project: Project, project_file: str | os.PathLike[str] | 
         A block's DEM that cannot be read (naming the file).
     """
     found = []
-    for figures in job_block_figures(project, project_file, resolution):
-        terrain = figures.terrain
-        if terrain is not None:
-            found.append(BlockAccuracy(figures.name, figures.scenario, terrain_statement(terrain),
-                                       max(0.0, 1.0 - terrain.share_no_stereo), terrain.share_within_requirement,
-                                       terrain.share_shadow, terrain.share_layover))
+    for j in _judged(project, project_file, resolution):  # each block evaluated once
+        if j.terrain is not None:
+            found.append(BlockAccuracy(j.name, j.scenario.name, terrain_statement(j.terrain),
+                                       max(0.0, 1.0 - j.terrain.share_no_stereo), j.terrain.share_within_requirement,
+                                       j.terrain.share_shadow, j.terrain.share_layover))
             continue
-        alone = block_alone(project, figures.name)
-        scenario = alone.scenarios[0]
-        statement = accuracy_statement(scenario, evaluate(scenario, resolution, alone.bid.block), alone.bid,
-                                       alone.block)
-        found.append(BlockAccuracy(figures.name, figures.scenario, statement, figures.stereo_share,
-                                   figures.share_within_requirement, None, None, figures.terrain_note))
+        statement = accuracy_statement(j.scenario, j.evaluation, j.alone.bid, j.alone.block)
+        found.append(BlockAccuracy(j.name, j.scenario.name, statement, j.flat.stereo_share,
+                                   j.flat.share_within_requirement, None, None, j.note))
     return found
